@@ -1,0 +1,1 @@
+imurt_add_component(NAME core DEPS Threads::Threads)

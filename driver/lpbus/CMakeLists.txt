@@ -1,0 +1,1 @@
+imurt_add_component(NAME lpbus DEPS imurt::core)

@@ -1,0 +1,1 @@
+imurt_add_subfolders()

@@ -1,0 +1,9 @@
+# Benchmarks print figures; they are not tests. Each bench_<name>.cpp becomes an executable.
+find_package(benchmark REQUIRED)
+file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_srcs})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE imurt::all benchmark::benchmark Threads::Threads)
+  imurt_project_options(${name})
+endforeach()

@@ -1,0 +1,17 @@
+// Each subcommand lives in its own cmd_<name>.cpp and registers itself on the root app.
+// A subcommand's callback throws CLI::RuntimeError(code) after printing its error to report failure.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace imurt::cli {
+
+void register_sim(CLI::App& app);     // cmd_sim.cpp
+void register_stream(CLI::App& app);  // cmd_stream.cpp
+void register_record(CLI::App& app);  // cmd_record.cpp
+void register_replay(CLI::App& app);  // cmd_replay.cpp
+void register_ports(CLI::App& app);   // cmd_ports.cpp
+void register_calib(CLI::App& app);   // cmd_calib.cpp
+void register_allan(CLI::App& app);   // cmd_allan.cpp
+
+}  // namespace imurt::cli

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The test command: builds and runs the whole suite (unit, replay, hil, external tiers) in release and under
+# ASan+UBSan, and the threaded tests under TSan. Exit status is non-zero when anything fails.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./tools/setup-deps.sh
+jobs=$(nproc)
+tiers='unit|replay|hil|external'
+run() {  # run PRESET LABEL-REGEX
+  local preset=$1 labels=$2
+  echo "=== [$preset] configure + build" >&2
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j "$jobs"
+  echo "=== [$preset] ctest -L '$labels'" >&2
+  ctest --preset "$preset" -L "$labels" -j "$jobs"
+}
+run release "$tiers"
+run asan "$tiers"
+run tsan threaded
+echo "all test passes green"
