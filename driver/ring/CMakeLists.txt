@@ -1,0 +1,1 @@
+imurt_add_component(NAME ring DEPS imurt::core)
