@@ -1,10 +1,11 @@
 // Captures: the bytes a device sent, with host receive times, so any live session can be replayed as a test.
-// Two kinds of file are read alike (docs/formats.md):
+// Two kinds of file are read alike (format: docs/driver.md, "Capture format"):
 //   - raw byte dump: any file not starting with the capture magic; no host times, no device configuration;
 //   - capture: magic, a header with the device configuration (transmit mask, precision, units, rate, model/serial),
 //     then records of (host time ns, chunk of bytes).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -15,6 +16,12 @@
 #include "imurt/types.hpp"
 
 namespace imurt::io {
+
+/// Capture file layout (little endian): 104-byte header, then records of i64 host ns + u32 length + bytes.
+inline constexpr char kCaptureMagic[8] = {'I', 'M', 'U', 'R', 'T', 'C', 'A', 'P'};
+inline constexpr std::uint16_t kCaptureVersion = 1;
+inline constexpr std::size_t kCaptureHeaderSize = 104;
+inline constexpr std::uint32_t kCaptureMaxRecord = 1u << 20;  ///< a longer record length means corruption
 
 /// What a capture header records about the device.
 struct CaptureInfo {
@@ -36,8 +43,8 @@ class CaptureReader {
   [[nodiscard]] const std::string& error() const noexcept { return error_; }
 
  private:
-  struct Impl;
   std::string path_;
+  std::uint64_t offset_ = 0;  // byte offset of the next record
   bool raw_ = true;
   CaptureInfo info_;
   std::string error_;
@@ -50,12 +57,16 @@ class CaptureReader {
   ~CaptureReader();
 };
 
-/// Writes a capture.
+/// Writes a capture. The header has a fixed size, so update_info() can rewrite it once the device configuration
+/// is known (after the handshake). Errors name the file.
 class CaptureWriter {
  public:
   bool open(const std::string& path, const CaptureInfo& info, std::string& error);
   bool write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes);
+  bool update_info(const CaptureInfo& info);
   bool close();
+  [[nodiscard]] bool is_open() const noexcept { return file_ != nullptr; }
+  [[nodiscard]] const std::string& error() const noexcept { return error_; }
   CaptureWriter() = default;
   CaptureWriter(const CaptureWriter&) = delete;
   CaptureWriter& operator=(const CaptureWriter&) = delete;
@@ -63,6 +74,7 @@ class CaptureWriter {
 
  private:
   void* file_ = nullptr;  // FILE*
+  std::string path_, error_;
 };
 
 }  // namespace imurt::io
