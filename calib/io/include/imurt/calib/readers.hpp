@@ -49,12 +49,16 @@ struct ReadStats {
   std::uint64_t frames_bad = 0;      ///< capture: frames dropped by the parser (bad checksum, ...)
 };
 
-/// Streams every sample to on_sample in file order. Returns false with a message naming the file, line or byte and
+/// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
+/// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
+/// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
+/// ticks are unwrapped to 64 bits, t_ns = ticks * 2 ms. Returns false with a message naming the file, line or byte and
 /// what was expected, when the input is malformed. on_sample may return false to stop early (not an error).
 bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
                      std::string& error, ReadStats* stats = nullptr);
 
-/// Convenience for calibration (records of minutes): reads everything into memory.
+/// Convenience for calibration (records of minutes): reads everything into memory. acc and gyr are parallel to
+/// t_ns; a triad the recording never holds (imu_tk without a gyro file, a capture without gyro output) is empty.
 struct Recording {
   std::vector<Nanoseconds> t_ns;
   std::vector<Eigen::Vector3d> acc;
