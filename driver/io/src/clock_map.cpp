@@ -12,26 +12,6 @@ constexpr Nanoseconds kTick = 2'000'000;  // one sensor count (lpbus::kTickNs)
 constexpr Nanoseconds kJumpSlack = 2'000'000'000;
 }  // namespace
 
-std::int64_t TickUnwrapper::unwrap(std::uint32_t ticks, bool& reset) noexcept {
-  reset = false;
-  if (!started_) {
-    started_ = true;
-    last_ = ticks;
-    high_ = 0;
-    return ticks;
-  }
-  const auto delta = static_cast<std::int32_t>(ticks - last_);  // modular difference: a wrap is a small step
-  if (delta < 0) {
-    reset = true;  // backwards: the sensor restarted its counter
-    high_ = 0;
-    last_ = ticks;
-    return ticks;
-  }
-  if (ticks < last_) high_ += (std::int64_t{1} << 32);
-  last_ = ticks;
-  return high_ + ticks;
-}
-
 ClockMapper::ClockMapper(const ClockMapperConfig& cfg) noexcept : cfg_(cfg) {
   cfg_.buckets = std::clamp(cfg_.buckets, 2, kMaxBuckets);
   if (cfg_.bucket_ns <= 0) cfg_.bucket_ns = 1'000'000'000;
@@ -43,7 +23,6 @@ void ClockMapper::set_stream_rate(std::uint32_t hz) noexcept {
 }
 
 void ClockMapper::reset_mapping_keep_clock() noexcept {
-  unwrap_.clear();
   count_ = 0;
   head_ = 0;
   icpt_ = slope_ = 0;
@@ -51,6 +30,7 @@ void ClockMapper::reset_mapping_keep_clock() noexcept {
 }
 
 void ClockMapper::reset() noexcept {
+  unwrap_.clear();
   reset_mapping_keep_clock();
   have_ = false;
   last_out_ = last_host_ = 0;
@@ -100,8 +80,9 @@ void ClockMapper::refit() noexcept {
 
 MappedTime ClockMapper::map(std::uint32_t sensor_ticks, Nanoseconds host_time_ns) noexcept {
   MappedTime out;
-  bool reset = false;
-  std::int64_t ticks = unwrap_.unwrap(sensor_ticks, reset);
+  const lpbus::TickUnwrapper::Result u = unwrap_.update(sensor_ticks);
+  const std::int64_t ticks = u.ticks;  // after a reset the count continues at +1: the offset line restarts below
+  bool reset = u.reset;
   const bool host = host_time_ns > 0;
   if (have_ && !reset && host) {
     const Nanoseconds host_dt = host_time_ns - last_host_;
@@ -117,8 +98,6 @@ MappedTime ClockMapper::map(std::uint32_t sensor_ticks, Nanoseconds host_time_ns
       out.missing = n > 1 ? static_cast<std::uint32_t>(n - 1) : 0;
     }
     reset_mapping_keep_clock();  // keeps last_out_: mapped times stay increasing across the reset
-    bool again = false;
-    ticks = unwrap_.unwrap(sensor_ticks, again);
   } else if (have_) {
     out.missing = detect_missing(ticks - last_ticks_);
   }

@@ -1,5 +1,5 @@
 // Sensor-to-host clock mapping and gap detection (docs/driver.md, "Clock mapping").
-// Sensor time: 32-bit counts of 2 ms, unwrapped to 64 bits here. Host time: CLOCK_MONOTONIC ns at receipt.
+// Sensor time: 32-bit counts of 2 ms, unwrapped by lpbus::TickUnwrapper (which also flags resets). Host time: CLOCK_MONOTONIC ns at receipt.
 // Model: host = sensor + offset(sensor) + delay, with delay >= 0 (transport latency and jitter) and offset(t) linear
 // over a sliding window (drift up to a few hundred ppm). Estimate: the lower envelope of (sensor, host - sensor):
 // the minimum of each bucket of bucket_ns of sensor time, a least-squares line through the last `buckets` minima.
@@ -10,22 +10,10 @@
 #include <array>
 #include <cstdint>
 
+#include "imurt/lpbus/lpbus.hpp"
 #include "imurt/types.hpp"
 
 namespace imurt::io {
-
-/// Unwraps 32-bit tick counts; reports backward jumps (sensor reset) instead of treating them as a wrap.
-class TickUnwrapper {
- public:
-  /// Returns the 64-bit tick count; sets reset when the counter went backwards (then the count restarts from it).
-  std::int64_t unwrap(std::uint32_t ticks, bool& reset) noexcept;
-  void clear() noexcept { started_ = false; }
-
- private:
-  bool started_ = false;
-  std::uint32_t last_ = 0;
-  std::int64_t high_ = 0;  // accumulated wraps * 2^32
-};
 
 struct ClockMapperConfig {
   std::uint32_t stream_rate_hz = 0;     ///< expected sample rate; 0: learn the step from the data
@@ -71,7 +59,7 @@ class ClockMapper {
   std::uint32_t detect_missing(std::int64_t dticks) noexcept;
 
   ClockMapperConfig cfg_;
-  TickUnwrapper unwrap_;
+  lpbus::TickUnwrapper unwrap_;
   std::array<Bucket, kMaxBuckets> ring_{};
   int count_ = 0;  // buckets in use
   int head_ = 0;   // index of the newest bucket
