@@ -164,8 +164,19 @@ bool parse_triad(Ctx& c, const YAML::Node& n, const std::string& field, bool is_
   return true;
 }
 
+// Shortest text that reads back as the same double (std::to_chars), so files stay readable and round-trip exactly.
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  // YAML 1.1 readers (PyYAML) take "1e-05" for a string: give exponent forms a mantissa dot ("1.0e-05").
+  const auto e = s.find('e');
+  if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
+  return s;
+}
+
 void emit_vec(YAML::Emitter& e, const Eigen::Vector3d& v) {
-  e << YAML::Flow << YAML::BeginSeq << v(0) << v(1) << v(2) << YAML::EndSeq;
+  e << YAML::Flow << YAML::BeginSeq << num(v(0)) << num(v(1)) << num(v(2)) << YAML::EndSeq;
 }
 void emit_mat(YAML::Emitter& e, const Eigen::Matrix3d& m) {
   e << YAML::BeginSeq;
@@ -198,15 +209,15 @@ void emit_triad(YAML::Emitter& e, const TriadCalibration& t) {
     e << YAML::Key << "residuals" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "unit" << YAML::Value << r.unit;
     e << YAML::Key << "count" << YAML::Value << r.count;
-    e << YAML::Key << "rms" << YAML::Value << r.rms;
-    e << YAML::Key << "max_abs" << YAML::Value << r.max_abs;
-    e << YAML::Key << "final_cost" << YAML::Value << r.final_cost;
+    e << YAML::Key << "rms" << YAML::Value << num(r.rms);
+    e << YAML::Key << "max_abs" << YAML::Value << num(r.max_abs);
+    e << YAML::Key << "final_cost" << YAML::Value << num(r.final_cost);
     e << YAML::Key << "per_pose_rms" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (double v : r.per_pose_rms) e << v;
+    for (double v : r.per_pose_rms) e << num(v);
     e << YAML::EndSeq;
     e << YAML::EndMap;
   }
-  if (t.condition_number) e << YAML::Key << "condition_number" << YAML::Value << *t.condition_number;
+  if (t.condition_number) e << YAML::Key << "condition_number" << YAML::Value << num(*t.condition_number);
   e << YAML::EndMap;
 }
 
@@ -320,7 +331,6 @@ bool save_calibration(const std::string& path, const CalibrationFile& file, std:
     return false;
   }
   YAML::Emitter e;
-  e.SetDoublePrecision(17);  // round-trips every double exactly
   e << YAML::Comment("imurt calibration file (docs/formats.md). a = T K (raw - b): T misalignment (unit diagonal), "
                      "K scale (output units per raw unit), b bias (raw units)");
   e << YAML::BeginMap;
