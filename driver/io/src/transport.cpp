@@ -178,7 +178,8 @@ OpenResult TermiosTransport::open() {
   tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);  // the real capture lost 0x11/0x13 to XON/XOFF
   tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE | CRTSCTS);
   tio.c_cflag |= CS8 | CLOCAL | CREAD;
-  tio.c_cc[VMIN] = 0;
+  // VMIN=1: with O_NONBLOCK an empty line reads EAGAIN, so read() == 0 means hang-up only (VMIN=0 would return 0).
+  tio.c_cc[VMIN] = 1;
   tio.c_cc[VTIME] = 0;
   const speed_t sp = to_speed(baud_);
   if (sp == 0) {
@@ -264,6 +265,11 @@ OpenResult SerialPortTransport::open() {
   if (sp_set_xon_xoff(port, SP_XONXOFF_DISABLED) != SP_OK) return fail("disable XON/XOFF");
   int fd = -1;
   if (sp_get_port_handle(port, &fd) != SP_OK || fd < 0) return fail("get the file descriptor");
+  termios tio{};  // libserialport leaves VMIN=0: make read() == 0 mean hang-up only, as in TermiosTransport
+  if (::tcgetattr(fd, &tio) != 0) return fail("read the line settings");
+  tio.c_cc[VMIN] = 1;
+  tio.c_cc[VTIME] = 0;
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return fail("set VMIN");
   const int fl = ::fcntl(fd, F_GETFL);
   if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) return fail("make the port non-blocking");
   sp_flush(port, SP_BUF_INPUT);

@@ -1,0 +1,214 @@
+// Clock mapping on virtual time: synthetic jitter (positive delays with spikes) and drift (+-100 ppm), gaps,
+// 32-bit wrap, sensor reset, raw-dump mode.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "imurt/io/clock_map.hpp"
+
+using namespace imurt;
+using namespace imurt::io;
+
+namespace {
+
+struct Sim {
+  double drift = 0;          // sensor clock rate error: sensor runs (1 + drift) fast
+  std::uint32_t rate = 100;  // Hz (sensor time)
+  std::uint32_t tick0 = 1000;
+  Nanoseconds host0 = 5'000'000'000LL;
+  Nanoseconds base_latency = 300'000;  // constant part of the delay: indistinguishable from the offset
+  std::mt19937_64 rng{42};
+
+  // true host time of sample k
+  Nanoseconds truth(std::int64_t k) const {
+    const double sensor_ns = static_cast<double>(k) * 1e9 / rate;
+    return host0 + static_cast<Nanoseconds>(std::llround(sensor_ns / (1.0 + drift)));
+  }
+  std::uint32_t ticks(std::int64_t k) const {
+    return static_cast<std::uint32_t>(tick0 + static_cast<std::uint64_t>(k) * (500 / rate));
+  }
+  Nanoseconds delay() {
+    std::exponential_distribution<double> jitter(1.0 / 500'000.0);  // mean 0.5 ms (USB frames, scheduling)
+    std::uniform_real_distribution<double> u(0, 1);
+    double d = static_cast<double>(base_latency) + jitter(rng);
+    if (u(rng) < 0.02) d += 5e6 + 25e6 * u(rng);  // 2 % spikes of 5-30 ms (a busy host)
+    return static_cast<Nanoseconds>(d);
+  }
+};
+
+struct ErrStats {
+  double max_abs = 0, mean = 0, p99 = 0;
+};
+
+ErrStats run(Sim& sim, int seconds, ClockMapper& m, int warmup_s = 5) {
+  std::vector<double> errs;
+  const std::int64_t n = static_cast<std::int64_t>(seconds) * sim.rate;
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Nanoseconds t = sim.truth(k);
+    const Nanoseconds recv = t + sim.delay();
+    const MappedTime mt = m.map(sim.ticks(k), recv);
+    EXPECT_LE(mt.sensor_time_ns, recv);
+    EXPECT_FALSE(mt.gap) << k;
+    if (k >= static_cast<std::int64_t>(warmup_s) * sim.rate)
+      errs.push_back(static_cast<double>(mt.sensor_time_ns - (t + sim.base_latency)));
+  }
+  ErrStats s;
+  for (double e : errs) {
+    s.max_abs = std::max(s.max_abs, std::abs(e));
+    s.mean += e;
+  }
+  s.mean /= static_cast<double>(errs.size());
+  std::vector<double> a(errs.size());
+  std::transform(errs.begin(), errs.end(), a.begin(), [](double e) { return std::abs(e); });
+  std::sort(a.begin(), a.end());
+  s.p99 = a[a.size() * 99 / 100];
+  return s;
+}
+
+}  // namespace
+
+TEST(ClockMapper, JitterAndDriftStayWithinTheErrorBound) {
+  for (double drift : {0.0, 100e-6, -100e-6}) {
+    Sim sim;
+    sim.drift = drift;
+    ClockMapper m(ClockMapperConfig{sim.rate});
+    const ErrStats s = run(sim, 60, m);
+    std::printf("drift %+5.0f ppm: mapped-time error mean %.1f us, p99 %.1f us, max %.1f us; estimated drift %+.1f ppm\n",
+                drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3, -m.drift_ppm());
+    // Receipt times jitter by 0.5 ms mean with 30 ms spikes; after 5 s (the fit has a few buckets) the mapped time
+    // must stay within 100 us of the truth.
+    EXPECT_LT(s.max_abs, 100'000.0) << "drift " << drift;
+    EXPECT_LT(s.p99, 50'000.0) << "drift " << drift;
+    // offset slope (host - sensor) per sensor ns is -drift / (1 + drift)
+    EXPECT_NEAR(m.drift_ppm(), -drift * 1e6, 5.0);
+  }
+}
+
+TEST(ClockMapper, MappedTimeIsBetterThanTheReceiptTime) {
+  Sim sim;
+  sim.drift = 50e-6;
+  sim.rate = 250;
+  ClockMapper m(ClockMapperConfig{sim.rate});
+  double naive = 0, mapped = 0;
+  const int n = 250 * 20;
+  for (int k = 0; k < n; ++k) {
+    const Nanoseconds t = sim.truth(k) + sim.base_latency;
+    const Nanoseconds recv = t + sim.delay() - sim.base_latency;
+    const MappedTime mt = m.map(sim.ticks(k), recv);
+    if (k > 500) {
+      naive += std::abs(static_cast<double>(recv - t));
+      mapped += std::abs(static_cast<double>(mt.sensor_time_ns - t));
+    }
+  }
+  EXPECT_LT(mapped * 20, naive);  // at least 20x closer to the truth than the raw receipt time
+}
+
+TEST(ClockMapper, OutputIsStrictlyIncreasing) {
+  Sim sim;
+  ClockMapper m(ClockMapperConfig{sim.rate});
+  Nanoseconds last = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const MappedTime mt = m.map(sim.ticks(k), sim.truth(k) + sim.delay());
+    EXPECT_GT(mt.sensor_time_ns, last);
+    last = mt.sensor_time_ns;
+  }
+}
+
+TEST(ClockMapper, GapsAreCountedFromSensorTime) {
+  Sim sim;
+  ClockMapper m(ClockMapperConfig{sim.rate});
+  std::uint64_t missing = 0, gaps = 0;
+  for (int k = 0; k < 1000; ++k) {
+    if (k == 100 || (k >= 500 && k < 507) || k == 999) continue;  // 1 + 7 + (last one never seen)
+    const MappedTime mt = m.map(sim.ticks(k), sim.truth(k) + sim.delay());
+    if (k == 101) { EXPECT_EQ(mt.missing, 1u); }
+    if (k == 507) { EXPECT_EQ(mt.missing, 7u); }
+    if (mt.gap) ++gaps;
+    missing += mt.missing;
+  }
+  EXPECT_EQ(gaps, 2u);
+  EXPECT_EQ(missing, 8u);
+  EXPECT_EQ(m.samples_missing(), 8u);
+  EXPECT_EQ(m.gaps(), 2u);
+}
+
+TEST(ClockMapper, FourHundredHertzHasNoFalseGaps) {
+  // 2.5 ms period on a 2 ms counter: steps of 1 and 2 counts alternate. None of them is a gap.
+  ClockMapper m(ClockMapperConfig{400});
+  for (int k = 0; k < 4000; ++k) {
+    const auto ticks = static_cast<std::uint32_t>((static_cast<std::int64_t>(k) * 2'500'000) / 2'000'000);
+    const MappedTime mt = m.map(ticks, 1'000'000'000 + k * 2'500'000LL + 100'000);
+    EXPECT_FALSE(mt.gap) << k;
+  }
+  // three missing samples at 400 Hz (10 ms) are seen
+  const MappedTime mt = m.map(static_cast<std::uint32_t>((4003LL * 2'500'000) / 2'000'000), 1'000'000'000 + 4003 * 2'500'000LL);
+  EXPECT_TRUE(mt.gap);
+  EXPECT_GE(mt.missing, 2u);
+  EXPECT_LE(mt.missing, 3u);
+}
+
+TEST(ClockMapper, SurvivesTheThirtyTwoBitWrap) {
+  Sim sim;
+  sim.tick0 = 0xFFFFFFFFu - 200;  // wraps after 40 samples at 100 Hz
+  ClockMapper m(ClockMapperConfig{sim.rate});
+  Nanoseconds last = 0;
+  for (int k = 0; k < 600; ++k) {
+    const Nanoseconds t = sim.truth(k);
+    const MappedTime mt = m.map(sim.ticks(k), t + sim.base_latency);
+    EXPECT_FALSE(mt.gap) << k;
+    EXPECT_FALSE(mt.reset) << k;
+    EXPECT_GT(mt.sensor_time_ns, last);
+    EXPECT_NEAR(static_cast<double>(mt.sensor_time_ns - t), static_cast<double>(sim.base_latency), 1000.0) << k;
+    last = mt.sensor_time_ns;
+  }
+}
+
+TEST(ClockMapper, SensorResetRestartsTheMappingAndCountsTheGap) {
+  Sim sim;
+  ClockMapper m(ClockMapperConfig{sim.rate});
+  for (int k = 0; k < 500; ++k) (void)m.map(sim.ticks(k), sim.truth(k) + sim.delay());
+  // the sensor restarts its counter at 0; samples 500..529 went missing meanwhile (the host clock says so)
+  Sim after = sim;
+  after.tick0 = 0;
+  after.host0 = sim.truth(530);
+  const MappedTime first = m.map(after.ticks(0), after.truth(0) + sim.base_latency);
+  EXPECT_TRUE(first.reset);
+  EXPECT_EQ(first.missing, 30u);  // samples 500..529
+  EXPECT_EQ(m.resets(), 1u);
+  ErrStats s;
+  double worst = 0;
+  for (int k = 1; k < 1000; ++k) {
+    const Nanoseconds t = after.truth(k);
+    const MappedTime mt = m.map(after.ticks(k), t + after.delay());
+    EXPECT_FALSE(mt.reset);
+    if (k > 300) worst = std::max(worst, std::abs(static_cast<double>(mt.sensor_time_ns - (t + sim.base_latency))));
+  }
+  EXPECT_LT(worst, 100'000.0);
+  (void)s;
+}
+
+TEST(ClockMapper, WithoutHostTimesTheSensorClockIsUsed) {
+  ClockMapper m(ClockMapperConfig{100});
+  for (std::uint32_t k = 0; k < 100; ++k) {
+    if (k == 50) continue;
+    const MappedTime mt = m.map(10 + 5 * k, 0);
+    EXPECT_EQ(mt.sensor_time_ns, static_cast<Nanoseconds>(10 + 5 * k) * 2'000'000);
+    EXPECT_EQ(mt.gap, k == 51);
+  }
+}
+
+TEST(ClockMapper, LearnsTheStepWhenTheRateIsUnknown) {
+  ClockMapper m(ClockMapperConfig{0});
+  std::uint64_t gaps = 0;
+  for (std::uint32_t k = 0; k < 200; ++k) {
+    if (k == 77 || k == 78) continue;
+    const MappedTime mt = m.map(5 * k, 1'000'000'000 + k * 10'000'000LL);
+    gaps += mt.gap;
+    if (k == 79) { EXPECT_EQ(mt.missing, 2u); }
+  }
+  EXPECT_EQ(gaps, 1u);
+}
