@@ -294,25 +294,29 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
       if (c == idx[kT]) {
         const auto res = std::from_chars(p, end, ts);
         q = (res.ec == std::errc{} && res.ptr != p) ? res.ptr : nullptr;
+        if (q && q < end && (*q == '.' || *q == 'e' || *q == 'E')) q = nullptr;  // "1.5e9": not integer ns
       } else {
         q = parse_double(p, end, v[static_cast<std::size_t>(c)]);
         if (q && !std::isfinite(v[static_cast<std::size_t>(c)])) q = nullptr;
       }
-      if (q) {
-        while (q < end && is_blank(*q)) ++q;
-        const bool last = c == ncols - 1;
-        if (last ? q != end : (q == end || *q != ',')) q = nullptr;
-      }
+      const std::string where = opt.acc_path + ": line " + std::to_string(r.line_no()) + ", column ";
       if (!q) {
-        const bool missing = p >= end;
-        error = opt.acc_path + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(c + 1) + ": " +
-                (missing ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
-                         : std::string(c == idx[kT] ? "expected an integer timestamp in ns"
-                                                    : "expected a finite number") +
-                               ", got '" + token_at(p, end) + "'" +
-                               (c == ncols - 1 ? " followed by more text (expected " + std::to_string(ncols) +
-                                                     " columns)"
-                                               : ""));
+        error = where + std::to_string(c + 1) + ": " +
+                (p >= end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                          : std::string(c == idx[kT] ? "expected an integer timestamp in ns" : "expected a finite number") +
+                                ", got '" + token_at(p, end) + "'");
+        return false;
+      }
+      while (q < end && is_blank(*q)) ++q;
+      if (c == ncols - 1 && q != end) {
+        error = where + std::to_string(c + 1) + ": unexpected text after the last value: '" + token_at(q, end) +
+                "' (expected " + std::to_string(ncols) + " columns)";
+        return false;
+      }
+      if (c < ncols - 1 && (q == end || *q != ',')) {
+        error = where + std::to_string(c + 2) + ": " +
+                (q == end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                          : "expected ',' after column " + std::to_string(c + 1) + ", got '" + token_at(q, end) + "'");
         return false;
       }
       p = q + (c == ncols - 1 ? 0 : 1);
