@@ -1,0 +1,106 @@
+// Multi-pose calibration without external equipment (Tedaldi, Pretto, Menegatti, ICRA 2014; imu_tk), with
+// calibration-notes.md section 3 as the specification.
+//   acc:  T upper triangular [[1,-a_yz,a_zy],[0,1,-a_zx],[0,0,1]], K, b; residual |g| - |T K (a - b)| over static
+//         intervals; Levenberg-Marquardt (Ceres) for every threshold k = 2..10 of the static detector.
+//   gyro: T full [[1,-g_yz,g_zy],[g_xz,1,-g_zx],[-g_xy,g_yx,1]], K; bias = mean over the initial static interval;
+//         residual R^T u_i - u_{i+1} with R the RK4-integrated rotation between static intervals i and i+1 and u the
+//         normalised mean of the calibrated acc over each interval.
+// Two modes:
+//   reference_mode: imu_tk exactly (first 100 samples of each interval, per-sample residuals, selection by lowest
+//                   final cost, the user's initial guess, bias over the time-based initial interval).
+//   default:        interval means weighted by their sample count; initial acc T K, b from a closed-form ellipsoid
+//                   fit, initial gyro scale from a 1-D search; outlier poses rejected; threshold chosen by the
+//                   smallest parameter uncertainty; std devs from ceres::Covariance; condition number warnings.
+// Units: acc raw in, m/s^2 out (|g| local gravity); gyro raw in, rad/s out. Time in seconds. Not real-time code.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "imurt/calib/calib_file.hpp"
+#include "imurt/calib/methods/static_detector.hpp"
+#include "imurt/calib/model.hpp"
+
+namespace imurt::calib::methods {
+
+struct MultiPoseOptions {
+  double gravity = 9.80665;              ///< local |g|, m/s^2. Default: standard gravity; set your site's value
+  bool reference_mode = false;           ///< reproduce imu_tk exactly (see the header comment)
+  std::optional<double> init_static_s;   ///< initial static duration, s. Unset: 30 s (reference) / detected (default)
+  int window = 101;                      ///< static detector window, samples (odd)
+  std::size_t min_interval_samples = 100;///< intervals shorter than this are dropped; reference: samples used each
+  std::size_t min_intervals = 12;        ///< a threshold yielding fewer intervals is skipped
+  int k_min = 2, k_max = 10;             ///< threshold multipliers tried
+  TriadModel acc_guess;                  ///< reference mode: the user's initial guess (e.g. b = 32768)
+  TriadModel gyr_guess;                  ///< reference mode: the user's initial guess (e.g. K = 1/6258)
+  double gyro_dt = 0;                    ///< > 0: fixed integration step, s (imu_tk's setGyroDataPeriod); else timestamps
+  double outlier_sigma = 5.0;            ///< default mode: reject poses whose residual exceeds this many robust sigmas
+  double max_outlier_fraction = 0.2;     ///< default mode: never reject more than this fraction of poses
+  int max_iterations = 100;              ///< LM iterations per solve
+};
+
+/// One static-detector threshold tried for the accelerometer.
+struct ThresholdTrial {
+  int k = 0;
+  double threshold = 0;            ///< variance norm, raw units^2
+  std::size_t runs = 0;            ///< runs below threshold (any length)
+  std::size_t intervals = 0;       ///< runs kept (>= min_interval_samples)
+  bool solved = false;
+  double final_cost = 0;           ///< 0.5 sum r^2 of the solve
+  double score = 0;                ///< selection score (reference: final cost; default: relative uncertainty)
+  std::string note;                ///< why skipped / how it ended
+};
+
+/// Result of one triad's nonlinear fit.
+struct TriadFit {
+  bool ok = false;
+  TriadModel model;
+  TriadStd std;                      ///< 1-sigma from ceres::Covariance scaled by the residual variance
+  ResidualStats residuals;           ///< per pose (acc) / per pose pair (gyro)
+  double condition_number = 0;       ///< of the column-scaled Jacobian at the solution
+  std::string weakest_direction;     ///< parameter combination of the smallest singular value, readable
+  int iterations = 0;
+  double initial_cost = 0;
+  std::vector<std::size_t> rejected; ///< indices of rejected poses (acc) or pose pairs (gyro)
+  std::string termination;           ///< Ceres' termination message
+};
+
+struct MultiPoseResult {
+  bool ok = false;
+  std::string error;                    ///< set when !ok: what failed and why, never a NaN result
+  Interval init_interval;               ///< initial static interval used (noise level, gyro bias)
+  double init_variance_norm = 0;        ///< |per-axis variance| over it (the threshold unit)
+  std::vector<ThresholdTrial> trials;
+  int chosen_k = 0;
+  std::vector<Interval> intervals;      ///< static intervals of the chosen threshold
+  TriadFit acc, gyr;
+  std::vector<std::string> warnings;
+  std::vector<std::string> notes;       ///< informational lines for the report (initial guesses, ...)
+  double seconds = 0;                   ///< wall time of the calibration
+};
+
+/// Runs the multi-pose calibration over a recording (acc and gyro sampled together, t in seconds, raw units).
+MultiPoseResult calibrate_multi_pose(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& acc,
+                                     const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt = {});
+
+/// Human-readable report (per-threshold interval counts, chosen k, cost, parameters with std devs, residuals, warnings).
+std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt);
+
+/// Closed-form initial accelerometer model from static-interval means: fits the quadric (m - b)^T Q (m - b) = |g|^2,
+/// then T K = chol(Q) (upper triangular, positive diagonal). nullopt (with why) when Q is not positive definite.
+std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
+                                                  std::string& why);
+
+/// Rotation from integrating body rates w (rad/s) over samples [first, last] with imu_tk's quaternion RK4 (k1 at w_i,
+/// k2 and k3 at (w_i + w_{i+1}) / 2, k4 at w_{i+1}, renormalised every step); dt from t_s, or fixed_dt when > 0.
+/// R maps vectors in the final body frame to the initial one.
+Eigen::Matrix3d integrate_rotation(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& w,
+                                   std::size_t first, std::size_t last, double fixed_dt = 0);
+
+/// T matrices from the 3 (acc) / 6 (gyro) misalignment parameters in imu_tk's order.
+Eigen::Matrix3d acc_T(double yz, double zy, double zx);
+Eigen::Matrix3d gyr_T(double yz, double zy, double zx, double xz, double xy, double yx);
+
+}  // namespace imurt::calib::methods

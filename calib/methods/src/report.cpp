@@ -1,0 +1,80 @@
+// Readable report of a multi-pose calibration.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "imurt/calib/methods/multi_pose.hpp"
+
+namespace imurt::calib::methods {
+namespace {
+
+void line(std::string& o, const char* f, double a = 0, double b = 0, double c = 0, double d = 0, double e = 0,
+          double g = 0) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, f, a, b, c, d, e, g);
+  o += buf;
+}
+
+void triad(std::string& o, const char* name, const TriadFit& f, const char* out_unit, bool gyro) {
+  o += std::string(name) + ":\n";
+  line(o, "  LM: %d iterations, cost %.6g -> %.6g, condition number %.3g\n", f.iterations, f.initial_cost,
+       f.residuals.final_cost, f.condition_number);
+  o += "  termination: " + f.termination + "\n";
+  o += "  T (misalignment, unit diagonal) +- 1 sigma:\n";
+  for (int r = 0; r < 3; ++r) {
+    o += "    ";
+    for (int c = 0; c < 3; ++c) line(o, "% .8f (%.1e)  ", f.model.T(r, c), f.std.T(r, c));
+    o += "\n";
+  }
+  o += std::string("  K (scale, ") + out_unit + " per raw unit) +- 1 sigma, and 1/K (raw units per " + out_unit + "):\n";
+  for (int j = 0; j < 3; ++j)
+    line(o, "    %c: %.10g (%.2e, rel %.2e)   1/K = %.6g\n", "xyz"[j], f.model.K(j), f.std.K(j),
+         f.std.K(j) / std::abs(f.model.K(j)), 1.0 / f.model.K(j));
+  o += std::string("  b (bias, raw units) +- 1 sigma") + (gyro ? " (mean over the initial static interval)" : "") + ":\n";
+  for (int j = 0; j < 3; ++j) line(o, "    %c: %.8g (%.2e)\n", "xyz"[j], f.model.b(j), f.std.b(j));
+  line(o, "  residual RMS %.4g, max %.4g ", f.residuals.rms, f.residuals.max_abs);
+  o += "[" + f.residuals.unit + "] over " + std::to_string(f.residuals.count) + " residuals\n";
+  o += std::string("  residual RMS per ") + (gyro ? "rotation (pose i -> i+1)" : "pose") + ":";
+  for (std::size_t i = 0; i < f.residuals.per_pose_rms.size(); ++i) {
+    if (i % 8 == 0) o += "\n   ";
+    line(o, " %3.0f:%.2e", static_cast<double>(i), f.residuals.per_pose_rms[i]);
+  }
+  o += "\n";
+  if (!f.weakest_direction.empty()) o += "  weakest parameter combination: " + f.weakest_direction + "\n";
+}
+
+}  // namespace
+
+std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt) {
+  std::string o;
+  o += std::string("multi-pose calibration (") + (opt.reference_mode ? "reference mode: imu_tk behaviour" : "default mode") +
+       ")\n";
+  line(o, "local gravity %.6g m/s^2, detector window %d samples, min interval %.0f samples, min intervals %.0f\n",
+       opt.gravity, opt.window, static_cast<double>(opt.min_interval_samples), static_cast<double>(opt.min_intervals));
+  for (const auto& n : r.notes) o += "  " + n + "\n";
+  line(o, "initial static variance norm %.6g (raw units^2)\n", r.init_variance_norm);
+  o += "static detector, threshold = k x that norm:\n";
+  for (const auto& t : r.trials) {
+    line(o, "  k=%2d threshold %-11.5g runs %3.0f  intervals %3.0f", t.k, t.threshold, static_cast<double>(t.runs),
+         static_cast<double>(t.intervals));
+    if (t.solved) line(o, "  cost %-11.5g score %-11.5g", t.final_cost, t.score);
+    o += (t.k == r.chosen_k ? "  <- chosen  " : "  ") + t.note + "\n";
+  }
+  if (!r.ok) {
+    o += "FAILED: " + r.error + "\n";
+  } else {
+    line(o, "chosen k = %d: %.0f static intervals; ", r.chosen_k, static_cast<double>(r.intervals.size()));
+    o += std::string("selection by ") +
+         (opt.reference_mode ? "lowest final cost" : "smallest relative parameter uncertainty") + "\n";
+    triad(o, "accelerometer (m/s^2)", r.acc, "m/s^2", false);
+    triad(o, "gyroscope (rad/s)", r.gyr, "rad/s", true);
+  }
+  if (!r.warnings.empty()) {
+    o += "warnings:\n";
+    for (const auto& w : r.warnings) o += "  - " + w + "\n";
+  }
+  line(o, "calibration time %.3f s\n", r.seconds);
+  return o;
+}
+
+}  // namespace imurt::calib::methods
