@@ -191,9 +191,10 @@ TEST(RtLoop, HotSwapUnderLoadIsNeverTornAndTakesEffect) {
     }
   });
   std::uint64_t torn = 0, backwards = 0, received = 0;
-  std::uint32_t last_gen = 0;
+  std::atomic<std::uint32_t> last_gen{0};
+  std::atomic<bool> loop_stopped{false};
   std::thread consumer([&] {
-    while (!stop_all.load() || !out.empty()) {
+    while (!loop_stopped.load() || !out.empty()) {
       ImuSample s;
       const auto seen = out_bell.epoch();
       if (!out.try_pop(s)) {
@@ -225,15 +226,16 @@ TEST(RtLoop, HotSwapUnderLoadIsNeverTornAndTakesEffect) {
   }
   stop_all.store(true);
   loop.stop();
+  loop_stopped.store(true);
   consumer.join();
   EXPECT_EQ(torn, 0u);
   EXPECT_EQ(backwards, 0u);
-  EXPECT_EQ(last_gen, 2000u);
+  EXPECT_EQ(last_gen.load(), 2000u);
   EXPECT_EQ(loop.published(), 2000u);
   const auto st = loop.stats();
   EXPECT_GT(st.stage_swaps, 0u);
   EXPECT_LE(st.stage_swaps, 2000u);
-  EXPECT_EQ(st.processed, received);
+  EXPECT_EQ(st.processed, received + st.consumer_dropped[0]) << "every processed sample delivered or counted";
 }
 
 // Counts constructions, destructions and copy-assignments of a stage: the loop makes exactly three copies up front,

@@ -44,6 +44,11 @@ void* checked(void* p) {
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
+// Out of line so that the compiler does not inline free() into callers of delete and warn about new/free pairing.
+[[gnu::noinline]] void release(void* p) noexcept {
+  note_free(p);
+  std::free(p);
+}
 void* aligned(std::size_t n, std::align_val_t a) noexcept {
   void* p = nullptr;
   const std::size_t al = std::max(static_cast<std::size_t>(a), sizeof(void*));
@@ -61,18 +66,18 @@ void* operator new(std::size_t n, std::align_val_t a) { note_alloc(); return che
 void* operator new[](std::size_t n, std::align_val_t a) { note_alloc(); return checked(aligned(n, a)); }
 void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { note_alloc(); return aligned(n, a); }
 void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { note_alloc(); return aligned(n, a); }
-void operator delete(void* p) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p) noexcept { note_free(p); std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { note_free(p); std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { note_free(p); std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { note_free(p); std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { note_free(p); std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { note_free(p); std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { note_free(p); std::free(p); }
+void operator delete(void* p) noexcept { release(p); }
+void operator delete[](void* p) noexcept { release(p); }
+void operator delete(void* p, std::size_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t) noexcept { release(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
 
 // ---- malloc family ----
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)

@@ -45,8 +45,8 @@ struct RtLoopConfig {
   std::chrono::nanoseconds idle_timeout = std::chrono::milliseconds(50);
   /// Samples processed before consumer Doorbells are rung (bounds consumer latency under load).
   std::size_t max_batch = 32;
-  /// Optional hooks called ON THE RT THREAD after all set-up, right before the first iteration, and right after the
-  /// last one (thread naming, instrumentation; the no-allocation test arms its allocation counter with them).
+  /// Optional hooks called ON THE RT THREAD after all set-up (before start() returns), and right after the last
+  /// iteration (thread naming, instrumentation; the no-allocation test arms its allocation counter with them).
   void (*on_loop_enter)(void* ctx) = nullptr;
   void (*on_loop_exit)(void* ctx) = nullptr;
   void* hook_ctx = nullptr;
@@ -104,7 +104,7 @@ class RtLoop {
   }
 
   /// Starts the RT thread, which calls enter_realtime(config.priority, config.cpu, config.realtime) and then loops.
-  /// Returns once the thread is set up, with what enter_realtime() obtained (print status.warning if not empty).
+  /// Returns once the thread is set up and on_loop_enter has run, with what enter_realtime() obtained (print status.warning if not empty).
   /// Throws std::logic_error if already started, std::system_error if the thread cannot be created.
   RealtimeStatus start() {
     if (thread_.joinable()) throw std::logic_error("RtLoop::start twice");
@@ -205,14 +205,15 @@ class RtLoop {
   }
 
   void run() noexcept {
+    RealtimeStatus st = enter_realtime(config_.priority, config_.cpu, config_.realtime);
+    if (config_.on_loop_enter != nullptr) config_.on_loop_enter(config_.hook_ctx);
     {
-      RealtimeStatus st = enter_realtime(config_.priority, config_.cpu, config_.realtime);
+      // Hand-over to start() (pthread mutex/condvar: no allocation, so the hook may already count allocations).
       std::lock_guard lock(start_mutex_);
       status_ = std::move(st);
       ready_ = true;
     }
     start_cv_.notify_one();
-    if (config_.on_loop_enter != nullptr) config_.on_loop_enter(config_.hook_ctx);
     while (!stop_.load(std::memory_order_acquire)) {
       const std::uint32_t seen = input_bell_.epoch();  // before the emptiness check: no ring() can be missed
       if (drain_batch() != 0) continue;
