@@ -4,13 +4,37 @@
 // that straddle chunks make the same decisions, and any chunking yields the same frames and the same counters.
 #pragma once
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace imurt::lpbus {
 
 namespace detail {
-/// Sum of n bytes into a u32 (n <= 2^24 cannot overflow); plain loop, vectorised by the compiler.
+/// Sum of n bytes (n <= kMaxFrameSize), mod 2^32. The sum is byte-order independent, so word loads are fine.
+/// SSE2 psadbw sums 16 bytes per instruction; the scalar fallback adds byte pairs in 16-bit lanes of a u64 (a lane
+/// takes at most 510 per word, so it cannot overflow for n < 1024).
 inline std::uint32_t sum_bytes(const std::uint8_t* p, std::size_t n) noexcept {
   std::uint32_t s = 0;
-  for (std::size_t i = 0; i < n; ++i) s += p[i];
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  __m128i acc = _mm_setzero_si128();
+  const __m128i zero = _mm_setzero_si128();
+  for (; i + 16 <= n; i += 16) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i));
+    acc = _mm_add_epi64(acc, _mm_sad_epu8(v, zero));
+  }
+  s = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc)) + static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+#endif
+  std::uint64_t lanes = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    lanes += (w & 0x00FF00FF00FF00FFull) + ((w >> 8) & 0x00FF00FF00FF00FFull);
+  }
+  s += static_cast<std::uint32_t>((lanes & 0xFFFF) + ((lanes >> 16) & 0xFFFF) + ((lanes >> 32) & 0xFFFF) +
+                                  (lanes >> 48));
+  for (; i < n; ++i) s += p[i];
   return s;
 }
 inline std::uint16_t load_u16(const std::uint8_t* p) noexcept {
@@ -96,18 +120,26 @@ void Parser::feed(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns,
   const std::uint8_t* const end = p + bytes.size();
   stats_.bytes_total += bytes.size();
 
-  // Slow path: a candidate is buffered. Top it up with exactly the bytes it still needs (header first, then the
-  // rest), so the buffer never holds input beyond the candidate; then judge it.
+  // Slow path: a candidate is buffered (incomplete, at buf_[0]). Top it up with exactly the bytes it still needs
+  // (header first, then the rest), so the buffer never holds input beyond the candidate; then judge what is there.
   while (len_ > 0) {
-    drain_buffer(host_time_ns, on_frame);
-    if (len_ == 0) break;
     if (p == end) return;
-    std::size_t need = kHeaderSize;
-    if (len_ >= kHeaderSize) need = kHeaderSize + detail::load_u16(buf_.data() + 5) + kTrailerSize;  // <= max: checked
-    const std::size_t take = std::min(need - len_, static_cast<std::size_t>(end - p));
-    std::memcpy(buf_.data() + len_, p, take);
-    len_ += take;
-    p += take;
+    if (len_ < kHeaderSize) {
+      const std::size_t take = std::min(kHeaderSize - len_, static_cast<std::size_t>(end - p));
+      std::memcpy(buf_.data() + len_, p, take);
+      len_ += take;
+      p += take;
+    }
+    if (len_ >= kHeaderSize) {
+      const std::size_t n = detail::load_u16(buf_.data() + 5);
+      if (n <= max_payload_) {
+        const std::size_t take = std::min(kHeaderSize + n + kTrailerSize - len_, static_cast<std::size_t>(end - p));
+        std::memcpy(buf_.data() + len_, p, take);
+        len_ += take;
+        p += take;
+      }
+    }
+    drain_buffer(host_time_ns, on_frame);
   }
 
   // Fast path: nothing buffered. Judge candidates in place and hand out spans into the input.
