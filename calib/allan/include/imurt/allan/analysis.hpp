@@ -1,0 +1,69 @@
+// Allan analysis end to end: sums -> curve -> fits per axis and per triad, and the output files.
+// Batch from a recording: analyze_file() streams it through one AllanAccumulator (memory bounded, one pass).
+// Units: whatever the input carries (SI for capture/euroc: gyro rad/s, acc m/s^2; imu_tk: raw counts); parameters are
+// continuous-time (N: unit/sqrt(Hz), K: unit/s/sqrt(Hz), B: unit, Q: unit*s, R: unit/s); the discrete forms for the
+// record's sample interval dt are sigma_d = N / sqrt(dt) and sigma_bd = K * sqrt(dt).
+// Thread-compatible (no shared state).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "imurt/allan/accumulator.hpp"
+#include "imurt/allan/curve.hpp"
+#include "imurt/allan/fit.hpp"
+#include "imurt/calib/readers.hpp"
+
+namespace imurt::allan {
+
+struct AnalysisConfig {
+  GridConfig grid;
+  FitConfig fit;
+  double max_tau_fraction = 0.1;  ///< largest tau reported/fitted, fraction of the record length
+};
+
+struct AllanResult {
+  std::string source;  ///< input description (file name)
+  double dt = 0;       ///< s
+  std::uint64_t samples = 0;
+  std::uint64_t gaps = 0;  ///< sample intervals > 1.5 nominal (AVAR assumes a gap-free series)
+  bool has_gyr = true, has_acc = true;
+  std::string gyr_unit = "rad/s", acc_unit = "m/s^2";  ///< rate units of y
+  AllanCurve curve;
+  std::array<AxisFit, kAxes> fits{};
+  std::array<std::array<ParamEstimate, kTerms>, 2> combined{};  ///< [0] gyro, [1] acc
+  std::size_t accumulator_bytes = 0;
+  [[nodiscard]] double duration_s() const noexcept { return static_cast<double>(samples) * dt; }
+  [[nodiscard]] bool axis_present(int a) const noexcept { return a < 3 ? has_gyr : has_acc; }
+};
+
+/// Curve + fits from sums (any thread; allocates).
+AllanResult analyze_sums(const AllanSums& sums, double dt, const AnalysisConfig& cfg);
+
+/// Progress callback: samples read so far; return false to cancel.
+using Progress = std::function<bool(std::uint64_t samples)>;
+
+/// Reads a recording in one pass (readers.hpp) and analyses it. rate_hz overrides the rate from the timestamps.
+/// Returns false with an error naming the file and what was wrong.
+bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
+                  AllanResult& out, std::string& error, const Progress& progress = {});
+
+// Writers. Each returns false with an error naming the file. Formats in docs/allan.md.
+bool write_result_yaml(const std::string& path, const AllanResult& r, std::string& error);
+/// Kalibr imu.yaml: continuous-time densities of the triad (combined) values, K where determinable (else the upper
+/// bound, flagged in a comment).
+bool write_kalibr_yaml(const std::string& path, const AllanResult& r, const std::string& rostopic, std::string& error);
+/// imu_utils-style YAML (%YAML:1.0): gyr_n/gyr_w, acc_n/acc_w per axis and avg-axis, continuous-time densities.
+bool write_imu_utils_yaml(const std::string& path, const AllanResult& r, const std::string& name, std::string& error);
+/// CSV: tau_s, then per present axis adev, lower, upper, clusters, edf.
+bool write_curve_csv(const std::string& path, const AllanResult& r, std::string& error);
+/// SVG: log-log ADEV per axis with the confidence band and the fitted model, one panel per triad.
+bool write_svg_plot(const std::string& path, const AllanResult& r, std::string& error);
+
+/// Short human summary (several lines) for stderr/stdout.
+std::string summary_text(const AllanResult& r);
+
+}  // namespace imurt::allan

@@ -1,0 +1,267 @@
+// Allan estimators, EDF/intervals and the noise fit on simulated data with known truth.
+#include <gtest/gtest.h>
+
+#include <yaml-cpp/yaml.h>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "imurt/allan/analysis.hpp"
+#include "noise_gen.hpp"
+
+namespace imurt::allan {
+namespace {
+
+using test::AxisTruth;
+using test::NoiseGen;
+
+AllanResult run(std::uint64_t seed, double rate, double seconds, const std::array<AxisTruth, kAxes>& truth,
+                const AnalysisConfig& cfg = {}) {
+  NoiseGen gen(seed, 1.0 / rate, truth);
+  AllanAccumulator acc(cfg.grid);
+  const auto n = static_cast<std::uint64_t>(rate * seconds);
+  for (std::uint64_t i = 0; i < n; ++i) acc.add(gen.next());
+  AllanSums sums;
+  acc.copy_sums(sums);
+  return analyze_sums(sums, 1.0 / rate, cfg);
+}
+
+TEST(AllanStats, Sp1065EdfAndChiSquare) {
+  // White FM, N = 1025 phase points, m = 4: [3*1024/8 - 2*1023/1025] * 64/69 (SP 1065 Table 5).
+  EXPECT_NEAR(edf_overlapping(NoiseAlpha::kWhiteFM, 1025, 4), (384.0 - 2.0 * 1023 / 1025) * 64.0 / 69.0, 1e-9);
+  // Random walk FM reduces to about N/m * (1 - 3m/N + 4m^2/N^2) for large N.
+  EXPECT_NEAR(edf_overlapping(NoiseAlpha::kRandomWalkFM, 1e6 + 1, 1e5), 10 * 0.74, 0.02);
+  EXPECT_NEAR(edf_overlapping(NoiseAlpha::kFlickerFM, 1e6, 1000), 5e12 / (4000 * (1e6 + 3000)), 1e-6);
+  EXPECT_NEAR(chi2_quantile(10, 0.975), 20.4832, 1e-3);
+  EXPECT_NEAR(chi2_quantile(10, 0.025), 3.24697, 1e-4);
+  EXPECT_NEAR(chi2_quantile(2, 0.5), 2 * std::log(2.0), 1e-9);  // exponential median
+  EXPECT_GT(chi2_quantile(2.5, 0.5), chi2_quantile(2, 0.5));    // fractional dof
+  EXPECT_LT(chi2_quantile(2.5, 0.5), chi2_quantile(3, 0.5));
+  const Interval iv = chi2_interval(1.0, 10, 0.95);
+  EXPECT_NEAR(iv.lo, 10 / 20.4832, 1e-4);
+  EXPECT_NEAR(iv.hi, 10 / 3.24697, 1e-3);
+  // Every alpha gives at least one degree of freedom even at the largest cluster.
+  for (NoiseAlpha a : {NoiseAlpha::kWhitePM, NoiseAlpha::kFlickerPM, NoiseAlpha::kWhiteFM, NoiseAlpha::kFlickerFM,
+                       NoiseAlpha::kRandomWalkFM})
+    EXPECT_GE(edf_overlapping(a, 101, 50), 1.0);
+}
+
+TEST(AllanAccumulator, GridIsLogSpacedAndBounded) {
+  AllanAccumulator acc(GridConfig{10, 64, 34});
+  AllanSums s;
+  acc.copy_sums(s);
+  ASSERT_GT(s.taus.size(), 100u);
+  EXPECT_EQ(s.taus.front().m, 1u);
+  for (std::size_t i = 1; i < s.taus.size(); ++i) {
+    EXPECT_GT(s.taus[i].m, s.taus[i - 1].m);
+    const double ratio = static_cast<double>(s.taus[i].m) / static_cast<double>(s.taus[i - 1].m);
+    if (s.taus[i].m > 20) {
+      EXPECT_LT(ratio, 1.35) << "grid step at m = " << s.taus[i].m;
+    }
+    EXPECT_LE(s.taus[i].m_level, 64u);
+    if (s.taus[i].level > 0) {
+      EXPECT_GT(s.taus[i].m_level, 32u);
+    }
+  }
+  // State does not depend on the record length: ~34 levels x 129 x 6 doubles.
+  EXPECT_LT(acc.memory_bytes(), 1u << 20);
+  EXPECT_THROW(AllanAccumulator(GridConfig{0, 64, 34}), std::invalid_argument);
+}
+
+TEST(AllanAccumulator, BoundedMemoryWithinExactConfidenceInterval) {
+  const double rate = 100, dt = 1 / rate;
+  NoiseGen gen(7, dt, test::ig1_truth());
+  const std::size_t n = 300'000;
+  std::vector<AxisArray> y(n);
+  AllanAccumulator acc;
+  for (auto& v : y) {
+    v = gen.next();
+    acc.add(v);
+  }
+  AllanSums sums;
+  acc.copy_sums(sums);
+  const AllanCurve stream = make_curve(sums, dt, 0.1);
+  std::vector<std::uint64_t> ms;
+  for (const AllanPoint& p : stream.points) ms.push_back(p.m);
+  const AllanCurve exact = exact_curve(y, dt, ms);
+  ASSERT_EQ(exact.points.size(), stream.points.size());
+  int cascade_points = 0;
+  for (std::size_t i = 0; i < exact.points.size(); ++i) {
+    const AllanPoint& e = exact.points[i];
+    const AllanPoint& s = stream.points[i];
+    ASSERT_EQ(e.m, s.m);
+    for (int a = 0; a < kAxes; ++a) {
+      if (s.level == 0) {
+        EXPECT_NEAR(s.avar[a] / e.avar[a], 1.0, 1e-9) << "level 0 is exact, m = " << s.m << " axis " << a;
+      } else {
+        EXPECT_GE(s.avar[a], e.lo[a]) << "m = " << s.m << " axis " << a;
+        EXPECT_LE(s.avar[a], e.hi[a]) << "m = " << s.m << " axis " << a;
+        // And much closer than the interval: same terms, every 2^L-th kept.
+        EXPECT_LT(std::abs(std::log(s.avar[a] / e.avar[a])), 0.5 * std::log(e.hi[a] / e.lo[a]));
+      }
+    }
+    if (s.level > 0) ++cascade_points;
+  }
+  EXPECT_GE(cascade_points, 10);
+}
+
+// IG1 gyro and acc figures, 1 h at 50 Hz, 20 seeds: N within 2% on every axis; K determinable and inside its
+// reported 95% interval in >= 90% of the seeded runs (counted per axis and per run).
+TEST(AllanFit, Ig1WhiteAndRandomWalkTwentySeeds) {
+  const auto truth = test::ig1_truth();
+  int k_in = 0, k_total = 0, runs_all_in = 0;
+  double worst_n = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const AllanResult r = run(seed, 50, 3600, truth);
+    bool all_in = true;
+    for (int a = 0; a < kAxes; ++a) {
+      const ParamEstimate& n = r.fits[a].p[kTermN];
+      ASSERT_TRUE(n.determinable) << "seed " << seed << " axis " << a;
+      worst_n = std::max(worst_n, std::abs(n.value / truth[a].N - 1));
+      EXPECT_NEAR(n.value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
+      EXPECT_LE(n.lo, n.value);
+      EXPECT_GE(n.hi, n.value);
+      const ParamEstimate& k = r.fits[a].p[kTermK];
+      // Not determinable counts as a miss (the acc crossover sits at ~80 s, close to a 1 h record's reach).
+      const bool in = k.determinable && k.lo <= truth[a].K && truth[a].K <= k.hi;
+      k_in += in;
+      all_in = all_in && in;
+      ++k_total;
+      EXPECT_FALSE(r.fits[a].p[kTermR].determinable && r.fits[a].p[kTermR].value > 10 * truth[a].K)
+          << "spurious rate ramp dominates, seed " << seed << " axis " << a;
+    }
+    runs_all_in += all_in;
+  }
+  std::printf("N worst relative error %.4f; K inside its 95%% interval: %d / %d axis-runs\n", worst_n, k_in, k_total);
+  EXPECT_GE(k_in, static_cast<int>(0.9 * k_total));
+}
+
+// Bias instability (flicker) on top of the IG1 noise: B inside its 95% interval in >= 90% of 20 seeded runs.
+TEST(AllanFit, BiasInstabilityTwentySeeds) {
+  auto truth = test::ig1_truth();
+  for (int a = 0; a < 3; ++a) truth[a].B = 1.5e-4;  // rad/s: plateau 1e-4 from ~6 s to ~300 s
+  for (int a = 3; a < 6; ++a) truth[a].B = 6e-3;    // m/s^2: plateau 4e-3 from ~5 s
+  int b_in = 0, b_total = 0;
+  for (std::uint64_t seed = 100; seed < 120; ++seed) {
+    const AllanResult r = run(seed, 25, 2400, truth);
+    for (int a = 0; a < kAxes; ++a) {
+      EXPECT_NEAR(r.fits[a].p[kTermN].value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
+      const ParamEstimate& b = r.fits[a].p[kTermB];
+      ASSERT_TRUE(b.determinable) << "seed " << seed << " axis " << a << ": " << b.note;
+      b_in += b.lo <= truth[a].B && truth[a].B <= b.hi;
+      ++b_total;
+    }
+  }
+  std::printf("B inside its 95%% interval: %d / %d axis-runs\n", b_in, b_total);
+  EXPECT_GE(b_in, static_cast<int>(0.9 * b_total));
+}
+
+// Angle/velocity quantisation: Q found at short tau, N still within 2%.
+TEST(AllanFit, QuantisationTwentySeeds) {
+  auto truth = test::ig1_truth();
+  for (int a = 0; a < 3; ++a) truth[a].Q = 2.5e-5;  // rad: 3Q^2/tau^2 above N^2/tau below ~0.03 s
+  for (int a = 3; a < 6; ++a) truth[a].Q = 1e-3;    // m/s
+  int q_in = 0, q_total = 0;
+  for (std::uint64_t seed = 200; seed < 220; ++seed) {
+    const AllanResult r = run(seed, 100, 1200, truth);
+    for (int a = 0; a < kAxes; ++a) {
+      EXPECT_NEAR(r.fits[a].p[kTermN].value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
+      const ParamEstimate& q = r.fits[a].p[kTermQ];
+      ASSERT_TRUE(q.determinable) << "seed " << seed << " axis " << a << ": " << q.note;
+      q_in += q.lo <= truth[a].Q && truth[a].Q <= q.hi;
+      ++q_total;
+    }
+  }
+  std::printf("Q inside its 95%% interval: %d / %d axis-runs\n", q_in, q_total);
+  EXPECT_GE(q_in, static_cast<int>(0.9 * q_total));
+}
+
+TEST(AllanFit, TooShortRecordSaysKNotDeterminable) {
+  const AllanResult r = run(5, 100, 60, test::ig1_truth());
+  for (int a = 0; a < kAxes; ++a) {
+    const ParamEstimate& k = r.fits[a].p[kTermK];
+    EXPECT_FALSE(k.determinable) << "axis " << a;
+    EXPECT_NE(k.note.find("K not determinable"), std::string::npos) << k.note;
+    EXPECT_GT(k.upper, 0);
+    EXPECT_NEAR(r.fits[a].p[kTermN].value / test::ig1_truth()[a].N, 1.0, 0.05);
+  }
+  EXPECT_FALSE(r.combined[0][kTermK].determinable);
+  EXPECT_NE(summary_text(r).find("K not determinable"), std::string::npos);
+}
+
+class AllanOutput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("imurt_allan_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string path(const char* name) const { return (dir_ / name).string(); }
+  static std::string slurp(const std::string& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(AllanOutput, FilesCarryUnitsIntervalsAndKeys) {
+  const AllanResult r = run(11, 100, 1800, test::ig1_truth());
+  std::string err;
+  ASSERT_TRUE(write_result_yaml(path("allan.yaml"), r, err)) << err;
+  ASSERT_TRUE(write_kalibr_yaml(path("imu.yaml"), r, "/imu0", err)) << err;
+  ASSERT_TRUE(write_imu_utils_yaml(path("imu_utils.yaml"), r, "ig1", err)) << err;
+  ASSERT_TRUE(write_curve_csv(path("allan.csv"), r, err)) << err;
+  ASSERT_TRUE(write_svg_plot(path("allan.svg"), r, err)) << err;
+
+  const YAML::Node res = YAML::LoadFile(path("allan.yaml"));
+  EXPECT_EQ(res["gyroscope"]["rate_unit"].as<std::string>(), "rad/s");
+  EXPECT_EQ(res["gyroscope"]["x"]["N"]["unit"].as<std::string>(), "rad/s/sqrt(Hz)");
+  EXPECT_EQ(res["accelerometer"]["combined"]["K"]["unit"].as<std::string>(), "m/s^2/s/sqrt(Hz)");
+  const double n = res["gyroscope"]["x"]["N"]["value"].as<double>();
+  EXPECT_NEAR(res["gyroscope"]["x"]["N"]["discrete_sigma"].as<double>(), n * std::sqrt(100.0), 1e-6 * n * 10);
+  EXPECT_LT(res["gyroscope"]["x"]["N"]["lower"].as<double>(), n);
+  EXPECT_GT(res["gyroscope"]["x"]["N"]["upper"].as<double>(), n);
+  const double k = res["gyroscope"]["combined"]["K"]["value"].as<double>();
+  EXPECT_NEAR(res["gyroscope"]["combined"]["K"]["discrete_sigma"].as<double>(), k * std::sqrt(0.01), 1e-6 * k);
+
+  const YAML::Node kal = YAML::LoadFile(path("imu.yaml"));
+  for (const char* key : {"accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_noise_density",
+                          "gyroscope_random_walk", "update_rate"})
+    EXPECT_GT(kal[key].as<double>(), 0) << key;
+  EXPECT_EQ(kal["rostopic"].as<std::string>(), "/imu0");
+  EXPECT_NEAR(kal["gyroscope_noise_density"].as<double>(), 2.35e-4, 2.35e-4 * 0.03);
+  EXPECT_NE(slurp(path("imu.yaml")).find("# "), std::string::npos);
+
+  const std::string iu = slurp(path("imu_utils.yaml"));
+  EXPECT_EQ(iu.rfind("%YAML:1.0\n", 0), 0u);
+  for (const char* key : {"type: IMU", "name: ig1", "Gyr:", "Acc:", "unit:", "avg-axis:", "x-axis:", "y-axis:",
+                          "z-axis:", "gyr_n:", "gyr_w:", "acc_n:", "acc_w:"})
+    EXPECT_NE(iu.find(key), std::string::npos) << key;
+
+  std::ifstream csv(path("allan.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("tau_s,gyr_x_adev,gyr_x_lower,gyr_x_upper,gyr_x_clusters", 0), 0u) << header;
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, r.curve.points.size());
+
+  const std::string svg = slurp(path("allan.svg"));
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("<polygon"), std::string::npos);                  // confidence band
+  EXPECT_NE(svg.find("stroke-dasharray=\"6,4\""), std::string::npos);  // fitted model
+  EXPECT_NE(svg.find("Accelerometer"), std::string::npos);
+
+  EXPECT_FALSE(write_result_yaml((dir_ / "no/such/dir/x.yaml").string(), r, err));
+  EXPECT_NE(err.find("no/such/dir/x.yaml"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace imurt::allan
