@@ -14,6 +14,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <time.h>
 
 namespace imurt::calib::methods {
 
@@ -161,10 +162,19 @@ struct GyroResidual {
   bool operator()(const J* const x, J* r) const {
     J p[9];
     sc->params(x, p);
+    // M = T K once per evaluation; the bias-free raw rates stay double (Jet x double is cheap).
+    Eigen::Matrix<J, 3, 3> M;
+    M << p[6], -p[0] * p[7], p[1] * p[8],  //
+        p[3] * p[6], p[7], -p[2] * p[8],   //
+        -p[4] * p[6], p[5] * p[7], p[8];
+    auto rate = [&](std::size_t i) -> Eigen::Matrix<J, 3, 1> {
+      const Eigen::Vector3d v = unbiased(i);
+      return M.col(0) * v(0) + M.col(1) * v(1) + M.col(2) * v(2);
+    };
     Eigen::Matrix<J, 4, 1> q(J(1), J(0), J(0), J(0));
-    Eigen::Matrix<J, 3, 1> w0 = apply_gyr<J>(p, unbiased(first).cast<J>());
+    Eigen::Matrix<J, 3, 1> w0 = rate(first);
     for (std::size_t i = first; i < last; ++i) {
-      const Eigen::Matrix<J, 3, 1> w1 = apply_gyr<J>(p, unbiased(i + 1).cast<J>());
+      const Eigen::Matrix<J, 3, 1> w1 = rate(i + 1);
       const double dt = fixed_dt > 0 ? fixed_dt : (*t)[i + 1] - (*t)[i];
       rk4_step<J>(q, w0, w1, dt);
       w0 = w1;
@@ -478,7 +488,7 @@ double initial_gyro_scale(const std::vector<double>& t, const std::vector<Eigen:
     p.segment<3>(6).setConstant(s);
     return gyro_cost(t, raw, pairs, p, fixed_dt);
   };
-  const int n = 81;
+  const int n = 31;  // ratio 1.26 between grid points over the factor-1000 span
   const double l0 = std::log(0.02 / a_med), l1 = std::log(20.0 / a_med);
   double best = std::numeric_limits<double>::infinity(), best_l = l0;
   int best_sign = 1;
@@ -543,21 +553,22 @@ std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vecto
     A.row(static_cast<Eigen::Index>(i)) << x(0) * x(0), x(1) * x(1), x(2) * x(2), 2 * x(0) * x(1), 2 * x(0) * x(2),
         2 * x(1) * x(2), x(0), x(1), x(2), 1.0;
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  // Algebraic fit x^T Q x + v^T x + c = 0 with |theta| = 1: the right singular vector of the smallest singular value.
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
-  if (!(sv(9) > 1e-10 * sv(0))) {
+  if (!(sv(8) > 1e-9 * sv(0))) {
     why = fmt("the static poses do not span an ellipsoid (design condition %.3g): turn the sensor to more varied "
-              "attitudes, including each axis up and down", sv(9) > 0 ? sv(0) / sv(9) : INFINITY);
+              "attitudes, including each axis up and down", sv(8) > 0 ? sv(0) / sv(8) : INFINITY);
     return std::nullopt;
   }
-  const Eigen::VectorXd th = svd.solve(Eigen::VectorXd::Ones(A.rows()));
+  const Eigen::VectorXd th = svd.matrixV().col(9);
   Eigen::Matrix3d Q;
   Q << th(0), th(3), th(4), th(3), th(1), th(5), th(4), th(5), th(2);
   const Eigen::Vector3d v = th.segment<3>(6);
-  Eigen::LDLT<Eigen::Matrix3d> ldlt(Q);
-  const Eigen::Vector3d xb = -0.5 * ldlt.solve(v);
-  const double D = 1.0 - th(9) + xb.dot(Q * xb);
-  if (!(D > 0) || !xb.allFinite()) {
+  const Eigen::Vector3d xb = -0.5 * Q.fullPivLu().solve(v);
+  // (x - xb)^T Q (x - xb) = xb^T Q xb - c = D; the sign of theta is arbitrary, so Q / D is what must be definite.
+  const double D = xb.dot(Q * xb) - th(9);
+  if (!(std::abs(D) > 0) || !xb.allFinite()) {
     why = "the ellipsoid fit is degenerate (not a closed surface)";
     return std::nullopt;
   }
@@ -591,8 +602,13 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
                                      const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
   MultiPoseResult res;
+  timespec cpu0{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
   auto finish = [&]() -> MultiPoseResult& {
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    timespec cpu1{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu1);
+    res.cpu_seconds = static_cast<double>(cpu1.tv_sec - cpu0.tv_sec) + 1e-9 * static_cast<double>(cpu1.tv_nsec - cpu0.tv_nsec);
     return res;
   };
   const bool ref = opt.reference_mode;
@@ -618,6 +634,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     }
   }
   const std::vector<double> stat = window_variance_norm(acc, opt.window);
+  const auto t_detector = std::chrono::steady_clock::now();
   if (stat.empty()) {
     res.error = "the recording has " + std::to_string(acc.size()) + " samples, fewer than the detector window";
     return finish();
@@ -849,6 +866,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   }
 
   // ---- gyroscope ----
+  const auto t_acc = std::chrono::steady_clock::now();
   const Eigen::Vector3d gyro_bias = interval_mean(gyr, res.init_interval);
   std::vector<Eigen::Vector3d> pose_gyro_mean(n_poses);
   for (std::size_t s = 0; s < n_poses; ++s) pose_gyro_mean[s] = interval_mean(gyr, best_ivs[s]);
@@ -985,6 +1003,10 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     res.warnings.push_back(fmt("gyroscope rotations excite the parameters poorly (condition number %.3g); weakest "
                                "combination: ", gu.condition) + gu.weakest);
   res.ok = true;
+  using ms = std::chrono::duration<double, std::milli>;
+  res.notes.push_back(fmt("time: detector %.1f ms, accelerometer %.1f ms, gyroscope %.1f ms",
+                          ms(t_detector - t_start).count(), ms(t_acc - t_detector).count(),
+                          ms(std::chrono::steady_clock::now() - t_acc).count()));
   return finish();
 }
 

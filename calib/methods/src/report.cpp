@@ -8,10 +8,10 @@
 namespace imurt::calib::methods {
 namespace {
 
-void line(std::string& o, const char* f, double a = 0, double b = 0, double c = 0, double d = 0, double e = 0,
-          double g = 0) {
+template <typename... A>
+void line(std::string& o, const char* f, A... a) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, f, a, b, c, d, e, g);
+  std::snprintf(buf, sizeof buf, f, a...);
   o += buf;
 }
 
@@ -73,7 +73,7 @@ std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt)
     o += "warnings:\n";
     for (const auto& w : r.warnings) o += "  - " + w + "\n";
   }
-  line(o, "calibration time %.3f s\n", r.seconds);
+  line(o, "calibration time %.3f s wall, %.3f s CPU\n", r.seconds, r.cpu_seconds);
   return o;
 }
 

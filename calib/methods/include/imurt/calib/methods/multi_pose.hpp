@@ -79,6 +79,7 @@ struct MultiPoseResult {
   std::vector<std::string> warnings;
   std::vector<std::string> notes;       ///< informational lines for the report (initial guesses, ...)
   double seconds = 0;                   ///< wall time of the calibration
+  double cpu_seconds = 0;               ///< CPU time of the calibrating thread (independent of machine load)
 };
 
 /// Runs the multi-pose calibration over a recording (acc and gyro sampled together, t in seconds, raw units).
