@@ -132,21 +132,26 @@ int main(int argc, char** argv) {
     std::size_t frames = 0;
     const auto s = make_stream(c.fmt, 8u << 20, 0.0, &frames);
     lp::Parser p;
-    std::vector<std::vector<std::uint8_t>> payloads;
-    p.feed(s, 0, [&](const lp::Frame& f) { payloads.emplace_back(f.payload.begin(), f.payload.end()); });
+    const std::size_t psize = lp::data_payload_size(c.fmt);
+    std::vector<std::uint8_t> payloads;  // contiguous, psize bytes each
+    p.feed(s, 0, [&](const lp::Frame& f) { payloads.insert(payloads.end(), f.payload.begin(), f.payload.end()); });
+    const std::size_t count = payloads.size() / psize;
     lp::ImuData d{};
     imurt::ImuSample smp{};
     double acc = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (const auto& pl : payloads) {
-      if (!lp::decode_data(pl, c.fmt, d)) return 1;
-      lp::to_sample(d, c.fmt, lp::GyroSource::kAuto, smp);
-      acc += static_cast<double>(smp.acc[2]);
+    double best = 1e30;
+    for (int rep = 0; rep < 9; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (std::size_t i = 0; i < count; ++i) {
+        if (!lp::decode_data(std::span<const std::uint8_t>(payloads.data() + i * psize, psize), c.fmt, d)) return 1;
+        lp::to_sample(d, c.fmt, lp::GyroSource::kAuto, smp);
+        acc += static_cast<double>(smp.acc[2]);
+      }
+      const auto t1 = std::chrono::steady_clock::now();
+      best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count());
     }
-    const auto t1 = std::chrono::steady_clock::now();
-    std::printf("decode_data + to_sample, %-26s: %.1f ns/frame (%zu frames, check %.3f)\n", c.name,
-                std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(payloads.size()),
-                payloads.size(), acc / static_cast<double>(payloads.size()));
+    std::printf("decode_data + to_sample, %-26s: %.1f ns/frame (%zu frames, best of 9, check %.3f)\n", c.name,
+                best / static_cast<double>(count), count, acc / static_cast<double>(9 * count));
   }
   return 0;
 }

@@ -248,10 +248,10 @@ float scale16(int bit, const DataFormat& fmt) noexcept {
 }
 
 std::size_t data_payload_size(const DataFormat& fmt) noexcept {
-  std::size_t components = 0;
-  for (int bit = 0; bit < static_cast<int>(kOutputCount); ++bit) {
-    if ((fmt.mask >> bit) & 1u) components += static_cast<std::size_t>(output_components(bit));
-  }
+  // Bits 0-13 but the quaternion (11) carry 3 components, the quaternion 4, bits 14-16 one each.
+  const auto components = static_cast<std::size_t>(3 * std::popcount(fmt.mask & 0x37FFu) +
+                                                   4 * static_cast<int>((fmt.mask >> kQuaternion) & 1u) +
+                                                   std::popcount(fmt.mask & 0x1C000u));
   return 4 + components * (fmt.precision32 ? 4 : 2);
 }
 
@@ -261,21 +261,22 @@ bool decode_data(std::span<const std::uint8_t> payload, const DataFormat& fmt, I
   out.timestamp_ticks = load_u32(p);
   p += 4;
   out.present = fmt.mask & kValidMask;
-  for (int bit = 0; bit < static_cast<int>(kOutputCount); ++bit) {
+  out.value = {};
+  out.raw16 = {};
+  // Only the bits that are set, in ascending order (the payload order).
+  for (std::uint32_t m = out.present; m != 0; m &= m - 1) {
+    const int bit = std::countr_zero(m);
     auto& v = out.value[static_cast<std::size_t>(bit)];
-    auto& r = out.raw16[static_cast<std::size_t>(bit)];
-    v = {};
-    r = {};
-    if (((fmt.mask >> bit) & 1u) == 0) continue;
     const int n = output_components(bit);
     if (fmt.precision32) {
       for (int c = 0; c < n; ++c, p += 4) v[static_cast<std::size_t>(c)] = std::bit_cast<float>(load_u32(p));
     } else {
-      const float inv = 1.f / scale16(bit, fmt);
+      auto& r = out.raw16[static_cast<std::size_t>(bit)];
+      const float scale = scale16(bit, fmt);
       for (int c = 0; c < n; ++c, p += 2) {
         const auto raw = static_cast<std::int16_t>(detail::load_u16(p));
         r[static_cast<std::size_t>(c)] = raw;
-        v[static_cast<std::size_t>(c)] = static_cast<float>(raw) * inv;
+        v[static_cast<std::size_t>(c)] = static_cast<float>(raw) / scale;  // exactly int16 / scale, as documented
       }
     }
   }
