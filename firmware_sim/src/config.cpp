@@ -207,6 +207,7 @@ void apply_device(const YAML::Node& node, DeviceConfig& d, const std::string& p)
     else if (k == "start_ticks") d.start_ticks = static_cast<std::uint32_t>(get_uint(v, key, 0xFFFFFFFF));
     else if (k == "start_in_command_mode") d.start_in_command_mode = get_bool(v, key);
     else if (k == "strict_command_mode") d.strict_command_mode = get_bool(v, key);
+    else if (k == "legacy_host_checksum") d.legacy_host_checksum = get_bool(v, key);
     else if (k == "gyr_i_rad_scale16") d.gyr_i_rad_scale16 = static_cast<float>(get_double(v, key));
     else if (k == "valid_rates") {
       if (!v.IsSequence() || v.size() == 0) fail(key, "expected a non-empty sequence of rates (Hz)");
@@ -435,6 +436,7 @@ std::string to_yaml(const SimConfig& c) {
   e << YAML::Key << "start_ticks" << YAML::Value << d.start_ticks;
   e << YAML::Key << "start_in_command_mode" << YAML::Value << d.start_in_command_mode;
   e << YAML::Key << "strict_command_mode" << YAML::Value << d.strict_command_mode;
+  e << YAML::Key << "legacy_host_checksum" << YAML::Value << d.legacy_host_checksum;
   e << YAML::Key << "gyr_i_rad_scale16" << YAML::Value << static_cast<double>(d.gyr_i_rad_scale16);
   e << YAML::Key << "valid_rates" << YAML::Value << YAML::Flow << d.valid_rates;
   e << YAML::Key << "model" << YAML::Value << YAML::DoubleQuoted << d.model;

@@ -1,6 +1,137 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt sim: the simulated IG1 on a pty (real time) or into a file (as fast as possible). Logic: imurt::sim.
+#include <cstdio>
+#include <memory>
+#include <string>
+
 #include "commands.hpp"
+#include "imurt/sim/config.hpp"
+#include "imurt/sim/runner.hpp"
 
 namespace imurt::cli {
-void register_sim(CLI::App& app) { app.add_subcommand("sim", "(not built yet)"); }
+namespace {
+
+struct SimArgs {
+  bool pty = false, dump_config = false, drop_xonxoff = false;
+  std::string link, out, config, truth, motion, params, fault_log, profile, mask;
+  double rate = 0, duration = -1;
+  std::uint64_t seed = 0;
+  std::uint32_t start_ticks = 0;
+  int precision = 0;
+  double acc_noise = -1, acc_rw = -1, gyro_noise = -1, gyro_rw = -1;
+  double bit_error_rate = -1, drop_rate = -1, garbage_every = -1, stall = -1, stall_every = -1, disconnect_after = -1,
+         reappear_after = -1, clock_drift_ppm = 0;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt sim: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+void run(const SimArgs& a, const CLI::App& cmd) {
+  sim::SimConfig cfg = sim::default_config();
+  std::string err;
+  if (!a.config.empty() && !sim::load_sim_config(a.config, cfg, err)) fail(err);
+  // Command-line flags override the file.
+  auto given = [&](const char* name) { return cmd.count(name) > 0; };
+  if (given("--rate")) cfg.rate_hz = a.rate;
+  if (given("--duration")) cfg.duration_s = a.duration;
+  if (given("--seed")) cfg.seed = a.seed;
+  if (given("--profile") && !sim::parse_profile(a.profile, cfg.profile.type))
+    fail("--profile: expected static, six-face, multi-pose or turntable, got '" + a.profile + "'");
+  if (given("--precision")) cfg.device.precision32 = a.precision == 32;
+  if (given("--mask")) {
+    char* end = nullptr;
+    const unsigned long m = std::strtoul(a.mask.c_str(), &end, 16);
+    if (a.mask.empty() || *end != '\0' || m > 0x1FFFF) fail("--mask: expected a hex transmit mask <= 1FFFF, got '" + a.mask + "'");
+    cfg.device.transmit_mask = static_cast<std::uint32_t>(m);
+  }
+  if (given("--start-ticks")) cfg.device.start_ticks = a.start_ticks;
+  if (given("--acc-noise")) cfg.acc.noise_density = a.acc_noise;
+  if (given("--acc-rw")) cfg.acc.random_walk = a.acc_rw;
+  if (given("--gyro-noise")) cfg.gyr.noise_density = a.gyro_noise;
+  if (given("--gyro-rw")) cfg.gyr.random_walk = a.gyro_rw;
+  sim::FaultConfig& f = cfg.faults;
+  if (given("--bit-error-rate")) f.bit_error_rate = a.bit_error_rate;
+  if (given("--drop-rate")) f.drop_rate = a.drop_rate;
+  if (given("--drop-xonxoff")) f.drop_xonxoff = true;
+  if (given("--garbage-every")) f.garbage_every_s = a.garbage_every;
+  if (given("--stall")) f.stall_s = a.stall;
+  if (given("--stall-every")) f.stall_every_s = a.stall_every;
+  if (given("--disconnect-after")) f.disconnect_after_s = a.disconnect_after;
+  if (given("--reappear-after")) f.reappear_after_s = a.reappear_after;
+  if (given("--clock-drift-ppm")) f.clock_drift_ppm = a.clock_drift_ppm;
+  if (!sim::validate(cfg, err)) fail("effective configuration: " + err);
+
+  const std::string yaml = sim::to_yaml(cfg);
+  if (a.dump_config) {
+    std::fputs(yaml.c_str(), stdout);
+    return;
+  }
+  if (a.pty == !a.out.empty()) fail("give exactly one of --pty or --out FILE");
+  if (!a.link.empty() && !a.pty) fail("--link needs --pty");
+  if (!a.params.empty()) {
+    std::FILE* p = std::fopen(a.params.c_str(), "w");
+    if (!p || std::fputs(yaml.c_str(), p) < 0 || std::fclose(p) != 0) fail(a.params + ": cannot write the parameters");
+  }
+  sim::RunOptions opt;
+  opt.pty = a.pty;
+  opt.link_path = a.link;
+  opt.out_path = a.out;
+  opt.truth_path = a.truth;
+  opt.motion_path = a.motion;
+  opt.fault_log_path = a.fault_log;
+  sim::install_stop_signals();
+  sim::RunResult res;
+  if (!sim::run_simulation(cfg, opt, res, err)) fail(err);
+  const sim::FaultCounters& c = res.faults;
+  std::fprintf(stderr,
+               "imurt sim: %llu samples, %llu data frames (%llu intact, %llu corrupted, %llu stalled, %llu unsent), "
+               "%llu bytes in %.3f s\n",
+               static_cast<unsigned long long>(res.samples), static_cast<unsigned long long>(c.frames_total),
+               static_cast<unsigned long long>(c.frames_intact), static_cast<unsigned long long>(c.frames_corrupted),
+               static_cast<unsigned long long>(c.frames_stalled), static_cast<unsigned long long>(c.frames_unsent),
+               static_cast<unsigned long long>(res.bytes_written), res.elapsed_s);
+}
+
+}  // namespace
+
+void register_sim(CLI::App& app) {
+  auto a = std::make_shared<SimArgs>();
+  CLI::App* cmd = app.add_subcommand("sim", "Simulated IG1 speaking LPBUS on a pseudo-terminal or into a file");
+  cmd->footer("Noise flags are continuous-time densities in SI units and override --config. "
+              "See docs/simulator.md for the YAML reference.");
+  cmd->add_flag("--pty", a->pty, "Serve on a pseudo-terminal, paced in real time; prints 'pty: /dev/pts/N' first");
+  cmd->add_option("--link", a->link, "With --pty: keep a stable symlink PATH to the current slave");
+  cmd->add_option("--out", a->out, "Write the device's byte stream to FILE as fast as possible");
+  cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)");
+  cmd->add_option("--duration", a->duration,
+                  "Seconds to run (default: the profile's length, static 60 s; 0 with --pty: until SIGINT/SIGTERM)");
+  cmd->add_option("--profile", a->profile, "static | six-face | multi-pose | turntable");
+  cmd->add_option("--config", a->config, "YAML configuration (docs/simulator.md)");
+  cmd->add_option("--seed", a->seed, "Random seed (same seed, same output)");
+  cmd->add_option("--truth", a->truth, "CSV of every data frame: ticks, decoded SI acc/gyro raw, sent, intact");
+  cmd->add_option("--motion", a->motion, "CSV of the true motion per sample");
+  cmd->add_option("--params", a->params, "Write the effective parameters (YAML ground truth) to FILE");
+  cmd->add_option("--acc-noise", a->acc_noise, "Accelerometer white noise density, m/s^2/sqrt(Hz)");
+  cmd->add_option("--acc-rw", a->acc_rw, "Accelerometer bias random walk, m/s^3/sqrt(Hz)");
+  cmd->add_option("--gyro-noise", a->gyro_noise, "Gyroscope white noise density, rad/s/sqrt(Hz)");
+  cmd->add_option("--gyro-rw", a->gyro_rw, "Gyroscope bias random walk, rad/s^2/sqrt(Hz)");
+  cmd->add_option("--precision", a->precision, "LPBUS data precision at power-up: 16 or 32")
+      ->check(CLI::IsMember({16, 32}));
+  cmd->add_option("--mask", a->mask, "Transmit mask at power-up, hex (default 1080D)");
+  cmd->add_option("--start-ticks", a->start_ticks, "Timestamp counter at power-up (near 4294967295 to test the wrap)");
+  cmd->add_option("--bit-error-rate", a->bit_error_rate, "Probability per byte of one flipped bit");
+  cmd->add_option("--drop-rate", a->drop_rate, "Probability per byte of being dropped");
+  cmd->add_flag("--drop-xonxoff", a->drop_xonxoff, "Drop every 0x11/0x13 byte, as XON/XOFF flow control does");
+  cmd->add_option("--garbage-every", a->garbage_every, "A burst of random bytes between frames every S seconds");
+  cmd->add_option("--stall", a->stall, "No output for S seconds ...");
+  cmd->add_option("--stall-every", a->stall_every, "... every P seconds");
+  cmd->add_option("--disconnect-after", a->disconnect_after, "Close the pty (device off) after S seconds connected");
+  cmd->add_option("--reappear-after", a->reappear_after, "Re-create it (device powers up) S seconds later");
+  cmd->add_option("--clock-drift-ppm", a->clock_drift_ppm, "Sensor clock runs fast (+) or slow (-) by P ppm");
+  cmd->add_option("--fault-log", a->fault_log, "Write the fault counters (YAML) to FILE at exit");
+  cmd->add_flag("--dump-config", a->dump_config, "Print the effective configuration (YAML) and exit");
+  cmd->callback([a, cmd] { run(*a, *cmd); });
+}
+
 }  // namespace imurt::cli

@@ -69,6 +69,7 @@ struct DeviceConfig {
   std::uint32_t start_ticks = 0;  ///< timestamp counter at power-up (set near 2^32 to test the wrap)
   bool start_in_command_mode = false;  ///< IG1 streams on power-up; RS485 variants start in command mode
   bool strict_command_mode = true;     ///< SET/GET other than mode switches are NACKed while streaming
+  bool legacy_host_checksum = false;   ///< firmware 3.0-3.1.2: host frames carry the legacy checksum
   float gyr_i_rad_scale16 = 100.f;     ///< 16-bit gyro I scale in radians mode (sources say 100 or 1000)
   std::vector<std::uint32_t> valid_rates{5, 10, 50, 100, 250, 500};  ///< SET_STREAM_FREQ accepts these
   std::string model = "LPMS-IG1-SIM";

@@ -1,0 +1,74 @@
+// Runs a simulated IG1 on a transport: a pseudo-terminal paced in real time (absolute-deadline sleeps), or a file
+// written as fast as possible. Writes the truth files and the fault log. Runs on the calling thread.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "imurt/sim/config.hpp"
+#include "imurt/sim/device.hpp"
+#include "imurt/sim/faults.hpp"
+
+namespace imurt::sim {
+
+struct RunOptions {
+  bool pty = false;              ///< pty transport (else file)
+  std::string link_path;         ///< pty: stable symlink to the current slave (re-pointed after a reappear)
+  std::string out_path;          ///< file transport: the device's byte stream
+  std::string truth_path;        ///< CSV: every data frame's ticks, decoded SI acc/gyr raw, sent/intact
+  std::string motion_path;       ///< CSV: true motion per sample (MotionCsvWriter)
+  std::string fault_log_path;    ///< YAML fault counters
+  std::FILE* info = stdout;      ///< "pty: /dev/pts/N" lines (flushed at once)
+};
+
+struct RunResult {
+  std::uint64_t samples = 0;     ///< generator samples
+  std::uint64_t bytes_written = 0;
+  FaultCounters faults;
+  DeviceCounters device;
+  double elapsed_s = 0;          ///< wall time
+};
+
+/// Runs to the configured duration (0 on a pty: until request_stop()). False with err on an I/O error.
+bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& result, std::string& err);
+
+/// Async-signal-safe: makes run_simulation return at the next sample.
+void request_stop() noexcept;
+/// Installs SIGINT/SIGTERM handlers that call request_stop() (and ignores SIGPIPE).
+void install_stop_signals();
+
+/// A pseudo-terminal master in raw mode; the slave path is what a driver opens.
+class Pty {
+ public:
+  Pty() = default;
+  ~Pty() { close(); }
+  Pty(const Pty&) = delete;
+  Pty& operator=(const Pty&) = delete;
+  bool open(std::string& err);
+  void close() noexcept;
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  [[nodiscard]] const std::string& slave_path() const noexcept { return slave_; }
+
+ private:
+  int fd_ = -1;
+  std::string slave_;
+};
+
+/// Points link at target atomically (symlink to a temporary name, then rename). Refuses to replace a non-link.
+bool update_symlink(const std::string& link, const std::string& target, std::string& err);
+
+/// CSV of the wire truth: frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle (SI, %.9g).
+class WireTruthWriter {
+ public:
+  ~WireTruthWriter();
+  bool open(const std::string& path, std::string& err);
+  void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle);
+  bool close(std::string& err);
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+};
+
+}  // namespace imurt::sim
