@@ -233,6 +233,11 @@ Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, d
                    names[idx[static_cast<std::size_t>(k)]];
     }
   }
+  if (u.condition > 1e7) {  // the covariance would be rank deficient: say why instead of asking Ceres
+    u.why = fmt("the poses leave a parameter combination undetermined (condition number %.3g): ", u.condition) +
+            u.weakest;
+    return u;
+  }
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   ceres::Covariance cov(co);
@@ -639,6 +644,9 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     res.error = "the recording has " + std::to_string(acc.size()) + " samples, fewer than the detector window";
     return finish();
   }
+  double max_stat = 0;
+  for (double v : stat)
+    if (std::isfinite(v)) max_stat = std::max(max_stat, v);
 
   // ---- initial static interval: the noise level of a still sensor ----
   if (opt.init_static_s || ref) {
@@ -656,7 +664,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     const double floor = statistic_floor(stat, 0.1);
     const std::size_t h = static_cast<std::size_t>(opt.window / 2);
     std::size_t i = h;
-    while (i < stat.size() && stat[i] < 3.0 * floor + 1e-12 * std::abs(floor)) ++i;
+    // max_stat guard: noise-free data has a zero floor.
+    while (i < stat.size() && stat[i] < 3.0 * floor + 1e-9 * max_stat) ++i;
     if (i <= h + static_cast<std::size_t>(opt.window)) {
       res.error = fmt("the recording does not start with a static period (the acc variance at t = %.3g s is %.3g x "
                       "the still level): hold the sensor still for 30-50 s first, or give --init-static",
@@ -668,7 +677,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
                             static_cast<double>(i - 1)));
   }
   res.init_variance_norm = interval_variance(acc, res.init_interval).norm();
-  const double noise = res.init_variance_norm > 0 ? res.init_variance_norm : 1e-12 * statistic_floor(stat, 0.9);
+  // Noise-free (synthetic) data: a still variance of exactly 0 would make every threshold 0.
+  const double noise = res.init_variance_norm > 1e-9 * max_stat ? res.init_variance_norm : 1e-9 * max_stat;
 
   // ---- accelerometer: every threshold ----
   const std::size_t n_use = opt.min_interval_samples;  // reference: first n samples; both: minimum interval length
@@ -733,6 +743,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
         for (std::size_t i = 0; i < in.obs.size(); ++i)
           z.push_back(std::abs(in.weight[i] * (opt.gravity - apply_acc<double>(s.p.data(), in.obs[i]).norm())));
         const double rs = 1.4826 * median(z);
+        if (!(rs > 1e-12 * opt.gravity * in.weight[0])) break;  // exact data: nothing to reject
         const auto cap = static_cast<std::size_t>(opt.max_outlier_fraction * static_cast<double>(ivs.size()));
         const std::size_t max_rej = cap > rejected.size() ? cap - rejected.size() : 0;
         auto out = outliers(z, rs, opt.outlier_sigma, max_rej);
@@ -923,6 +934,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
       for (const auto& pr : pairs)
         z.push_back((integrate_scaled(t, gyr, pr, gs.p, opt.gyro_dt).transpose() * pr.u0 - pr.u1).norm());
       const double rs = median(z) / 1.538;  // median of a 3-D Gaussian vector's norm = 1.538 sigma
+      if (!(rs > 1e-12)) break;              // exact data: nothing to reject
       const auto cap = static_cast<std::size_t>(opt.max_outlier_fraction * static_cast<double>(n_poses - 1));
       const std::size_t max_rej = cap > g_rejected.size() ? cap - g_rejected.size() : 0;
       auto out = outliers(z, rs, opt.outlier_sigma, max_rej);
