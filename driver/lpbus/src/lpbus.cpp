@@ -213,7 +213,7 @@ std::size_t encode_reply_u32(std::uint16_t sensor_id, Command command, std::uint
 std::size_t encode_reply_string24(std::uint16_t sensor_id, Command command, std::string_view text,
                                   std::span<std::uint8_t> out) noexcept {
   std::array<std::uint8_t, 24> payload{};
-  std::memcpy(payload.data(), text.data(), std::min<std::size_t>(text.size(), payload.size()));
+  if (!text.empty()) std::memcpy(payload.data(), text.data(), std::min<std::size_t>(text.size(), payload.size()));
   return encode(sensor_id, id_of(command), payload, out);
 }
 

@@ -220,6 +220,9 @@ TEST(LpbusCodec, String24PaddingAndTruncation) {
   // Empty string: all padding.
   n = lp::encode_reply_string24(1, lp::Command::kGetSensorModel, "", buf);
   EXPECT_EQ(lp::decode_string24(payload), "");
+  n = lp::encode_reply_string24(1, lp::Command::kGetSensorModel, std::string_view{}, buf);  // null data
+  EXPECT_EQ(n, lp::frame_size(24));
+  EXPECT_EQ(lp::decode_string24(payload), "");
   // Wrong sizes.
   EXPECT_EQ(lp::decode_string24(std::span<const std::uint8_t>(buf.data() + 7, 23)), "");
 }

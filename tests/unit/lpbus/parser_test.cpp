@@ -386,6 +386,20 @@ TEST(LpbusParser, EverySingleSplitPointMatchesReference) {
   }
 }
 
+TEST(LpbusParser, EmptyFeedsChangeNothing) {
+  const Bytes f = make_frame(1, 9, Bytes(30, 1));
+  lp::Parser p;
+  int n = 0;
+  p.feed({}, 0, [&](const lp::Frame&) { ++n; });
+  p.feed(std::span<const std::uint8_t>(f.data(), 3), 0, [&](const lp::Frame&) { ++n; });
+  p.feed({}, 0, [&](const lp::Frame&) { ++n; });  // with a candidate pending
+  EXPECT_EQ(p.pending(), 3u);
+  p.feed(std::span<const std::uint8_t>(f.data() + 3, f.size() - 3), 0, [&](const lp::Frame&) { ++n; });
+  EXPECT_EQ(n, 1);
+  EXPECT_EQ(p.stats().bytes_total, f.size());
+  expect_accounting(p);
+}
+
 TEST(LpbusParser, ZeroCopyFramesPointIntoInput) {
   const Bytes s = make_frame(1, 9, Bytes(16, 3));
   lp::Parser p;
