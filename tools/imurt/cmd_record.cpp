@@ -1,6 +1,115 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt record: handshake, then raw bytes with host timestamps into a capture (docs/driver.md, capture format).
+#include <atomic>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
 #include "commands.hpp"
+#include "imurt/io/capture.hpp"
+#include "imurt/io/replay.hpp"
+#include "imurt/io/session.hpp"
+#include "imurt/io/transport.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/pipeline/report.hpp"
 
 namespace imurt::cli {
-void register_record(CLI::App& app) { app.add_subcommand("record", "(not built yet)"); }
+
+namespace {
+struct RecordOptions {
+  std::string port, output;
+  std::uint32_t baud = 921600;
+  std::uint32_t rate = 100;
+  double duration = 0;
+  std::string mask = "0x10005";
+  int precision = 32;
+  double gyr_scale16 = 100;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt record: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+struct CountingSink final : io::SampleSink {
+  bool on_sample(const ImuSample&) noexcept override { return true; }
+};
+
+void run_record(const RecordOptions& o) {
+  std::string err;
+  const auto mask = pipeline::parse_mask(o.mask, err);
+  if (!mask) fail(err);
+  if (!io::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  io::SessionConfig cfg;
+  cfg.format.mask = *mask;
+  cfg.format.precision32 = o.precision == 32;
+  cfg.format.radians = true;
+  cfg.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
+  cfg.stream_rate_hz = o.rate;
+  cfg.baud = o.baud;
+  io::CaptureWriter writer;
+  if (!writer.open(o.output, io::CaptureInfo{}, err)) fail(err);
+  auto inner = io::make_serial_transport(o.port, o.baud);
+  io::RecordingTransport rec(*inner, writer);
+  CountingSink sink;
+  io::Session session(rec, cfg, sink);
+  session.on_streaming = [&](const io::DeviceInfo& dev, const lpbus::DataFormat& fmt) {
+    io::CaptureInfo info;
+    info.format = fmt;
+    info.stream_rate_hz = o.rate;
+    info.model = dev.model;
+    info.firmware = dev.firmware;
+    info.serial = dev.serial;
+    if (!writer.update_info(info)) std::fprintf(stderr, "imurt record: error: %s\n", writer.error().c_str());
+    rec.set_recording(true);
+  };
+  pipeline::install_stop_signals();
+  const io::SessionResult c = session.connect();
+  if (!c.ok) {
+    writer.close();
+    std::remove(o.output.c_str());
+    fail(c.error);
+  }
+  std::fprintf(stderr, "imurt record: %s: %s, firmware %s, serial %s -> %s\n", o.port.c_str(),
+               session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
+               o.output.c_str());
+  const Nanoseconds end = o.duration > 0 ? monotonic_now() + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  io::SessionResult r;
+  std::atomic<bool> done{false};
+  std::thread driver([&] {
+    r = session.stream(end);
+    done.store(true, std::memory_order_release);
+  });
+  while (!done.load(std::memory_order_acquire)) {
+    if (pipeline::stop_signal_received()) session.request_stop();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  driver.join();
+  const bool write_failed = rec.write_failed();
+  if (!writer.close() || write_failed) fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
+  const io::SessionStats st = session.stats();
+  std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
+               static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),
+               o.output.c_str());
+  std::fputs(pipeline::summary(st, nullptr, "imurt record:   ").c_str(), stderr);
+  if (!r.ok) fail(r.error);
+}
+}  // namespace
+
+void register_record(CLI::App& app) {
+  auto o = std::make_shared<RecordOptions>();
+  CLI::App* c = app.add_subcommand("record", "Configure the device and record its raw bytes with host times");
+  c->add_option("--port", o->port, "Serial port or pty")->required();
+  c->add_option("-o,--output", o->output, "Capture file to write")->required();
+  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
+  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
+  c->add_option("--rate", o->rate, "Stream rate, Hz")->capture_default_str();
+  c->add_option("--mask", o->mask, "Transmit mask, hex")->capture_default_str();
+  c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
+      ->check(CLI::IsMember({16, 32}))
+      ->capture_default_str();
+  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode")->capture_default_str();
+  c->callback([o] { run_record(*o); });
+}
+
 }  // namespace imurt::cli

@@ -1,6 +1,116 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt replay: a capture or raw dump through the same session, parser and corrector as `imurt stream`.
+#include <cstdio>
+#include <memory>
+#include <string>
+
 #include "commands.hpp"
+#include "imurt/calib/calib_file.hpp"
+#include "imurt/io/replay.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/pipeline/report.hpp"
 
 namespace imurt::cli {
-void register_replay(CLI::App& app) { app.add_subcommand("replay", "(not built yet)"); }
+
+namespace {
+struct ReplayOptions {
+  std::string capture, mask, calib, csv = "-", gyro = "auto", angles;
+  int precision = 0;
+  std::uint32_t rate = 0;
+  double gyr_scale16 = 0;
+  bool stats = false, pace = false;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt replay: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+void run_replay(const ReplayOptions& o) {
+  using namespace imurt::pipeline;
+  std::string err;
+  io::ReplayTransport probe(o.capture);
+  const io::OpenResult opened = probe.open();
+  if (!opened.ok) fail(opened.message);
+  const bool raw = probe.is_raw_dump();
+  const io::CaptureInfo info = probe.info();
+  probe.close();
+
+  PipelineConfig cfg;
+  cfg.session.configure = false;
+  cfg.session.reconnect = false;
+  if (info.format) cfg.session.format = *info.format;
+  if (raw && (o.mask.empty() || o.precision == 0))
+    fail(o.capture + " is a raw byte dump (no capture header): --mask and --precision are required");
+  if (!o.mask.empty()) {
+    const auto m = parse_mask(o.mask, err);
+    if (!m) fail(err);
+    cfg.session.format.mask = *m;
+  }
+  if (o.precision != 0) cfg.session.format.precision32 = o.precision == 32;
+  if (!o.angles.empty()) cfg.session.format.radians = o.angles == "rad";
+  else if (raw) cfg.session.format.radians = false;  // the device's power-up unit
+  if (o.gyr_scale16 > 0) cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
+  const auto gyro = parse_gyro(o.gyro, err);
+  if (!gyro) fail(err);
+  cfg.session.gyro = *gyro;
+  cfg.session.stream_rate_hz = o.rate != 0 ? o.rate : info.stream_rate_hz;  // 0: the step is learned
+  if (!o.calib.empty()) {
+    auto cal = calib::load_calibration(o.calib, err);
+    if (!cal) fail(err);
+    cfg.calibration = *cal;
+  }
+  FILE* out = stdout;
+  if (o.csv != "-") {
+    out = std::fopen(o.csv.c_str(), "w");
+    if (!out) fail("cannot create " + o.csv);
+  }
+  std::fprintf(out, "%s\n", kEurocCsvHeader);
+  install_stop_signals();
+  io::ReplayTransport t(o.capture, io::ReplayTransport::Options{o.pace, 921600});
+  char line[256];
+  InlinePipeline p(t, cfg, [&](const ImuSample& s) {
+    const std::size_t n = format_euroc_line(s, line, sizeof line);
+    std::fwrite(line, 1, n, out);
+    if (stop_signal_received()) p.request_stop();
+  });
+  const io::SessionResult r = p.run();
+  if (out != stdout) std::fclose(out); else std::fflush(out);
+  const io::SessionStats st = p.session().stats();
+  if (o.stats) {
+    std::fprintf(stderr, "imurt replay: %s: %s, mask 0x%X, %d-bit, %s, %u Hz%s%s\n", o.capture.c_str(),
+                 raw ? "raw dump" : "capture", cfg.session.format.mask, cfg.session.format.precision32 ? 32 : 16,
+                 cfg.session.format.radians ? "radians" : "degrees", cfg.session.stream_rate_hz,
+                 info.model.empty() ? "" : ", model ", info.model.c_str());
+    std::fputs(summary(st, nullptr, "imurt replay:   ").c_str(), stderr);
+  }
+  if (!r.ok) fail(r.error);
+  if (!t.error().empty()) fail(t.error());
+  if (st.decode_errors > 0 && st.samples == 0)
+    fail(o.capture + ": no data frame matches mask 0x" + [&] {
+      char b[16];
+      std::snprintf(b, sizeof b, "%X", cfg.session.format.mask);
+      return std::string(b);
+    }() + " / " + std::to_string(cfg.session.format.precision32 ? 32 : 16) + "-bit (" +
+         std::to_string(st.decode_errors) + " frames of another size): wrong --mask or --precision?");
+}
+}  // namespace
+
+void register_replay(CLI::App& app) {
+  auto o = std::make_shared<ReplayOptions>();
+  CLI::App* c = app.add_subcommand("replay", "Decode a capture or raw LPBUS dump into corrected EuRoC CSV");
+  c->add_option("capture", o->capture, "Capture file (imurt record) or raw byte dump")->required();
+  c->add_option("--mask", o->mask, "Transmit mask, hex (required for raw dumps; overrides the capture header)");
+  c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")->check(CLI::IsMember({16, 32}));
+  c->add_option("--angles", o->angles, "Angle unit of the data: deg or rad (raw dumps default to deg)")
+      ->check(CLI::IsMember({"deg", "rad"}));
+  c->add_option("--rate", o->rate, "Stream rate for gap detection (default: from the header, else learned)");
+  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode");
+  c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
+  c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");
+  c->add_option("--csv", o->csv, "CSV output file, - for stdout")->capture_default_str();
+  c->add_flag("--stats", o->stats, "Print the counters to stderr at the end");
+  c->add_flag("--pace", o->pace, "Replay at the recorded pace instead of as fast as possible");
+  c->callback([o] { run_replay(*o); });
+}
+
 }  // namespace imurt::cli

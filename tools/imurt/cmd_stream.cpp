@@ -1,6 +1,147 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt stream: configure the device, stream corrected samples as EuRoC CSV (docs/driver.md).
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+
 #include "commands.hpp"
+#include "imurt/calib/calib_file.hpp"
+#include "imurt/io/transport.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/pipeline/report.hpp"
 
 namespace imurt::cli {
-void register_stream(CLI::App& app) { app.add_subcommand("stream", "(not built yet)"); }
+
+namespace {
+struct StreamOptions {
+  std::string port;
+  std::uint32_t baud = 921600;
+  std::uint32_t rate = 100;
+  std::string calib;
+  std::string csv = "-";
+  double duration = 0;
+  std::string mask = "0x10005";
+  int precision = 32;
+  std::string gyro = "auto";
+  int rt_priority = 80;
+  double gyr_scale16 = 100;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt stream: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+void run_stream(const StreamOptions& o) {
+  using namespace imurt::pipeline;
+  std::string err;
+  PipelineConfig cfg;
+  const auto mask = parse_mask(o.mask, err);
+  if (!mask) fail(err);
+  const auto gyro = parse_gyro(o.gyro, err);
+  if (!gyro) fail(err);
+  if (!io::is_supported_baud(o.baud))
+    fail("--baud " + std::to_string(o.baud) +
+         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
+  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
+  cfg.session.format.mask = *mask;
+  cfg.session.format.precision32 = o.precision == 32;
+  cfg.session.format.radians = true;
+  cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
+  cfg.session.gyro = *gyro;
+  cfg.session.stream_rate_hz = o.rate;
+  cfg.session.baud = o.baud;
+  cfg.rt.priority = o.rt_priority;
+  if (!o.calib.empty()) {
+    auto cal = calib::load_calibration(o.calib, err);
+    if (!cal) fail(err);
+    cfg.calibration = *cal;
+  }
+  FILE* out = stdout;
+  if (o.csv != "-") {
+    out = std::fopen(o.csv.c_str(), "w");
+    if (!out) fail("cannot create " + o.csv);
+  }
+  install_stop_signals();
+  auto transport = io::make_serial_transport(o.port, o.baud);
+  Pipeline p(*transport, cfg);
+  const Nanoseconds t0 = monotonic_now();
+  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  const io::SessionResult r = p.start(end);
+  if (!r.ok) {
+    if (out != stdout) std::fclose(out);
+    fail(r.error);
+  }
+  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  const io::DeviceInfo& dev = p.session().device();
+  std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
+               dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
+  std::fprintf(out, "%s\n", kEurocCsvHeader);
+  const bool live = ::isatty(STDERR_FILENO) != 0;
+  Nanoseconds last_report = t0;
+  std::uint64_t last_samples = 0;
+  char line[256];
+  ImuSample s;
+  bool stopping = false;
+  for (;;) {
+    const std::uint32_t seen = p.output_bell().epoch();
+    bool any = false;
+    while (p.output().try_pop(s)) {
+      any = true;
+      const std::size_t n = format_euroc_line(s, line, sizeof line);
+      std::fwrite(line, 1, n, out);
+    }
+    if (any && out == stdout) std::fflush(out);
+    const Nanoseconds now = monotonic_now();
+    if (live && now - last_report > 500'000'000) {
+      const PipelineStats st = p.stats();
+      const double rate = static_cast<double>(st.session.samples - last_samples) * 1e9 /
+                          static_cast<double>(now - last_report);
+      last_samples = st.session.samples;
+      last_report = now;
+      std::fprintf(stderr, "\r%s   ", live_line(st.session, st.output_dropped, rate).c_str());
+    }
+    if (stopping) break;
+    if (stop_signal_received() || p.finished() || (end > 0 && now >= end)) {
+      p.stop();  // joins the driver and drains the RT loop; one more pass empties the output ring
+      stopping = true;
+      continue;
+    }
+    if (!any) p.output_bell().wait_for(seen, std::chrono::milliseconds(50));
+  }
+  if (live) std::fprintf(stderr, "\n");
+  if (out != stdout) std::fclose(out); else std::fflush(out);
+  const PipelineStats st = p.stats();
+  const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
+  std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",
+               static_cast<unsigned long long>(st.session.samples), secs,
+               secs > 0 ? static_cast<double>(st.session.samples) / secs : 0.0);
+  std::fputs(summary(st.session, &st, "imurt stream:   ").c_str(), stderr);
+  if (!p.error().empty()) fail(p.error());
+}
+}  // namespace
+
+void register_stream(CLI::App& app) {
+  auto o = std::make_shared<StreamOptions>();
+  CLI::App* c = app.add_subcommand("stream", "Configure the device and stream corrected samples as EuRoC CSV");
+  c->add_option("--port", o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)")->required();
+  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
+  c->add_option("--rate", o->rate, "Stream rate, Hz (SET_STREAM_FREQ)")->capture_default_str();
+  c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");
+  c->add_option("--csv", o->csv, "CSV output file, - for stdout")->capture_default_str();
+  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
+  c->add_option("--mask", o->mask, "Transmit mask, hex (default acc raw + gyro I raw + temperature)")
+      ->capture_default_str();
+  c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
+      ->check(CLI::IsMember({16, 32}))
+      ->capture_default_str();
+  c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
+  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode (100 or 1000)")
+      ->capture_default_str();
+  c->add_option("--rt-priority", o->rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal scheduling)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  c->callback([o] { run_stream(*o); });
+}
+
 }  // namespace imurt::cli

@@ -350,6 +350,11 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
 SessionResult Session::run(Nanoseconds end_time_ns) {
   SessionResult res = connect();
   if (!res.ok) return res;
+  return stream(end_time_ns);
+}
+
+SessionResult Session::stream(Nanoseconds end_time_ns) {
+  SessionResult res;
   for (;;) {
     if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
     if (poll(end_time_ns > 0 ? end_time_ns : monotonic_now() + cfg_.poll_interval_ns)) continue;

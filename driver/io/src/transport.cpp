@@ -297,6 +297,41 @@ void SerialPortTransport::close() noexcept {
   }
 }
 
+// ---- port listing -----------------------------------------------------------------------------------------------
+
+bool list_serial_ports(std::vector<PortInfo>& out, std::string& error) {
+  out.clear();
+  sp_port** ports = nullptr;
+  if (sp_list_ports(&ports) != SP_OK) {
+    error = "cannot list serial ports: " + sp_error_text();
+    return false;
+  }
+  auto str = [](const char* c) { return c ? std::string(c) : std::string(); };
+  for (sp_port** p = ports; p && *p; ++p) {
+    PortInfo info;
+    info.name = str(sp_get_port_name(*p));
+    info.description = str(sp_get_port_description(*p));
+    switch (sp_get_port_transport(*p)) {
+      case SP_TRANSPORT_USB: info.transport = "usb"; break;
+      case SP_TRANSPORT_BLUETOOTH: info.transport = "bluetooth"; break;
+      default: info.transport = "native"; break;
+    }
+    if (sp_get_port_transport(*p) == SP_TRANSPORT_USB) {
+      int vid = -1, pid = -1;
+      if (sp_get_port_usb_vid_pid(*p, &vid, &pid) == SP_OK) {
+        info.usb_vid = vid;
+        info.usb_pid = pid;
+      }
+      info.manufacturer = str(sp_get_port_usb_manufacturer(*p));
+      info.product = str(sp_get_port_usb_product(*p));
+      info.serial = str(sp_get_port_usb_serial(*p));
+    }
+    out.push_back(std::move(info));
+  }
+  sp_free_port_list(ports);
+  return true;
+}
+
 // ---- selection --------------------------------------------------------------------------------------------------
 
 TransportKind resolve_transport_kind(const std::string& path, TransportKind requested) {

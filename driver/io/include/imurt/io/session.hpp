@@ -100,6 +100,9 @@ class Session {
   /// connect() then stream until request_stop(), the optional end time (monotonic ns, 0: none) or a fatal error;
   /// reconnects with backoff as configured. A failure of the first connect is returned as an error.
   SessionResult run(Nanoseconds end_time_ns = 0);
+  /// The streaming part of run(), after a successful connect() (so a caller can report the first connect's error
+  /// before starting a driver thread).
+  SessionResult stream(Nanoseconds end_time_ns = 0);
   /// Any thread (async-signal-safe: one atomic store).
   void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
   [[nodiscard]] bool stop_requested() const noexcept { return stop_.load(std::memory_order_relaxed); }

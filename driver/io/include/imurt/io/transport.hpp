@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "imurt/types.hpp"
 
@@ -101,6 +102,17 @@ enum class TransportKind : std::uint8_t { kAuto, kTermios, kSerialPort };
 [[nodiscard]] TransportKind resolve_transport_kind(const std::string& path, TransportKind requested);
 [[nodiscard]] std::unique_ptr<Transport> make_serial_transport(const std::string& path, std::uint32_t baud,
                                                                TransportKind kind = TransportKind::kAuto);
+
+/// A serial port as libserialport sees it (`imurt ports`).
+struct PortInfo {
+  std::string name;         ///< e.g. /dev/ttyUSB0
+  std::string description;  ///< libserialport's description
+  std::string transport;    ///< "usb", "native", "bluetooth"
+  int usb_vid = -1, usb_pid = -1;  ///< -1 when not USB
+  std::string manufacturer, product, serial;  ///< USB strings, empty when unknown
+};
+/// Lists serial ports. On failure returns false with the error.
+bool list_serial_ports(std::vector<PortInfo>& out, std::string& error);
 
 /// Baud rates the IG1 supports (ig1-protocol.md section 4).
 [[nodiscard]] bool is_supported_baud(std::uint32_t baud) noexcept;

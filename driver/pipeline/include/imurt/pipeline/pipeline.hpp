@@ -1,0 +1,124 @@
+// The driver pipeline (docs/driver.md, "Pipeline"):
+//   driver thread: Session (transport -> parser -> ImuSample with mapped time) -> try_push into the raw SpscRing
+//                  (never blocks; overflow counted) -> ring the Doorbell
+//   RT thread:     RtLoop pops, applies calib::FloatCorrector (a = T K (raw - b)), pushes to the output ring
+//   caller:        pops corrected samples from output() (wait on output_bell()).
+// Replays use InlinePipeline: the same session, parser and corrector on the caller's thread, lossless and
+// deterministic (no ring can overflow), so a capture always decodes to the same samples.
+// Thread context: construct, start(), stop(), run_inline() on one control thread; stats() from any thread.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "imurt/calib/model.hpp"
+#include "imurt/io/session.hpp"
+#include "imurt/io/transport.hpp"
+#include "imurt/ring/doorbell.hpp"
+#include "imurt/ring/spsc_ring.hpp"
+#include "imurt/rt/rt_loop.hpp"
+
+namespace imurt::pipeline {
+
+struct PipelineConfig {
+  io::SessionConfig session{};
+  calib::ImuCalibration calibration{};  ///< identity by default
+  std::size_t raw_capacity = 4096;      ///< raw ring slots (10 s at 400 Hz)
+  std::size_t output_capacity = 8192;   ///< output ring slots
+  rt::RtLoopConfig rt{};                ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
+};
+
+struct PipelineStats {
+  io::SessionStats session{};
+  rt::RtLoopStats rt{};
+  std::uint64_t raw_dropped = 0;     ///< samples the raw ring refused (RT loop too slow)
+  std::uint64_t output_dropped = 0;  ///< corrected samples the output ring refused (consumer too slow)
+};
+
+class Pipeline final : private io::SampleSink {
+ public:
+  /// transport must outlive the pipeline.
+  Pipeline(io::Transport& transport, const PipelineConfig& cfg);
+  ~Pipeline() override;
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  /// Connects (handshake on the calling thread, so its error comes back here), starts the RT loop and the driver
+  /// thread, which streams until stop() / end_time_ns (monotonic, 0: none) / a fatal error. realtime_warning() tells
+  /// what enter_realtime() could not get.
+  io::SessionResult start(Nanoseconds end_time_ns = 0);
+  /// Stops the driver thread, then the RT loop (which drains the raw ring first). Idempotent.
+  void stop();
+  /// The driver thread has ended (end time, end of data, or gave up); error() tells why if it failed.
+  [[nodiscard]] bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
+  [[nodiscard]] std::string error() const;
+
+  /// Consumer side: corrected samples. One consumer thread.
+  SpscRing<ImuSample>& output() noexcept { return output_; }
+  Doorbell& output_bell() noexcept { return output_bell_; }
+
+  /// Any thread.
+  [[nodiscard]] PipelineStats stats() const noexcept;
+  [[nodiscard]] const std::string& realtime_warning() const noexcept { return rt_warning_; }
+  [[nodiscard]] const io::Session& session() const noexcept { return session_; }
+  io::Session& session() noexcept { return session_; }
+  /// Replace the calibration while running (validated by the caller); lock-free for the RT thread.
+  void publish_calibration(const calib::ImuCalibration& cal) { loop_.publish_stage(calib::FloatCorrector(cal)); }
+
+ private:
+  bool on_sample(const ImuSample& s) noexcept override;  // driver thread: into the raw ring
+
+  PipelineConfig cfg_;
+  SpscRing<ImuSample> raw_;
+  Doorbell raw_bell_;
+  SpscRing<ImuSample> output_;
+  Doorbell output_bell_;
+  io::Session session_;
+  rt::RtLoop<calib::FloatCorrector> loop_;
+  std::thread driver_;
+  std::atomic<bool> finished_{false};
+  std::string rt_warning_;
+  std::string error_;  // written by the driver thread before finished_ is set
+  bool started_ = false;
+};
+
+// ---- inline mode ------------------------------------------------------------------------------------------------
+
+/// Replays and tests: the same session, parser and corrector on the caller's thread; every corrected sample goes to
+/// the consumer callback at once. Lossless and deterministic (no ring to overflow). Single thread, except
+/// request_stop() (any thread, async-signal-safe).
+class InlinePipeline final : private io::SampleSink {
+ public:
+  InlinePipeline(io::Transport& transport, const PipelineConfig& cfg,
+                 std::function<void(const ImuSample&)> consumer);
+  /// connect() (no handshake when cfg.session.configure is false) and stream until end of data / stop / end time.
+  io::SessionResult run(Nanoseconds end_time_ns = 0) { return session_.run(end_time_ns); }
+  void request_stop() noexcept { session_.request_stop(); }
+  [[nodiscard]] const io::Session& session() const noexcept { return session_; }
+  io::Session& session() noexcept { return session_; }
+
+ private:
+  bool on_sample(const ImuSample& raw) noexcept override;
+  calib::FloatCorrector corrector_;
+  std::function<void(const ImuSample&)> consumer_;
+  io::Session session_;
+};
+
+/// CSV output of corrected samples in the EuRoC IMU layout, SI units. timestamp = sample's sensor_time_ns (the
+/// sensor clock mapped onto CLOCK_MONOTONIC).
+inline constexpr const char* kEurocCsvHeader =
+    "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+    "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
+/// Formats one line (with '\n') into buf; returns its length. No allocation. %.9g keeps every float bit.
+std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) noexcept;
+
+/// SIGINT/SIGTERM set a flag (async-signal-safe) instead of killing the process; stop_requested() reads it.
+void install_stop_signals() noexcept;
+[[nodiscard]] bool stop_signal_received() noexcept;
+
+}  // namespace imurt::pipeline

@@ -1,0 +1,103 @@
+// Pipeline wiring (pipeline.hpp).
+#include "imurt/pipeline/pipeline.hpp"
+
+#include <signal.h>
+
+#include <cinttypes>
+#include <cstdio>
+
+namespace imurt::pipeline {
+
+Pipeline::Pipeline(io::Transport& transport, const PipelineConfig& cfg)
+    : cfg_(cfg),
+      raw_(cfg.raw_capacity),
+      output_(cfg.output_capacity),
+      session_(transport, cfg.session, *this),
+      loop_(raw_, raw_bell_, calib::FloatCorrector(cfg.calibration), cfg.rt) {
+  loop_.add_consumer(output_, &output_bell_);
+}
+
+Pipeline::~Pipeline() { stop(); }
+
+bool Pipeline::on_sample(const ImuSample& s) noexcept {
+  if (!raw_.try_push(s)) return false;  // counted by the session (ring_overflows) and the ring (dropped)
+  raw_bell_.ring();
+  return true;
+}
+
+io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
+  io::SessionResult r = session_.connect();
+  if (!r.ok) return r;
+  const rt::RealtimeStatus st = loop_.start();
+  rt_warning_ = st.warning;
+  started_ = true;
+  finished_.store(false, std::memory_order_relaxed);
+  driver_ = std::thread([this, end_time_ns] {
+    const io::SessionResult res = session_.stream(end_time_ns);
+    if (!res.ok) error_ = res.error;
+    finished_.store(true, std::memory_order_release);
+    output_bell_.ring();  // wake a consumer waiting for samples so it sees finished()
+  });
+  return r;
+}
+
+void Pipeline::stop() {
+  if (!started_) return;
+  session_.request_stop();
+  if (driver_.joinable()) driver_.join();
+  loop_.stop();  // drains what the driver pushed
+  started_ = false;
+}
+
+std::string Pipeline::error() const {
+  if (!finished()) return {};
+  return error_;
+}
+
+PipelineStats Pipeline::stats() const noexcept {
+  PipelineStats s;
+  s.session = session_.stats();
+  s.rt = loop_.stats();
+  s.raw_dropped = raw_.dropped();
+  s.output_dropped = output_.dropped();
+  return s;
+}
+
+InlinePipeline::InlinePipeline(io::Transport& transport, const PipelineConfig& cfg,
+                               std::function<void(const ImuSample&)> consumer)
+    : corrector_(cfg.calibration), consumer_(std::move(consumer)), session_(transport, cfg.session, *this) {}
+
+bool InlinePipeline::on_sample(const ImuSample& raw) noexcept {
+  ImuSample s = raw;
+  corrector_(s);
+  consumer_(s);
+  return true;
+}
+
+std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) noexcept {
+  const int n = std::snprintf(buf, size, "%" PRId64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.sensor_time_ns,
+                              static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]),
+                              static_cast<double>(s.gyr[2]), static_cast<double>(s.acc[0]),
+                              static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]));
+  if (n < 0) return 0;
+  return static_cast<std::size_t>(n) < size ? static_cast<std::size_t>(n) : size - 1;
+}
+
+namespace {
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "signal handlers may only touch lock-free atomics");
+void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+}  // namespace
+
+void install_stop_signals() noexcept {
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: blocking calls return EINTR and loops re-check the flag
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_signal_received() noexcept { return g_stop.load(std::memory_order_relaxed); }
+
+}  // namespace imurt::pipeline
