@@ -5,6 +5,7 @@
 
 #include <Eigen/LU>
 
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -363,8 +364,14 @@ bool validate(const SimConfig& c, std::string& err) {
 }
 
 namespace {
+// Shortest text that reads back to the same double (yaml-cpp's fixed precision prints 0.0021 as 0.0020999...).
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
 void emit_vec(YAML::Emitter& e, const Eigen::Vector3d& v) {
-  e << YAML::Flow << YAML::BeginSeq << v(0) << v(1) << v(2) << YAML::EndSeq;
+  e << YAML::Flow << YAML::BeginSeq << num(v(0)) << num(v(1)) << num(v(2)) << YAML::EndSeq;
 }
 void emit_triad(YAML::Emitter& e, const char* name, const TriadConfig& t, const char* unit) {
   e << YAML::Key << name << YAML::Comment(unit) << YAML::Value << YAML::BeginMap;
@@ -375,14 +382,14 @@ void emit_triad(YAML::Emitter& e, const char* name, const TriadConfig& t, const 
   emit_vec(e, t.K);
   e << YAML::Key << "b" << YAML::Value;
   emit_vec(e, t.b);
-  e << YAML::Key << "noise_density" << YAML::Value << t.noise_density;
-  e << YAML::Key << "random_walk" << YAML::Value << t.random_walk;
-  e << YAML::Key << "bias_instability" << YAML::Value << YAML::BeginSeq;
+  e << YAML::Key << "noise_density" << YAML::Value << num(t.noise_density);
+  e << YAML::Key << "random_walk" << YAML::Value << num(t.random_walk);
+  e << YAML::Key << "bias_instability" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (const auto& gm : t.bias_instability)
-    e << YAML::Flow << YAML::BeginMap << YAML::Key << "B" << YAML::Value << gm.B << YAML::Key << "tau" << YAML::Value
-      << gm.tau << YAML::EndMap;
+    e << YAML::BeginMap << YAML::Key << "B" << YAML::Value << num(gm.B) << YAML::Key << "tau" << YAML::Value
+      << num(gm.tau) << YAML::EndMap;
   e << YAML::EndSeq;
-  e << YAML::Key << "quantization" << YAML::Value << t.quantization;
+  e << YAML::Key << "quantization" << YAML::Value << num(t.quantization);
   e << YAML::Key << "temp_coeff" << YAML::Value;
   emit_vec(e, t.temp_coeff);
   e << YAML::EndMap;
@@ -391,36 +398,35 @@ void emit_triad(YAML::Emitter& e, const char* name, const TriadConfig& t, const 
 
 std::string to_yaml(const SimConfig& c) {
   YAML::Emitter e;
-  e.SetDoublePrecision(17);
   e << YAML::BeginMap;
   e << YAML::Key << "seed" << YAML::Value << c.seed;
-  e << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
-  e << YAML::Key << "duration_s" << YAML::Value << c.duration_s;
-  e << YAML::Key << "gravity" << YAML::Value << c.gravity;
+  e << YAML::Key << "rate_hz" << YAML::Value << num(c.rate_hz);
+  e << YAML::Key << "duration_s" << YAML::Value << num(c.duration_s);
+  e << YAML::Key << "gravity" << YAML::Value << num(c.gravity);
   const ProfileConfig& p = c.profile;
   e << YAML::Key << "profile" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << profile_name(p.type);
-  e << YAML::Key << "initial_static_s" << YAML::Value << p.initial_static_s;
-  e << YAML::Key << "face_hold_s" << YAML::Value << p.face_hold_s;
-  e << YAML::Key << "rotation_s" << YAML::Value << p.rotation_s;
+  e << YAML::Key << "initial_static_s" << YAML::Value << num(p.initial_static_s);
+  e << YAML::Key << "face_hold_s" << YAML::Value << num(p.face_hold_s);
+  e << YAML::Key << "rotation_s" << YAML::Value << num(p.rotation_s);
   e << YAML::Key << "poses" << YAML::Value << p.poses;
-  e << YAML::Key << "hold_min_s" << YAML::Value << p.hold_min_s;
-  e << YAML::Key << "hold_max_s" << YAML::Value << p.hold_max_s;
-  e << YAML::Key << "move_min_s" << YAML::Value << p.move_min_s;
-  e << YAML::Key << "move_max_s" << YAML::Value << p.move_max_s;
+  e << YAML::Key << "hold_min_s" << YAML::Value << num(p.hold_min_s);
+  e << YAML::Key << "hold_max_s" << YAML::Value << num(p.hold_max_s);
+  e << YAML::Key << "move_min_s" << YAML::Value << num(p.move_min_s);
+  e << YAML::Key << "move_max_s" << YAML::Value << num(p.move_max_s);
   e << YAML::Key << "turntable_rates" << YAML::Value;
   emit_vec(e, p.turntable_rates);
-  e << YAML::Key << "spin_s" << YAML::Value << p.spin_s;
-  e << YAML::Key << "ramp_s" << YAML::Value << p.ramp_s;
-  e << YAML::Key << "rest_s" << YAML::Value << p.rest_s;
+  e << YAML::Key << "spin_s" << YAML::Value << num(p.spin_s);
+  e << YAML::Key << "ramp_s" << YAML::Value << num(p.ramp_s);
+  e << YAML::Key << "rest_s" << YAML::Value << num(p.rest_s);
   e << YAML::EndMap;
   emit_triad(e, "acc", c.acc, "m/s^2; N m/s^2/sqrt(Hz); K m/s^3/sqrt(Hz)");
   emit_triad(e, "gyr", c.gyr, "rad/s; N rad/s/sqrt(Hz); K rad/s^2/sqrt(Hz)");
   e << YAML::Key << "temperature" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "start_c" << YAML::Value << c.temperature.start_c;
-  e << YAML::Key << "end_c" << YAML::Value << c.temperature.end_c;
-  e << YAML::Key << "time_constant_s" << YAML::Value << c.temperature.time_constant_s;
-  e << YAML::Key << "ref_c" << YAML::Value << c.temperature.ref_c;
+  e << YAML::Key << "start_c" << YAML::Value << num(c.temperature.start_c);
+  e << YAML::Key << "end_c" << YAML::Value << num(c.temperature.end_c);
+  e << YAML::Key << "time_constant_s" << YAML::Value << num(c.temperature.time_constant_s);
+  e << YAML::Key << "ref_c" << YAML::Value << num(c.temperature.ref_c);
   e << YAML::EndMap;
   const DeviceConfig& d = c.device;
   char mask[16];
@@ -437,26 +443,26 @@ std::string to_yaml(const SimConfig& c) {
   e << YAML::Key << "start_in_command_mode" << YAML::Value << d.start_in_command_mode;
   e << YAML::Key << "strict_command_mode" << YAML::Value << d.strict_command_mode;
   e << YAML::Key << "legacy_host_checksum" << YAML::Value << d.legacy_host_checksum;
-  e << YAML::Key << "gyr_i_rad_scale16" << YAML::Value << static_cast<double>(d.gyr_i_rad_scale16);
+  e << YAML::Key << "gyr_i_rad_scale16" << YAML::Value << num(static_cast<double>(d.gyr_i_rad_scale16));
   e << YAML::Key << "valid_rates" << YAML::Value << YAML::Flow << d.valid_rates;
   e << YAML::Key << "model" << YAML::Value << YAML::DoubleQuoted << d.model;
   e << YAML::Key << "firmware" << YAML::Value << YAML::DoubleQuoted << d.firmware;
   e << YAML::Key << "serial" << YAML::Value << YAML::DoubleQuoted << d.serial;
   e << YAML::Key << "filter_version" << YAML::Value << YAML::DoubleQuoted << d.filter_version;
-  e << YAML::Key << "gyr_calibration_s" << YAML::Value << d.gyr_calibration_s;
+  e << YAML::Key << "gyr_calibration_s" << YAML::Value << num(d.gyr_calibration_s);
   e << YAML::EndMap;
   const FaultConfig& f = c.faults;
   e << YAML::Key << "faults" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "bit_error_rate" << YAML::Value << f.bit_error_rate;
-  e << YAML::Key << "drop_rate" << YAML::Value << f.drop_rate;
+  e << YAML::Key << "bit_error_rate" << YAML::Value << num(f.bit_error_rate);
+  e << YAML::Key << "drop_rate" << YAML::Value << num(f.drop_rate);
   e << YAML::Key << "drop_xonxoff" << YAML::Value << f.drop_xonxoff;
-  e << YAML::Key << "garbage_every_s" << YAML::Value << f.garbage_every_s;
+  e << YAML::Key << "garbage_every_s" << YAML::Value << num(f.garbage_every_s);
   e << YAML::Key << "garbage_max_bytes" << YAML::Value << f.garbage_max_bytes;
-  e << YAML::Key << "stall_s" << YAML::Value << f.stall_s;
-  e << YAML::Key << "stall_every_s" << YAML::Value << f.stall_every_s;
-  e << YAML::Key << "disconnect_after_s" << YAML::Value << f.disconnect_after_s;
-  e << YAML::Key << "reappear_after_s" << YAML::Value << f.reappear_after_s;
-  e << YAML::Key << "clock_drift_ppm" << YAML::Value << f.clock_drift_ppm;
+  e << YAML::Key << "stall_s" << YAML::Value << num(f.stall_s);
+  e << YAML::Key << "stall_every_s" << YAML::Value << num(f.stall_every_s);
+  e << YAML::Key << "disconnect_after_s" << YAML::Value << num(f.disconnect_after_s);
+  e << YAML::Key << "reappear_after_s" << YAML::Value << num(f.reappear_after_s);
+  e << YAML::Key << "clock_drift_ppm" << YAML::Value << num(f.clock_drift_ppm);
   e << YAML::Key << "affect_replies" << YAML::Value << f.affect_replies;
   e << YAML::EndMap;
   e << YAML::EndMap;

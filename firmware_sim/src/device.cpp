@@ -47,7 +47,8 @@ Device::Device(const SimConfig& cfg)
   tick_base_ = cfg.device.start_ticks;
 }
 
-void Device::power_cycle() {
+void Device::power_cycle(double t) {
+  now_ = t;
   settings_ = saved_;
   streaming_ = !cfg_.device.start_in_command_mode;
   tick_base_ = cfg_.device.start_ticks;

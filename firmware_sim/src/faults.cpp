@@ -35,9 +35,9 @@ std::uint64_t FaultInjector::next_gap(double p) noexcept {
 
 bool FaultInjector::in_stall(double t) const noexcept {
   if (cfg_.stall_s <= 0 || cfg_.stall_every_s <= 0 || t < cfg_.stall_every_s) return false;
-  // Stalls start at P, 2P, 3P, ... and last S.
-  const double phase = std::fmod(t, cfg_.stall_every_s);
-  return phase < cfg_.stall_s;
+  // Stalls start at P, 2P, 3P, ... and last S; compared in whole nanoseconds so k / rate lands on the boundary.
+  const auto tn = std::llround(t * 1e9), pn = std::llround(cfg_.stall_every_s * 1e9);
+  return tn % pn < std::llround(cfg_.stall_s * 1e9);
 }
 
 FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, bool is_data,
@@ -51,7 +51,7 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
     return FrameFate::kIntact;
   }
   if (in_stall(t)) {
-    const auto k = static_cast<std::int64_t>(t / cfg_.stall_every_s);
+    const auto k = std::llround(t * 1e9) / std::llround(cfg_.stall_every_s * 1e9);
     if (k != last_stall_) {
       last_stall_ = k;
       ++c_.stalls;
@@ -59,7 +59,7 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
     if (is_data) ++c_.frames_stalled;
     return FrameFate::kStalled;
   }
-  while (t >= next_garbage_t_) {
+  while (t + 1e-9 >= next_garbage_t_) {
     const auto n = 1 + rng_.below(static_cast<std::uint64_t>(cfg_.garbage_max_bytes));
     for (std::uint64_t i = 0; i < n; ++i) out.push_back(static_cast<std::uint8_t>(rng_.bits() & 0xFF));
     ++c_.garbage_bursts;

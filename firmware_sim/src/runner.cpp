@@ -251,15 +251,15 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
       const double real_t = ts.t / drift;
       if (outs.want_motion) outs.motion.write(ts);
       if (disconnects) {
-        if (connected && real_t >= next_disconnect) {
+        if (connected && real_t + 1e-9 >= next_disconnect) {
           connected = false;
           reappear_at = real_t + fc.reappear_after_s;
           ++inj.counters().disconnects;
         }
-        if (!connected && real_t >= reappear_at) {
+        if (!connected && real_t + 1e-9 >= reappear_at) {
           connected = true;
           next_disconnect = real_t + fc.disconnect_after_s;
-          dev.power_cycle();
+          dev.power_cycle(ts.t);
           ++inj.counters().reappears;
         }
         if (!connected) continue;
@@ -354,20 +354,20 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
     if (g_stop.load(std::memory_order_relaxed)) break;
     const double real_t = static_cast<double>(monotonic_now() - t_start) * 1e-9;
     if (disconnects) {
-      if (connected && real_t >= next_disconnect) {
+      if (connected && real_t + 1e-9 >= next_disconnect) {
         take_down();
         connected = false;
         reappear_at = real_t + fc.reappear_after_s;
         ++inj.counters().disconnects;
       }
-      if (!connected && real_t >= reappear_at) {
+      if (!connected && real_t + 1e-9 >= reappear_at) {
         if (!bring_up()) {
           ok = false;
           break;
         }
         connected = true;
         next_disconnect = real_t + fc.disconnect_after_s;
-        dev.power_cycle();
+        dev.power_cycle(gen.next_time());
         if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
         ++inj.counters().reappears;
       }

@@ -221,7 +221,9 @@ TEST(HilSim, CommandsAndStreamOverPty) {
       EXPECT_EQ(samples[i].acc[k], r.acc[k]);
       EXPECT_EQ(samples[i].gyr[k], r.gyr[k]);
     }
-    if (i > 0) EXPECT_EQ(samples[i].sensor_ticks - samples[i - 1].sensor_ticks, 2u);  // 250 Hz
+    if (i > 0) {
+      EXPECT_EQ(samples[i].sensor_ticks - samples[i - 1].sensor_ticks, 2u);  // 250 Hz
+    }
   }
 }
 

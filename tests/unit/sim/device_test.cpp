@@ -204,7 +204,7 @@ TEST_F(DeviceTest, WriteRegistersSurvivesPowerCycleRestoreFactoryDoesNot) {
   ASSERT_TRUE(acked(Command::kSetLpbusDataPrecision, 0));
   ASSERT_EQ(send(Command::kWriteRegisters).command, 0);
   ASSERT_TRUE(acked(Command::kSetAccRange, 2));  // not saved
-  dev->power_cycle();
+  dev->power_cycle(1.0);
   EXPECT_TRUE(dev->streaming());
   ASSERT_EQ(send(Command::kGotoCommandMode).command, 0);
   EXPECT_EQ(get_u32(Command::kGetStreamFreq), 500u);
@@ -268,7 +268,9 @@ TEST_F(DeviceTest, DataFramesDecodeInEveryFormatWithRightTimestamps) {
         const auto& m = d.value[lpbus::kMagRaw];
         EXPECT_NEAR(std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), 48.58, 0.05);
         const auto& la = d.value[lpbus::kLinearAcc];
-        if (last_truth.motion.is_static) EXPECT_LT(std::abs(la[2]), 0.01);  // g units: only noise when still
+        if (last_truth.motion.is_static) {
+          EXPECT_LT(std::abs(la[2]), 0.08);  // g units: only noise (std 0.015 g at 250 Hz) when still
+        }
       }
     }
   }
@@ -283,7 +285,9 @@ TEST_F(DeviceTest, TimestampWrapsAndSetTimestamp) {
   for (int k = 0; k < 40; ++k) {
     WireTruth wt;
     step(&wt);
-    if (k > 0) EXPECT_EQ(static_cast<std::uint32_t>(wt.ticks - prev), 1u);
+    if (k > 0) {
+      EXPECT_EQ(static_cast<std::uint32_t>(wt.ticks - prev), 1u);
+    }
     prev = wt.ticks;
   }
   EXPECT_EQ(prev, 0xFFFFFFF0u + 39u);  // wrapped past 0

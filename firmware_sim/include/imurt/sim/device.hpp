@@ -68,8 +68,9 @@ class Device {
   std::size_t on_sample(const TrueSample& truth, const RawSample& raw, std::span<std::uint8_t> out,
                         WireTruth* wt = nullptr);
 
-  /// Power off and on: saved (WRITE_REGISTERS) settings, timestamp counter back to start_ticks, mode per config.
-  void power_cycle();
+  /// Power off and on at sensor time t: saved (WRITE_REGISTERS) settings, timestamp counter back to start_ticks
+  /// (counting from t), mode per config.
+  void power_cycle(double t);
 
   [[nodiscard]] bool streaming() const noexcept { return streaming_; }
   [[nodiscard]] double stream_hz() const noexcept { return settings_.stream_hz; }
