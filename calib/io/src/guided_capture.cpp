@@ -46,19 +46,19 @@ void GuidedCapture::set_instruction() {
   const bool six = opt_.method == GuidedMethod::kSixFace;
   switch (status_.phase) {
     case GuidedPhase::kInitialRest:
-      s = six ? fmt("Place the IMU on a face (e.g. +Z up) and keep it perfectly still for %.0f s (initial rest)",
+      s = six ? fmt("Place the IMU on a face (e.g. +Z up) and keep it perfectly still for %g s (initial rest)",
                     opt_.init_static_s)
-              : fmt("Put the IMU down and keep it perfectly still for %.0f s (initial rest)", opt_.init_static_s);
+              : fmt("Put the IMU down and keep it perfectly still for %g s (initial rest)", opt_.init_static_s);
       break;
     case GuidedPhase::kMove:
     case GuidedPhase::kHold:
       if (six) {
         int next = 0;
         while (next < 6 && faces_[static_cast<std::size_t>(next)]) ++next;
-        s = fmt("Place axis %s up and hold still for %.0f s: %d of 6 faces done", face_name(next), opt_.hold_s,
+        s = fmt("Place axis %s up and hold still for %g s: %d of 6 faces done", face_name(next), opt_.hold_s,
                 status_.done);
       } else {
-        s = fmt("Rotate to a new attitude and hold still for %.0f s: %d of ~%d done", opt_.hold_s, status_.done,
+        s = fmt("Rotate to a new attitude and hold still for %g s: %d of ~%d done", opt_.hold_s, status_.done,
                 opt_.poses);
       }
       break;
@@ -177,7 +177,7 @@ bool GuidedCapture::feed(Nanoseconds t_ns, const Eigen::Vector3d& acc) {
       if (n0 > 4.0 * median || above * 100 > rest_stats_.size()) {
         ++status_.restarts;
         events_.push_back(fmt("the IMU moved during the initial rest (rest variance %.1fx the window noise, %zu "
-                              "moving windows): keep it still; restarting the %.0f s rest",
+                              "moving windows): keep it still; restarting the %g s rest",
                               median > 0 ? n0 / median : 0.0, above, opt_.init_static_s));
         rest_n_ = 0;
         changed_ = true;
