@@ -119,9 +119,8 @@ const char* command_name(std::uint16_t command) noexcept {
 // ---- Framing ----------------------------------------------------------------------------------------------------
 
 std::uint16_t lrc(std::span<const std::uint8_t> id_to_payload_end) noexcept {
-  std::uint32_t s = 0;
-  for (std::uint8_t b : id_to_payload_end) s += b;  // wraps mod 2^32, then mod 2^16 below: same result
-  return static_cast<std::uint16_t>(s);
+  // The u32 sum wraps mod 2^32; its low 16 bits are the sum mod 2^16 all the same.
+  return static_cast<std::uint16_t>(detail::sum_bytes(id_to_payload_end.data(), id_to_payload_end.size()));
 }
 
 std::uint16_t legacy_checksum(std::uint16_t command, std::span<const std::uint8_t> payload) noexcept {

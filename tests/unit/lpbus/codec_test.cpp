@@ -67,6 +67,25 @@ TEST(LpbusCodec, LrcWrapsModulo65536) {
   EXPECT_EQ(lp::lrc(ff), 10964);
 }
 
+// The word-wise LRC sum against a plain byte loop: every length 0..600 at every alignment 0..15.
+TEST(LpbusCodec, LrcSumMatchesByteLoop) {
+  Bytes data(700);
+  unsigned x = 12345;
+  for (auto& b : data) {
+    x = x * 1103515245u + 12345u;
+    b = static_cast<std::uint8_t>(x >> 23);
+  }
+  data[100] = 0xFF;
+  for (std::size_t align = 0; align < 16; ++align) {
+    for (std::size_t n = 0; n <= 600; ++n) {
+      unsigned naive = 0;
+      for (std::size_t i = 0; i < n; ++i) naive += data[align + i];
+      ASSERT_EQ(lp::lrc(std::span<const std::uint8_t>(data.data() + align, n)), naive & 0xFFFFu)
+          << "n " << n << " align " << align;
+    }
+  }
+}
+
 TEST(LpbusCodec, LegacyHostChecksum) {
   // SET_STREAM_FREQ 100 to id 1: cmd 34 + len 4 + 100 = 138 (0x8A); the standard LRC is 139 (id 1 counted).
   std::array<std::uint8_t, 32> buf{};

@@ -4,6 +4,8 @@
 // that straddle chunks make the same decisions, and any chunking yields the same frames and the same counters.
 #pragma once
 
+#include <bit>
+
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -11,10 +13,14 @@
 namespace imurt::lpbus {
 
 namespace detail {
-/// Sum of n bytes (n <= kMaxFrameSize), mod 2^32. The sum is byte-order independent, so word loads are fine.
-/// SSE2 psadbw sums 16 bytes per instruction; the scalar fallback adds byte pairs in 16-bit lanes of a u64 (a lane
-/// takes at most 510 per word, so it cannot overflow for n < 1024).
+/// Sum of n bytes, mod 2^32 (the LRC is its low 16 bits). The sum is byte-order independent, so word loads are fine.
+/// SSE2 psadbw sums 16 bytes per instruction into 64-bit lanes. The rest (with SSE2 less than 16 bytes; without it,
+/// everything) adds byte pairs into the four 16-bit lanes of a u64, folded every 64 words (64 x 510 < 65536).
 inline std::uint32_t sum_bytes(const std::uint8_t* p, std::size_t n) noexcept {
+  constexpr std::uint64_t kLo = 0x00FF00FF00FF00FFull;
+  const auto fold = [](std::uint64_t l) noexcept {
+    return static_cast<std::uint32_t>((l & 0xFFFF) + ((l >> 16) & 0xFFFF) + ((l >> 32) & 0xFFFF) + (l >> 48));
+  };
   std::uint32_t s = 0;
   std::size_t i = 0;
 #if defined(__SSE2__)
@@ -24,18 +30,36 @@ inline std::uint32_t sum_bytes(const std::uint8_t* p, std::size_t n) noexcept {
     const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i));
     acc = _mm_add_epi64(acc, _mm_sad_epu8(v, zero));
   }
-  s = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc)) + static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+  s = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc)) +
+      static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
 #endif
   std::uint64_t lanes = 0;
-  for (; i + 8 <= n; i += 8) {
+  for (unsigned words = 0; i + 8 <= n; i += 8) {
     std::uint64_t w;
     std::memcpy(&w, p + i, 8);
-    lanes += (w & 0x00FF00FF00FF00FFull) + ((w >> 8) & 0x00FF00FF00FF00FFull);
+    lanes += (w & kLo) + ((w >> 8) & kLo);
+    if (++words == 64) {
+      s += fold(lanes);
+      lanes = 0;
+      words = 0;
+    }
   }
-  s += static_cast<std::uint32_t>((lanes & 0xFFFF) + ((lanes >> 16) & 0xFFFF) + ((lanes >> 32) & 0xFFFF) +
-                                  (lanes >> 48));
-  for (; i < n; ++i) s += p[i];
-  return s;
+  const std::size_t rem = n - i;  // 0..7
+  if (rem > 0 && n >= 8) {
+    // The last 8 bytes of the range in one load, minus the 8 - rem bytes already counted (no byte loop: compilers
+    // turn a 0..7-byte loop into a long vectorised prologue, which dominated short frames).
+    std::uint64_t w;
+    std::memcpy(&w, p + n - 8, 8);
+    if constexpr (std::endian::native == std::endian::little) {
+      w >>= 8 * (8 - rem);
+    } else {
+      w <<= 8 * (8 - rem);
+    }
+    lanes += (w & kLo) + ((w >> 8) & kLo);
+  } else {
+    for (; i < n; ++i) s += p[i];
+  }
+  return s + fold(lanes);
 }
 inline std::uint16_t load_u16(const std::uint8_t* p) noexcept {
   return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
