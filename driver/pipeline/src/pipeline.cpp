@@ -26,11 +26,17 @@ bool Pipeline::on_sample(const ImuSample& s) noexcept {
 }
 
 io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
-  io::SessionResult r = session_.connect();
-  if (!r.ok) return r;
+  // The RT loop first: its set-up (mlockall, stack prefault) takes tens of ms, which must not sit between the
+  // handshake and the first read (the samples would arrive in one late burst).
   const rt::RealtimeStatus st = loop_.start();
   rt_warning_ = st.warning;
   started_ = true;
+  io::SessionResult r = session_.connect();
+  if (!r.ok) {
+    loop_.stop();
+    started_ = false;
+    return r;
+  }
   finished_.store(false, std::memory_order_relaxed);
   driver_ = std::thread([this, end_time_ns] {
     const io::SessionResult res = session_.stream(end_time_ns);
