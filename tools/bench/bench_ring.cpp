@@ -10,6 +10,7 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <readerwriterqueue/readerwriterqueue.h>
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -20,7 +21,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
-#include <readerwriterqueue/readerwriterqueue.h>
 #include <string>
 #include <thread>
 #include <vector>
@@ -78,7 +78,9 @@ void pin(int cpu) {
   }
 }
 
-inline std::int64_t now_ns() noexcept { return imurt::monotonic_now(); }
+inline std::int64_t now_ns() noexcept {
+  return imurt::monotonic_now();
+}
 
 // The calling thread (already pinned to cpu_a) produces; one thread pinned to cpu_b consumes. No third thread: under
 // SCHED_FIFO an unpinned orchestrator could be starved by the two spinning threads.
@@ -275,11 +277,10 @@ int main(int argc, char** argv) {
   }
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   pin(o.cpu_a);  // the main thread is the producer / pinger throughout
-  std::printf(
-      "bench_ring: %zu-byte samples, capacity %zu, %d reps, %llu items, %llu round trips, CPUs %d,%d, %s\n",
-      sizeof(ImuSample), o.capacity, o.reps, static_cast<unsigned long long>(o.items),
-      static_cast<unsigned long long>(o.trips), o.cpu_a, o.cpu_b,
-      g_fifo_priority > 0 ? ("SCHED_FIFO " + std::to_string(g_fifo_priority)).c_str() : "normal scheduling");
+  std::printf("bench_ring: %zu-byte samples, capacity %zu, %d reps, %llu items, %llu round trips, CPUs %d,%d, %s\n",
+              sizeof(ImuSample), o.capacity, o.reps, static_cast<unsigned long long>(o.items),
+              static_cast<unsigned long long>(o.trips), o.cpu_a, o.cpu_b,
+              g_fifo_priority > 0 ? ("SCHED_FIFO " + std::to_string(g_fifo_priority)).c_str() : "normal scheduling");
 
   Row imurt_row{"imurt::SpscRing", {}, {}, {}, {}};
   Row boost_row{"boost::lockfree::spsc_queue", {}, {}, {}, {}};
@@ -289,9 +290,15 @@ int main(int argc, char** argv) {
     // Rotate the order each repetition so that no queue always runs first (cache / frequency effects).
     for (int k = 0; k < 3; ++k) {
       switch ((r + k) % 3) {
-        case 0: run_one<ImurtQueue>(imurt_row, o); break;
-        case 1: run_one<BoostQueue>(boost_row, o); break;
-        default: run_one<MoodyQueue>(moody_row, o); break;
+        case 0:
+          run_one<ImurtQueue>(imurt_row, o);
+          break;
+        case 1:
+          run_one<BoostQueue>(boost_row, o);
+          break;
+        default:
+          run_one<MoodyQueue>(moody_row, o);
+          break;
       }
     }
     const Percentiles p = round_trip_doorbell_once(o);
@@ -310,8 +317,8 @@ int main(int argc, char** argv) {
       std::snprintf(tput, sizeof tput, "%.1f", median(row->tput) * 1e-6);
       std::snprintf(range, sizeof range, "[%.1f..%.1f]", *mn * 1e-6, *mx * 1e-6);
     }
-    std::printf("%-44s %14s %14s %8.0fns %8.0fns %8.0fns\n", row->name, tput, range, median(row->p50),
-                median(row->p99), median(row->p999));
+    std::printf("%-44s %14s %14s %8.0fns %8.0fns %8.0fns\n", row->name, tput, range, median(row->p50), median(row->p99),
+                median(row->p999));
   }
   if (g_fifo_refused.load()) std::printf("warning: SCHED_FIFO was refused; figures are under normal scheduling\n");
   double load[3] = {0, 0, 0};

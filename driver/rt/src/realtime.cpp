@@ -68,10 +68,9 @@ RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& opti
     if (rc == 0) {
       st.fifo = true;
     } else {
-      append(st.warning, "SCHED_FIFO priority " + std::to_string(priority) + " refused (" + strerrorname_np(rc) +
-                             ": " + std::strerror(rc) + "; needs CAP_SYS_NICE or `ulimit -r` >= " +
-                             std::to_string(priority) + ", RLIMIT_RTPRIO is " + rlimit_text(RLIMIT_RTPRIO) +
-                             "), running with normal scheduling");
+      append(st.warning, "SCHED_FIFO priority " + std::to_string(priority) + " refused (" + strerrorname_np(rc) + ": " +
+                             std::strerror(rc) + "; needs CAP_SYS_NICE or `ulimit -r` >= " + std::to_string(priority) +
+                             ", RLIMIT_RTPRIO is " + rlimit_text(RLIMIT_RTPRIO) + "), running with normal scheduling");
     }
   }
   if (cpu >= 0) {

@@ -17,7 +17,7 @@ using imurt::SpscRing;
 namespace {
 
 #if defined(__SANITIZE_THREAD__)
-constexpr std::uint32_t kItems = 200'000;  // TSan is ~10x slower: fewer items, same interleavings per item
+constexpr std::uint32_t kItems = 400'000;  // TSan is ~10x slower: fewer items, same interleavings per item
 #elif defined(__SANITIZE_ADDRESS__)
 constexpr std::uint32_t kItems = 1'000'000;
 #else

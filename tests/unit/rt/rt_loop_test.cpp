@@ -336,9 +336,9 @@ TEST(RtLoop, ConsumerTableErrors) {
 TEST(RtLoopStats, QuantilesFromHistogram) {
   imurt::rt::RtLoopStats st;
   EXPECT_EQ(st.service_quantile_ns(0.5), 0u);
-  st.service_histogram[6] = 90;   // [32, 64) ns
-  st.service_histogram[10] = 9;   // [512, 1024) ns
-  st.service_histogram[20] = 1;   // ~1 ms
+  st.service_histogram[6] = 90;  // [32, 64) ns
+  st.service_histogram[10] = 9;  // [512, 1024) ns
+  st.service_histogram[20] = 1;  // ~1 ms
   EXPECT_EQ(st.service_quantile_ns(0.5), 64u);
   EXPECT_EQ(st.service_quantile_ns(0.95), 1024u);
   EXPECT_EQ(st.service_quantile_ns(1.0), 1u << 20);

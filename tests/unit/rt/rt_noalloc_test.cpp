@@ -58,36 +58,88 @@ void* aligned(std::size_t n, std::align_val_t a) noexcept {
 }  // namespace
 
 // ---- global operator new / delete: every replaceable variant ----
-void* operator new(std::size_t n) { note_alloc(); return checked(std::malloc(n ? n : 1)); }
-void* operator new[](std::size_t n) { note_alloc(); return checked(std::malloc(n ? n : 1)); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { note_alloc(); return std::malloc(n ? n : 1); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { note_alloc(); return std::malloc(n ? n : 1); }
-void* operator new(std::size_t n, std::align_val_t a) { note_alloc(); return checked(aligned(n, a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { note_alloc(); return checked(aligned(n, a)); }
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { note_alloc(); return aligned(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { note_alloc(); return aligned(n, a); }
-void operator delete(void* p) noexcept { release(p); }
-void operator delete[](void* p) noexcept { release(p); }
-void operator delete(void* p, std::size_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t) noexcept { release(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
+void* operator new(std::size_t n) {
+  note_alloc();
+  return checked(std::malloc(n ? n : 1));
+}
+void* operator new[](std::size_t n) {
+  note_alloc();
+  return checked(std::malloc(n ? n : 1));
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  note_alloc();
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  note_alloc();
+  return std::malloc(n ? n : 1);
+}
+void* operator new(std::size_t n, std::align_val_t a) {
+  note_alloc();
+  return checked(aligned(n, a));
+}
+void* operator new[](std::size_t n, std::align_val_t a) {
+  note_alloc();
+  return checked(aligned(n, a));
+}
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  note_alloc();
+  return aligned(n, a);
+}
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  note_alloc();
+  return aligned(n, a);
+}
+void operator delete(void* p) noexcept {
+  release(p);
+}
+void operator delete[](void* p) noexcept {
+  release(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  release(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  release(p);
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept {
+  release(p);
+}
+void operator delete[](void* p, const std::nothrow_t&) noexcept {
+  release(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  release(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+  release(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  release(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  release(p);
+}
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept {
+  release(p);
+}
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
+  release(p);
+}
 
 // ---- malloc family ----
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define IMURT_COUNT_VIA_SANITIZER_HOOKS 1
 extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
-                                                          void (*free_hook)(const volatile void*));
+                                                         void (*free_hook)(const volatile void*));
 namespace {
 // The hooks see operator new too (it calls malloc): an armed `new` counts twice, which is fine for "must be zero".
-void sanitizer_malloc_hook(const volatile void*, std::size_t) { note_alloc(); }
-void sanitizer_free_hook(const volatile void* p) { note_free(const_cast<const void*>(p)); }
+void sanitizer_malloc_hook(const volatile void*, std::size_t) {
+  note_alloc();
+}
+void sanitizer_free_hook(const volatile void* p) {
+  note_free(const_cast<const void*>(p));
+}
 const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(sanitizer_malloc_hook, sanitizer_free_hook);
 }  // namespace
 #else
@@ -169,12 +221,16 @@ void arm(void*) {
   t_armed = true;
   g_loop_entered.fetch_add(1);
 }
-void disarm(void*) { t_armed = false; }
+void disarm(void*) {
+  t_armed = false;
+}
 
 struct Counts {
   std::uint64_t allocs, frees;
 };
-Counts snapshot() { return {g_allocs.load(), g_frees.load()}; }
+Counts snapshot() {
+  return {g_allocs.load(), g_frees.load()};
+}
 
 RtLoopConfig armed_config() {
   RtLoopConfig cfg;

@@ -39,7 +39,8 @@ enum class RingMemory {
 
 template <class T>
 class SpscRing {
-  static_assert(std::is_trivially_copyable_v<T>, "SpscRing copies elements with plain stores: T must be trivially copyable");
+  static_assert(std::is_trivially_copyable_v<T>,
+                "SpscRing copies elements with plain stores: T must be trivially copyable");
   static_assert(std::is_default_constructible_v<T>, "slots are default-constructed at construction");
 
  public:
@@ -61,7 +62,7 @@ class SpscRing {
     static_assert(sizeof(SpscRing) - offsetof(SpscRing, tail_) >= kCacheLine, "consumer line padded to the end");
     static_assert(std::atomic<std::uint64_t>::is_always_lock_free);
 
-    void* raw = ::operator new(bytes_, std::align_val_t{kSlotAlign});
+    void* raw = ::operator new (bytes_, std::align_val_t{kSlotAlign});
     std::memset(raw, 0, bytes_);
     prefault(static_cast<unsigned char*>(raw), bytes_);
     slots_ = static_cast<T*>(raw);
@@ -72,7 +73,7 @@ class SpscRing {
   ~SpscRing() {
     if (locked_) ::munlock(slots_, bytes_);
     // T is trivially copyable, hence trivially destructible: no per-slot destructor to run.
-    ::operator delete(static_cast<void*>(slots_), std::align_val_t{kSlotAlign});
+    ::operator delete (static_cast<void*>(slots_), std::align_val_t{kSlotAlign});
   }
 
   SpscRing(const SpscRing&) = delete;

@@ -9,7 +9,7 @@
 namespace imurt::rt {
 
 struct RealtimeOptions {
-  bool lock_memory = true;                     ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later
+  bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later
   std::size_t stack_prefault_bytes = 256 * 1024;  ///< stack bytes to touch now (the default thread stack is 8 MiB)
 };
 

@@ -104,8 +104,9 @@ class RtLoop {
   }
 
   /// Starts the RT thread, which calls enter_realtime(config.priority, config.cpu, config.realtime) and then loops.
-  /// Returns once the thread is set up and on_loop_enter has run, with what enter_realtime() obtained (print status.warning if not empty).
-  /// Throws std::logic_error if already started, std::system_error if the thread cannot be created.
+  /// Returns once the thread is set up and on_loop_enter has run, with what enter_realtime() obtained (print
+  /// status.warning if not empty). Throws std::logic_error if already started, std::system_error if the thread cannot
+  /// be created.
   RealtimeStatus start() {
     if (thread_.joinable()) throw std::logic_error("RtLoop::start twice");
     stop_.store(false, std::memory_order_relaxed);
@@ -148,7 +149,8 @@ class RtLoop {
     s.max_service_ns = max_service_ns_.load(std::memory_order_relaxed);
     s.consumers = n_consumers_;
     for (std::size_t i = 0; i < n_consumers_; ++i) s.consumer_dropped[i] = consumers_[i].ring->dropped();
-    for (std::size_t i = 0; i < kHistogramBuckets; ++i) s.service_histogram[i] = hist_[i].load(std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kHistogramBuckets; ++i)
+      s.service_histogram[i] = hist_[i].load(std::memory_order_relaxed);
     return s;
   }
 
