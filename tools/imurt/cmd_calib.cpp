@@ -1,9 +1,287 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt calib: six-face (accelerometer six-position, gyro rate table) and multi-pose (imu_tk method) calibration of
+// a recording; `imurt calib capture` (guided capture) is registered by cmd_calib_capture.cpp.
+// Logic: imurt::calib::methods (calib/methods); docs/calibration.md.
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <vector>
+
 #include "commands.hpp"
+#include "imurt/calib/calib_file.hpp"
+#include "imurt/calib/methods/multi_pose.hpp"
+#include "imurt/calib/methods/six_position.hpp"
+#include "imurt/calib/methods/static_plot.hpp"
+#include "imurt/calib/readers.hpp"
 
 namespace imurt::cli {
+namespace {
+
+namespace cm = imurt::calib::methods;
+
+[[noreturn]] void fail(const char* cmd, const std::string& what) {
+  std::fprintf(stderr, "imurt calib %s: error: %s\n", cmd, what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+calib::InputFormat format_of(const char* cmd, const std::string& name, const std::string& path) {
+  if (!name.empty()) {
+    const auto f = calib::parse_input_format(name);
+    if (!f) fail(cmd, "--format '" + name + "': expected imu_tk, euroc or capture");
+    return *f;
+  }
+  const auto f = calib::guess_input_format(path);
+  if (!f) fail(cmd, path + ": cannot tell the format (missing file, or not imu_tk/euroc/capture); give --format");
+  return *f;
+}
+
+calib::Recording read(const char* cmd, calib::ReadOptions ro) {
+  std::string err;
+  auto rec = calib::read_recording(ro, err);
+  if (!rec) fail(cmd, err);
+  if (rec->t_ns.empty()) fail(cmd, ro.acc_path + ": no samples");
+  return std::move(*rec);
+}
+
+std::vector<double> seconds(const calib::Recording& r) {
+  std::vector<double> t;
+  t.reserve(r.t_ns.size());
+  for (auto ns : r.t_ns) t.push_back(static_cast<double>(ns - r.t_ns.front()) * 1e-9);
+  return t;
+}
+
+// "32768", "1/6258", "2.5e-4": a number or a ratio, as imu_tk users type their guesses.
+double parse_number(const char* cmd, const std::string& flag, const std::string& s) {
+  const auto slash = s.find('/');
+  char* end = nullptr;
+  if (slash == std::string::npos) {
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) fail(cmd, flag + " '" + s + "': expected a number");
+    return v;
+  }
+  const std::string a = s.substr(0, slash), b = s.substr(slash + 1);
+  const double x = std::strtod(a.c_str(), &end);
+  if (end == a.c_str() || *end != '\0') fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
+  const double y = std::strtod(b.c_str(), &end);
+  if (end == b.c_str() || *end != '\0' || y == 0) fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
+  return x / y;
+}
+
+calib::TriadCalibration triad_file(const calib::TriadModel& m, const calib::TriadStd& sd,
+                                   const calib::ResidualStats& res, double cond, bool gyro, calib::InputFormat f) {
+  calib::TriadCalibration t;
+  t.model = m;
+  t.raw_unit = f == calib::InputFormat::kImuTk ? calib::RawUnit::kCount
+                                                : (gyro ? calib::RawUnit::kRadPerSecond : calib::RawUnit::kMetersPerSecond2);
+  t.output_unit = gyro ? calib::OutputUnit::kRadPerSecond : calib::OutputUnit::kMetersPerSecond2;
+  t.std = sd;
+  t.residuals = res;
+  if (std::isfinite(cond)) t.condition_number = cond;
+  return t;
+}
+
+void save(const char* cmd, const std::string& path, const calib::CalibrationFile& f) {
+  std::string err;
+  if (!calib::save_calibration(path, f, err)) fail(cmd, err);
+  std::printf("wrote %s\n", path.c_str());
+}
+
+std::string g_text(double g) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.9g", g);
+  return b;
+}
+
+// ---------------- six-face ----------------
+
+struct SixFaceArgs {
+  std::string acc, gyro, format, out;
+  std::vector<double> rates;
+  double g = 9.80665;
+  int window = 101;
+};
+
+void print_linear(const char* what, const cm::LinearFitResult& r, const char* unit) {
+  std::printf("%s: %zu segments:", what, r.segments.size());
+  for (std::size_t i = 0; i < r.segments.size(); ++i)
+    std::printf(" %s[%zu..%zu]", r.segments[i].label.c_str(), r.segments[i].interval.start, r.segments[i].interval.end);
+  std::printf("\n  T (unit diagonal) +- 1 sigma:\n");
+  for (int i = 0; i < 3; ++i) {
+    std::printf("   ");
+    for (int j = 0; j < 3; ++j) std::printf(" % .8f (%.1e)", r.model.T(i, j), r.std.T(i, j));
+    std::printf("\n");
+  }
+  for (int j = 0; j < 3; ++j)
+    std::printf("  K_%c %.10g %s per raw unit (%.2e)  1/K = %.6g   b_%c %.8g raw (%.2e)\n", "xyz"[j], r.model.K(j), unit,
+                r.std.K(j), 1.0 / r.model.K(j), "xyz"[j], r.model.b(j), r.std.b(j));
+  std::printf("  residual RMS %.4g raw units (max %.4g), design condition number %.3g\n", r.residuals.rms,
+              r.residuals.max_abs, r.condition_number);
+  for (const auto& w : r.warnings) std::printf("  note: %s\n", w.c_str());
+}
+
+void run_six_face(const SixFaceArgs& a) {
+  const char* cmd = "six-face";
+  if (a.acc.empty() && a.gyro.empty()) fail(cmd, "give --acc FILE (six faces) and/or --gyro FILE --rates R (rate table)");
+  calib::CalibrationFile file;
+  file.method = "six-face";
+  file.date = calib::utc_now_iso8601();
+  file.settings.push_back({"gravity_mps2", g_text(a.g)});
+  file.settings.push_back({"window_samples", std::to_string(a.window)});
+  if (!a.acc.empty()) {
+    calib::ReadOptions ro;
+    ro.format = format_of(cmd, a.format, a.acc);
+    ro.acc_path = a.acc;
+    const auto rec = read(cmd, ro);
+    cm::SixFaceOptions o;
+    o.gravity = a.g;
+    o.window = a.window;
+    const auto r = cm::calibrate_six_face(rec.acc, o);
+    if (!r.ok) fail(cmd, a.acc + ": accelerometer: " + r.error);
+    print_linear("accelerometer", r, "m/s^2");
+    file.acc = triad_file(r.model, r.std, r.residuals, r.condition_number, false, ro.format);
+    for (const auto& w : r.warnings) file.warnings.push_back("accelerometer: " + w);
+  }
+  if (!a.gyro.empty()) {
+    if (a.rates.size() != 1 && a.rates.size() != 3) fail(cmd, "--rates: expected 1 or 3 table rates in rad/s");
+    calib::ReadOptions ro;
+    ro.format = format_of(cmd, a.format, a.gyro);
+    ro.acc_path = a.gyro;  // imu_tk: one "t x y z" file per triad, read through the acc column
+    const auto rec = read(cmd, ro);
+    cm::RateTableOptions o;
+    o.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
+                                  : Eigen::Vector3d::Constant(a.rates[0]);
+    o.window = a.window;
+    const auto r = cm::calibrate_rate_table(ro.format == calib::InputFormat::kImuTk ? rec.acc : rec.gyr, o);
+    if (!r.ok) fail(cmd, a.gyro + ": gyroscope: " + r.error);
+    print_linear("gyroscope (rate table)", r, "rad/s");
+    file.gyr = triad_file(r.model, r.std, r.residuals, r.condition_number, true, ro.format);
+    file.settings.push_back({"table_rates_radps", g_text(o.rates(0)) + " " + g_text(o.rates(1)) + " " + g_text(o.rates(2))});
+    for (const auto& w : r.warnings) file.warnings.push_back("gyroscope: " + w);
+  }
+  if (!a.out.empty()) save(cmd, a.out, file);
+}
+
+// ---------------- multi-pose ----------------
+
+struct MultiPoseArgs {
+  std::string acc, gyro, format, out, imu_tk_out, plot;
+  std::string acc_bias_guess, acc_scale_guess, gyro_scale_guess;
+  double g = 9.80665;
+  double init_static = 0;
+  double gyro_dt = 0;
+  bool reference = false;
+  int window = 101;
+};
+
+void run_multi_pose(const MultiPoseArgs& a) {
+  const char* cmd = "multi-pose";
+  calib::ReadOptions ro;
+  ro.format = format_of(cmd, a.format, a.acc);
+  ro.acc_path = a.acc;
+  if (ro.format == calib::InputFormat::kImuTk) {
+    if (a.gyro.empty()) fail(cmd, "imu_tk input needs --gyro FILE (one file per triad)");
+    ro.gyr_path = a.gyro;
+  } else if (!a.gyro.empty() && a.gyro != a.acc) {
+    fail(cmd, "--gyro is for imu_tk input only: euroc and capture files hold both triads");
+  }
+  const auto rec = read(cmd, ro);
+  const std::vector<double> t = seconds(rec);
+  cm::MultiPoseOptions o;
+  o.gravity = a.g;
+  o.reference_mode = a.reference;
+  o.window = a.window;
+  o.gyro_dt = a.gyro_dt;
+  if (a.init_static > 0) o.init_static_s = a.init_static;
+  const bool guesses = !a.acc_bias_guess.empty() || !a.acc_scale_guess.empty() || !a.gyro_scale_guess.empty();
+  if (guesses && !a.reference) fail(cmd, "initial guesses are for --reference-mode only (the default derives them)");
+  if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(cmd, "--acc-bias-guess", a.acc_bias_guess));
+  if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
+  if (!a.gyro_scale_guess.empty())
+    o.gyr_guess.K.setConstant(parse_number(cmd, "--gyro-scale-guess", a.gyro_scale_guess));
+  const auto r = cm::calibrate_multi_pose(t, rec.acc, rec.gyr, o);
+  std::printf("%s", cm::format_report(r, o).c_str());
+  if (!a.plot.empty() && !r.intervals.empty()) {
+    cm::StaticPlotInput p;
+    p.t_s = t;
+    for (const auto& v : rec.acc) p.acc_norm.push_back(r.acc.model.apply(v).norm());
+    p.acc_unit = "m/s^2, calibrated";
+    p.statistic = cm::window_variance_norm(rec.acc, o.window);
+    for (const auto& tr : r.trials)
+      if (tr.k == r.chosen_k) p.threshold = tr.threshold;
+    p.intervals = r.intervals;
+    p.title = "static-interval detection: " + std::to_string(r.intervals.size()) + " intervals, k = " +
+              std::to_string(r.chosen_k) + " (" + a.acc + ")";
+    std::string err;
+    if (!cm::write_static_detection_svg(a.plot, p, err)) fail(cmd, err);
+    std::printf("wrote %s\n", a.plot.c_str());
+  }
+  if (!r.ok) fail(cmd, r.error);
+  calib::CalibrationFile file;
+  file.method = a.reference ? "multi-pose (imu_tk reference mode)" : "multi-pose";
+  file.date = calib::utc_now_iso8601();
+  file.acc = triad_file(r.acc.model, r.acc.std, r.acc.residuals, r.acc.condition_number, false, ro.format);
+  file.gyr = triad_file(r.gyr.model, r.gyr.std, r.gyr.residuals, r.gyr.condition_number, true, ro.format);
+  file.settings = {{"gravity_mps2", g_text(a.g)},
+                   {"reference_mode", a.reference ? "true" : "false"},
+                   {"window_samples", std::to_string(o.window)},
+                   {"threshold_k", std::to_string(r.chosen_k)},
+                   {"static_intervals", std::to_string(r.intervals.size())},
+                   {"init_static_s", g_text(t[r.init_interval.end] - t[0])},
+                   {"acc_source", a.acc}};
+  if (!a.gyro.empty()) file.settings.push_back({"gyro_source", a.gyro});
+  file.warnings = r.warnings;
+  if (!a.out.empty()) save(cmd, a.out, file);
+  if (!a.imu_tk_out.empty()) {
+    std::string err;
+    for (const auto& [suffix, model] : {std::pair{"_acc.calib", r.acc.model}, std::pair{"_gyro.calib", r.gyr.model}}) {
+      const std::string path = a.imu_tk_out + suffix;
+      if (!calib::save_imu_tk_calib(path, model, err)) fail(cmd, err);
+      std::printf("wrote %s\n", path.c_str());
+    }
+  }
+}
+
+}  // namespace
+
 void register_calib(CLI::App& app) {
-  auto* calib = app.add_subcommand("calib", "(not built yet)");
+  auto* calib = app.add_subcommand("calib", "Calibrate accelerometer and gyroscope (T, K, b) from a recording");
+  calib->require_subcommand(1);
+
+  auto sf = std::make_shared<SixFaceArgs>();
+  auto* six = calib->add_subcommand("six-face",
+                                    "Six-position accelerometer (each axis up and down, held still) and/or rate-table "
+                                    "gyroscope (each axis spun both ways at a known rate): linear least squares");
+  six->add_option("--acc", sf->acc, "Recording of the six faces (imu_tk acc file, euroc CSV or capture)");
+  six->add_option("--gyro", sf->gyro, "Rate-table recording (imu_tk gyro file, euroc CSV or capture)");
+  six->add_option("--rates", sf->rates, "Table rate(s), rad/s: one for all axes or three (x y z)");
+  six->add_option("--format", sf->format, "imu_tk | euroc | capture (default: guessed from the file)");
+  six->add_option("--g", sf->g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+  six->add_option("--window", sf->window, "Static detector window, samples")->check(CLI::Range(11, 100001));
+  six->add_option("-o,--output", sf->out, "Write the calibration YAML here");
+  six->callback([sf] { run_six_face(*sf); });
+
+  auto mp = std::make_shared<MultiPoseArgs>();
+  auto* multi = calib->add_subcommand("multi-pose",
+                                      "Multi-pose calibration without equipment (imu_tk method): ~50 s still, then "
+                                      "36-50 attitudes held 1-4 s each");
+  multi->add_option("--acc", mp->acc, "Accelerometer file (imu_tk) or the recording (euroc, capture)")->required();
+  multi->add_option("--gyro", mp->gyro, "Gyroscope file (imu_tk input)");
+  multi->add_option("--format", mp->format, "imu_tk | euroc | capture (default: guessed from the file)");
+  multi->add_option("--g", mp->g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+  multi->add_option("--init-static", mp->init_static,
+                    "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)");
+  multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")->check(CLI::Range(11, 100001));
+  multi->add_option("--gyro-dt", mp->gyro_dt, "Fixed gyro integration step, s (default: from the timestamps)");
+  multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
+  multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
+  multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");
+  multi->add_option("--gyro-scale-guess", mp->gyro_scale_guess, "Reference mode: initial gyro scale, e.g. 1/6258");
+  multi->add_option("-o,--output", mp->out, "Write the calibration YAML here");
+  multi->add_option("--imu-tk-out", mp->imu_tk_out, "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");
+  multi->add_option("--plot", mp->plot, "Write an SVG of the static-interval detection");
+  multi->callback([mp] { run_multi_pose(*mp); });
+
   register_calib_capture(*calib);
 }
+
 }  // namespace imurt::cli

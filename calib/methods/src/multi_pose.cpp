@@ -885,9 +885,17 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   std::vector<std::size_t> small_turns;
   for (std::size_t s = 0; s + 1 < n_poses; ++s) {
     GyroPair pr;
-    pr.first = best_ivs[s].end;
-    // imu_tk integrates up to the sample before the next interval starts; default mode includes that last step.
-    pr.last = ref ? best_ivs[s + 1].start - 1 : best_ivs[s + 1].start;
+    if (ref) {
+      // imu_tk: from the last sample of interval i to the sample before interval i+1 starts.
+      pr.first = best_ivs[s].end;
+      pr.last = best_ivs[s + 1].start - 1;
+    } else {
+      // A lenient threshold lets an interval's edge reach into the slow start of a rotation; integrating from half
+      // a window inside each still interval (still samples add nothing but noise) keeps every bit of the rotation.
+      const std::size_t h = static_cast<std::size_t>(opt.window / 2);
+      pr.first = std::max(best_ivs[s].start, best_ivs[s].end > h ? best_ivs[s].end - h : 0);
+      pr.last = std::min(best_ivs[s + 1].end, best_ivs[s + 1].start + h);
+    }
     pr.u0 = u[s];
     pr.u1 = u[s + 1];
     pr.pose0 = s;
