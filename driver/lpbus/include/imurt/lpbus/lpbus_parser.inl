@@ -133,7 +133,7 @@ void Parser::drain_buffer(Nanoseconds host_time_ns, OnFrame& on_frame) {
     }
   }
   if (off > 0) {
-    std::memmove(buf_.data(), buf_.data() + off, len_ - off);
+    if (len_ > off) std::memmove(buf_.data(), buf_.data() + off, len_ - off);
     len_ -= off;
   }
 }
