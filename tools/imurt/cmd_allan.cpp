@@ -1,6 +1,126 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt allan: Allan deviation of a static recording, noise parameters (N, K, B, Q, R) with intervals, Kalibr and
+// imu_utils YAML, CSV curve and SVG plot. Logic: imurt::allan (calib/allan); docs/allan.md.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+
 #include "commands.hpp"
+#include "imurt/allan/analysis.hpp"
 
 namespace imurt::cli {
-void register_allan(CLI::App& app) { app.add_subcommand("allan", "(not built yet)"); }
+namespace {
+
+struct AllanArgs {
+  std::string input, gyr_input, format, out_dir, plot, kalibr, imu_utils, csv, result, rostopic = "/imu0", name = "imu";
+  double rate = 0, confidence = 0.95, max_tau_fraction = 0.1, fit_tau_min = 0;
+  int points_per_decade = 10;
+  bool quiet = false;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt allan: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+void run(const AllanArgs& a) {
+  calib::ReadOptions in;
+  in.acc_path = a.input;
+  in.gyr_path = a.gyr_input;
+  if (!a.format.empty()) {
+    const auto f = calib::parse_input_format(a.format);
+    if (!f) fail("--format '" + a.format + "': expected capture, euroc or imu_tk");
+    in.format = *f;
+  } else {
+    const auto f = calib::guess_input_format(a.input);
+    if (!f) fail(a.input + ": cannot tell the format (missing file, or not capture/euroc/imu_tk); give --format");
+    in.format = *f;
+  }
+  if (in.format != calib::InputFormat::kImuTk && !a.gyr_input.empty())
+    fail("--gyr is for imu_tk input only (one file per triad)");
+  allan::AnalysisConfig cfg;
+  cfg.grid.points_per_decade = a.points_per_decade;
+  cfg.max_tau_fraction = a.max_tau_fraction;
+  cfg.fit.confidence = a.confidence;
+  cfg.fit.fit_tau_min = a.fit_tau_min;
+  const bool tty = !a.quiet && ::isatty(STDERR_FILENO) != 0;
+  allan::Progress progress;
+  if (tty) {
+    progress = [](std::uint64_t n) {
+      std::fprintf(stderr, "\rimurt allan: %.2f M samples read", static_cast<double>(n) * 1e-6);
+      return true;
+    };
+  }
+  allan::AllanResult r;
+  std::string err;
+  const std::optional<double> rate = a.rate > 0 ? std::optional<double>(a.rate) : std::nullopt;
+  const bool ok = allan::analyze_file(in, rate, cfg, r, err, progress);
+  if (tty) std::fprintf(stderr, "\r\033[K");
+  if (!ok) fail(err);
+
+  std::string result = a.result, csv = a.csv, plot = a.plot, kalibr = a.kalibr, imu_utils = a.imu_utils;
+  if (!a.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.out_dir, ec);
+    if (ec) fail(a.out_dir + ": cannot create directory: " + ec.message());
+    const std::filesystem::path d(a.out_dir);
+    if (result.empty()) result = (d / "allan.yaml").string();
+    if (csv.empty()) csv = (d / "allan.csv").string();
+    if (plot.empty()) plot = (d / "allan.svg").string();
+    if (kalibr.empty() && r.has_gyr && r.has_acc) kalibr = (d / "imu.yaml").string();
+    if (imu_utils.empty()) imu_utils = (d / "imu_utils.yaml").string();
+  }
+  if (!result.empty() && !allan::write_result_yaml(result, r, err)) fail(err);
+  if (!csv.empty() && !allan::write_curve_csv(csv, r, err)) fail(err);
+  if (!plot.empty() && !allan::write_svg_plot(plot, r, err)) fail(err);
+  if (!kalibr.empty() && !allan::write_kalibr_yaml(kalibr, r, a.rostopic, err)) fail(err);
+  if (!imu_utils.empty() && !allan::write_imu_utils_yaml(imu_utils, r, a.name, err)) fail(err);
+  std::fputs(allan::summary_text(r).c_str(), stdout);
+  if (r.gaps > 0)
+    std::fprintf(stderr, "imurt allan: warning: %llu gaps in the sample times; AVAR assumes an even series\n",
+                 static_cast<unsigned long long>(r.gaps));
+  for (const std::string* f : {&result, &csv, &plot, &kalibr, &imu_utils})
+    if (!f->empty()) std::printf("wrote %s\n", f->c_str());
+}
+
+}  // namespace
+
+void register_allan(CLI::App& app) {
+  auto a = std::make_shared<AllanArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "allan",
+      "Allan deviation of a static recording: white noise N, random walk K, bias instability B (+Q, R) with 95% "
+      "intervals; result/Kalibr/imu_utils YAML, CSV, SVG plot");
+  cmd->add_option("INPUT", a->input, "recording: capture or raw LPBUS dump, EuRoC CSV, or the imu_tk acc file")
+      ->required();
+  cmd->add_option("--gyr", a->gyr_input, "imu_tk only: the gyroscope file");
+  cmd->add_option("--rate", a->rate, "sample rate, Hz (default: from the timestamps)")->check(CLI::PositiveNumber);
+  cmd->add_option("--format", a->format, "capture | euroc | imu_tk (default: guessed)");
+  cmd->add_option("-o,--out-dir", a->out_dir,
+                  "write allan.yaml, allan.csv, allan.svg, imu.yaml (Kalibr), imu_utils.yaml into DIR");
+  cmd->add_option("--result", a->result, "result YAML (units, intervals, continuous and discrete values)");
+  cmd->add_option("--csv", a->csv, "curve CSV: tau, adev, lower, upper, clusters, edf per axis");
+  cmd->add_option("--plot", a->plot, "SVG plot (log-log ADEV per axis, fit, confidence band)");
+  cmd->add_option("--kalibr", a->kalibr, "Kalibr imu.yaml");
+  cmd->add_option("--imu-utils", a->imu_utils, "imu_utils-style YAML");
+  cmd->add_option("--rostopic", a->rostopic, "rostopic for the Kalibr file")->capture_default_str();
+  cmd->add_option("--name", a->name, "name for the imu_utils file")->capture_default_str();
+  cmd->add_option("--points-per-decade", a->points_per_decade, "tau grid density")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--confidence", a->confidence, "two-sided confidence of the intervals")
+      ->check(CLI::Range(0.5, 0.999))
+      ->capture_default_str();
+  cmd->add_option("--max-tau-fraction", a->max_tau_fraction, "largest tau as a fraction of the record")
+      ->check(CLI::Range(0.01, 0.5))
+      ->capture_default_str();
+  cmd->add_option("--fit-tau-min", a->fit_tau_min,
+                  "s: fit only taus above this (e.g. skip an anti-alias filter's region)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
+  cmd->callback([a] { run(*a); });
+}
+
 }  // namespace imurt::cli
