@@ -19,7 +19,8 @@ struct Config {
   lp::DataFormat fmt;
 };
 
-std::vector<std::uint8_t> make_stream(const lp::DataFormat& fmt, std::size_t bytes, double corrupt, std::size_t* frames) {
+std::vector<std::uint8_t> make_stream(const lp::DataFormat& fmt, std::size_t bytes, double corrupt,
+                                      std::size_t* frames) {
   std::mt19937 rng(1);
   std::normal_distribution<float> noise(0.f, 0.01f);
   std::uniform_real_distribution<double> u(0, 1);

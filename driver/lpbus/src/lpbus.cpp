@@ -96,13 +96,17 @@ std::size_t encode_mapping_frame(std::uint16_t id, std::uint16_t cmd, const std:
   return encode(id, cmd, payload, out, checksum);
 }
 
-constexpr std::uint16_t id_of(Command c) noexcept { return static_cast<std::uint16_t>(c); }
+constexpr std::uint16_t id_of(Command c) noexcept {
+  return static_cast<std::uint16_t>(c);
+}
 
 }  // namespace
 
 // ---- Commands ---------------------------------------------------------------------------------------------------
 
-std::span<const CommandInfo> command_table() noexcept { return kTable; }
+std::span<const CommandInfo> command_table() noexcept {
+  return kTable;
+}
 
 const CommandInfo* command_info(std::uint16_t command) noexcept {
   for (const CommandInfo& row : kTable) {
@@ -157,7 +161,9 @@ void Parser::reset() noexcept {
   len_ = 0;
 }
 
-void Parser::reset_stats() noexcept { stats_ = ParserStats{}; }
+void Parser::reset_stats() noexcept {
+  stats_ = ParserStats{};
+}
 
 // ---- Command payloads -------------------------------------------------------------------------------------------
 
@@ -227,22 +233,33 @@ float scale16(int bit, const DataFormat& fmt) noexcept {
   switch (bit) {
     case kAccRaw:
     case kAccCalibrated:
-    case kLinearAcc: return 1000.f;
+    case kLinearAcc:
+      return 1000.f;
     case kGyrIRaw:
     case kGyrIBiasCalibrated:
-    case kGyrIAlignCalibrated: return fmt.radians ? fmt.gyr_i_rad_scale16 : 10.f;
+    case kGyrIAlignCalibrated:
+      return fmt.radians ? fmt.gyr_i_rad_scale16 : 10.f;
     case kGyrIIRaw:
     case kGyrIIBiasCalibrated:
-    case kGyrIIAlignCalibrated: return fmt.radians ? 100.f : 10.f;
+    case kGyrIIAlignCalibrated:
+      return fmt.radians ? 100.f : 10.f;
     case kMagRaw:
-    case kMagCalibrated: return 100.f;
-    case kAngularVelocity: return 100.f;
-    case kQuaternion: return 10000.f;
-    case kEuler: return fmt.radians ? 10000.f : 100.f;
-    case kPressure: return 100.f;
-    case kAltitude: return 10.f;
-    case kTemperature: return 100.f;
-    default: return 1.f;
+    case kMagCalibrated:
+      return 100.f;
+    case kAngularVelocity:
+      return 100.f;
+    case kQuaternion:
+      return 10000.f;
+    case kEuler:
+      return fmt.radians ? 10000.f : 100.f;
+    case kPressure:
+      return 100.f;
+    case kAltitude:
+      return 10.f;
+    case kTemperature:
+      return 100.f;
+    default:
+      return 1.f;
   }
 }
 
@@ -341,9 +358,15 @@ void to_sample(const ImuData& data, const DataFormat& fmt, GyroSource gyro, ImuS
   constexpr int kII = kGyrIIRaw;
   int bit = -1;
   switch (gyro) {
-    case GyroSource::kAuto: bit = have_i ? kI : (have_ii ? kII : -1); break;
-    case GyroSource::kGyrI: bit = have_i ? kI : -1; break;
-    case GyroSource::kGyrII: bit = have_ii ? kII : -1; break;
+    case GyroSource::kAuto:
+      bit = have_i ? kI : (have_ii ? kII : -1);
+      break;
+    case GyroSource::kGyrI:
+      bit = have_i ? kI : -1;
+      break;
+    case GyroSource::kGyrII:
+      bit = have_ii ? kII : -1;
+      break;
   }
   if (bit >= 0) {
     const auto b = static_cast<std::size_t>(bit);

@@ -12,7 +12,9 @@ using Bytes = std::vector<std::uint8_t>;
 
 namespace {
 
-Bytes frame_bytes(std::span<const std::uint8_t> buf, std::size_t n) { return Bytes(buf.begin(), buf.begin() + n); }
+Bytes frame_bytes(std::span<const std::uint8_t> buf, std::size_t n) {
+  return Bytes(buf.begin(), buf.begin() + n);
+}
 
 struct Got {
   std::uint16_t id;
@@ -46,8 +48,8 @@ TEST(LpbusCodec, WorkedExampleGetSensorStatus) {
 TEST(LpbusCodec, WorkedExampleSetStreamFreq100) {
   std::array<std::uint8_t, 32> buf{};
   const std::size_t n = lp::encode_command_u32(1, lp::Command::kSetStreamFreq, 100, buf);
-  EXPECT_EQ(frame_bytes(buf, n), (Bytes{0x3A, 0x01, 0x00, 0x22, 0x00, 0x04, 0x00, 0x64, 0x00, 0x00, 0x00, 0x8B, 0x00,
-                                        0x0D, 0x0A}));
+  EXPECT_EQ(frame_bytes(buf, n),
+            (Bytes{0x3A, 0x01, 0x00, 0x22, 0x00, 0x04, 0x00, 0x64, 0x00, 0x00, 0x00, 0x8B, 0x00, 0x0D, 0x0A}));
 }
 
 TEST(LpbusCodec, LrcExample) {
@@ -160,10 +162,17 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
     const std::uint32_t value = 0x01020300u + cmd;
     std::size_t n = 0;
     switch (row.request) {
-      case lp::PayloadKind::kNone: n = lp::encode_command(1, row.command, buf); break;
-      case lp::PayloadKind::kU32: n = lp::encode_command_u32(1, row.command, value, buf); break;
-      case lp::PayloadKind::kCanMapping: n = lp::encode_command_can_mapping(1, mapping, buf); break;
-      default: FAIL() << "unexpected request kind";
+      case lp::PayloadKind::kNone:
+        n = lp::encode_command(1, row.command, buf);
+        break;
+      case lp::PayloadKind::kU32:
+        n = lp::encode_command_u32(1, row.command, value, buf);
+        break;
+      case lp::PayloadKind::kCanMapping:
+        n = lp::encode_command_can_mapping(1, mapping, buf);
+        break;
+      default:
+        FAIL() << "unexpected request kind";
     }
     ASSERT_GT(n, 0u);
     auto got = parse_all(frame_bytes(buf, n));
@@ -171,10 +180,17 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
     EXPECT_EQ(got[0].id, 1);
     EXPECT_EQ(got[0].cmd, cmd);
     switch (row.request) {
-      case lp::PayloadKind::kNone: EXPECT_TRUE(got[0].payload.empty()); break;
-      case lp::PayloadKind::kU32: EXPECT_EQ(lp::decode_u32(got[0].payload), value); break;
-      case lp::PayloadKind::kCanMapping: EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping); break;
-      default: break;
+      case lp::PayloadKind::kNone:
+        EXPECT_TRUE(got[0].payload.empty());
+        break;
+      case lp::PayloadKind::kU32:
+        EXPECT_EQ(lp::decode_u32(got[0].payload), value);
+        break;
+      case lp::PayloadKind::kCanMapping:
+        EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping);
+        break;
+      default:
+        break;
     }
 
     // Reply.
@@ -184,9 +200,15 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
         n = lp::encode_ack(1, buf);
         expect_cmd = 0;
         break;
-      case lp::PayloadKind::kU32: n = lp::encode_reply_u32(1, row.command, value, buf); break;
-      case lp::PayloadKind::kString24: n = lp::encode_reply_string24(1, row.command, "LPMS-IG1-RS232", buf); break;
-      case lp::PayloadKind::kCanMapping: n = lp::encode_reply_can_mapping(1, mapping, buf); break;
+      case lp::PayloadKind::kU32:
+        n = lp::encode_reply_u32(1, row.command, value, buf);
+        break;
+      case lp::PayloadKind::kString24:
+        n = lp::encode_reply_string24(1, row.command, "LPMS-IG1-RS232", buf);
+        break;
+      case lp::PayloadKind::kCanMapping:
+        n = lp::encode_reply_can_mapping(1, mapping, buf);
+        break;
       case lp::PayloadKind::kImuData: {
         lp::DataFormat fmt{.mask = 0x11BAB, .precision32 = true};
         lp::ImuData d{};
@@ -194,24 +216,34 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
         n = lp::encode_data_frame(1, d, fmt, buf);
         break;
       }
-      default: FAIL() << "unexpected reply kind";
+      default:
+        FAIL() << "unexpected reply kind";
     }
     ASSERT_GT(n, 0u);
     got = parse_all(frame_bytes(buf, n));
     ASSERT_EQ(got.size(), 1u);
     EXPECT_EQ(got[0].cmd, expect_cmd);
     switch (row.reply) {
-      case lp::PayloadKind::kAckNack: EXPECT_TRUE(got[0].payload.empty()); break;
-      case lp::PayloadKind::kU32: EXPECT_EQ(lp::decode_u32(got[0].payload), value); break;
-      case lp::PayloadKind::kString24: EXPECT_EQ(lp::decode_string24(got[0].payload), "LPMS-IG1-RS232"); break;
-      case lp::PayloadKind::kCanMapping: EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping); break;
+      case lp::PayloadKind::kAckNack:
+        EXPECT_TRUE(got[0].payload.empty());
+        break;
+      case lp::PayloadKind::kU32:
+        EXPECT_EQ(lp::decode_u32(got[0].payload), value);
+        break;
+      case lp::PayloadKind::kString24:
+        EXPECT_EQ(lp::decode_string24(got[0].payload), "LPMS-IG1-RS232");
+        break;
+      case lp::PayloadKind::kCanMapping:
+        EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping);
+        break;
       case lp::PayloadKind::kImuData: {
         lp::ImuData d{};
         ASSERT_TRUE(lp::decode_data(got[0].payload, {.mask = 0x11BAB, .precision32 = true}, d));
         EXPECT_EQ(d.timestamp_ticks, 77u);
         break;
       }
-      default: break;
+      default:
+        break;
     }
   }
 }

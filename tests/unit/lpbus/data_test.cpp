@@ -15,7 +15,9 @@ namespace {
 void put_u32(Bytes& b, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
 }
-void put_f32(Bytes& b, float v) { put_u32(b, std::bit_cast<std::uint32_t>(v)); }
+void put_f32(Bytes& b, float v) {
+  put_u32(b, std::bit_cast<std::uint32_t>(v));
+}
 void put_i16(Bytes& b, std::int16_t v) {
   const auto u = static_cast<std::uint16_t>(v);
   b.push_back(static_cast<std::uint8_t>(u & 0xFF));
@@ -25,7 +27,9 @@ void put_i16(Bytes& b, std::int16_t v) {
 constexpr int kN = lp::kOutputCount;
 
 // Distinct known value of component c of output bit.
-float known(int bit, int c) { return static_cast<float>(bit) * 1.5f + static_cast<float>(c) * 0.25f - 7.f; }
+float known(int bit, int c) {
+  return static_cast<float>(bit) * 1.5f + static_cast<float>(c) * 0.25f - 7.f;
+}
 
 }  // namespace
 
@@ -138,8 +142,8 @@ TEST(LpbusData, Decode16AllOutputs) {
 
 TEST(LpbusData, Decode16KnownPhysicalValues) {
   // acc raw 1 g on z, gyro I 12.3 deg/s on x, quaternion identity, temperature 25.5 degC.
-  const std::uint32_t mask = (1u << lp::kAccRaw) | (1u << lp::kGyrIRaw) | (1u << lp::kQuaternion) |
-                             (1u << lp::kTemperature);
+  const std::uint32_t mask =
+      (1u << lp::kAccRaw) | (1u << lp::kGyrIRaw) | (1u << lp::kQuaternion) | (1u << lp::kTemperature);
   const lp::DataFormat fmt{.mask = mask, .precision32 = false};
   Bytes p;
   put_u32(p, 500);

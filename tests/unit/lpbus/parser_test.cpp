@@ -26,7 +26,9 @@ Bytes make_frame(std::uint16_t id, std::uint16_t cmd, const Bytes& payload) {
   return out;
 }
 
-void append(Bytes& a, const Bytes& b) { a.insert(a.end(), b.begin(), b.end()); }
+void append(Bytes& a, const Bytes& b) {
+  a.insert(a.end(), b.begin(), b.end());
+}
 
 void expect_accounting(const lp::Parser& p) {
   const auto& s = p.stats();
@@ -135,11 +137,10 @@ RefResult reference_parse(const Bytes& s, std::size_t max_payload = lp::kMaxPayl
       ++i;
       continue;
     }
-    r.frames.push_back({static_cast<std::uint16_t>(s[i + 1] | (s[i + 2] << 8)),
-                        static_cast<std::uint16_t>(s[i + 3] | (s[i + 4] << 8)),
-                        Bytes(s.begin() + static_cast<std::ptrdiff_t>(i + 7),
-                              s.begin() + static_cast<std::ptrdiff_t>(i + 7 + len)),
-                        0});
+    r.frames.push_back(
+        {static_cast<std::uint16_t>(s[i + 1] | (s[i + 2] << 8)), static_cast<std::uint16_t>(s[i + 3] | (s[i + 4] << 8)),
+         Bytes(s.begin() + static_cast<std::ptrdiff_t>(i + 7), s.begin() + static_cast<std::ptrdiff_t>(i + 7 + len)),
+         0});
     r.offsets.push_back(i);
     i += 11 + len;
   }
@@ -159,8 +160,8 @@ Bytes corrupted_stream(std::mt19937& rng, int frames, double corrupt_prob) {
       const int k = byte(rng);
       b = k < 40 ? 0x3A : (k < 60 ? 0x0D : (k < 80 ? 0x0A : static_cast<std::uint8_t>(k)));
     }
-    Bytes f = make_frame(static_cast<std::uint16_t>(byte(rng) & 3), static_cast<std::uint16_t>(byte(rng) % 160),
-                         payload);
+    Bytes f =
+        make_frame(static_cast<std::uint16_t>(byte(rng) & 3), static_cast<std::uint16_t>(byte(rng) % 160), payload);
     if (u(rng) < corrupt_prob) {
       switch (std::uniform_int_distribution<int>(0, 5)(rng)) {
         case 0:  // flip a bit anywhere
@@ -169,7 +170,8 @@ Bytes corrupted_stream(std::mt19937& rng, int frames, double corrupt_prob) {
           break;
         case 1:  // drop 1-3 bytes (flow control ate them)
           for (int k = std::uniform_int_distribution<int>(1, 3)(rng); k > 0 && f.size() > 1; --k)
-            f.erase(f.begin() + std::uniform_int_distribution<std::ptrdiff_t>(1, static_cast<std::ptrdiff_t>(f.size()) - 1)(rng));
+            f.erase(f.begin() +
+                    std::uniform_int_distribution<std::ptrdiff_t>(1, static_cast<std::ptrdiff_t>(f.size()) - 1)(rng));
           break;
         case 2:  // corrupt the length field high byte: oversize
           f[6] = static_cast<std::uint8_t>(0x01 + byte(rng) % 0xFE);
@@ -239,7 +241,9 @@ TEST(LpbusParser, CorruptLengthDoesNotSwallowFollowingFrames) {
   for (bool chunked : {false, true}) {
     lp::Parser p;
     std::vector<Got> got;
-    auto cb = [&](const lp::Frame& f) { got.push_back({f.sensor_id, f.command, Bytes(f.payload.begin(), f.payload.end()), 0}); };
+    auto cb = [&](const lp::Frame& f) {
+      got.push_back({f.sensor_id, f.command, Bytes(f.payload.begin(), f.payload.end()), 0});
+    };
     if (chunked) {
       for (std::size_t i = 0; i < stream.size(); i += 3)
         p.feed(std::span<const std::uint8_t>(stream.data() + i, std::min<std::size_t>(3, stream.size() - i)), 0, cb);

@@ -22,39 +22,66 @@
 namespace imurt::lpbus {
 
 inline constexpr std::uint8_t kStartByte = 0x3A;
-inline constexpr std::size_t kHeaderSize = 7;   ///< start, id, command, length
-inline constexpr std::size_t kTrailerSize = 4;  ///< LRC, CR, LF
-inline constexpr std::size_t kMaxPayload = 256; ///< largest legal payload accepted (IMU data is <= 188 bytes)
+inline constexpr std::size_t kHeaderSize = 7;    ///< start, id, command, length
+inline constexpr std::size_t kTrailerSize = 4;   ///< LRC, CR, LF
+inline constexpr std::size_t kMaxPayload = 256;  ///< largest legal payload accepted (IMU data is <= 188 bytes)
 inline constexpr std::size_t kMaxFrameSize = kHeaderSize + kMaxPayload + kTrailerSize;
 
 /// Command (function) ids of the IG1 register set.
 enum class Command : std::uint16_t {
-  kAck = 0, kNack = 1,
-  kWriteRegisters = 4, kRestoreFactoryValue = 5,
-  kGotoCommandMode = 6, kGotoStreamMode = 7,
-  kGetSensorStatus = 8, kGetImuData = 9,
-  kGetSensorModel = 20, kGetFirmwareInfo = 21, kGetSerialNumber = 22, kGetFilterVersion = 23,
-  kSetImuTransmitData = 30, kGetImuTransmitData = 31,
-  kSetImuId = 32, kGetImuId = 33,
-  kSetStreamFreq = 34, kGetStreamFreq = 35,
-  kSetDegradOutput = 36, kGetDegradOutput = 37,
-  kSetOrientationOffset = 38, kResetOrientationOffset = 39,
-  kSetAccRange = 50, kGetAccRange = 51,
-  kSetGyrRange = 60, kGetGyrRange = 61,
+  kAck = 0,
+  kNack = 1,
+  kWriteRegisters = 4,
+  kRestoreFactoryValue = 5,
+  kGotoCommandMode = 6,
+  kGotoStreamMode = 7,
+  kGetSensorStatus = 8,
+  kGetImuData = 9,
+  kGetSensorModel = 20,
+  kGetFirmwareInfo = 21,
+  kGetSerialNumber = 22,
+  kGetFilterVersion = 23,
+  kSetImuTransmitData = 30,
+  kGetImuTransmitData = 31,
+  kSetImuId = 32,
+  kGetImuId = 33,
+  kSetStreamFreq = 34,
+  kGetStreamFreq = 35,
+  kSetDegradOutput = 36,
+  kGetDegradOutput = 37,
+  kSetOrientationOffset = 38,
+  kResetOrientationOffset = 39,
+  kSetAccRange = 50,
+  kGetAccRange = 51,
+  kSetGyrRange = 60,
+  kGetGyrRange = 61,
   kStartGyrCalibration = 62,
-  kSetEnableGyrAutocalibration = 64, kGetEnableGyrAutocalibration = 65,
-  kSetMagRange = 70, kGetMagRange = 71,
-  kSetFilterMode = 90, kGetFilterMode = 91,
-  kSetCanStartId = 110, kGetCanStartId = 111,
-  kSetCanBaudrate = 112, kGetCanBaudrate = 113,
-  kSetCanDataPrecision = 114, kGetCanDataPrecision = 115,
-  kSetCanMode = 116, kGetCanMode = 117,
-  kSetCanMapping = 118, kGetCanMapping = 119,
-  kSetCanHeartbeat = 120, kGetCanHeartbeat = 121,
-  kSetUartBaudrate = 130, kGetUartBaudrate = 131,
-  kSetUartFormat = 132, kGetUartFormat = 133,
-  kSetLpbusDataPrecision = 136, kGetLpbusDataPrecision = 137,
-  kStartSync = 150, kStopSync = 151,
+  kSetEnableGyrAutocalibration = 64,
+  kGetEnableGyrAutocalibration = 65,
+  kSetMagRange = 70,
+  kGetMagRange = 71,
+  kSetFilterMode = 90,
+  kGetFilterMode = 91,
+  kSetCanStartId = 110,
+  kGetCanStartId = 111,
+  kSetCanBaudrate = 112,
+  kGetCanBaudrate = 113,
+  kSetCanDataPrecision = 114,
+  kGetCanDataPrecision = 115,
+  kSetCanMode = 116,
+  kGetCanMode = 117,
+  kSetCanMapping = 118,
+  kGetCanMapping = 119,
+  kSetCanHeartbeat = 120,
+  kGetCanHeartbeat = 121,
+  kSetUartBaudrate = 130,
+  kGetUartBaudrate = 131,
+  kSetUartFormat = 132,
+  kGetUartFormat = 133,
+  kSetLpbusDataPrecision = 136,
+  kGetLpbusDataPrecision = 137,
+  kStartSync = 150,
+  kStopSync = 151,
   kSetTimestamp = 152,
 };
 
@@ -143,7 +170,7 @@ class Parser {
   [[nodiscard]] const ParserStats& stats() const noexcept { return stats_; }
   /// Bytes of an incomplete candidate frame held in the buffer (always starts with 0x3A when non-zero).
   [[nodiscard]] std::size_t pending() const noexcept { return len_; }
-  void reset() noexcept;  ///< drops any partial frame (counted as skipped)
+  void reset() noexcept;        ///< drops any partial frame (counted as skipped)
   void reset_stats() noexcept;  ///< zeroes the counters; pending bytes are then not accounted (call after reset())
 
  private:
@@ -165,7 +192,9 @@ class Parser {
 // ---- Command payloads -------------------------------------------------------------------------------------------
 
 /// Decoded command reply.
-struct U32Reply { std::uint32_t value = 0; };
+struct U32Reply {
+  std::uint32_t value = 0;
+};
 /// char[24], zero padded; returned without the padding (up to the first NUL; all 24 bytes when there is none).
 /// Returns an empty view when the payload is not 24 bytes. The view points into payload.
 std::string_view decode_string24(std::span<const std::uint8_t> payload) noexcept;
@@ -206,9 +235,23 @@ std::size_t encode_reply_can_mapping(std::uint16_t sensor_id, const std::array<s
 
 /// Bits of the transmit mask (SET_IMU_TRANSMIT_DATA), in payload order.
 enum OutputBit : std::uint32_t {
-  kAccRaw = 0, kAccCalibrated = 1, kGyrIRaw = 2, kGyrIIRaw = 3, kGyrIBiasCalibrated = 4, kGyrIIBiasCalibrated = 5,
-  kGyrIAlignCalibrated = 6, kGyrIIAlignCalibrated = 7, kMagRaw = 8, kMagCalibrated = 9, kAngularVelocity = 10,
-  kQuaternion = 11, kEuler = 12, kLinearAcc = 13, kPressure = 14, kAltitude = 15, kTemperature = 16,
+  kAccRaw = 0,
+  kAccCalibrated = 1,
+  kGyrIRaw = 2,
+  kGyrIIRaw = 3,
+  kGyrIBiasCalibrated = 4,
+  kGyrIIBiasCalibrated = 5,
+  kGyrIAlignCalibrated = 6,
+  kGyrIIAlignCalibrated = 7,
+  kMagRaw = 8,
+  kMagCalibrated = 9,
+  kAngularVelocity = 10,
+  kQuaternion = 11,
+  kEuler = 12,
+  kLinearAcc = 13,
+  kPressure = 14,
+  kAltitude = 15,
+  kTemperature = 16,
   kOutputCount = 17,
 };
 
@@ -222,10 +265,10 @@ constexpr int output_components(int bit) noexcept {
 
 /// How to interpret the data payload: what the device was configured to send.
 struct DataFormat {
-  std::uint32_t mask = 0;            ///< transmit bitmask
-  bool precision32 = true;           ///< true: float32; false: int16 fixed point
-  bool radians = false;              ///< angle unit of gyro/euler outputs (SET_DEGRAD_OUTPUT)
-  float gyr_i_rad_scale16 = 100.f;   ///< 16-bit scale of gyro I in radians mode (sources disagree: 100 or 1000)
+  std::uint32_t mask = 0;           ///< transmit bitmask
+  bool precision32 = true;          ///< true: float32; false: int16 fixed point
+  bool radians = false;             ///< angle unit of gyro/euler outputs (SET_DEGRAD_OUTPUT)
+  float gyr_i_rad_scale16 = 100.f;  ///< 16-bit scale of gyro I in radians mode (sources disagree: 100 or 1000)
 };
 
 /// Payload size for a format, bytes (timestamp included).
@@ -236,7 +279,7 @@ std::size_t data_payload_size(const DataFormat& fmt) noexcept;
 struct ImuData {
   std::uint32_t timestamp_ticks = 0;  ///< counts of 2 ms
   std::uint32_t present = 0;
-  std::array<std::array<float, 4>, kOutputCount> value{};    ///< wire units
+  std::array<std::array<float, 4>, kOutputCount> value{};         ///< wire units
   std::array<std::array<std::int16_t, 4>, kOutputCount> raw16{};  ///< 16-bit mode only
 };
 

@@ -1,7 +1,7 @@
 // Parser::feed, included from lpbus.hpp (a template: the frame callback is inlined into the loop).
-// Design (docs/protocol.md, "Parser"): the stream is a sequence of candidates, each starting at a 0x3A. The verdict on a
-// candidate depends only on its own bytes, so the zero-copy path over the input chunk and the buffered path for frames
-// that straddle chunks make the same decisions, and any chunking yields the same frames and the same counters.
+// Design (docs/protocol.md, "Parser"): the stream is a sequence of candidates, each starting at a 0x3A. The verdict on
+// a candidate depends only on its own bytes, so the zero-copy path over the input chunk and the buffered path for
+// frames that straddle chunks make the same decisions, and any chunking yields the same frames and the same counters.
 #pragma once
 
 #include <bit>
@@ -89,10 +89,17 @@ inline Parser::Check Parser::check(const std::uint8_t* p, std::size_t n, std::si
 
 inline void Parser::count_bad(Check c) noexcept {
   switch (c) {
-    case Check::kOversize: ++stats_.oversize_length; break;
-    case Check::kBadTerminator: ++stats_.bad_terminator; break;
-    case Check::kBadChecksum: ++stats_.bad_checksum; break;
-    default: break;
+    case Check::kOversize:
+      ++stats_.oversize_length;
+      break;
+    case Check::kBadTerminator:
+      ++stats_.bad_terminator;
+      break;
+    case Check::kBadChecksum:
+      ++stats_.bad_checksum;
+      break;
+    default:
+      break;
   }
   ++stats_.bytes_skipped;  // the bad candidate's start byte; the hunt resumes right after it
 }
