@@ -25,7 +25,9 @@
 #include <thread>
 #include <vector>
 
+#include "imurt/calib/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
+#include "imurt/rt/rt_loop.hpp"
 #include "imurt/types.hpp"
 
 namespace {
@@ -209,6 +211,40 @@ Percentiles round_trip_doorbell_once(const Options& o) {
   return percentiles(rtt);
 }
 
+// RtLoop<FloatCorrector>: main thread (cpu_a) pushes raw samples, the RT thread (cpu_b) corrects them into one
+// consumer ring big enough to hold them all (no consumer thread competes for the two CPUs). Returns samples/s.
+double rt_loop_once(const Options& o, imurt::rt::RtLoopStats& stats) {
+  imurt::calib::ImuCalibration cal;
+  cal.acc.T(0, 1) = 0.01;
+  cal.acc.K = Eigen::Vector3d(1.01, 0.99, 1.002);
+  cal.acc.b = Eigen::Vector3d(0.05, -0.1, 0.2);
+  cal.gyr.K = Eigen::Vector3d(0.99, 1.02, 1.0);
+  cal.gyr.b = Eigen::Vector3d(0.001, -0.002, 0.003);
+  const std::uint64_t n = std::min<std::uint64_t>(o.items, 1'000'000);
+  imurt::SpscRing<ImuSample> raw(4096), out(n);
+  imurt::Doorbell bell;
+  imurt::rt::RtLoopConfig cfg;
+  cfg.priority = g_fifo_priority;
+  cfg.cpu = o.cpu_b;
+  cfg.realtime.lock_memory = false;
+  imurt::rt::RtLoop<imurt::calib::FloatCorrector> loop(raw, bell, imurt::calib::FloatCorrector(cal), cfg);
+  loop.add_consumer(out);
+  (void)loop.start();
+  const std::int64_t t0 = now_ns();
+  ImuSample s;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    s.sequence = static_cast<std::uint32_t>(i);
+    while (!raw.try_push(s)) {
+    }
+    bell.ring();
+  }
+  while (loop.stats().processed < n) std::this_thread::yield();
+  const std::int64_t t1 = now_ns();
+  loop.stop();
+  stats = loop.stats();
+  return static_cast<double>(n) / (static_cast<double>(t1 - t0) * 1e-9);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
@@ -320,6 +356,19 @@ int main(int argc, char** argv) {
     std::printf("%-44s %14s %14s %8.0fns %8.0fns %8.0fns\n", row->name, tput, range, median(row->p50), median(row->p99),
                 median(row->p999));
   }
+  std::vector<double> rt_rate, rt_p50, rt_p99, rt_max;
+  for (int r = 0; r < o.reps; ++r) {
+    imurt::rt::RtLoopStats st;
+    rt_rate.push_back(rt_loop_once(o, st));
+    rt_p50.push_back(static_cast<double>(st.service_quantile_ns(0.5)));
+    rt_p99.push_back(static_cast<double>(st.service_quantile_ns(0.99)));
+    rt_max.push_back(static_cast<double>(st.max_service_ns));
+  }
+  std::printf(
+      "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the Doorbell per "
+      "sample):\n  %.1f M samples/s; service time per sample (pop to last push, log2-bucket upper bounds) p50 <= "
+      "%.0f ns, p99 <= %.0f ns, max %.0f ns (medians of reps)\n",
+      median(rt_rate) * 1e-6, median(rt_p50), median(rt_p99), median(rt_max));
   if (g_fifo_refused.load()) std::printf("warning: SCHED_FIFO was refused; figures are under normal scheduling\n");
   double load[3] = {0, 0, 0};
   if (getloadavg(load, 3) > 0) std::printf("load average at the end: %.2f\n", load[0]);
