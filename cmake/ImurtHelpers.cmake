@@ -52,6 +52,12 @@ function(imurt_add_test)
                                                  IMURT_EXTERNAL_DATA_DIR="${IMURT_EXTERNAL_DATA_DIR}"
                                                  IMURT_BINARY_DIR="${PROJECT_BINARY_DIR}")
   imurt_project_options(${ARG_NAME})
+  if("threaded" IN_LIST ARG_LABELS)
+    if(NOT TARGET threaded_tests)
+      add_custom_target(threaded_tests)
+    endif()
+    add_dependencies(threaded_tests ${ARG_NAME})
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
                        DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

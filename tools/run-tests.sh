@@ -6,15 +6,15 @@ cd "$(dirname "$0")/.."
 ./tools/setup-deps.sh
 jobs=$(nproc)
 tiers='unit|replay|hil|external'
-run() {  # run PRESET LABEL-REGEX
-  local preset=$1 labels=$2
-  echo "=== [$preset] configure + build" >&2
+run() {  # run PRESET LABEL-REGEX [TARGET]
+  local preset=$1 labels=$2 target=${3:-all}
+  echo "=== [$preset] configure + build ($target)" >&2
   cmake --preset "$preset" >/dev/null
-  cmake --build --preset "$preset" -j "$jobs"
+  cmake --build --preset "$preset" -j "$jobs" --target "$target"
   echo "=== [$preset] ctest -L '$labels'" >&2
   ctest --preset "$preset" -L "$labels" -j "$jobs"
 }
 run release "$tiers"
 run asan "$tiers"
-run tsan threaded
+run tsan threaded threaded_tests  # only the threaded tests are built and run under TSan
 echo "all test passes green"
