@@ -17,6 +17,7 @@
 #include <functional>
 #include <optional>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -225,6 +226,7 @@ TEST(HilSim, CommandsAndStreamOverPty) {
       EXPECT_EQ(samples[i].sensor_ticks - samples[i - 1].sensor_ticks, 2u);  // 250 Hz
     }
   }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(HilSim, PacedInRealTime) {
@@ -243,6 +245,7 @@ TEST(HilSim, PacedInRealTime) {
   ::close(fd);
   EXPECT_EQ(sim.stop(SIGINT), 0);
   EXPECT_NEAR(static_cast<double>(got.size()) / s, 200.0, 10.0);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(HilSim, DisconnectAndReappearBehindTheSameLink) {
@@ -282,6 +285,7 @@ TEST(HilSim, DisconnectAndReappearBehindTheSameLink) {
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("disconnects: "), std::string::npos);
   EXPECT_EQ(text.find("disconnects: 0\n"), std::string::npos) << text;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(HilSim, BadArgumentsFailWithAClearMessage) {

@@ -107,8 +107,7 @@ TEST(SimGenerator, GaussMarkovIsStationaryWithConfiguredSigma) {
   c.gyr.bias_instability = {{1e-3, 0.5}};
   double s = 0, s2 = 0;
   const auto n = static_cast<double>(generate(c, 0, [&](const TrueSample&, const RawSample& r) {
-    const double e = r.gyr(1) - (c.gyr.T * c.gyr.K.asDiagonal()).inverse().row(1).dot(Eigen::Vector3d::Zero()) -
-                     c.gyr.b(1);
+    const double e = r.gyr(1) - c.gyr.b(1);  // static profile: the true rate is 0
     s += e;
     s2 += e * e;
   }));
@@ -134,13 +133,12 @@ TEST(SimGenerator, SameSeedSameOutputDifferentSeedDifferent) {
   ASSERT_EQ(a.size(), 6000u);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, d);
-  // Reference values pin the sequence across builds and platforms (own Box-Muller on mt19937_64).
-  c.seed = 7;
-  Generator g(c);
-  TrueSample t;
-  RawSample r;
-  ASSERT_TRUE(g.next(t, r));
-  EXPECT_TRUE(std::isfinite(r.acc(0)));
+  // Reference values pin the sequence across builds (own Box-Muller on mt19937_64, not std::normal_distribution);
+  // the tolerance only allows for last-bit differences of libm's log/sin/cos.
+  EXPECT_NEAR(a[0], -0.15094160733138495, 1e-12);
+  EXPECT_NEAR(a[1], 0.00048829971808162648, 1e-12);
+  EXPECT_NEAR(a[3 * 2999], 0.09905729310270478, 1e-12);
+  EXPECT_NEAR(a[3 * 2999 + 1], 0.0045723078120793485, 1e-12);
 }
 
 TEST(SimProfile, SixFaceGivesPlusMinusGOnEachAxis) {
