@@ -1,6 +1,275 @@
-// PLACEHOLDER: to be replaced by its owner in this session.
+// imurt calib capture: guided calibration capture against a live device or the simulator (docs/formats.md,
+// "Guided capture"). Thin: the session is driver/io's, the guidance calib_io's GuidedCapture, the fit calib/methods'.
+// One thread: connect, then poll the session; each sample feeds GuidedCapture and is kept for the final fit, the raw
+// bytes go to PREFIX.cap through a RecordingTransport.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "commands.hpp"
+#include "imurt/calib/calib_file.hpp"
+#include "imurt/calib/guided_capture.hpp"
+#include "imurt/calib/methods/multi_pose.hpp"
+#include "imurt/calib/methods/six_position.hpp"
+#include "imurt/io/capture.hpp"
+#include "imurt/io/replay.hpp"
+#include "imurt/io/session.hpp"
+#include "imurt/io/transport.hpp"
+#include "imurt/pipeline/pipeline.hpp"
 
 namespace imurt::cli {
-void register_calib_capture(CLI::App& calib) { calib.add_subcommand("capture", "(not built yet)"); }
+
+namespace {
+
+struct CaptureOptions {
+  std::string port, method, prefix = "calib";
+  std::uint32_t baud = 921600;
+  std::uint32_t rate = 100;
+  double init_static = -1;  // < 0: method default (multi-pose 50 s, six-face 5 s)
+  double hold = -1;         // < 0: method default (multi-pose 3 s, six-face 5 s)
+  int poses = 40;
+  double gravity = 9.80665;
+  double max_minutes = 30;
+  double k = 4;
+  bool no_calibrate = false;
+  bool quiet = false;
+};
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "imurt calib capture: error: %s\n", what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+// Samples kept for the final fit, filled on the (only) thread that polls the session.
+struct KeepSink final : io::SampleSink {
+  std::vector<double> t_s;
+  std::vector<Eigen::Vector3d> acc, gyr;
+  calib::GuidedCapture* guide = nullptr;
+  bool changed = false;
+  Nanoseconds t0 = -1;
+  bool on_sample(const ImuSample& s) noexcept override {
+    try {
+      if (t0 < 0) t0 = s.sensor_time_ns;
+      const Eigen::Vector3d a(s.acc[0], s.acc[1], s.acc[2]);
+      t_s.push_back(static_cast<double>(s.sensor_time_ns - t0) * 1e-9);
+      acc.push_back(a);
+      gyr.emplace_back(s.gyr[0], s.gyr[1], s.gyr[2]);
+      if (guide && guide->feed(s.sensor_time_ns, a)) changed = true;
+    } catch (...) {  // out of memory: drop the sample (counted by the session as refused)
+      return false;
+    }
+    return true;
+  }
+};
+
+calib::TriadCalibration to_triad(const calib::TriadModel& m, const calib::TriadStd& sd, const calib::ResidualStats& r,
+                                 double cond, bool gyro) {
+  calib::TriadCalibration t;
+  t.model = m;
+  t.raw_unit = gyro ? calib::RawUnit::kRadPerSecond : calib::RawUnit::kMetersPerSecond2;
+  t.output_unit = gyro ? calib::OutputUnit::kRadPerSecond : calib::OutputUnit::kMetersPerSecond2;
+  t.std = sd;
+  t.residuals = r;
+  if (std::isfinite(cond) && cond > 0) t.condition_number = cond;
+  return t;
+}
+
+void print_progress(const calib::GuidedStatus& st, bool tty) {
+  if (!tty) return;
+  const char* state = st.phase == calib::GuidedPhase::kInitialRest ? "rest"
+                      : st.is_static                               ? "still"
+                                                                   : "moving";
+  const double frac = st.needed_s > 0 ? std::min(1.0, st.still_s / st.needed_s) : 0.0;
+  char bar[21];
+  const int filled = static_cast<int>(frac * 20);
+  for (int i = 0; i < 20; ++i) bar[i] = i < filled ? '#' : '.';
+  bar[20] = 0;
+  std::fprintf(stderr, "\r  [%s] %-6s still %5.1f / %4.1f s  done %d/%d  stat %.2g thr %.2g   ", bar, state,
+               st.still_s, st.needed_s, st.done, st.target, st.statistic, st.threshold);
+  std::fflush(stderr);
+}
+
+void run_capture(const CaptureOptions& o) {
+  const bool six = o.method == "six-face";
+  if (!six && o.method != "multi-pose") fail("--method: expected six-face or multi-pose, got '" + o.method + "'");
+  if (!io::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  calib::GuidedCaptureOptions g;
+  g.method = six ? calib::GuidedMethod::kSixFace : calib::GuidedMethod::kMultiPose;
+  g.init_static_s = o.init_static >= 0 ? o.init_static : (six ? 5.0 : 50.0);
+  g.hold_s = o.hold >= 0 ? o.hold : (six ? 5.0 : 3.0);
+  g.poses = o.poses;
+  g.k = o.k;
+  // The detector window spans about 1 s (imu_tk's 101 samples at 100 Hz), at least 11 samples.
+  g.window = std::max(11, static_cast<int>(o.rate) | 1);
+  if (g.hold_s * o.rate < g.window)
+    fail("--hold " + std::to_string(g.hold_s) + " s is shorter than the detector window (" +
+         std::to_string(g.window) + " samples at " + std::to_string(o.rate) + " Hz)");
+  calib::GuidedCapture guide(g);
+
+  const std::string cap_path = o.prefix + ".cap", yaml_path = o.prefix + ".yaml";
+  std::string err;
+  io::CaptureWriter writer;
+  if (!writer.open(cap_path, io::CaptureInfo{}, err)) fail(err);
+  io::SessionConfig cfg;
+  cfg.stream_rate_hz = o.rate;
+  cfg.baud = o.baud;
+  cfg.reconnect = false;  // a calibration capture must be one continuous recording
+  auto inner = io::make_serial_transport(o.port, o.baud);
+  io::RecordingTransport rec(*inner, writer);
+  KeepSink sink;
+  sink.guide = &guide;
+  const std::size_t expect = static_cast<std::size_t>(o.rate * 60.0 * std::min(o.max_minutes, 60.0));
+  sink.t_s.reserve(expect);
+  sink.acc.reserve(expect);
+  sink.gyr.reserve(expect);
+  io::Session session(rec, cfg, sink);
+  session.on_streaming = [&](const io::DeviceInfo& dev, const lpbus::DataFormat& fmt) {
+    io::CaptureInfo info;
+    info.format = fmt;
+    info.stream_rate_hz = o.rate;
+    info.model = dev.model;
+    info.firmware = dev.firmware;
+    info.serial = dev.serial;
+    if (!writer.update_info(info)) std::fprintf(stderr, "imurt calib capture: error: %s\n", writer.error().c_str());
+    rec.set_recording(true);
+  };
+  pipeline::install_stop_signals();
+  const io::SessionResult c = session.connect();
+  if (!c.ok) {
+    writer.close();
+    std::remove(cap_path.c_str());
+    fail(c.error);
+  }
+  const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
+  std::fprintf(stderr, "imurt calib capture: %s: %s, firmware %s, serial %s; capture -> %s\n", o.port.c_str(),
+               session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
+               cap_path.c_str());
+  std::fprintf(stderr, ">> %s\n", guide.status().instruction.c_str());
+  const Nanoseconds start = monotonic_now();
+  const Nanoseconds limit = start + static_cast<Nanoseconds>(o.max_minutes * 60e9);
+  Nanoseconds last_progress = 0;
+  std::string stop_reason;
+  bool device_lost = false;
+  while (!guide.done()) {
+    if (pipeline::stop_signal_received()) {
+      stop_reason = "interrupted";
+      break;
+    }
+    const Nanoseconds now = monotonic_now();
+    if (now > limit) {
+      stop_reason = "time limit (--max-minutes) reached";
+      break;
+    }
+    if (!session.poll(now + 50'000'000)) {
+      device_lost = true;
+      stop_reason = "the device stopped sending (hang-up or end of data)";
+      break;
+    }
+    if (sink.changed) {
+      sink.changed = false;
+      if (tty) std::fputc('\n', stderr);
+      for (const auto& e : guide.take_events()) std::fprintf(stderr, "   %s\n", e.c_str());
+      std::fprintf(stderr, ">> %s\n", guide.status().instruction.c_str());
+    }
+    if (now - last_progress > 100'000'000) {
+      print_progress(guide.status(), tty);
+      last_progress = now;
+    }
+  }
+  if (tty) std::fputc('\n', stderr);
+  for (const auto& e : guide.take_events()) std::fprintf(stderr, "   %s\n", e.c_str());
+  if (!device_lost) session.request_stop();
+  const io::DeviceInfo dev = session.device();
+  const bool write_failed = rec.write_failed();
+  if (!writer.close() || write_failed)
+    fail(writer.error().empty() ? "writing " + cap_path + " failed" : writer.error());
+  std::fprintf(stderr, "imurt calib capture: %zu samples (%.1f s), %llu bytes -> %s\n", sink.t_s.size(),
+               sink.t_s.empty() ? 0.0 : sink.t_s.back(), static_cast<unsigned long long>(rec.bytes_recorded()),
+               cap_path.c_str());
+  if (!guide.done()) {
+    std::fprintf(stderr, "imurt calib capture: stopped before the protocol was complete (%s): %d of %d %s\n",
+                 stop_reason.c_str(), guide.status().done, guide.status().target, six ? "faces" : "poses");
+  }
+  if (o.no_calibrate) {
+    std::fprintf(stderr, "imurt calib capture: --no-calibrate: capture only; calibrate later with imurt calib %s "
+                         "--format capture\n", o.method.c_str());
+    return;
+  }
+
+  calib::CalibrationFile file;
+  file.device = {dev.model, dev.serial, dev.firmware};
+  file.date = calib::utc_now_iso8601();
+  file.settings = {{"source", cap_path},
+                   {"g", std::to_string(o.gravity)},
+                   {"init_static_s", std::to_string(g.init_static_s)},
+                   {"hold_s", std::to_string(g.hold_s)},
+                   {"stream_rate_hz", std::to_string(o.rate)}};
+  if (six) {
+    calib::methods::SixFaceOptions so;
+    so.gravity = o.gravity;
+    so.window = g.window;
+    const auto r = calib::methods::calibrate_six_face(sink.acc, so);
+    if (!r.ok) fail("six-face calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
+    file.method = "six-face";
+    file.acc = to_triad(r.model, r.std, r.residuals, r.condition_number, false);
+    file.warnings = r.warnings;
+    std::printf("six-face accelerometer calibration (a = T K (raw - b), raw and output m/s^2):\n");
+    for (int i = 0; i < 3; ++i)
+      std::printf("  T[%d] = [% .6f % .6f % .6f]   K[%d] = %.6f +- %.1e   b[%d] = % .5f +- %.1e m/s^2\n", i,
+                  r.model.T(i, 0), r.model.T(i, 1), r.model.T(i, 2), i, r.model.K(i), r.std.K(i), i, r.model.b(i),
+                  r.std.b(i));
+    std::printf("  residual rms %.3g m/s^2 over %llu residuals, condition number %.3g\n", r.residuals.rms,
+                static_cast<unsigned long long>(r.residuals.count), r.condition_number);
+    for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  } else {
+    calib::methods::MultiPoseOptions mo;
+    mo.gravity = o.gravity;
+    mo.init_static_s = g.init_static_s;
+    mo.window = g.window;
+    const auto r = calib::methods::calibrate_multi_pose(sink.t_s, sink.acc, sink.gyr, mo);
+    std::printf("%s", calib::methods::format_report(r, mo).c_str());
+    if (!r.ok) fail("multi-pose calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
+    file.method = "multi-pose";
+    file.acc = to_triad(r.acc.model, r.acc.std, r.acc.residuals, r.acc.condition_number, false);
+    file.gyr = to_triad(r.gyr.model, r.gyr.std, r.gyr.residuals, r.gyr.condition_number, true);
+    file.warnings = r.warnings;
+    file.settings.emplace_back("chosen_k", std::to_string(r.chosen_k));
+  }
+  if (!calib::save_calibration(yaml_path, file, err)) fail(err);
+  std::fprintf(stderr, "imurt calib capture: calibration -> %s\n", yaml_path.c_str());
+}
+
+}  // namespace
+
+void register_calib_capture(CLI::App& calib) {
+  auto o = std::make_shared<CaptureOptions>();
+  CLI::App* c = calib.add_subcommand(
+      "capture", "Guided calibration capture from a live device or the simulator: tells you what to do, detects "
+                 "static intervals live, writes PREFIX.cap and the calibration PREFIX.yaml");
+  c->add_option("--port", o->port, "Serial port or pty of the device")->required();
+  c->add_option("--method", o->method, "six-face | multi-pose")
+      ->required()
+      ->check(CLI::IsMember({"six-face", "multi-pose"}));
+  c->add_option("-o,--output", o->prefix, "Output prefix: PREFIX.cap (capture) and PREFIX.yaml (calibration)")
+      ->capture_default_str();
+  c->add_option("--init-static", o->init_static, "Initial rest, s (default: multi-pose 50, six-face 5)");
+  c->add_option("--hold", o->hold, "Still time needed per pose/face, s (default: multi-pose 3, six-face 5)");
+  c->add_option("--poses", o->poses, "Multi-pose: attitudes wanted after the initial rest (36-50 recommended)")
+      ->capture_default_str();
+  c->add_option("--g", o->gravity, "Local gravity magnitude, m/s^2 (default: standard gravity)")->capture_default_str();
+  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
+  c->add_option("--rate", o->rate, "Stream rate, Hz")->capture_default_str();
+  c->add_option("--threshold-k", o->k, "Live static threshold, times the initial-rest variance norm")
+      ->capture_default_str();
+  c->add_option("--max-minutes", o->max_minutes, "Stop the capture after this long")->capture_default_str();
+  c->add_flag("--no-calibrate", o->no_calibrate, "Write the capture only");
+  c->add_flag("--quiet", o->quiet, "No progress line (instructions and events are still printed)");
+  c->callback([o] { run_capture(*o); });
+}
+
 }  // namespace imurt::cli
