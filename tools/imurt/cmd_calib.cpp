@@ -3,6 +3,7 @@
 // Logic: imurt::calib::methods (calib/methods); docs/calibration.md.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -210,7 +211,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
       if (tr.k == r.chosen_k) p.threshold = tr.threshold;
     p.intervals = r.intervals;
     p.title = "static-interval detection: " + std::to_string(r.intervals.size()) + " intervals, k = " +
-              std::to_string(r.chosen_k) + " (" + a.acc + ")";
+              std::to_string(r.chosen_k) + " (" + std::filesystem::path(a.acc).filename().string() + ")";
     std::string err;
     if (!cm::write_static_detection_svg(a.plot, p, err)) fail(cmd, err);
     std::printf("wrote %s\n", a.plot.c_str());

@@ -192,6 +192,7 @@ struct GyroResidual {
 struct Uncertainty {
   bool ok = false;
   Vec9 std = Vec9::Zero();
+  Mat9 cov = Mat9::Zero();  // of p (unscaled)
   double condition = std::numeric_limits<double>::infinity();
   std::string weakest;
   std::string why;
@@ -249,7 +250,8 @@ Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, d
   }
   Mat9 cx;
   cov.GetCovarianceBlock(x, x, cx.data());  // symmetric: storage order irrelevant
-  for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, sigma2 * cx(i, i))) * std::abs(sc.s(i));
+  u.cov = sigma2 * sc.s.asDiagonal() * cx * sc.s.asDiagonal();
+  for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, u.cov(i, i)));
   if (!u.std.allFinite()) {
     u.why = "the covariance is not finite";
     return u;
@@ -426,6 +428,15 @@ double gyro_cost(const std::vector<double>& t, const std::vector<Eigen::Vector3d
   double c = 0;
   for (const auto& pr : pairs) c += (integrate_scaled(t, raw, pr, p, fixed_dt).transpose() * pr.u0 - pr.u1).squaredNorm();
   return 0.5 * c;
+}
+
+Eigen::VectorXd gyro_residuals(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& raw,
+                               const std::vector<GyroPair>& pairs, const Vec9& p, double fixed_dt) {
+  Eigen::VectorXd r(3 * static_cast<Eigen::Index>(pairs.size()));
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    r.segment<3>(3 * static_cast<Eigen::Index>(i)) =
+        integrate_scaled(t, raw, pairs[i], p, fixed_dt).transpose() * pairs[i].u0 - pairs[i].u1;
+  return r;
 }
 
 struct GyroSolve {
@@ -977,6 +988,43 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     return finish();
   }
   if (!gu.ok) res.warnings.push_back("gyroscope standard deviations unavailable: " + gu.why);
+  if (gu.ok && best_u.ok) {
+    // The gravity directions come from the calibrated accelerometer: its uncertainty moves them, and with them the
+    // gyro solution. First-order propagation: dp_g = -(J^T J)^-1 J^T (dr/dp_a) dp_a, J = dr/dp_g, by central
+    // differences; cov_g += S cov_a S^T.
+    const Eigen::Index nr = 3 * static_cast<Eigen::Index>(pairs.size());
+    Eigen::MatrixXd Jg(nr, 9), Ja(nr, 9);
+    for (int k = 0; k < 9; ++k) {
+      const double d = std::max(1e-6 * std::abs(gs.p(k)), 1e-9);
+      Vec9 pp = gs.p, pm = gs.p;
+      pp(k) += d;
+      pm(k) -= d;
+      Jg.col(k) = (gyro_residuals(t, gyr, pairs, pp, opt.gyro_dt) - gyro_residuals(t, gyr, pairs, pm, opt.gyro_dt)) / (2 * d);
+    }
+    auto directions = [&](const Vec9& pa) {
+      const TriadModel ma = acc_model(pa);
+      std::vector<Eigen::Vector3d> uu(n_poses);
+      for (std::size_t s = 0; s < n_poses; ++s) uu[s] = ma.apply(interval_mean(acc, best_ivs[s])).normalized();
+      std::vector<GyroPair> pr = pairs;
+      for (auto& q : pr) {
+        q.u0 = uu[q.pose0];
+        q.u1 = uu[q.pose0 + 1];
+      }
+      return gyro_residuals(t, gyr, pr, gs.p, opt.gyro_dt);
+    };
+    for (int k = 0; k < 9; ++k) {
+      const double d = std::max(best_u.std(k), 1e-12 * std::max(1.0, std::abs(best_p(k))));
+      Vec9 pp = best_p, pm = best_p;
+      pp(k) += d;
+      pm(k) -= d;
+      Ja.col(k) = (directions(pp) - directions(pm)) / (2 * d);
+    }
+    const Mat9 JtJ = Jg.transpose() * Jg;
+    const Eigen::Matrix<double, 9, 9> S = -JtJ.ldlt().solve(Jg.transpose() * Ja);
+    const Mat9 extra = S * best_u.cov * S.transpose();
+    if (extra.allFinite())
+      for (int i = 0; i < 9; ++i) gu.std(i) = std::sqrt(gu.std(i) * gu.std(i) + std::max(0.0, extra(i, i)));
+  }
   if (!(gs.p.segment<3>(6).array().abs() > 0).all()) {
     res.error = "gyroscope scale converged to zero: the rotations do not determine it";
     return finish();
