@@ -1,0 +1,269 @@
+// Hardware-in-the-loop on a pty: `imurt sim --pty --link` as a separate process, the full driver pipeline
+// (termios transport, session, raw ring, RT loop with the identity corrector, output ring) on the link.
+// Checked against the simulator's --truth (every frame it produced) and --fault-log (what it injected).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "imurt/io/transport.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+
+using namespace imurt;
+
+namespace {
+
+struct TruthRow {
+  std::uint64_t frame = 0;
+  std::uint32_t ticks = 0;
+  float acc[3]{}, gyr[3]{};
+  bool sent = false, intact = false;
+  int power_cycle = 0;
+};
+
+std::vector<TruthRow> read_truth(const std::string& path) {
+  std::vector<TruthRow> rows;
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);  // header
+  while (std::getline(f, line)) {
+    TruthRow r;
+    int sent = 0, intact = 0;
+    unsigned long long frame = 0;
+    unsigned ticks = 0;
+    if (std::sscanf(line.c_str(), "%llu,%u,%f,%f,%f,%f,%f,%f,%d,%d,%d", &frame, &ticks, &r.acc[0], &r.acc[1], &r.acc[2],
+                    &r.gyr[0], &r.gyr[1], &r.gyr[2], &sent, &intact, &r.power_cycle) == 11) {
+      r.frame = frame;
+      r.ticks = ticks;
+      r.sent = sent != 0;
+      r.intact = intact != 0;
+      rows.push_back(r);
+    }
+  }
+  return rows;
+}
+
+std::map<std::string, std::string> read_yaml_flat(const std::string& path) {
+  std::map<std::string, std::string> m;
+  std::ifstream f(path);
+  std::string line;
+  while (std::getline(f, line)) {
+    const auto c = line.find(':');
+    if (c == std::string::npos) continue;
+    std::string k = line.substr(0, c), v = line.substr(c + 1);
+    while (!k.empty() && k.front() == ' ') k.erase(0, 1);
+    while (!v.empty() && v.front() == ' ') v.erase(0, 1);
+    if (!m.count(k)) m[k] = v;
+  }
+  return m;
+}
+
+struct SimProcess {
+  pid_t pid = -1;
+  std::string link, truth, faults;
+  SimProcess(const std::string& name, const std::vector<std::string>& extra) {
+    const std::string base = ::testing::TempDir() + "imurt_hil_" + name;
+    link = base + ".link";
+    truth = base + "_truth.csv";
+    faults = base + "_faults.yaml";
+    std::filesystem::remove(link);
+    std::vector<std::string> args = {IMURT_CLI, "sim", "--pty", "--link", link, "--truth", truth, "--fault-log", faults};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid = fork();
+    if (pid == 0) {
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      if (!std::freopen("/dev/null", "w", stdout)) _exit(126);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    for (int i = 0; i < 200 && !std::filesystem::exists(link); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  bool exited(int* status) { return waitpid(pid, status, WNOHANG) == pid; }
+  ~SimProcess() {
+    if (pid > 0 && waitpid(pid, nullptr, WNOHANG) == 0) {
+      kill(pid, SIGTERM);
+      waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
+struct RunResult {
+  std::vector<ImuSample> samples;
+  pipeline::PipelineStats stats;
+  int sim_status = -1;
+};
+
+// Runs the pipeline on the simulator's link until the simulator exits (plus a short drain).
+RunResult run_pipeline(SimProcess& sim, pipeline::PipelineConfig cfg) {
+  RunResult out;
+  EXPECT_TRUE(std::filesystem::exists(sim.link)) << "simulator did not create " << sim.link;
+  auto transport = io::make_serial_transport(sim.link, 921600);
+  cfg.session.give_up_after_ns = 0;
+  pipeline::Pipeline p(*transport, cfg);
+  const io::SessionResult r = p.start();
+  EXPECT_TRUE(r.ok) << r.error;
+  if (!r.ok) return out;
+  out.samples.reserve(10000);
+  bool sim_done = false;
+  Nanoseconds done_at = 0;
+  ImuSample s;
+  for (;;) {
+    const std::uint32_t seen = p.output_bell().epoch();
+    while (p.output().try_pop(s)) out.samples.push_back(s);
+    if (!sim_done && sim.exited(&out.sim_status)) {
+      sim_done = true;
+      done_at = monotonic_now();
+    }
+    if (sim_done && monotonic_now() - done_at > 300'000'000) break;
+    p.output_bell().wait_for(seen, std::chrono::milliseconds(20));
+  }
+  p.stop();
+  while (p.output().try_pop(s)) out.samples.push_back(s);
+  out.stats = p.stats();
+  return out;
+}
+
+struct MatchReport {
+  std::size_t matched = 0;
+  std::size_t intact_missed = 0;   // intact frames after the driver's first sample of a power cycle, not received
+  std::size_t not_received = 0;    // frames in the streaming windows that did not arrive (not sent, corrupted, ...)
+  std::size_t unknown = 0;         // received samples with no truth row
+  std::size_t value_mismatch = 0;
+};
+
+// Every received sample must be, in order, an intact truth frame with equal values; every intact frame after the
+// first received one of its power cycle must be received (frames at the very end of a power cycle may be lost in
+// the pty when it is closed: up to `tail_slack` per cycle).
+MatchReport match(const std::vector<TruthRow>& truth, const std::vector<ImuSample>& got, std::size_t tail_slack) {
+  MatchReport m;
+  std::size_t j = 0;
+  int cycle = -1;
+  std::size_t pending_missed = 0, pending_not_received = 0;
+  for (const ImuSample& s : got) {
+    std::size_t k = j;
+    while (k < truth.size() && !(truth[k].sent && truth[k].intact && truth[k].ticks == s.sensor_ticks)) ++k;
+    if (k == truth.size()) {
+      ++m.unknown;
+      continue;
+    }
+    if (truth[k].power_cycle == cycle) {
+      for (std::size_t x = j; x < k; ++x) {
+        ++m.not_received;
+        if (truth[x].sent && truth[x].intact) ++m.intact_missed;
+      }
+    } else {
+      // new power cycle: frames before the handshake are not ours; the old cycle's tail is limited by tail_slack
+      if (pending_missed > tail_slack) m.intact_missed += pending_missed;
+      cycle = truth[k].power_cycle;
+    }
+    (void)pending_not_received;
+    for (int a = 0; a < 3; ++a) {
+      if (truth[k].acc[a] != s.acc[a] || truth[k].gyr[a] != s.gyr[a]) ++m.value_mismatch;
+    }
+    ++m.matched;
+    j = k + 1;
+    // intact frames of this cycle after j that were never received are counted at the next match or at the end
+    pending_missed = 0;
+    for (std::size_t x = j; x < truth.size() && truth[x].power_cycle == cycle; ++x)
+      if (truth[x].sent && truth[x].intact) ++pending_missed;
+  }
+  if (pending_missed > tail_slack) m.intact_missed += pending_missed;
+  return m;
+}
+
+pipeline::PipelineConfig base_config() {
+  pipeline::PipelineConfig cfg;
+  cfg.session.stream_rate_hz = 100;
+  cfg.session.backoff_initial_ns = 20'000'000;
+  cfg.session.backoff_max_ns = 200'000'000;
+  cfg.rt.priority = 0;
+  return cfg;
+}
+
+}  // namespace
+
+TEST(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
+  SimProcess sim("clean", {"--rate", "100", "--duration", "3", "--seed", "11"});
+  const RunResult r = run_pipeline(sim, base_config());
+  EXPECT_EQ(r.sim_status, 0);
+  const auto truth = read_truth(sim.truth);
+  ASSERT_GT(truth.size(), 250u);
+  const MatchReport m = match(truth, r.samples, 3);
+  EXPECT_GT(m.matched, 250u);
+  EXPECT_EQ(m.unknown, 0u);
+  EXPECT_EQ(m.intact_missed, 0u);
+  EXPECT_EQ(m.value_mismatch, 0u);
+  EXPECT_EQ(m.not_received, 0u);
+  EXPECT_EQ(r.stats.session.gaps, 0u);
+  EXPECT_EQ(r.stats.session.parser.bad_checksum + r.stats.session.parser.bad_terminator, 0u);
+  EXPECT_EQ(r.stats.raw_dropped + r.stats.output_dropped, 0u);
+  for (std::size_t i = 1; i < r.samples.size(); ++i) {
+    EXPECT_EQ(r.samples[i].sequence, r.samples[i - 1].sequence + 1);
+    EXPECT_GT(r.samples[i].sensor_time_ns, r.samples[i - 1].sensor_time_ns);
+    EXPECT_TRUE(r.samples[i].flags & kFlagCorrected);
+  }
+}
+
+TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
+  SimProcess sim("faults", {"--rate", "100", "--duration", "4", "--seed", "5", "--bit-error-rate", "0.001",
+                            "--garbage-every", "0.3", "--drop-rate", "0.0005", "--stall", "0.4", "--stall-every", "1.5"});
+  const RunResult r = run_pipeline(sim, base_config());
+  EXPECT_EQ(r.sim_status, 0);
+  const auto truth = read_truth(sim.truth);
+  const auto log = read_yaml_flat(sim.faults);
+  ASSERT_FALSE(log.empty()) << sim.faults;
+  const MatchReport m = match(truth, r.samples, 3);
+  EXPECT_GT(m.matched, 250u);
+  EXPECT_EQ(m.unknown, 0u);
+  EXPECT_EQ(m.intact_missed, 0u);
+  EXPECT_EQ(m.value_mismatch, 0u);
+  const auto& st = r.stats.session;
+  // every frame that did not arrive inside the streaming window is a counted missing sample (sensor-time gaps)
+  EXPECT_EQ(st.samples_missing, m.not_received);
+  EXPECT_GT(st.parser.bad_checksum + st.parser.bad_terminator + st.parser.oversize_length, 0u);
+  EXPECT_GT(std::stoull(log.at("frames_corrupted")), 0u);
+  // the simulator's stalls (0.4 s of silence every 1.5 s) are the driver's stalls
+  EXPECT_EQ(st.stalls, std::stoull(log.at("stalls")));
+  EXPECT_EQ(st.reconnects, 0u);
+}
+
+TEST(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
+  SimProcess sim("replug", {"--rate", "100", "--duration", "5", "--seed", "3", "--disconnect-after", "1.5",
+                            "--reappear-after", "1.0"});
+  const RunResult r = run_pipeline(sim, base_config());
+  EXPECT_EQ(r.sim_status, 0);
+  const auto truth = read_truth(sim.truth);
+  const auto log = read_yaml_flat(sim.faults);
+  const MatchReport m = match(truth, r.samples, 5);
+  EXPECT_EQ(m.unknown, 0u);
+  EXPECT_EQ(m.intact_missed, 0u);
+  EXPECT_EQ(m.value_mismatch, 0u);
+  const auto& st = r.stats.session;
+  EXPECT_GE(st.hangups, 1u);
+  EXPECT_GE(st.reconnects, std::stoull(log.at("reappears")));
+  EXPECT_GE(st.reconnects, 1u);
+  // the device powered up again: its counter restarted (reset flagged) and the gap is estimated from host time
+  EXPECT_GE(st.sensor_resets, 1u);
+  EXPECT_GE(st.gaps, 1u);
+  EXPECT_GE(st.samples_missing, 80u);  // ~1 s unplugged at 100 Hz plus the re-handshake
+  bool reset_flag = false;
+  for (const auto& s : r.samples) reset_flag |= (s.flags & kFlagSensorReset) != 0;
+  EXPECT_TRUE(reset_flag);
+  for (std::size_t i = 1; i < r.samples.size(); ++i) {
+    EXPECT_GT(r.samples[i].sequence, r.samples[i - 1].sequence);
+    EXPECT_GT(r.samples[i].sensor_time_ns, r.samples[i - 1].sensor_time_ns);
+  }
+}
