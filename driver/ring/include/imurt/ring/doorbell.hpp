@@ -1,7 +1,8 @@
 // imurt::Doorbell: lets a consumer thread sleep until a producer has pushed something, with a timeout.
 // Thread context: any number of ringers (producers), normally one waiter (the consumer); all members are thread-safe.
 // Cost for the producer: one atomic RMW plus one load per ring(); the futex wake syscall only happens while a waiter
-// is (about to be) asleep. Linux only (futex).
+// is (about to be) asleep. Linux only (futex). The epoch is 32 bits: a waiter could only miss a ring if exactly 2^32
+// rings happened between its epoch() and wait_for(), and even then its timeout bounds the delay.
 #pragma once
 
 #include <linux/futex.h>
