@@ -59,8 +59,15 @@ function(imurt_add_test)
     add_dependencies(threaded_tests ${ARG_NAME})
   endif()
   include(GoogleTest)
-  gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+  gtest_discover_tests(${ARG_NAME} PROPERTIES TIMEOUT ${ARG_TIMEOUT} TEST_LIST ${ARG_NAME}_TESTS
                        DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  # gtest_discover_tests flattens a list-valued LABELS property to its first element; apply the full list from a
+  # file that ctest reads after the discovered tests.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${ARG_NAME}_labels.cmake)
+  file(WRITE ${labels_file} "foreach(t IN LISTS ${ARG_NAME}_TESTS)\n"
+                            "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+                            "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()
 
 # Adds every immediate subfolder holding a CMakeLists.txt (tests/<tier>/<area>/).
