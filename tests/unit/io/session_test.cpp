@@ -89,7 +89,7 @@ TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
     }
     EXPECT_TRUE(x.flags & kFlagAcc);
     EXPECT_TRUE(x.flags & kFlagGyr);
-    EXPECT_LE(x.sensor_time_ns, x.host_time_ns);
+    EXPECT_LE(x.sensor_time_ns, x.host_time_ns + 1000);  // +1 ns steps keep a burst strictly increasing
     if (i > 0) {
       EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
       EXPECT_EQ(x.sensor_ticks, sink.v[i - 1].sensor_ticks + 2);

@@ -3,7 +3,8 @@
 // Model: host = sensor + offset(sensor) + delay, with delay >= 0 (transport latency and jitter) and offset(t) linear
 // over a sliding window (drift up to a few hundred ppm). Estimate: the lower envelope of (sensor, host - sensor):
 // the minimum of each bucket of bucket_ns of sensor time, a least-squares line through the last `buckets` minima.
-// Mapped time = sensor + line(sensor), never later than the receipt time, strictly increasing.
+// Mapped time = sensor + line(sensor), clamped to the receipt time, then made strictly increasing (a burst of
+// samples in one chunk before the fit has settled can then end up a few ns after its receipt time).
 // Thread context: one thread (the driver thread); no allocation, no locks, no exceptions.
 #pragma once
 
