@@ -40,6 +40,12 @@ struct CaptureOptions {
   bool quiet = false;
 };
 
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
 [[noreturn]] void fail(const std::string& what) {
   std::fprintf(stderr, "imurt calib capture: error: %s\n", what.c_str());
   throw CLI::RuntimeError(1);
@@ -205,9 +211,9 @@ void run_capture(const CaptureOptions& o) {
   file.device = {dev.model, dev.serial, dev.firmware};
   file.date = calib::utc_now_iso8601();
   file.settings = {{"source", cap_path},
-                   {"g", std::to_string(o.gravity)},
-                   {"init_static_s", std::to_string(g.init_static_s)},
-                   {"hold_s", std::to_string(g.hold_s)},
+                   {"g", num(o.gravity)},
+                   {"init_static_s", num(g.init_static_s)},
+                   {"hold_s", num(g.hold_s)},
                    {"stream_rate_hz", std::to_string(o.rate)}};
   if (six) {
     calib::methods::SixFaceOptions so;
