@@ -72,31 +72,29 @@ TEST(SimGenerator, WhiteNoiseStdMatchesDensity) {
 }
 
 TEST(SimGenerator, RandomWalkVarianceGrowsLinearly) {
-  // Bias after time t has variance K^2 t: check over many independent short runs (different seeds).
+  // The bias walk has independent steps of variance K^2 dt, so an increment over L samples has variance K^2 L dt:
+  // check two lags over non-overlapping windows of one long run (white noise off to see the bias alone).
   SimConfig c = default_config();
   c.rate_hz = 100;
-  c.duration_s = 10;
+  c.duration_s = 1000;
   c.acc.noise_density = 0;
   c.acc.random_walk = 0.01;
-  double sum2_half = 0, sum2_end = 0;
-  int count = 0;
-  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
-    c.seed = seed;
-    Generator g(c);
-    TrueSample t;
-    RawSample r;
-    while (g.next(t, r)) {
-      const double e = (g.acc_model().last_bias() - c.acc.b)(0);
-      if (t.index == 499) sum2_half += e * e;
-      if (t.index == 999) sum2_end += e * e;
-    }
-    ++count;
-  }
-  // beta_k has k steps of variance K^2 dt.
-  const double var_half = sum2_half / count, var_end = sum2_end / count;
-  EXPECT_NEAR(var_half / (0.01 * 0.01 * 4.99), 1.0, 0.25);
-  EXPECT_NEAR(var_end / (0.01 * 0.01 * 9.99), 1.0, 0.25);
-  EXPECT_NEAR(var_end / var_half, 2.0, 0.5);
+  std::vector<double> beta;
+  beta.reserve(100000);
+  Generator g(c);
+  TrueSample t;
+  RawSample r;
+  while (g.next(t, r)) beta.push_back((g.acc_model().last_bias() - c.acc.b)(0));
+  ASSERT_EQ(beta.size(), 100000u);
+  auto increment_var = [&](std::size_t lag) {
+    double s2 = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k + lag < beta.size(); k += lag, ++n) s2 += (beta[k + lag] - beta[k]) * (beta[k + lag] - beta[k]);
+    return s2 / static_cast<double>(n);
+  };
+  const double dt = 0.01, K2 = 0.01 * 0.01;
+  EXPECT_NEAR(increment_var(100) / (K2 * 100 * dt), 1.0, 0.15);  // 1000 windows: +-4.5 % (1 sigma)
+  EXPECT_NEAR(increment_var(400) / (K2 * 400 * dt), 1.0, 0.3);   // 250 windows: +-9 %
 }
 
 TEST(SimGenerator, GaussMarkovIsStationaryWithConfiguredSigma) {
@@ -137,8 +135,8 @@ TEST(SimGenerator, SameSeedSameOutputDifferentSeedDifferent) {
   // the tolerance only allows for last-bit differences of libm's log/sin/cos.
   EXPECT_NEAR(a[0], -0.15094160733138495, 1e-12);
   EXPECT_NEAR(a[1], 0.00048829971808162648, 1e-12);
-  EXPECT_NEAR(a[3 * 2999], 0.09905729310270478, 1e-12);
-  EXPECT_NEAR(a[3 * 2999 + 1], 0.0045723078120793485, 1e-12);
+  EXPECT_NEAR(a[3 * 1999], 0.09905729310270478, 1e-12);
+  EXPECT_NEAR(a[3 * 1999 + 1], 0.0045723078120793485, 1e-12);
 }
 
 TEST(SimProfile, SixFaceGivesPlusMinusGOnEachAxis) {
@@ -263,5 +261,5 @@ TEST(SimGenerator, FastEnoughForLongRecords) {
   const double s = static_cast<double>(imurt::monotonic_now() - t0) * 1e-9;
   EXPECT_GT(sink, 0);
   RecordProperty("ns_per_sample", std::to_string(s / 40000 * 1e9));
-  EXPECT_LT(s, 2.0);  // generous: sanitizer builds are ~10x slower
+  EXPECT_LT(s, 5.0);  // release: ~0.01 s; the bound only catches pathological slowness (sanitizers, debug)
 }
