@@ -25,7 +25,9 @@ struct Clock {
   }
 };
 
-static double seconds_since(double t0) { return Clock::now() - t0; }
+static double seconds_since(double t0) {
+  return Clock::now() - t0;
+}
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 7200;
@@ -50,8 +52,9 @@ int main(int argc, char** argv) {
   const auto t1 = Clock::now();
   const allan::AllanResult r = allan::analyze_sums(sums, 1 / rate, {});
   const double t_fit = seconds_since(t1);
-  std::printf("(thread CPU time)\nbatch accumulator: %llu samples x 6 axes in %.3f s = %.1f ns/sample; state %zu bytes\n",
-              static_cast<unsigned long long>(n), t_acc, t_acc * 1e9 / static_cast<double>(n), acc.memory_bytes());
+  std::printf(
+      "(thread CPU time)\nbatch accumulator: %llu samples x 6 axes in %.3f s = %.1f ns/sample; state %zu bytes\n",
+      static_cast<unsigned long long>(n), t_acc, t_acc * 1e9 / static_cast<double>(n), acc.memory_bytes());
   std::printf("curve + fit (6 axes, %zu points): %.1f ms\n", r.curve.points.size(), t_fit * 1e3);
 
   // Online consumer path: pop from the SpscRing + convert + accumulate, measured in one thread (the consumer's work).
@@ -87,9 +90,9 @@ int main(int argc, char** argv) {
   const double ns = t_online * 1e9 / static_cast<double>(m);
   std::printf("online consumer (pop + accumulate): %.1f ns/sample => %.4f%% of a core at 1 kHz\n", ns,
               ns * 1000 / 1e9 * 100);
-  std::printf("check: gyro x N = %.4e (truth 2.35e-4), K = %s%.4e (truth 9.5e-6)\n", r.fits[0].p[allan::kTermN].value,
-              r.fits[0].p[allan::kTermK].determinable ? "" : "n/d, < ",
-              r.fits[0].p[allan::kTermK].determinable ? r.fits[0].p[allan::kTermK].value
-                                                      : r.fits[0].p[allan::kTermK].upper);
+  std::printf(
+      "check: gyro x N = %.4e (truth 2.35e-4), K = %s%.4e (truth 9.5e-6)\n", r.fits[0].p[allan::kTermN].value,
+      r.fits[0].p[allan::kTermK].determinable ? "" : "n/d, < ",
+      r.fits[0].p[allan::kTermK].determinable ? r.fits[0].p[allan::kTermK].value : r.fits[0].p[allan::kTermK].upper);
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "commands.hpp"
@@ -14,6 +15,8 @@ namespace imurt::cli {
 namespace {
 
 struct AllanArgs {
+  std::string mask, angles;  // raw LPBUS dumps only
+  int precision = 0;
   std::string input, gyr_input, format, out_dir, plot, kalibr, imu_utils, csv, result, rostopic = "/imu0", name = "imu";
   double rate = 0, confidence = 0.95, max_tau_fraction = 0.1, fit_tau_min = 0;
   int points_per_decade = 10;
@@ -37,6 +40,21 @@ void run(const AllanArgs& a) {
     const auto f = calib::guess_input_format(a.input);
     if (!f) fail(a.input + ": cannot tell the format (missing file, or not capture/euroc/imu_tk); give --format");
     in.format = *f;
+  }
+  if (!a.mask.empty() || a.precision != 0 || !a.angles.empty()) {
+    if (in.format != calib::InputFormat::kCapture) fail("--mask/--precision/--angles are for LPBUS raw dumps only");
+    if (a.mask.empty() || a.precision == 0) fail("a raw LPBUS dump needs both --mask HEX and --precision 16|32");
+    lpbus::DataFormat df;
+    try {
+      std::size_t used = 0;
+      df.mask = static_cast<std::uint32_t>(std::stoul(a.mask, &used, 16));
+      if (used != a.mask.size()) throw std::invalid_argument("trailing characters");
+    } catch (const std::exception&) {
+      fail("--mask '" + a.mask + "': expected a hexadecimal transmit mask, e.g. 1080D");
+    }
+    df.precision32 = a.precision == 32;
+    df.radians = a.angles == "rad";  // the device powers up in degrees
+    in.data_format = df;
   }
   if (in.format != calib::InputFormat::kImuTk && !a.gyr_input.empty())
     fail("--gyr is for imu_tk input only (one file per triad)");
@@ -96,6 +114,10 @@ void register_allan(CLI::App& app) {
   cmd->add_option("INPUT", a->input, "recording: capture or raw LPBUS dump, EuRoC CSV, or the imu_tk acc file")
       ->required();
   cmd->add_option("--gyr", a->gyr_input, "imu_tk only: the gyroscope file");
+  cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
+  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")->check(CLI::IsMember({16, 32}));
+  cmd->add_option("--angles", a->angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
+      ->check(CLI::IsMember({"deg", "rad"}));
   cmd->add_option("--rate", a->rate, "sample rate, Hz (default: from the timestamps)")->check(CLI::PositiveNumber);
   cmd->add_option("--format", a->format, "capture | euroc | imu_tk (default: guessed)");
   cmd->add_option("-o,--out-dir", a->out_dir,

@@ -118,11 +118,12 @@ bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, c
           if (dt_count < first_dts.size()) {
             first_dts[dt_count++] = d;
             if (dt_count == first_dts.size()) {
-              std::array<Nanoseconds, 33> sorted = first_dts;
-              std::nth_element(sorted.begin(), sorted.begin() + 16, sorted.end());
-              dt_nominal = sorted[16];
+              // Mean, not median: sensor times come in 2 ms ticks (400 Hz alternates 2 and 4 ms steps).
+              Nanoseconds sum = 0;
+              for (const Nanoseconds v : first_dts) sum += v;
+              dt_nominal = sum / static_cast<Nanoseconds>(first_dts.size());
             }
-          } else if (dt_nominal > 0 && 2 * d > 3 * dt_nominal) {
+          } else if (dt_nominal > 0 && 2 * d > 3 * dt_nominal && d > dt_nominal + 2'000'000) {
             ++gaps;
           }
         }
