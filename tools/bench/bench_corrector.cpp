@@ -57,8 +57,8 @@ void run_corrector(benchmark::State& state, const Corrector& corr) {
     i = (i + 1) & 4095;
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
-  state.counters["ns_per_sample"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_sample"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_Corrector_Float(benchmark::State& state) {
@@ -93,8 +93,9 @@ void write_text_files(std::size_t rows) {
   std::FILE* g = std::fopen(bench_file("gyr.txt").c_str(), "w");
   std::FILE* e = std::fopen(bench_file("imu.csv").c_str(), "w");
   if (!a || !g || !e) std::abort();
-  std::fprintf(e, "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
-                  "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n");
+  std::fprintf(e,
+               "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+               "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n");
   for (std::size_t i = 0; i < rows; ++i) {
     const double t = static_cast<double>(i) * 0.0025;
     // imu_tk's own layout: %.7e, space padded.

@@ -87,16 +87,14 @@ calib::TriadCalibration to_triad(const calib::TriadModel& m, const calib::TriadS
 
 void print_progress(const calib::GuidedStatus& st, bool tty) {
   if (!tty) return;
-  const char* state = st.phase == calib::GuidedPhase::kInitialRest ? "rest"
-                      : st.is_static                               ? "still"
-                                                                   : "moving";
+  const char* state = st.phase == calib::GuidedPhase::kInitialRest ? "rest" : st.is_static ? "still" : "moving";
   const double frac = st.needed_s > 0 ? std::min(1.0, st.still_s / st.needed_s) : 0.0;
   char bar[21];
   const int filled = static_cast<int>(frac * 20);
   for (int i = 0; i < 20; ++i) bar[i] = i < filled ? '#' : '.';
   bar[20] = 0;
-  std::fprintf(stderr, "\r  [%s] %-6s still %5.1f / %4.1f s  done %d/%d  stat %.2g thr %.2g   ", bar, state,
-               st.still_s, st.needed_s, st.done, st.target, st.statistic, st.threshold);
+  std::fprintf(stderr, "\r  [%s] %-6s still %5.1f / %4.1f s  done %d/%d  stat %.2g thr %.2g   ", bar, state, st.still_s,
+               st.needed_s, st.done, st.target, st.statistic, st.threshold);
   std::fflush(stderr);
 }
 
@@ -113,8 +111,8 @@ void run_capture(const CaptureOptions& o) {
   // The detector window spans about 1 s (imu_tk's 101 samples at 100 Hz), at least 11 samples.
   g.window = std::max(11, static_cast<int>(o.rate) | 1);
   if (g.hold_s * o.rate < g.window)
-    fail("--hold " + std::to_string(g.hold_s) + " s is shorter than the detector window (" +
-         std::to_string(g.window) + " samples at " + std::to_string(o.rate) + " Hz)");
+    fail("--hold " + std::to_string(g.hold_s) + " s is shorter than the detector window (" + std::to_string(g.window) +
+         " samples at " + std::to_string(o.rate) + " Hz)");
   calib::GuidedCapture guide(g);
 
   const std::string cap_path = o.prefix + ".cap", yaml_path = o.prefix + ".yaml";
@@ -202,8 +200,10 @@ void run_capture(const CaptureOptions& o) {
                  stop_reason.c_str(), guide.status().done, guide.status().target, six ? "faces" : "poses");
   }
   if (o.no_calibrate) {
-    std::fprintf(stderr, "imurt calib capture: --no-calibrate: capture only; calibrate later with imurt calib %s "
-                         "--format capture\n", o.method.c_str());
+    std::fprintf(stderr,
+                 "imurt calib capture: --no-calibrate: capture only; calibrate later with imurt calib %s "
+                 "--format capture\n",
+                 o.method.c_str());
     return;
   }
 
@@ -255,8 +255,9 @@ void run_capture(const CaptureOptions& o) {
 void register_calib_capture(CLI::App& calib) {
   auto o = std::make_shared<CaptureOptions>();
   CLI::App* c = calib.add_subcommand(
-      "capture", "Guided calibration capture from a live device or the simulator: tells you what to do, detects "
-                 "static intervals live, writes PREFIX.cap and the calibration PREFIX.yaml");
+      "capture",
+      "Guided calibration capture from a live device or the simulator: tells you what to do, detects "
+      "static intervals live, writes PREFIX.cap and the calibration PREFIX.yaml");
   c->add_option("--port", o->port, "Serial port or pty of the device")->required();
   c->add_option("--method", o->method, "six-face | multi-pose")
       ->required()

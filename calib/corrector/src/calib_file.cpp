@@ -19,8 +19,8 @@ namespace imurt::calib {
 namespace {
 
 constexpr const char* kConvention = "a = T K (raw - b)";
-constexpr double kMaxCondition = 1e8;    // beyond this T K is numerically singular for a corrector
-constexpr double kDiagTolerance = 1e-12; // T's diagonal is a convention, not an estimate: it must be 1
+constexpr double kMaxCondition = 1e8;     // beyond this T K is numerically singular for a corrector
+constexpr double kDiagTolerance = 1e-12;  // T's diagonal is a convention, not an estimate: it must be 1
 
 std::string mark_str(const YAML::Node& n) {
   const YAML::Mark m = n.Mark();
@@ -103,12 +103,14 @@ bool parse_triad(Ctx& c, const YAML::Node& n, const std::string& field, bool is_
   std::string s;
   if (!get_string(c, n["raw_unit"], field + ".raw_unit", s)) return false;
   const auto ru = parse_raw_unit(s);
-  if (!ru) return c.fail(field + ".raw_unit", n["raw_unit"],
-                         "unknown unit '" + s + "' (expected count, m/s^2, g, rad/s or deg/s)");
+  if (!ru)
+    return c.fail(field + ".raw_unit", n["raw_unit"],
+                  "unknown unit '" + s + "' (expected count, m/s^2, g, rad/s or deg/s)");
   t.raw_unit = *ru;
   if (!get_string(c, n["output_unit"], field + ".output_unit", s)) return false;
   const auto ou = parse_output_unit(s);
-  if (!ou) return c.fail(field + ".output_unit", n["output_unit"], "unknown unit '" + s + "' (expected m/s^2 or rad/s)");
+  if (!ou)
+    return c.fail(field + ".output_unit", n["output_unit"], "unknown unit '" + s + "' (expected m/s^2 or rad/s)");
   t.output_unit = *ou;
   if (!get_mat3(c, n["T"], field + ".T", t.model.T)) return false;
   if (!get_vec3(c, n["K"], field + ".K", t.model.K)) return false;
@@ -135,12 +137,14 @@ bool parse_triad(Ctx& c, const YAML::Node& n, const std::string& field, bool is_
     if (r["count"]) {
       double v = 0;
       if (!get_double(c, r["count"], field + ".residuals.count", v)) return false;
-      if (v < 0 || v != std::floor(v)) return c.fail(field + ".residuals.count", r["count"], "expected an integer >= 0");
+      if (v < 0 || v != std::floor(v))
+        return c.fail(field + ".residuals.count", r["count"], "expected an integer >= 0");
       rs.count = static_cast<std::uint64_t>(v);
     }
     if (r["rms"] && !get_double(c, r["rms"], field + ".residuals.rms", rs.rms)) return false;
     if (r["max_abs"] && !get_double(c, r["max_abs"], field + ".residuals.max_abs", rs.max_abs)) return false;
-    if (r["final_cost"] && !get_double(c, r["final_cost"], field + ".residuals.final_cost", rs.final_cost)) return false;
+    if (r["final_cost"] && !get_double(c, r["final_cost"], field + ".residuals.final_cost", rs.final_cost))
+      return false;
     if (const YAML::Node p = r["per_pose_rms"]) {
       if (!p.IsSequence()) return c.fail(field + ".residuals.per_pose_rms", p, "expected a sequence of numbers");
       for (std::size_t i = 0; i < p.size(); ++i) {
@@ -238,15 +242,22 @@ bool all_finite(const TriadCalibration& t) {
 
 const char* to_string(RawUnit u) noexcept {
   switch (u) {
-    case RawUnit::kCount: return "count";
-    case RawUnit::kMetersPerSecond2: return "m/s^2";
-    case RawUnit::kG: return "g";
-    case RawUnit::kRadPerSecond: return "rad/s";
-    case RawUnit::kDegPerSecond: return "deg/s";
+    case RawUnit::kCount:
+      return "count";
+    case RawUnit::kMetersPerSecond2:
+      return "m/s^2";
+    case RawUnit::kG:
+      return "g";
+    case RawUnit::kRadPerSecond:
+      return "rad/s";
+    case RawUnit::kDegPerSecond:
+      return "deg/s";
   }
   return "?";
 }
-const char* to_string(OutputUnit u) noexcept { return u == OutputUnit::kMetersPerSecond2 ? "m/s^2" : "rad/s"; }
+const char* to_string(OutputUnit u) noexcept {
+  return u == OutputUnit::kMetersPerSecond2 ? "m/s^2" : "rad/s";
+}
 
 std::optional<RawUnit> parse_raw_unit(const std::string& s) noexcept {
   if (s == "count") return RawUnit::kCount;
@@ -308,8 +319,8 @@ bool validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& 
   const double cond = sv(2) > 0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
   if (!(cond < kMaxCondition)) {
     std::ostringstream os;
-    os << "field '" << field << ".T': T K is singular or ill-conditioned (condition number " << cond
-       << ", expected < " << kMaxCondition << ")";
+    os << "field '" << field << ".T': T K is singular or ill-conditioned (condition number " << cond << ", expected < "
+       << kMaxCondition << ")";
     error = os.str();
     return false;
   }
@@ -331,8 +342,9 @@ bool save_calibration(const std::string& path, const CalibrationFile& file, std:
     return false;
   }
   YAML::Emitter e;
-  e << YAML::Comment("imurt calibration file (docs/formats.md). a = T K (raw - b): T misalignment (unit diagonal), "
-                     "K scale (output units per raw unit), b bias (raw units)");
+  e << YAML::Comment(
+      "imurt calibration file (docs/formats.md). a = T K (raw - b): T misalignment (unit diagonal), "
+      "K scale (output units per raw unit), b bias (raw units)");
   e << YAML::BeginMap;
   e << YAML::Key << "imurt_calibration" << YAML::Value << file.version;
   e << YAML::Key << "convention" << YAML::Value << kConvention;
@@ -509,9 +521,14 @@ std::optional<ImuCalibration> to_imu_calibration(const CalibrationFile& file, st
                 ".raw_unit': 'count' (sensor counts of unknown scale) cannot feed the corrector, whose input is SI "
                 "(expected m/s^2, g, rad/s or deg/s)";
         return false;
-      case RawUnit::kG: si_per_raw = kStandardGravity; break;
-      case RawUnit::kDegPerSecond: si_per_raw = kDegToRad; break;
-      default: break;
+      case RawUnit::kG:
+        si_per_raw = kStandardGravity;
+        break;
+      case RawUnit::kDegPerSecond:
+        si_per_raw = kDegToRad;
+        break;
+      default:
+        break;
     }
     // raw_si = raw * s  =>  a = T K (raw - b) = T (K / s) (raw_si - s b)
     out.T = t->model.T;
@@ -543,8 +560,7 @@ bool save_imu_tk_calib(const std::string& path, const TriadModel& model, std::st
     return false;
   }
   // imu_tk's layout: T rows, blank line, scale matrix rows, blank line, bias one per line, blank line.
-  for (int r = 0; r < 3; ++r)
-    std::fprintf(f, "%.17g %.17g %.17g\n", model.T(r, 0), model.T(r, 1), model.T(r, 2));
+  for (int r = 0; r < 3; ++r) std::fprintf(f, "%.17g %.17g %.17g\n", model.T(r, 0), model.T(r, 1), model.T(r, 2));
   std::fprintf(f, "\n");
   for (int r = 0; r < 3; ++r)
     std::fprintf(f, "%.17g %.17g %.17g\n", r == 0 ? model.K(0) : 0.0, r == 1 ? model.K(1) : 0.0,
@@ -595,7 +611,10 @@ std::optional<TriadModel> load_imu_tk_calib(const std::string& path, std::string
     double x = 0;
     const auto r = std::from_chars(tok, p, x);
     if (r.ec != std::errc{} || r.ptr != p || !std::isfinite(x)) {
-      error = path + ": line " + std::to_string(line) + ": expected a finite number in the " + kWhat[n < 9 ? 0 : n < 18 ? 1 : 2] +
+      error = path + ": line " + std::to_string(line) + ": expected a finite number in the " +
+              kWhat[n < 9    ? 0
+                    : n < 18 ? 1
+                             : 2] +
               ", got '" + std::string(tok, p) + "'";
       return std::nullopt;
     }
@@ -603,7 +622,11 @@ std::optional<TriadModel> load_imu_tk_calib(const std::string& path, std::string
   }
   if (n != 21) {
     error = path + ": expected 21 numbers (3x3 T, 3x3 scale, 3x1 bias), found " + std::to_string(n) +
-            " (the file ends in the " + kWhat[n < 9 ? 0 : n < 18 ? 1 : 2] + ")";
+            " (the file ends in the " +
+            kWhat[n < 9    ? 0
+                  : n < 18 ? 1
+                           : 2] +
+            ")";
     return std::nullopt;
   }
   TriadModel m;
@@ -614,8 +637,8 @@ std::optional<TriadModel> load_imu_tk_calib(const std::string& path, std::string
       if (r == cc) {
         m.K(r) = k;
       } else if (k != 0.0) {
-        error = path + ": scale matrix element (" + std::to_string(r + 1) + "," + std::to_string(cc + 1) +
-                ") is " + std::to_string(k) + ": expected a diagonal scale matrix";
+        error = path + ": scale matrix element (" + std::to_string(r + 1) + "," + std::to_string(cc + 1) + ") is " +
+                std::to_string(k) + ": expected a diagonal scale matrix";
         return std::nullopt;
       }
     }

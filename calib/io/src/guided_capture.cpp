@@ -86,7 +86,8 @@ bool GuidedCapture::try_accept(const Eigen::Vector3d& mean, std::uint64_t first,
     const double tilt = std::acos(std::min(1.0, std::abs(u(axis)))) * kRadToDeg;
     const int face = static_cast<int>(2 * axis) + (u(axis) < 0 ? 1 : 0);
     if (tilt > opt_.max_face_tilt_deg) {
-      events_.push_back(fmt("axis %s is %.0f deg from vertical: place a face flat on the table", face_name(face), tilt));
+      events_.push_back(
+          fmt("axis %s is %.0f deg from vertical: place a face flat on the table", face_name(face), tilt));
       return false;
     }
     if (faces_[static_cast<std::size_t>(face)]) {
@@ -171,14 +172,15 @@ bool GuidedCapture::feed(Nanoseconds t_ns, const Eigen::Vector3d& acc) {
       std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
       const double median = s[s.size() / 2];
       const double n0 = (rest_m2_ / static_cast<double>(rest_n_ - 1)).norm();
-      const auto above = static_cast<std::size_t>(std::count_if(
-          rest_stats_.begin(), rest_stats_.end(), [&](double x) { return x > opt_.k * median; }));
+      const auto above = static_cast<std::size_t>(
+          std::count_if(rest_stats_.begin(), rest_stats_.end(), [&](double x) { return x > opt_.k * median; }));
       // A still IMU: the whole-rest variance is close to the window variance and no window stands out.
       if (n0 > 4.0 * median || above * 100 > rest_stats_.size()) {
         ++status_.restarts;
-        events_.push_back(fmt("the IMU moved during the initial rest (rest variance %.1fx the window noise, %zu "
-                              "moving windows): keep it still; restarting the %g s rest",
-                              median > 0 ? n0 / median : 0.0, above, opt_.init_static_s));
+        events_.push_back(
+            fmt("the IMU moved during the initial rest (rest variance %.1fx the window noise, %zu "
+                "moving windows): keep it still; restarting the %g s rest",
+                median > 0 ? n0 / median : 0.0, above, opt_.init_static_s));
         rest_n_ = 0;
         changed_ = true;
       } else {

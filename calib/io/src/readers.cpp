@@ -80,8 +80,12 @@ class LineReader {
       end_ += static_cast<std::size_t>(n);
     }
   }
-  [[nodiscard]] std::uint64_t line_no() const noexcept { return line_no_; }
-  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  [[nodiscard]] std::uint64_t line_no() const noexcept {
+    return line_no_;
+  }
+  [[nodiscard]] const std::string& path() const noexcept {
+    return path_;
+  }
 
  private:
   static constexpr std::size_t kBlock = 1u << 20;
@@ -94,7 +98,9 @@ class LineReader {
   std::uint64_t line_no_ = 0;
 };
 
-inline bool is_blank(char c) noexcept { return c == ' ' || c == '\t'; }
+inline bool is_blank(char c) noexcept {
+  return c == ' ' || c == '\t';
+}
 
 std::string_view trim(std::string_view s) noexcept {
   while (!s.empty() && (is_blank(s.front()) || s.front() == '\r')) s.remove_prefix(1);
@@ -165,10 +171,12 @@ int next_imu_tk_row(LineReader& r, ImuTkRow& row, std::string& error, ReadStats&
   return error.empty() ? 0 : -1;
 }
 
-Nanoseconds seconds_to_ns(double s) noexcept { return static_cast<Nanoseconds>(std::llround(s * 1e9)); }
+Nanoseconds seconds_to_ns(double s) noexcept {
+  return static_cast<Nanoseconds>(std::llround(s * 1e9));
+}
 
-bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
-                 std::string& error, ReadStats& st) {
+bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                 ReadStats& st) {
   LineReader ra, rg;
   if (!ra.open(opt.acc_path, error)) return false;
   const bool with_gyr = !opt.gyr_path.empty();
@@ -224,8 +232,8 @@ bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSam
 // Column roles; the standard order is timestamp, w x y z, a x y z.
 enum Col { kT = 0, kWx, kWy, kWz, kAx, kAy, kAz, kNumCols };
 
-bool map_euroc_header(std::string_view header, const std::string& path, std::array<int, kNumCols>& idx,
-                      int& ncols, std::string& error) {
+bool map_euroc_header(std::string_view header, const std::string& path, std::array<int, kNumCols>& idx, int& ncols,
+                      std::string& error) {
   static const char* kNames[kNumCols] = {"timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z",
                                          "a_RS_S_x",  "a_RS_S_y", "a_RS_S_z"};
   idx.fill(-1);
@@ -234,8 +242,8 @@ bool map_euroc_header(std::string_view header, const std::string& path, std::arr
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = header.find(',', start);
-    const std::string_view name = trim(header.substr(start, comma == std::string_view::npos ? header.npos
-                                                                                              : comma - start));
+    const std::string_view name =
+        trim(header.substr(start, comma == std::string_view::npos ? header.npos : comma - start));
     for (int k = 0; k < kNumCols; ++k)
       if (name.substr(0, std::strlen(kNames[k])) == kNames[k]) idx[static_cast<std::size_t>(k)] = col;
     ++col;
@@ -252,8 +260,8 @@ bool map_euroc_header(std::string_view header, const std::string& path, std::arr
   return true;
 }
 
-bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
-                std::string& error, ReadStats& st) {
+bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                ReadStats& st) {
   LineReader r;
   if (!r.open(opt.acc_path, error)) return false;
   std::array<int, kNumCols> idx{0, 1, 2, 3, 4, 5, 6};
@@ -301,10 +309,11 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
       }
       const std::string where = opt.acc_path + ": line " + std::to_string(r.line_no()) + ", column ";
       if (!q) {
-        error = where + std::to_string(c + 1) + ": " +
-                (p >= end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
-                          : std::string(c == idx[kT] ? "expected an integer timestamp in ns" : "expected a finite number") +
-                                ", got '" + token_at(p, end) + "'");
+        error =
+            where + std::to_string(c + 1) + ": " +
+            (p >= end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                      : std::string(c == idx[kT] ? "expected an integer timestamp in ns" : "expected a finite number") +
+                            ", got '" + token_at(p, end) + "'");
         return false;
       }
       while (q < end && is_blank(*q)) ++q;
@@ -322,8 +331,8 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
       p = q + (c == ncols - 1 ? 0 : 1);
     }
     if (ts < prev_t) {
-      error = opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" +
-              std::to_string(ts) + " ns after " + std::to_string(prev_t) + " ns)";
+      error = opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" + std::to_string(ts) +
+              " ns after " + std::to_string(prev_t) + " ns)";
       return false;
     }
     prev_t = ts;
@@ -339,8 +348,8 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
 
 // ---- LPBUS captures ---------------------------------------------------------------------------------------------
 
-bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
-                  std::string& error, ReadStats& st) {
+bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                  ReadStats& st) {
   io::CaptureReader cr;
   if (!cr.open(opt.acc_path, error)) return false;
   std::optional<lpbus::DataFormat> fmt = cr.info().format;
@@ -411,11 +420,13 @@ bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSa
   if (st.samples == 0 && size_mismatch > 0) {
     error = opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +
             std::to_string(last_bad_size) + " payload bytes, none of the " + std::to_string(want) +
-            " bytes the data format (mask 0x" + [&] {
+            " bytes the data format (mask 0x" +
+            [&] {
               char b[16];
               std::snprintf(b, sizeof b, "%X", fmt->mask);
               return std::string(b);
-            }() + (fmt->precision32 ? ", 32-bit" : ", 16-bit") + ") implies";
+            }() +
+            (fmt->precision32 ? ", 32-bit" : ", 16-bit") + ") implies";
     return false;
   }
   (void)other_frames;
@@ -483,9 +494,12 @@ bool for_each_sample(const ReadOptions& opt, const std::function<bool(const Time
     return false;
   }
   switch (opt.format) {
-    case InputFormat::kImuTk: return read_imu_tk(opt, on_sample, error, st);
-    case InputFormat::kEuroc: return read_euroc(opt, on_sample, error, st);
-    case InputFormat::kCapture: return read_capture(opt, on_sample, error, st);
+    case InputFormat::kImuTk:
+      return read_imu_tk(opt, on_sample, error, st);
+    case InputFormat::kEuroc:
+      return read_euroc(opt, on_sample, error, st);
+    case InputFormat::kCapture:
+      return read_capture(opt, on_sample, error, st);
   }
   error = "unknown input format";
   return false;

@@ -93,9 +93,13 @@ struct Child {
   }
 };
 
-void write_text(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
 
-Eigen::Vector3d vec3(const YAML::Node& n) { return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()}; }
+Eigen::Vector3d vec3(const YAML::Node& n) {
+  return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
+}
 
 }  // namespace
 
@@ -105,8 +109,8 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   // 6 faces x 3 s still + 5 rotations x 1 s = 23 s of (real-time) simulated protocol.
   write_text(cfg, "profile: {type: six-face, face_hold_s: 3.0, rotation_s: 1.0}\n");
   Child sim;
-  ASSERT_TRUE(sim.start({"sim", "--pty", "--config", cfg, "--params", params, "--seed", "5", "--duration", "40"},
-                        false));
+  ASSERT_TRUE(
+      sim.start({"sim", "--pty", "--config", cfg, "--params", params, "--seed", "5", "--duration", "40"}, false));
   const std::string first = sim.read_line(10000);
   ASSERT_EQ(first.rfind("pty: /dev/pts/", 0), 0u) << first;
   const std::string pty = first.substr(5);
@@ -160,10 +164,10 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   const std::string first = sim.read_line(10000);
   ASSERT_EQ(first.rfind("pty: /dev/pts/", 0), 0u) << first;
   Child cap;
-  ASSERT_TRUE(cap.start({"calib", "capture", "--port", first.substr(5), "--method", "multi-pose", "-o", prefix,
-                         "--init-static", "2.5", "--hold", "1.6", "--poses", "4", "--no-calibrate", "--max-minutes",
-                         "1"},
-                        true));
+  ASSERT_TRUE(
+      cap.start({"calib", "capture", "--port", first.substr(5), "--method", "multi-pose", "-o", prefix, "--init-static",
+                 "2.5", "--hold", "1.6", "--poses", "4", "--no-calibrate", "--max-minutes", "1"},
+                true));
   std::string out;
   const int rc = cap.wait_output(out, 50000);
   sim.stop();

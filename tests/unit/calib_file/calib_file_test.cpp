@@ -209,8 +209,9 @@ TEST(CalibFile, RejectsWrongSizes) {
                   {"accelerometer.K", "3 numbers", "got 2", "line 11"});
   expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 0.001, 0], [0, 1, 0]]"),
                   {"accelerometer.T", "3 rows", "got 2", "line 10"});
-  expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 0.001, 0], [0, 1], [0, 0, 1]]"),
-                  {"accelerometer.T[1]", "3 numbers"});
+  expect_rejected(
+      replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 0.001, 0], [0, 1], [0, 0, 1]]"),
+      {"accelerometer.T[1]", "3 numbers"});
   expect_rejected(replace(kValidYaml, "b: [0.1, -0.1, 0.05]", "b: 0.1"), {"accelerometer.b", "3 numbers"});
 }
 
@@ -231,10 +232,12 @@ TEST(CalibFile, RejectsUnknownUnits) {
 TEST(CalibFile, RejectsSingularAndBadDiagonal) {
   expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0, 1]"), {"accelerometer.K", "nonzero"});
   // Rows 0 and 1 equal: singular.
-  expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 1, 0], [1, 1, 0], [0, 0, 1]]"),
-                  {"accelerometer.T", "singular"});
-  expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1.02, 0.001, 0], [0, 1, 0], [0, 0, 1]]"),
-                  {"accelerometer.T", "diagonal must be 1"});
+  expect_rejected(
+      replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 1, 0], [1, 1, 0], [0, 0, 1]]"),
+      {"accelerometer.T", "singular"});
+  expect_rejected(
+      replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1.02, 0.001, 0], [0, 1, 0], [0, 0, 1]]"),
+      {"accelerometer.T", "diagonal must be 1"});
   expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0.99, 1e-12]"),
                   {"accelerometer.T", "condition number"});
 }

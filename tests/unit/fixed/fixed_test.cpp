@@ -70,9 +70,9 @@ long double max_err(const FixedCorrector& fc, const ImuCalibration& cal, const W
 }
 
 const WireScales kScalesSets[] = {
-    WireScales{},                                // acc 1000/g, gyro 10/deg/s
-    WireScales::lpbus(1000.0, 100.0, true),      // gyro 100 per rad/s
-    WireScales::lpbus(1000.0, 1000.0, true),     // gyro 1000 per rad/s
+    WireScales{},                             // acc 1000/g, gyro 10/deg/s
+    WireScales::lpbus(1000.0, 100.0, true),   // gyro 100 per rad/s
+    WireScales::lpbus(1000.0, 1000.0, true),  // gyro 1000 per rad/s
 };
 
 }  // namespace
@@ -134,7 +134,7 @@ TEST(FixedCorrector, NoOverflowAtTheCoefficientBounds) {
           fc.correct_acc(c, out);
           for (int r = 0; r < 3; ++r) {
             const i128 wide = static_cast<i128>(co.m[3 * r]) * x + static_cast<i128>(co.m[3 * r + 1]) * y +
-                                  static_cast<i128>(co.m[3 * r + 2]) * z - co.o[r];
+                              static_cast<i128>(co.m[3 * r + 2]) * z - co.o[r];
             ASSERT_LT(wide < 0 ? -wide : wide, bound);
             const i128 rounded = (wide + FixedCorrector::kHalf) >> FixedCorrector::kFrac;
             const i128 lo = std::numeric_limits<std::int32_t>::min(), hi = std::numeric_limits<std::int32_t>::max();

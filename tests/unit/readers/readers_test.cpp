@@ -64,8 +64,9 @@ const std::string kEurocHeader =
 
 TEST(ImuTkReader, ReadsBothFilesWithCommentsCrlfAndNoFinalNewline) {
   const std::string a = tmp_path("acc.txt"), g = tmp_path("gyr.txt");
-  write_text(a, "% imu_tk acc\r\n   2.9840000e-02   3.3108000e+04   3.3329000e+04   3.6429000e+04\r\n\r\n"
-                "0.04 +1 -2 3e2\r\n0.05\t4\t5\t6");
+  write_text(a,
+             "% imu_tk acc\r\n   2.9840000e-02   3.3108000e+04   3.3329000e+04   3.6429000e+04\r\n\r\n"
+             "0.04 +1 -2 3e2\r\n0.05\t4\t5\t6");
   write_text(g, "# gyro\n0.02984 10 20 30\n0.04 11 21 31\n0.05 12 22 32\n");
   bool ok = false;
   std::string err;
@@ -123,15 +124,18 @@ TEST(ImuTkReader, StopsEarlyWithoutError) {
   write_text(a, "0 1 2 3\n0.01 4 5 6\n0.02 7 8 9\n");
   int n = 0;
   std::string err;
-  EXPECT_TRUE(for_each_sample(imu_tk(a, ""), [&](const TimedSample&) { return ++n < 2; }, err)) << err;
+  EXPECT_TRUE(for_each_sample(
+      imu_tk(a, ""), [&](const TimedSample&) { return ++n < 2; }, err))
+      << err;
   EXPECT_EQ(n, 2);
 }
 
 TEST(EurocReader, ReadsHeaderCrlfAndColumnOrder) {
   const std::string p = tmp_path("imu.csv");
-  write_text(p, kEurocHeader + "\r\n1403636579758555392,-0.099134701513277898,0.14730578886832138,0.02722713633111154,"
-                               "8.1476917083333333,-0.37592158333333331,-2.4026292499999999\r\n"
-                               "1403636579763555584, 0.1, 0.2, 0.3, 1, 2, 3\r\n");
+  write_text(p, kEurocHeader +
+                    "\r\n1403636579758555392,-0.099134701513277898,0.14730578886832138,0.02722713633111154,"
+                    "8.1476917083333333,-0.37592158333333331,-2.4026292499999999\r\n"
+                    "1403636579763555584, 0.1, 0.2, 0.3, 1, 2, 3\r\n");
   ReadOptions o;
   o.format = InputFormat::kEuroc;
   o.acc_path = p;
@@ -146,8 +150,9 @@ TEST(EurocReader, ReadsHeaderCrlfAndColumnOrder) {
   EXPECT_EQ(v[1].gyr, Eigen::Vector3d(0.1, 0.2, 0.3));
   EXPECT_EQ(v[1].acc, Eigen::Vector3d(1, 2, 3));
   // Columns are found by name: acc before gyro works too.
-  write_text(p, "#timestamp [ns],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2],w_RS_S_x [rad s^-1],"
-                "w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n5,1,2,3,0.1,0.2,0.3\n");
+  write_text(p,
+             "#timestamp [ns],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2],w_RS_S_x [rad s^-1],"
+             "w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n5,1,2,3,0.1,0.2,0.3\n");
   const auto w = read_all(o, ok, err);
   ASSERT_TRUE(ok) << err;
   ASSERT_EQ(w.size(), 1u);
@@ -184,8 +189,7 @@ TEST(EurocReader, ErrorsNameLineAndColumn) {
 namespace {
 
 // Writes a capture of n frames: acc raw + gyro I raw, ticks starting at start_ticks (wrapping past 2^32).
-std::string write_capture(const std::string& name, bool precision32, std::uint32_t start_ticks, int n,
-                          bool raw_dump) {
+std::string write_capture(const std::string& name, bool precision32, std::uint32_t start_ticks, int n, bool raw_dump) {
   lpbus::DataFormat fmt;
   fmt.mask = (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw);
   fmt.precision32 = precision32;
@@ -209,8 +213,8 @@ std::string write_capture(const std::string& name, bool precision32, std::uint32
     d.timestamp_ticks = start_ticks + static_cast<std::uint32_t>(i);
     d.present = fmt.mask;
     for (int k = 0; k < 3; ++k) {
-      d.value[lpbus::kAccRaw][static_cast<std::size_t>(k)] = 0.001f * static_cast<float>(i + k);   // g
-      d.value[lpbus::kGyrIRaw][static_cast<std::size_t>(k)] = 1.5f * static_cast<float>(k - i);  // deg/s
+      d.value[lpbus::kAccRaw][static_cast<std::size_t>(k)] = 0.001f * static_cast<float>(i + k);  // g
+      d.value[lpbus::kGyrIRaw][static_cast<std::size_t>(k)] = 1.5f * static_cast<float>(k - i);   // deg/s
     }
     const std::size_t np = lpbus::encode_data(d, fmt, payload);
     EXPECT_EQ(np, lpbus::data_payload_size(fmt));
@@ -297,7 +301,8 @@ TEST(ExternalData, ImuTkXsensRecording) {
   std::string err;
   ReadStats st;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto rec = read_recording(imu_tk((dir / "xsens_acc.mat").string(), (dir / "xsens_gyro.mat").string()), err, &st);
+  const auto rec =
+      read_recording(imu_tk((dir / "xsens_acc.mat").string(), (dir / "xsens_gyro.mat").string()), err, &st);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(rec.has_value()) << err;
   ASSERT_EQ(rec->t_ns.size(), 51175u);
@@ -306,7 +311,8 @@ TEST(ExternalData, ImuTkXsensRecording) {
   // 511.7 s at 100 Hz, raw counts in the 16-bit range.
   EXPECT_NEAR(static_cast<double>(rec->t_ns.back() - rec->t_ns.front()) * 1e-9, 511.7, 1.0);
   for (const auto& g : rec->gyr) EXPECT_TRUE((g.array() >= 0).all() && (g.array() <= 65535).all());
-  const double mb = static_cast<double>(fs::file_size(dir / "xsens_acc.mat") + fs::file_size(dir / "xsens_gyro.mat")) / 1e6;
+  const double mb =
+      static_cast<double>(fs::file_size(dir / "xsens_acc.mat") + fs::file_size(dir / "xsens_gyro.mat")) / 1e6;
   std::printf("read %.1f MB of imu_tk text in %.3f s (%.0f MB/s, includes filling vectors)\n", mb, secs, mb / secs);
 }
 

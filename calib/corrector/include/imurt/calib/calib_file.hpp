@@ -37,19 +37,19 @@ struct TriadStd {
 /// Residuals of the fit, in `unit` (e.g. m/s^2 for |g| residuals, or "1" for unit-vector residuals).
 struct ResidualStats {
   std::string unit;
-  std::uint64_t count = 0;          ///< number of scalar residuals
+  std::uint64_t count = 0;  ///< number of scalar residuals
   double rms = 0;
   double max_abs = 0;
-  double final_cost = 0;            ///< 0.5 sum r^2 as the solver reports it
-  std::vector<double> per_pose_rms; ///< one per static pose / face, in file order (may be empty)
+  double final_cost = 0;             ///< 0.5 sum r^2 as the solver reports it
+  std::vector<double> per_pose_rms;  ///< one per static pose / face, in file order (may be empty)
 };
 
 /// One calibrated triad as stored in the file.
 struct TriadCalibration {
-  TriadModel model;                 ///< a = T K (raw - b)
+  TriadModel model;  ///< a = T K (raw - b)
   RawUnit raw_unit = RawUnit::kMetersPerSecond2;
   OutputUnit output_unit = OutputUnit::kMetersPerSecond2;
-  std::optional<TriadStd> std;      ///< absent when the method gives no covariance
+  std::optional<TriadStd> std;  ///< absent when the method gives no covariance
   std::optional<ResidualStats> residuals;
   std::optional<double> condition_number;  ///< of the solver's Jacobian (observability), when known
 };
@@ -67,8 +67,8 @@ struct CalibrationFile {
   std::string method;                                         ///< "multi-pose", "six-face", "imu_tk-import", ...
   std::vector<std::pair<std::string, std::string>> settings;  ///< method settings, free form, in order
   DeviceInfo device;
-  std::string date;                                           ///< ISO 8601 UTC, e.g. 2026-12-13T19:20:00Z
-  std::vector<std::string> warnings;                          ///< e.g. poor excitation, rejected poses
+  std::string date;                   ///< ISO 8601 UTC, e.g. 2026-12-13T19:20:00Z
+  std::vector<std::string> warnings;  ///< e.g. poor excitation, rejected poses
 };
 
 /// Current UTC time as ISO 8601 ("2026-12-13T19:20:00Z"), for CalibrationFile::date.

@@ -54,9 +54,9 @@ struct WireScales {
 
 class FixedCorrector {
  public:
-  static constexpr int kFrac = 24;                                  ///< F: fractional bits of Mi and Oi
-  static constexpr double kMaxCoeff = 32767.0;                      ///< |Mq_ij| bound, output LSB per count
-  static constexpr double kMaxBiasCounts = 65536.0;                 ///< |bc_j| bound, input counts
+  static constexpr int kFrac = 24;                   ///< F: fractional bits of Mi and Oi
+  static constexpr double kMaxCoeff = 32767.0;       ///< |Mq_ij| bound, output LSB per count
+  static constexpr double kMaxBiasCounts = 65536.0;  ///< |bc_j| bound, input counts
   static constexpr std::int64_t kHalf = std::int64_t{1} << (kFrac - 1);
   static_assert(34 + kFrac < 63, "the accumulation bound 2^(34+F) must stay below 2^63");
 
@@ -75,7 +75,8 @@ class FixedCorrector {
   /// float path, so the output is still correct, just not fixed point.
   void load(const ImuCalibration& cal, const WireScales& scales) noexcept {
     float_.load(cal);
-    valid_ = fits(cal.acc, scales.acc_si_per_count, kFixedAccLsb) && fits(cal.gyr, scales.gyr_si_per_count, kFixedGyrLsb);
+    valid_ =
+        fits(cal.acc, scales.acc_si_per_count, kFixedAccLsb) && fits(cal.gyr, scales.gyr_si_per_count, kFixedGyrLsb);
     if (!valid_) return;
     set(cal.acc, scales.acc_si_per_count, kFixedAccLsb, acc_);
     set(cal.gyr, scales.gyr_si_per_count, kFixedGyrLsb, gyr_);
@@ -92,8 +93,10 @@ class FixedCorrector {
     apply(acc_, s.acc_counts, a);
     apply(gyr_, s.gyr_counts, g);
     for (int i = 0; i < 3; ++i) {
-      s.acc[static_cast<std::size_t>(i)] = static_cast<float>(static_cast<double>(a[static_cast<std::size_t>(i)]) * kFixedAccLsb);
-      s.gyr[static_cast<std::size_t>(i)] = static_cast<float>(static_cast<double>(g[static_cast<std::size_t>(i)]) * kFixedGyrLsb);
+      s.acc[static_cast<std::size_t>(i)] =
+          static_cast<float>(static_cast<double>(a[static_cast<std::size_t>(i)]) * kFixedAccLsb);
+      s.gyr[static_cast<std::size_t>(i)] =
+          static_cast<float>(static_cast<double>(g[static_cast<std::size_t>(i)]) * kFixedGyrLsb);
     }
     s.flags |= kFlagCorrected | kFlagFixedPoint;
   }
@@ -127,8 +130,8 @@ class FixedCorrector {
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c)
         if (!(std::abs(mq(r, c)) <= kMaxCoeff)) {
-          error = std::string(name) + ": (T K)[" + std::to_string(r) + "][" + std::to_string(c) + "] = " +
-                  std::to_string(mq(r, c)) + " output LSB per count exceeds the fixed-point bound " +
+          error = std::string(name) + ": (T K)[" + std::to_string(r) + "][" + std::to_string(c) +
+                  "] = " + std::to_string(mq(r, c)) + " output LSB per count exceeds the fixed-point bound " +
                   std::to_string(kMaxCoeff);
           return false;
         }

@@ -21,14 +21,14 @@ enum class GuidedMethod { kSixFace, kMultiPose };
 
 struct GuidedCaptureOptions {
   GuidedMethod method = GuidedMethod::kMultiPose;
-  double init_static_s = 50.0;      ///< initial rest (imu_tk protocol: ~50 s; it also sets the noise threshold)
-  double hold_s = 2.0;              ///< still time needed per pose / face: the span of samples covered by still
-                                    ///< windows, so at least the window length
-  int poses = 40;                   ///< multi-pose: attitudes wanted after the initial rest (36-50)
-  int window = 101;                 ///< detector window, samples (forced odd, >= 11)
-  double k = 4.0;                   ///< threshold multiplier on the initial-rest variance norm
-  double min_pose_angle_deg = 10.0; ///< multi-pose: a pose closer than this to an earlier one is not counted
-  double max_face_tilt_deg = 20.0;  ///< six-face: the up axis must be within this of vertical
+  double init_static_s = 50.0;       ///< initial rest (imu_tk protocol: ~50 s; it also sets the noise threshold)
+  double hold_s = 2.0;               ///< still time needed per pose / face: the span of samples covered by still
+                                     ///< windows, so at least the window length
+  int poses = 40;                    ///< multi-pose: attitudes wanted after the initial rest (36-50)
+  int window = 101;                  ///< detector window, samples (forced odd, >= 11)
+  double k = 4.0;                    ///< threshold multiplier on the initial-rest variance norm
+  double min_pose_angle_deg = 10.0;  ///< multi-pose: a pose closer than this to an earlier one is not counted
+  double max_face_tilt_deg = 20.0;   ///< six-face: the up axis must be within this of vertical
 };
 
 enum class GuidedPhase { kInitialRest, kMove, kHold, kDone };
@@ -36,15 +36,15 @@ enum class GuidedPhase { kInitialRest, kMove, kHold, kDone };
 /// What the capture looks like now; `instruction` is the line to show the user.
 struct GuidedStatus {
   GuidedPhase phase = GuidedPhase::kInitialRest;
-  std::string instruction;        ///< e.g. "Rotate to a new attitude and hold still: 12 of ~40 done"
-  int done = 0;                   ///< poses (multi-pose, not counting the initial rest) or faces captured
-  int target = 0;                 ///< poses wanted / 6 faces
-  bool is_static = false;         ///< the window statistic is below the threshold (false before it is known)
-  double statistic = 0;           ///< current window statistic (acc unit^2)
-  double threshold = 0;           ///< 0 until the initial rest is over
-  double still_s = 0;             ///< current still run (or rest) duration, s
-  double needed_s = 0;            ///< still time needed for the current step
-  int restarts = 0;               ///< initial rests restarted because the IMU moved
+  std::string instruction;  ///< e.g. "Rotate to a new attitude and hold still: 12 of ~40 done"
+  int done = 0;             ///< poses (multi-pose, not counting the initial rest) or faces captured
+  int target = 0;           ///< poses wanted / 6 faces
+  bool is_static = false;   ///< the window statistic is below the threshold (false before it is known)
+  double statistic = 0;     ///< current window statistic (acc unit^2)
+  double threshold = 0;     ///< 0 until the initial rest is over
+  double still_s = 0;       ///< current still run (or rest) duration, s
+  double needed_s = 0;      ///< still time needed for the current step
+  int restarts = 0;         ///< initial rests restarted because the IMU moved
 };
 
 /// A captured static interval (sample indices are those of feed() calls, 0-based).
@@ -80,7 +80,7 @@ class GuidedCapture {
   int h_ = 50;
   std::vector<Eigen::Vector3d> ring_;  // last `window` samples
   std::vector<Nanoseconds> ring_t_;
-  std::uint64_t n_ = 0;                // samples fed
+  std::uint64_t n_ = 0;  // samples fed
   bool changed_ = true;
   std::vector<std::string> events_;
   std::vector<GuidedInterval> intervals_;

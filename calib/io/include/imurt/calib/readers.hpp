@@ -26,7 +26,7 @@ std::optional<InputFormat> guess_input_format(const std::string& path);
 
 /// One sample of a recording. Units as in the file: imu_tk raw counts; euroc and capture SI (m/s^2, rad/s).
 struct TimedSample {
-  Nanoseconds t_ns = 0;    ///< sample time (file time for imu_tk/euroc; sensor time for captures)
+  Nanoseconds t_ns = 0;  ///< sample time (file time for imu_tk/euroc; sensor time for captures)
   Eigen::Vector3d acc = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyr = Eigen::Vector3d::Zero();
   bool has_acc = false;
@@ -35,8 +35,8 @@ struct TimedSample {
 
 struct ReadOptions {
   InputFormat format = InputFormat::kCapture;
-  std::string acc_path;   ///< the file (euroc, capture) or the accelerometer file (imu_tk)
-  std::string gyr_path;   ///< imu_tk gyroscope file; may be empty (acc only) for imu_tk
+  std::string acc_path;  ///< the file (euroc, capture) or the accelerometer file (imu_tk)
+  std::string gyr_path;  ///< imu_tk gyroscope file; may be empty (acc only) for imu_tk
   /// For raw LPBUS dumps without the capture header: how the device was configured.
   std::optional<lpbus::DataFormat> data_format;
   lpbus::GyroSource gyro_source = lpbus::GyroSource::kAuto;
@@ -45,8 +45,8 @@ struct ReadOptions {
 /// Statistics of a read, for reports.
 struct ReadStats {
   std::uint64_t samples = 0;
-  std::uint64_t lines_skipped = 0;   ///< comment/header lines
-  std::uint64_t frames_bad = 0;      ///< capture: frames dropped by the parser (bad checksum, ...)
+  std::uint64_t lines_skipped = 0;  ///< comment/header lines
+  std::uint64_t frames_bad = 0;     ///< capture: frames dropped by the parser (bad checksum, ...)
 };
 
 /// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
