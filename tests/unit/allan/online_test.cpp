@@ -12,6 +12,9 @@
 #include "imurt/allan/online.hpp"
 #include "noise_gen.hpp"
 
+// The replacement operators below pair malloc/free by design; GCC cannot see that through inlining.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 std::atomic<std::uint64_t> g_allocs{0};
 }  // namespace
