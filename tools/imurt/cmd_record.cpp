@@ -86,7 +86,8 @@ void run_record(const RecordOptions& o) {
   }
   driver.join();
   const bool write_failed = rec.write_failed();
-  if (!writer.close() || write_failed) fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
+  if (!writer.close() || write_failed)
+    fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
   const io::SessionStats st = session.stats();
   std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
                static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),

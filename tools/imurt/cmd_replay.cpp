@@ -47,8 +47,10 @@ void run_replay(const ReplayOptions& o) {
     cfg.session.format.mask = *m;
   }
   if (o.precision != 0) cfg.session.format.precision32 = o.precision == 32;
-  if (!o.angles.empty()) cfg.session.format.radians = o.angles == "rad";
-  else if (raw) cfg.session.format.radians = false;  // the device's power-up unit
+  if (!o.angles.empty())
+    cfg.session.format.radians = o.angles == "rad";
+  else if (raw)
+    cfg.session.format.radians = false;  // the device's power-up unit
   if (o.gyr_scale16 > 0) cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
   const auto gyro = parse_gyro(o.gyro, err);
   if (!gyro) fail(err);
@@ -74,7 +76,10 @@ void run_replay(const ReplayOptions& o) {
     if (stop_signal_received()) p.request_stop();
   });
   const io::SessionResult r = p.run();
-  if (out != stdout) std::fclose(out); else std::fflush(out);
+  if (out != stdout)
+    std::fclose(out);
+  else
+    std::fflush(out);
   const io::SessionStats st = p.session().stats();
   if (o.stats) {
     std::fprintf(stderr, "imurt replay: %s: %s, mask 0x%X, %d-bit, %s, %u Hz%s%s\n", o.capture.c_str(),
@@ -86,11 +91,13 @@ void run_replay(const ReplayOptions& o) {
   if (!r.ok) fail(r.error);
   if (!t.error().empty()) fail(t.error());
   if (st.decode_errors > 0 && st.samples == 0)
-    fail(o.capture + ": no data frame matches mask 0x" + [&] {
-      char b[16];
-      std::snprintf(b, sizeof b, "%X", cfg.session.format.mask);
-      return std::string(b);
-    }() + " / " + std::to_string(cfg.session.format.precision32 ? 32 : 16) + "-bit (" +
+    fail(o.capture + ": no data frame matches mask 0x" +
+         [&] {
+           char b[16];
+           std::snprintf(b, sizeof b, "%X", cfg.session.format.mask);
+           return std::string(b);
+         }() +
+         " / " + std::to_string(cfg.session.format.precision32 ? 32 : 16) + "-bit (" +
          std::to_string(st.decode_errors) + " frames of another size): wrong --mask or --precision?");
 }
 }  // namespace

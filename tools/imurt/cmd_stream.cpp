@@ -95,8 +95,8 @@ void run_stream(const StreamOptions& o) {
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
       const PipelineStats st = p.stats();
-      const double rate = static_cast<double>(st.session.samples - last_samples) * 1e9 /
-                          static_cast<double>(now - last_report);
+      const double rate =
+          static_cast<double>(st.session.samples - last_samples) * 1e9 / static_cast<double>(now - last_report);
       last_samples = st.session.samples;
       last_report = now;
       std::fprintf(stderr, "\r%s   ", live_line(st.session, st.output_dropped, rate).c_str());
@@ -110,7 +110,10 @@ void run_stream(const StreamOptions& o) {
     if (!any) p.output_bell().wait_for(seen, std::chrono::milliseconds(50));
   }
   if (live) std::fprintf(stderr, "\n");
-  if (out != stdout) std::fclose(out); else std::fflush(out);
+  if (out != stdout)
+    std::fclose(out);
+  else
+    std::fflush(out);
   const PipelineStats st = p.stats();
   const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
   std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",

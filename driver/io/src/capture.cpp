@@ -23,7 +23,9 @@ void put_u32(std::uint8_t* p, std::uint32_t v) {
 void put_u64(std::uint8_t* p, std::uint64_t v) {
   for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
-std::uint16_t get_u16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
+std::uint16_t get_u16(const std::uint8_t* p) {
+  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+}
 std::uint32_t get_u32(const std::uint8_t* p) {
   std::uint32_t v = 0;
   for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
@@ -114,8 +116,8 @@ bool CaptureReader::open(const std::string& path, std::string& error) {
       return false;
     }
     if (got < kCaptureHeaderSize) {
-      error = error_ = path + ": truncated capture header: file ends at byte " + std::to_string(got) +
-                       ", expected " + std::to_string(kCaptureHeaderSize) + " header bytes";
+      error = error_ = path + ": truncated capture header: file ends at byte " + std::to_string(got) + ", expected " +
+                       std::to_string(kCaptureHeaderSize) + " header bytes";
       return false;
     }
     const std::uint32_t flags = get_u32(h + 12);
@@ -123,13 +125,12 @@ bool CaptureReader::open(const std::string& path, std::string& error) {
       lpbus::DataFormat fmt;
       fmt.mask = get_u32(h + 16);
       if (h[20] != 16 && h[20] != 32) {
-        error = error_ = path + ": capture header byte 20 (precision) is " + std::to_string(h[20]) +
-                         ", expected 16 or 32";
+        error = error_ =
+            path + ": capture header byte 20 (precision) is " + std::to_string(h[20]) + ", expected 16 or 32";
         return false;
       }
       if (h[21] > 1) {
-        error = error_ = path + ": capture header byte 21 (radians) is " + std::to_string(h[21]) +
-                         ", expected 0 or 1";
+        error = error_ = path + ": capture header byte 21 (radians) is " + std::to_string(h[21]) + ", expected 0 or 1";
         return false;
       }
       if (fmt.mask == 0 || fmt.mask >= (1u << lpbus::kOutputCount)) {
@@ -195,8 +196,8 @@ bool CaptureReader::next(Nanoseconds& host_time_ns, std::span<const std::uint8_t
     return false;
   }
   if (t < 0) {
-    error_ = path_ + ": corrupt record at byte " + std::to_string(offset_) + ": negative host time " +
-             std::to_string(t);
+    error_ =
+        path_ + ": corrupt record at byte " + std::to_string(offset_) + ": negative host time " + std::to_string(t);
     return false;
   }
   chunk_.resize(len);
@@ -214,7 +215,9 @@ bool CaptureReader::next(Nanoseconds& host_time_ns, std::span<const std::uint8_t
 
 // ---- writer -----------------------------------------------------------------------------------------------------
 
-CaptureWriter::~CaptureWriter() { close(); }
+CaptureWriter::~CaptureWriter() {
+  close();
+}
 
 bool CaptureWriter::open(const std::string& path, const CaptureInfo& info, std::string& error) {
   close();

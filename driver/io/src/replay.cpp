@@ -96,7 +96,9 @@ IoResult ReplayTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds
   return r;
 }
 
-void ReplayTransport::close() noexcept { open_ = false; }
+void ReplayTransport::close() noexcept {
+  open_ = false;
+}
 
 IoResult RecordingTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
   IoResult r = inner_.read(buf, deadline_ns);

@@ -12,13 +12,20 @@ namespace imurt::io {
 
 const char* to_string(SessionState s) noexcept {
   switch (s) {
-    case SessionState::kIdle: return "idle";
-    case SessionState::kConnecting: return "connecting";
-    case SessionState::kConfiguring: return "configuring";
-    case SessionState::kStreaming: return "streaming";
-    case SessionState::kReconnecting: return "reconnecting";
-    case SessionState::kStopped: return "stopped";
-    case SessionState::kFailed: return "failed";
+    case SessionState::kIdle:
+      return "idle";
+    case SessionState::kConnecting:
+      return "connecting";
+    case SessionState::kConfiguring:
+      return "configuring";
+    case SessionState::kStreaming:
+      return "streaming";
+    case SessionState::kReconnecting:
+      return "reconnecting";
+    case SessionState::kStopped:
+      return "stopped";
+    case SessionState::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -56,23 +63,40 @@ void Session::set_state(SessionState s) noexcept {
 void Session::publish() noexcept {
   // Single writer (the driver thread): plain relaxed stores, readers see each field whole.
   const lpbus::ParserStats& p = parser_.stats();
-  const std::uint64_t vals[] = {p.frames_ok, p.bad_checksum, p.bad_terminator, p.oversize_length, p.bytes_skipped,
-                                p.bytes_total, p.bytes_in_frames, local_.samples, local_.other_frames,
-                                local_.decode_errors, local_.gaps, local_.samples_missing, local_.sensor_resets,
-                                local_.stalls, local_.reconnects, local_.hangups, local_.open_failures,
-                                local_.ack_timeouts, local_.retries, local_.nacks, local_.ring_overflows,
-                                local_.bytes_read, local_.io_errors};
+  const std::uint64_t vals[] = {p.frames_ok,           p.bad_checksum,       p.bad_terminator,  p.oversize_length,
+                                p.bytes_skipped,       p.bytes_total,        p.bytes_in_frames, local_.samples,
+                                local_.other_frames,   local_.decode_errors, local_.gaps,       local_.samples_missing,
+                                local_.sensor_resets,  local_.stalls,        local_.reconnects, local_.hangups,
+                                local_.open_failures,  local_.ack_timeouts,  local_.retries,    local_.nacks,
+                                local_.ring_overflows, local_.bytes_read,    local_.io_errors};
   static_assert(sizeof(vals) / sizeof(vals[0]) <= sizeof(Published::v) / sizeof(Published::v[0]));
   for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) pub_.v[i].store(vals[i], std::memory_order_relaxed);
 }
 
 SessionStats Session::stats() const noexcept {
   SessionStats s;
-  std::uint64_t* dst[] = {&s.parser.frames_ok, &s.parser.bad_checksum, &s.parser.bad_terminator,
-                          &s.parser.oversize_length, &s.parser.bytes_skipped, &s.parser.bytes_total,
-                          &s.parser.bytes_in_frames, &s.samples, &s.other_frames, &s.decode_errors, &s.gaps,
-                          &s.samples_missing, &s.sensor_resets, &s.stalls, &s.reconnects, &s.hangups,
-                          &s.open_failures, &s.ack_timeouts, &s.retries, &s.nacks, &s.ring_overflows, &s.bytes_read,
+  std::uint64_t* dst[] = {&s.parser.frames_ok,
+                          &s.parser.bad_checksum,
+                          &s.parser.bad_terminator,
+                          &s.parser.oversize_length,
+                          &s.parser.bytes_skipped,
+                          &s.parser.bytes_total,
+                          &s.parser.bytes_in_frames,
+                          &s.samples,
+                          &s.other_frames,
+                          &s.decode_errors,
+                          &s.gaps,
+                          &s.samples_missing,
+                          &s.sensor_resets,
+                          &s.stalls,
+                          &s.reconnects,
+                          &s.hangups,
+                          &s.open_failures,
+                          &s.ack_timeouts,
+                          &s.retries,
+                          &s.nacks,
+                          &s.ring_overflows,
+                          &s.bytes_read,
                           &s.io_errors};
   for (std::size_t i = 0; i < sizeof(dst) / sizeof(dst[0]); ++i) *dst[i] = pub_.v[i].load(std::memory_order_relaxed);
   s.state = static_cast<SessionState>(pub_.state.load(std::memory_order_relaxed));
@@ -206,8 +230,8 @@ SessionResult Session::handshake() {
       return res;
     }
     if (r == Reply::kTimeout) {
-      res.error = "no ACK for " + cmd_name(s.cmd) + " from " + where + " after " + std::to_string(cfg_.retries + 1) +
-                  " tries";
+      res.error =
+          "no ACK for " + cmd_name(s.cmd) + " from " + where + " after " + std::to_string(cfg_.retries + 1) + " tries";
       return res;
     }
     return fail_io(r, s.cmd);
@@ -331,7 +355,8 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
   while (!stop_requested()) {
     // Wait in short slices so a stop request is honoured quickly.
     const Nanoseconds wake = monotonic_now() + backoff;
-    while (!stop_requested() && monotonic_now() < wake) sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
+    while (!stop_requested() && monotonic_now() < wake)
+      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
     if (stop_requested()) break;
     if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
     const SessionResult r = connect();

@@ -18,26 +18,41 @@ namespace imurt::io {
 
 const char* to_string(IoStatus s) noexcept {
   switch (s) {
-    case IoStatus::kOk: return "ok";
-    case IoStatus::kTimeout: return "timeout";
-    case IoStatus::kEof: return "hang-up";
-    case IoStatus::kError: return "error";
+    case IoStatus::kOk:
+      return "ok";
+    case IoStatus::kTimeout:
+      return "timeout";
+    case IoStatus::kEof:
+      return "hang-up";
+    case IoStatus::kError:
+      return "error";
   }
   return "?";
 }
 
 bool is_supported_baud(std::uint32_t baud) noexcept {
   switch (baud) {
-    case 9600: case 19200: case 38400: case 57600: case 115200: case 230400: case 256000: case 460800: case 921600:
+    case 9600:
+    case 19200:
+    case 38400:
+    case 57600:
+    case 115200:
+    case 230400:
+    case 256000:
+    case 460800:
+    case 921600:
       return true;
-    default: return false;
+    default:
+      return false;
   }
 }
 
 namespace {
 
 // Errors that mean the device went away (unplugged USB adapter, closed pty master) rather than a failed call.
-bool is_hangup_errno(int e) noexcept { return e == EIO || e == ENXIO || e == ENODEV || e == EPIPE || e == EBADF; }
+bool is_hangup_errno(int e) noexcept {
+  return e == EIO || e == ENXIO || e == ENODEV || e == EPIPE || e == EBADF;
+}
 
 int poll_timeout_ms(Nanoseconds deadline_ns) noexcept {
   const Nanoseconds left = deadline_ns - monotonic_now();
@@ -136,26 +151,39 @@ IoResult fd_write(int fd, std::span<const std::uint8_t> bytes, Nanoseconds deadl
 
 speed_t to_speed(std::uint32_t baud) noexcept {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 921600: return B921600;
-    default: return 0;  // 256000 has no termios constant (needs termios2/BOTHER); see open()
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 921600:
+      return B921600;
+    default:
+      return 0;  // 256000 has no termios constant (needs termios2/BOTHER); see open()
   }
 }
 
-std::string errno_text(int e) { return std::string(std::strerror(e)); }
+std::string errno_text(int e) {
+  return std::string(std::strerror(e));
+}
 
 }  // namespace
 
 // ---- termios ----------------------------------------------------------------------------------------------------
 
 TermiosTransport::TermiosTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
-TermiosTransport::~TermiosTransport() { close(); }
+TermiosTransport::~TermiosTransport() {
+  close();
+}
 
 OpenResult TermiosTransport::open() {
   close();
@@ -219,9 +247,10 @@ void TermiosTransport::close() noexcept {
 
 // ---- libserialport ----------------------------------------------------------------------------------------------
 
-SerialPortTransport::SerialPortTransport(std::string path, std::uint32_t baud)
-    : path_(std::move(path)), baud_(baud) {}
-SerialPortTransport::~SerialPortTransport() { close(); }
+SerialPortTransport::SerialPortTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+SerialPortTransport::~SerialPortTransport() {
+  close();
+}
 
 namespace {
 std::string sp_error_text() {
@@ -238,7 +267,7 @@ OpenResult SerialPortTransport::open() {
   OpenResult res;
   sp_port* port = nullptr;
   if (sp_get_port_by_name(path_.c_str(), &port) != SP_OK || port == nullptr) {
-    struct stat st{};
+    struct stat st {};
     res.not_found = ::stat(path_.c_str(), &st) != 0;
     res.message = res.not_found ? "serial port " + path_ + " does not exist"
                                 : "libserialport cannot use " + path_ + ": " + sp_error_text() +
@@ -312,9 +341,15 @@ bool list_serial_ports(std::vector<PortInfo>& out, std::string& error) {
     info.name = str(sp_get_port_name(*p));
     info.description = str(sp_get_port_description(*p));
     switch (sp_get_port_transport(*p)) {
-      case SP_TRANSPORT_USB: info.transport = "usb"; break;
-      case SP_TRANSPORT_BLUETOOTH: info.transport = "bluetooth"; break;
-      default: info.transport = "native"; break;
+      case SP_TRANSPORT_USB:
+        info.transport = "usb";
+        break;
+      case SP_TRANSPORT_BLUETOOTH:
+        info.transport = "bluetooth";
+        break;
+      default:
+        info.transport = "native";
+        break;
     }
     if (sp_get_port_transport(*p) == SP_TRANSPORT_USB) {
       int vid = -1, pid = -1;
@@ -387,9 +422,12 @@ class AutoSerialTransport final : public Transport {
 
 std::unique_ptr<Transport> make_serial_transport(const std::string& path, std::uint32_t baud, TransportKind kind) {
   switch (kind) {
-    case TransportKind::kTermios: return std::make_unique<TermiosTransport>(path, baud);
-    case TransportKind::kSerialPort: return std::make_unique<SerialPortTransport>(path, baud);
-    case TransportKind::kAuto: break;
+    case TransportKind::kTermios:
+      return std::make_unique<TermiosTransport>(path, baud);
+    case TransportKind::kSerialPort:
+      return std::make_unique<SerialPortTransport>(path, baud);
+    case TransportKind::kAuto:
+      break;
   }
   return std::make_unique<AutoSerialTransport>(path, baud);
 }

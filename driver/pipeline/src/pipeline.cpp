@@ -17,7 +17,9 @@ Pipeline::Pipeline(io::Transport& transport, const PipelineConfig& cfg)
   loop_.add_consumer(output_, &output_bell_);
 }
 
-Pipeline::~Pipeline() { stop(); }
+Pipeline::~Pipeline() {
+  stop();
+}
 
 bool Pipeline::on_sample(const ImuSample& s) noexcept {
   if (!raw_.try_push(s)) return false;  // counted by the session (ring_overflows) and the ring (dropped)
@@ -81,10 +83,10 @@ bool InlinePipeline::on_sample(const ImuSample& raw) noexcept {
 }
 
 std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) noexcept {
-  const int n = std::snprintf(buf, size, "%" PRId64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.sensor_time_ns,
-                              static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]),
-                              static_cast<double>(s.gyr[2]), static_cast<double>(s.acc[0]),
-                              static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]));
+  const int n =
+      std::snprintf(buf, size, "%" PRId64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.sensor_time_ns,
+                    static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]), static_cast<double>(s.gyr[2]),
+                    static_cast<double>(s.acc[0]), static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]));
   if (n < 0) return 0;
   return static_cast<std::size_t>(n) < size ? static_cast<std::size_t>(n) : size - 1;
 }
@@ -92,11 +94,13 @@ std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) n
 namespace {
 std::atomic<bool> g_stop{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "signal handlers may only touch lock-free atomics");
-void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+void on_signal(int) {
+  g_stop.store(true, std::memory_order_relaxed);
+}
 }  // namespace
 
 void install_stop_signals() noexcept {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: blocking calls return EINTR and loops re-check the flag
@@ -104,6 +108,8 @@ void install_stop_signals() noexcept {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-bool stop_signal_received() noexcept { return g_stop.load(std::memory_order_relaxed); }
+bool stop_signal_received() noexcept {
+  return g_stop.load(std::memory_order_relaxed);
+}
 
 }  // namespace imurt::pipeline

@@ -37,7 +37,9 @@ std::optional<lpbus::GyroSource> parse_gyro(const std::string& text, std::string
 }
 
 namespace {
-std::uint64_t resyncs(const lpbus::ParserStats& p) { return p.bad_checksum + p.bad_terminator + p.oversize_length; }
+std::uint64_t resyncs(const lpbus::ParserStats& p) {
+  return p.bad_checksum + p.bad_terminator + p.oversize_length;
+}
 }  // namespace
 
 std::string live_line(const io::SessionStats& s, std::uint64_t extra_drops, double rate_hz) {

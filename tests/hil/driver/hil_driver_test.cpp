@@ -77,7 +77,8 @@ struct SimProcess {
     truth = base + "_truth.csv";
     faults = base + "_faults.yaml";
     std::filesystem::remove(link);
-    std::vector<std::string> args = {IMURT_CLI, "sim", "--pty", "--link", link, "--truth", truth, "--fault-log", faults};
+    std::vector<std::string> args = {IMURT_CLI, "sim", "--pty",       "--link", link,
+                                     "--truth", truth, "--fault-log", faults};
     args.insert(args.end(), extra.begin(), extra.end());
     pid = fork();
     if (pid == 0) {
@@ -138,9 +139,9 @@ RunResult run_pipeline(SimProcess& sim, pipeline::PipelineConfig cfg) {
 
 struct MatchReport {
   std::size_t matched = 0;
-  std::size_t intact_missed = 0;   // intact frames after the driver's first sample of a power cycle, not received
-  std::size_t not_received = 0;    // frames in the streaming windows that did not arrive (not sent, corrupted, ...)
-  std::size_t unknown = 0;         // received samples with no truth row
+  std::size_t intact_missed = 0;  // intact frames after the driver's first sample of a power cycle, not received
+  std::size_t not_received = 0;   // frames in the streaming windows that did not arrive (not sent, corrupted, ...)
+  std::size_t unknown = 0;        // received samples with no truth row
   std::size_t value_mismatch = 0;
 };
 
@@ -218,8 +219,9 @@ TEST(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
 }
 
 TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
-  SimProcess sim("faults", {"--rate", "100", "--duration", "4", "--seed", "5", "--bit-error-rate", "0.001",
-                            "--garbage-every", "0.3", "--drop-rate", "0.0005", "--stall", "0.4", "--stall-every", "1.5"});
+  SimProcess sim("faults",
+                 {"--rate", "100", "--duration", "4", "--seed", "5", "--bit-error-rate", "0.001", "--garbage-every",
+                  "0.3", "--drop-rate", "0.0005", "--stall", "0.4", "--stall-every", "1.5"});
   const RunResult r = run_pipeline(sim, base_config());
   EXPECT_EQ(r.sim_status, 0);
   const auto truth = read_truth(sim.truth);

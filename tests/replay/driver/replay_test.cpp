@@ -177,7 +177,10 @@ TEST(ReplayCli, ImurtReplayWritesTheSameCsvAndFailsClearlyOnARawDumpWithoutForma
   EXPECT_EQ(read_text(out), read_text(kDir + "faults32.csv"));
   std::remove(out.c_str());
   const std::string raw = ::testing::TempDir() + "imurt_raw_no_fmt.bin";
-  { std::ofstream f(raw, std::ios::binary); f << "\x3A\x01\x00\x09\x00"; }
+  {
+    std::ofstream f(raw, std::ios::binary);
+    f << "\x3A\x01\x00\x09\x00";
+  }
   const std::string cmd2 = std::string(IMURT_CLI) + " replay " + raw + " 2>&1";
   FILE* p = popen(cmd2.c_str(), "r");
   ASSERT_NE(p, nullptr);

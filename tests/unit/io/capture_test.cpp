@@ -15,7 +15,9 @@ using namespace imurt::io;
 
 namespace {
 
-std::string tmp(const std::string& name) { return ::testing::TempDir() + "imurt_cap_" + name; }
+std::string tmp(const std::string& name) {
+  return ::testing::TempDir() + "imurt_cap_" + name;
+}
 
 std::vector<std::uint8_t> read_all(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

@@ -77,8 +77,9 @@ TEST(ClockMapper, JitterAndDriftStayWithinTheErrorBound) {
     sim.drift = drift;
     ClockMapper m(ClockMapperConfig{sim.rate});
     const ErrStats s = run(sim, 60, m);
-    std::printf("drift %+5.0f ppm: mapped-time error mean %.1f us, p99 %.1f us, max %.1f us; estimated drift %+.1f ppm\n",
-                drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3, -m.drift_ppm());
+    std::printf(
+        "drift %+5.0f ppm: mapped-time error mean %.1f us, p99 %.1f us, max %.1f us; estimated drift %+.1f ppm\n",
+        drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3, -m.drift_ppm());
     // Receipt times jitter by 0.5 ms mean with 30 ms spikes; after 5 s (the fit has a few buckets) the mapped time
     // must stay within 100 us of the truth.
     EXPECT_LT(s.max_abs, 100'000.0) << "drift " << drift;
@@ -125,8 +126,12 @@ TEST(ClockMapper, GapsAreCountedFromSensorTime) {
   for (int k = 0; k < 1000; ++k) {
     if (k == 100 || (k >= 500 && k < 507) || k == 999) continue;  // 1 + 7 + (last one never seen)
     const MappedTime mt = m.map(sim.ticks(k), sim.truth(k) + sim.delay());
-    if (k == 101) { EXPECT_EQ(mt.missing, 1u); }
-    if (k == 507) { EXPECT_EQ(mt.missing, 7u); }
+    if (k == 101) {
+      EXPECT_EQ(mt.missing, 1u);
+    }
+    if (k == 507) {
+      EXPECT_EQ(mt.missing, 7u);
+    }
     if (mt.gap) ++gaps;
     missing += mt.missing;
   }
@@ -145,7 +150,8 @@ TEST(ClockMapper, FourHundredHertzHasNoFalseGaps) {
     EXPECT_FALSE(mt.gap) << k;
   }
   // three missing samples at 400 Hz (10 ms) are seen
-  const MappedTime mt = m.map(static_cast<std::uint32_t>((4003LL * 2'500'000) / 2'000'000), 1'000'000'000 + 4003 * 2'500'000LL);
+  const MappedTime mt =
+      m.map(static_cast<std::uint32_t>((4003LL * 2'500'000) / 2'000'000), 1'000'000'000 + 4003 * 2'500'000LL);
   EXPECT_TRUE(mt.gap);
   EXPECT_GE(mt.missing, 2u);
   EXPECT_LE(mt.missing, 3u);
@@ -208,7 +214,9 @@ TEST(ClockMapper, LearnsTheStepWhenTheRateIsUnknown) {
     if (k == 77 || k == 78) continue;
     const MappedTime mt = m.map(5 * k, 1'000'000'000 + k * 10'000'000LL);
     gaps += mt.gap;
-    if (k == 79) { EXPECT_EQ(mt.missing, 2u); }
+    if (k == 79) {
+      EXPECT_EQ(mt.missing, 2u);
+    }
   }
   EXPECT_EQ(gaps, 1u);
 }

@@ -13,9 +13,9 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <string>
@@ -38,17 +38,21 @@ inline void fake_values(std::uint32_t k, bool radians, float acc_g[3], float gyr
 
 class FakeDevice {
  public:
-  std::atomic<bool> answer{true};        ///< false: never reply (wrong port / baud)
-  std::atomic<int> ignore_requests{0};   ///< ignore this many host frames before answering (forces retries)
+  std::atomic<bool> answer{true};       ///< false: never reply (wrong port / baud)
+  std::atomic<int> ignore_requests{0};  ///< ignore this many host frames before answering (forces retries)
   std::atomic<std::uint32_t> nack_rate_above{100000};  ///< NACK SET_STREAM_FREQ above this
-  std::atomic<bool> paused{false};       ///< stop sending data frames (stall), clock keeps running
+  std::atomic<bool> paused{false};                     ///< stop sending data frames (stall), clock keeps running
   std::atomic<int> requests_seen{0};
-  std::atomic<int> handshakes{0};        ///< GOTO_STREAM_MODE received
+  std::atomic<int> handshakes{0};  ///< GOTO_STREAM_MODE received
   std::atomic<std::uint32_t> frames_sent{0};
   std::atomic<std::uint32_t> skip_every{0};  ///< drop every Nth sample (gap injection), 0: none
 
   explicit FakeDevice(std::string link) : link_(std::move(link)) { create_pty(); }
-  ~FakeDevice() { stop(); close_pty(); std::filesystem::remove(link_); }
+  ~FakeDevice() {
+    stop();
+    close_pty();
+    std::filesystem::remove(link_);
+  }
 
   void start() {
     running_ = true;
@@ -121,18 +125,32 @@ class FakeDevice {
     const auto v = lpbus::decode_u32(f.payload);
     std::uint8_t out[64];
     switch (cmd) {
-      case C::kGotoCommandMode: streaming_ = false; reply_ack(true); break;
+      case C::kGotoCommandMode:
+        streaming_ = false;
+        reply_ack(true);
+        break;
       case C::kGotoStreamMode:
         streaming_ = true;
         ++handshakes;
         reply_ack(true);
         next_due_ = monotonic_now();
         break;
-      case C::kGetSensorModel: send(out, lpbus::encode_reply_string24(1, cmd, "LPMS-IG1-FAKE", out)); break;
-      case C::kGetFirmwareInfo: send(out, lpbus::encode_reply_string24(1, cmd, "2.9.9", out)); break;
-      case C::kGetSerialNumber: send(out, lpbus::encode_reply_string24(1, cmd, "SN0042", out)); break;
-      case C::kGetFilterVersion: send(out, lpbus::encode_reply_string24(1, cmd, "F1", out)); break;
-      case C::kSetImuTransmitData: if (v) fmt_.mask = *v; reply_ack(v.has_value()); break;
+      case C::kGetSensorModel:
+        send(out, lpbus::encode_reply_string24(1, cmd, "LPMS-IG1-FAKE", out));
+        break;
+      case C::kGetFirmwareInfo:
+        send(out, lpbus::encode_reply_string24(1, cmd, "2.9.9", out));
+        break;
+      case C::kGetSerialNumber:
+        send(out, lpbus::encode_reply_string24(1, cmd, "SN0042", out));
+        break;
+      case C::kGetFilterVersion:
+        send(out, lpbus::encode_reply_string24(1, cmd, "F1", out));
+        break;
+      case C::kSetImuTransmitData:
+        if (v) fmt_.mask = *v;
+        reply_ack(v.has_value());
+        break;
       case C::kSetStreamFreq:
         if (v && *v > 0 && *v <= 500 && *v <= nack_rate_above.load()) {
           rate_ = *v;
@@ -141,9 +159,17 @@ class FakeDevice {
           reply_ack(false);
         }
         break;
-      case C::kSetLpbusDataPrecision: if (v) fmt_.precision32 = *v == 1; reply_ack(v.has_value()); break;
-      case C::kSetDegradOutput: if (v) fmt_.radians = *v == 1; reply_ack(v.has_value()); break;
-      default: reply_ack(false); break;
+      case C::kSetLpbusDataPrecision:
+        if (v) fmt_.precision32 = *v == 1;
+        reply_ack(v.has_value());
+        break;
+      case C::kSetDegradOutput:
+        if (v) fmt_.radians = *v == 1;
+        reply_ack(v.has_value());
+        break;
+      default:
+        reply_ack(false);
+        break;
     }
   }
   void loop() {
@@ -155,12 +181,16 @@ class FakeDevice {
         lk.unlock();
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
         // the device's clock runs on while unplugged
-        while (next_due_ <= monotonic_now()) { next_due_ += 1'000'000'000LL / rate_; ++k_; }
+        while (next_due_ <= monotonic_now()) {
+          next_due_ += 1'000'000'000LL / rate_;
+          ++k_;
+        }
         continue;
       }
       const ssize_t n = ::read(master_, buf, sizeof buf);
-      if (n > 0) parser.feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)), 0,
-                             [&](const lpbus::Frame& f) { handle(f); });
+      if (n > 0)
+        parser.feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)), 0,
+                    [&](const lpbus::Frame& f) { handle(f); });
       const Nanoseconds now = monotonic_now();
       while (next_due_ <= now) {
         if (streaming_ && !paused.load()) {

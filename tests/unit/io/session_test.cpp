@@ -26,7 +26,9 @@ struct VecSink final : SampleSink {
   VecSink() { v.reserve(100000); }
 };
 
-std::string link_path(const char* name) { return ::testing::TempDir() + "imurt_fake_" + name; }
+std::string link_path(const char* name) {
+  return ::testing::TempDir() + "imurt_fake_" + name;
+}
 
 SessionConfig fast_config(std::uint32_t rate = 100) {
   SessionConfig c;

@@ -38,7 +38,9 @@ struct PtyPair {
   }
 };
 
-Nanoseconds ms(int n) { return Nanoseconds{n} * 1'000'000; }
+Nanoseconds ms(int n) {
+  return Nanoseconds{n} * 1'000'000;
+}
 
 }  // namespace
 
@@ -121,7 +123,11 @@ TEST(TermiosTransport, OpenErrorsNameThePort) {
   EXPECT_NE(o.message.find("/dev/imurt-no-such-port"), std::string::npos) << o.message;
   // a regular file is not a terminal
   const std::string file = ::testing::TempDir() + "imurt_not_a_tty";
-  { FILE* f = std::fopen(file.c_str(), "w"); ASSERT_NE(f, nullptr); std::fclose(f); }
+  {
+    FILE* f = std::fopen(file.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fclose(f);
+  }
   TermiosTransport not_tty(file, 921600);
   const OpenResult o2 = not_tty.open();
   EXPECT_FALSE(o2.ok);

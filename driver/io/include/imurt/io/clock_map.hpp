@@ -1,11 +1,11 @@
 // Sensor-to-host clock mapping and gap detection (docs/driver.md, "Clock mapping").
-// Sensor time: 32-bit counts of 2 ms, unwrapped by lpbus::TickUnwrapper (which also flags resets). Host time: CLOCK_MONOTONIC ns at receipt.
-// Model: host = sensor + offset(sensor) + delay, with delay >= 0 (transport latency and jitter) and offset(t) linear
-// over a sliding window (drift up to a few hundred ppm). Estimate: the lower envelope of (sensor, host - sensor):
-// the minimum of each bucket of bucket_ns of sensor time, a least-squares line through the last `buckets` minima.
-// Mapped time = sensor + line(sensor), clamped to the receipt time, then made strictly increasing (a burst of
-// samples in one chunk before the fit has settled can then end up a few ns after its receipt time).
-// Thread context: one thread (the driver thread); no allocation, no locks, no exceptions.
+// Sensor time: 32-bit counts of 2 ms, unwrapped by lpbus::TickUnwrapper (which also flags resets). Host time:
+// CLOCK_MONOTONIC ns at receipt. Model: host = sensor + offset(sensor) + delay, with delay >= 0 (transport latency and
+// jitter) and offset(t) linear over a sliding window (drift up to a few hundred ppm). Estimate: the lower envelope of
+// (sensor, host - sensor): the minimum of each bucket of bucket_ns of sensor time, a least-squares line through the
+// last `buckets` minima. Mapped time = sensor + line(sensor), clamped to the receipt time, then made strictly
+// increasing (a burst of samples in one chunk before the fit has settled can then end up a few ns after its receipt
+// time). Thread context: one thread (the driver thread); no allocation, no locks, no exceptions.
 #pragma once
 
 #include <array>
@@ -17,9 +17,9 @@
 namespace imurt::io {
 
 struct ClockMapperConfig {
-  std::uint32_t stream_rate_hz = 0;     ///< expected sample rate; 0: learn the step from the data
+  std::uint32_t stream_rate_hz = 0;       ///< expected sample rate; 0: learn the step from the data
   Nanoseconds bucket_ns = 1'000'000'000;  ///< lower-envelope bucket length (sensor time)
-  int buckets = 16;                     ///< window = buckets * bucket_ns
+  int buckets = 16;                       ///< window = buckets * bucket_ns
 };
 
 /// Per-sample result of the mapping.
@@ -65,8 +65,8 @@ class ClockMapper {
   int count_ = 0;  // buckets in use
   int head_ = 0;   // index of the newest bucket
   bool have_ = false;
-  std::int64_t origin_ = 0;  // sensor ns of the first sample (numerics)
-  double off0_ = 0;          // first offset (numerics)
+  std::int64_t origin_ = 0;      // sensor ns of the first sample (numerics)
+  double off0_ = 0;              // first offset (numerics)
   double icpt_ = 0, slope_ = 0;  // fitted offset = off0_ + icpt_ + slope_ * (t - origin_)
   double last_offset_ = 0;
   std::int64_t last_ticks_ = 0;

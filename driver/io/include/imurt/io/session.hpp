@@ -25,22 +25,22 @@ inline constexpr std::uint32_t kDefaultMask =
     (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw) | (1u << lpbus::kTemperature);
 
 struct SessionConfig {
-  std::uint16_t sensor_id = 1;           ///< id written into host frames (the sensor's default id)
-  bool configure = true;                 ///< false: no handshake, the device (or capture) already sends `format`
+  std::uint16_t sensor_id = 1;  ///< id written into host frames (the sensor's default id)
+  bool configure = true;        ///< false: no handshake, the device (or capture) already sends `format`
   lpbus::DataFormat format{kDefaultMask, true, true, 100.f};  ///< what to configure: radians always (SI downstream)
-  std::uint32_t stream_rate_hz = 100;    ///< SET_STREAM_FREQ; also the expected step for gap detection
+  std::uint32_t stream_rate_hz = 100;  ///< SET_STREAM_FREQ; also the expected step for gap detection
   lpbus::GyroSource gyro = lpbus::GyroSource::kAuto;
-  std::uint32_t baud = 921600;           ///< for messages only (the transport owns the line settings)
-  Nanoseconds ack_timeout_ns = 150'000'000;    ///< wait for ACK / GET reply
-  int retries = 3;                             ///< extra tries per request after a timeout
-  Nanoseconds stall_timeout_ns = 250'000'000;  ///< no data frame for this long: one stall counted
+  std::uint32_t baud = 921600;                     ///< for messages only (the transport owns the line settings)
+  Nanoseconds ack_timeout_ns = 150'000'000;        ///< wait for ACK / GET reply
+  int retries = 3;                                 ///< extra tries per request after a timeout
+  Nanoseconds stall_timeout_ns = 250'000'000;      ///< no data frame for this long: one stall counted
   Nanoseconds reconnect_after_ns = 2'000'000'000;  ///< no data frame for this long: reconnect
   Nanoseconds backoff_initial_ns = 50'000'000;     ///< first wait before reopening after a hang-up
   Nanoseconds backoff_max_ns = 2'000'000'000;      ///< backoff doubles up to this
-  Nanoseconds give_up_after_ns = 0;            ///< stop reconnecting after this long disconnected; 0: never
-  bool reconnect = true;                       ///< false: a hang-up / end of data ends run()
-  Nanoseconds poll_interval_ns = 20'000'000;   ///< longest single read wait (stop requests are seen this fast)
-  ClockMapperConfig clock{};                   ///< stream_rate_hz is filled from stream_rate_hz
+  Nanoseconds give_up_after_ns = 0;                ///< stop reconnecting after this long disconnected; 0: never
+  bool reconnect = true;                           ///< false: a hang-up / end of data ends run()
+  Nanoseconds poll_interval_ns = 20'000'000;       ///< longest single read wait (stop requests are seen this fast)
+  ClockMapperConfig clock{};                       ///< stream_rate_hz is filled from stream_rate_hz
 };
 
 /// What the handshake read from the device.
@@ -48,17 +48,24 @@ struct DeviceInfo {
   std::string model, firmware, serial, filter_version;
 };
 
-enum class SessionState : std::uint8_t { kIdle, kConnecting, kConfiguring, kStreaming, kReconnecting, kStopped,
-                                         kFailed };
+enum class SessionState : std::uint8_t {
+  kIdle,
+  kConnecting,
+  kConfiguring,
+  kStreaming,
+  kReconnecting,
+  kStopped,
+  kFailed
+};
 const char* to_string(SessionState s) noexcept;
 
 /// Counters; a snapshot is consistent per field, not across fields.
 struct SessionStats {
-  lpbus::ParserStats parser{};     ///< frames ok, bad checksum/terminator, oversize, bytes skipped (resyncs)
-  std::uint64_t samples = 0;       ///< samples handed to the sink (accepted or not)
-  std::uint64_t other_frames = 0;  ///< non-data frames while streaming (late replies)
-  std::uint64_t decode_errors = 0; ///< data frames whose payload size does not fit the configured format
-  std::uint64_t gaps = 0;          ///< gap events (kFlagGapBefore)
+  lpbus::ParserStats parser{};        ///< frames ok, bad checksum/terminator, oversize, bytes skipped (resyncs)
+  std::uint64_t samples = 0;          ///< samples handed to the sink (accepted or not)
+  std::uint64_t other_frames = 0;     ///< non-data frames while streaming (late replies)
+  std::uint64_t decode_errors = 0;    ///< data frames whose payload size does not fit the configured format
+  std::uint64_t gaps = 0;             ///< gap events (kFlagGapBefore)
   std::uint64_t samples_missing = 0;  ///< samples missing in those gaps (from sensor time)
   std::uint64_t sensor_resets = 0;    ///< kFlagSensorReset events
   std::uint64_t stalls = 0;           ///< data-idle periods longer than stall_timeout
@@ -70,7 +77,7 @@ struct SessionStats {
   std::uint64_t nacks = 0;            ///< NACK replies
   std::uint64_t ring_overflows = 0;   ///< samples the sink refused (raw ring full)
   std::uint64_t bytes_read = 0;
-  std::uint64_t io_errors = 0;        ///< reads/writes failing with kError
+  std::uint64_t io_errors = 0;  ///< reads/writes failing with kError
   SessionState state = SessionState::kIdle;
 };
 

@@ -105,10 +105,10 @@ enum class TransportKind : std::uint8_t { kAuto, kTermios, kSerialPort };
 
 /// A serial port as libserialport sees it (`imurt ports`).
 struct PortInfo {
-  std::string name;         ///< e.g. /dev/ttyUSB0
-  std::string description;  ///< libserialport's description
-  std::string transport;    ///< "usb", "native", "bluetooth"
-  int usb_vid = -1, usb_pid = -1;  ///< -1 when not USB
+  std::string name;                           ///< e.g. /dev/ttyUSB0
+  std::string description;                    ///< libserialport's description
+  std::string transport;                      ///< "usb", "native", "bluetooth"
+  int usb_vid = -1, usb_pid = -1;             ///< -1 when not USB
   std::string manufacturer, product, serial;  ///< USB strings, empty when unknown
 };
 /// Lists serial ports. On failure returns false with the error.

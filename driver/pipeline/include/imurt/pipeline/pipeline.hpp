@@ -94,8 +94,7 @@ class Pipeline final : private io::SampleSink {
 /// request_stop() (any thread, async-signal-safe).
 class InlinePipeline final : private io::SampleSink {
  public:
-  InlinePipeline(io::Transport& transport, const PipelineConfig& cfg,
-                 std::function<void(const ImuSample&)> consumer);
+  InlinePipeline(io::Transport& transport, const PipelineConfig& cfg, std::function<void(const ImuSample&)> consumer);
   /// connect() (no handshake when cfg.session.configure is false) and stream until end of data / stop / end time.
   io::SessionResult run(Nanoseconds end_time_ns = 0) { return session_.run(end_time_ns); }
   void request_stop() noexcept { session_.request_stop(); }
