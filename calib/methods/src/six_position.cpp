@@ -1,6 +1,7 @@
 #include "imurt/calib/methods/six_position.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -228,6 +229,23 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
     Assignment a = assign(raw, ivs, magnitude, allow_rest);
     if (a.missing.empty()) {
       r = fit_linear_triad(raw, a.segments);
+      if (r.ok) {
+        // A face must be a face: the calibrated segment mean within 10 degrees of its assumed axis. Tilted holds
+        // (a multi-pose recording fed to six-face) would otherwise give a confident-looking but wrong fit.
+        for (const auto& seg : r.segments) {
+          if (seg.truth.norm() == 0) continue;
+          const Eigen::Vector3d cal = r.model.apply(interval_mean(raw, seg.interval));
+          const double c = cal.normalized().dot(seg.truth.normalized());
+          const double deg = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+          if (deg > 10.0) {
+            r.ok = false;
+            r.error = interval_text(seg.interval) + " (taken as face " + seg.label + ") is " + fmt("%.1f", deg) +
+                      " degrees from that axis after calibration: the holds are not the six faces (for arbitrary "
+                      "attitudes use multi-pose)";
+            return r;
+          }
+        }
+      }
       for (auto& n : a.notes) r.warnings.push_back(n);
       r.warnings.push_back(fmt("static threshold %g x noise floor %.4g", k, floor) + " found " +
                            std::to_string(ivs.size()) + " segments");
