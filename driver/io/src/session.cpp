@@ -220,6 +220,17 @@ SessionResult Session::handshake() {
               {lpbus::Command::kSetLpbusDataPrecision, precision},
               {lpbus::Command::kSetDegradOutput, radians}};
   for (auto& s : sets) {
+    if (s.cmd == lpbus::Command::kSetStreamFreq) {
+      // A device already running at the wanted rate is left alone: the simulator (and some firmware) streams at
+      // rates outside the settable set (e.g. 400 Hz), which SET_STREAM_FREQ would refuse.
+      len = sizeof buf;
+      r = request(lpbus::Command::kGetStreamFreq, nullptr, buf, len);
+      if (r == Reply::kHangup || r == Reply::kIoError) return fail_io(r, lpbus::Command::kGetStreamFreq);
+      if (r == Reply::kValue) {
+        const auto current = lpbus::decode_u32(std::span<const std::uint8_t>(buf, len));
+        if (current && *current == s.value) continue;
+      }
+    }
     len = 0;
     r = request(s.cmd, &s.value, buf, len);
     if (r == Reply::kAck) continue;

@@ -151,6 +151,9 @@ class FakeDevice {
         if (v) fmt_.mask = *v;
         reply_ack(v.has_value());
         break;
+      case C::kGetStreamFreq:
+        send(out, lpbus::encode_reply_u32(1, cmd, rate_, out));
+        break;
       case C::kSetStreamFreq:
         if (v && *v > 0 && *v <= 500 && *v <= nack_rate_above.load()) {
           rate_ = *v;

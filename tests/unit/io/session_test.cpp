@@ -190,6 +190,20 @@ TEST(Session, RefusedSettingIsAClearError) {
   dev.stop();
 }
 
+TEST(Session, DeviceAlreadyAtTheRateIsNotAskedToSetIt) {
+  // The device streams at 100 Hz and would refuse SET_STREAM_FREQ 100: the session reads the rate first and skips it.
+  FakeDevice dev(link_path("samerate"));
+  dev.nack_rate_above = 50;
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(100), sink);
+  const SessionResult r = s.connect();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(s.stats().nacks, 0u);
+  dev.stop();
+}
+
 TEST(Session, MissingPortIsAClearError) {
   auto t = make_serial_transport("/dev/imurt-missing-port", 921600);
   VecSink sink;
