@@ -2,10 +2,14 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "commands.hpp"
+#include "imurt/allan/analysis.hpp"
+#include "imurt/allan/online.hpp"
 #include "imurt/calib/calib_file.hpp"
+#include "imurt/calib/fixed_corrector.hpp"
 #include "imurt/io/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
@@ -25,6 +29,8 @@ struct StreamOptions {
   std::string gyro = "auto";
   int rt_priority = 80;
   double gyr_scale16 = 100;
+  std::string corrector = "float";
+  double allan_every = 0;  ///< s between live Allan estimates on stderr; 0: off
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -57,6 +63,14 @@ void run_stream(const StreamOptions& o) {
     if (!cal) fail(err);
     cfg.calibration = *cal;
   }
+  if (o.corrector == "fixed") {
+    if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
+    cfg.corrector = calib::CorrectorKind::kFixed;
+    if (!calib::FixedCorrector::check(cfg.calibration, wire_scales(cfg.session), err))
+      fail("--corrector fixed: " + err);
+  } else if (o.corrector != "float") {
+    fail("--corrector " + o.corrector + ": expected float or fixed");
+  }
   FILE* out = stdout;
   if (o.csv != "-") {
     out = std::fopen(o.csv.c_str(), "w");
@@ -77,6 +91,17 @@ void run_stream(const StreamOptions& o) {
   std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
                dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
   std::fprintf(out, "%s\n", kEurocCsvHeader);
+  // Live Allan statistics: this (normal-priority) consumer thread forwards every corrected sample into the
+  // accumulator's own ring; the accumulator runs on its own background thread (calib/allan/online.hpp).
+  std::unique_ptr<SpscRing<ImuSample>> allan_ring;
+  Doorbell allan_bell;
+  std::unique_ptr<allan::OnlineAllanThread> allan;
+  if (o.allan_every > 0) {
+    allan_ring = std::make_unique<SpscRing<ImuSample>>(16384);
+    allan = std::make_unique<allan::OnlineAllanThread>(*allan_ring, allan_bell);
+    allan->start();
+  }
+  Nanoseconds last_allan = t0;
   const bool live = ::isatty(STDERR_FILENO) != 0;
   Nanoseconds last_report = t0;
   std::uint64_t last_samples = 0;
@@ -90,7 +115,9 @@ void run_stream(const StreamOptions& o) {
       any = true;
       const std::size_t n = format_euroc_line(s, line, sizeof line);
       std::fwrite(line, 1, n, out);
+      if (allan) (void)allan_ring->try_push(s);  // a full ring counts the drop; acquisition never waits
     }
+    if (any && allan) allan_bell.ring();
     if (any && out == stdout) std::fflush(out);
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
@@ -101,6 +128,13 @@ void run_stream(const StreamOptions& o) {
       last_report = now;
       std::fprintf(stderr, "\r%s   ", live_line(st.session, st.output_dropped, rate).c_str());
     }
+    if (allan && now - last_allan >= static_cast<Nanoseconds>(o.allan_every * 1e9)) {
+      last_allan = now;
+      const allan::AllanResult est = allan->estimate(o.rate);
+      std::fprintf(stderr, "%simurt stream: live Allan estimate after %llu samples (%llu dropped by its ring):\n%s",
+                   live ? "\n" : "", static_cast<unsigned long long>(allan->consumed()),
+                   static_cast<unsigned long long>(allan_ring->dropped()), allan::summary_text(est).c_str());
+    }
     if (stopping) break;
     if (stop_signal_received() || p.finished() || (end > 0 && now >= end)) {
       p.stop();  // joins the driver and drains the RT loop; one more pass empties the output ring
@@ -110,6 +144,12 @@ void run_stream(const StreamOptions& o) {
     if (!any) p.output_bell().wait_for(seen, std::chrono::milliseconds(50));
   }
   if (live) std::fprintf(stderr, "\n");
+  if (allan) {
+    allan->stop();
+    std::fprintf(stderr, "imurt stream: final Allan estimate over %llu samples:\n%s",
+                 static_cast<unsigned long long>(allan->consumed()),
+                 allan::summary_text(allan->estimate(o.rate)).c_str());
+  }
   if (out != stdout)
     std::fclose(out);
   else
@@ -144,6 +184,13 @@ void register_stream(CLI::App& app) {
   c->add_option("--rt-priority", o->rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal scheduling)")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
+  c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
+      ->check(CLI::IsMember({"float", "fixed"}))
+      ->capture_default_str();
+  c->add_option("--allan", o->allan_every,
+                "Accumulate Allan statistics on a background thread and print live estimates every S seconds")
+      ->expected(0, 1)
+      ->default_str("10");
   c->callback([o] { run_stream(*o); });
 }
 

@@ -13,7 +13,7 @@ Pipeline::Pipeline(io::Transport& transport, const PipelineConfig& cfg)
       raw_(cfg.raw_capacity),
       output_(cfg.output_capacity),
       session_(transport, cfg.session, *this),
-      loop_(raw_, raw_bell_, calib::FloatCorrector(cfg.calibration), cfg.rt) {
+      loop_(raw_, raw_bell_, make_stage(cfg, cfg.calibration), cfg.rt) {
   loop_.add_consumer(output_, &output_bell_);
 }
 
@@ -73,13 +73,25 @@ PipelineStats Pipeline::stats() const noexcept {
 
 InlinePipeline::InlinePipeline(io::Transport& transport, const PipelineConfig& cfg,
                                std::function<void(const ImuSample&)> consumer)
-    : corrector_(cfg.calibration), consumer_(std::move(consumer)), session_(transport, cfg.session, *this) {}
+    : corrector_(make_stage(cfg, cfg.calibration)),
+      consumer_(std::move(consumer)),
+      session_(transport, cfg.session, *this) {}
 
 bool InlinePipeline::on_sample(const ImuSample& raw) noexcept {
   ImuSample s = raw;
   corrector_(s);
   consumer_(s);
   return true;
+}
+
+calib::WireScales wire_scales(const io::SessionConfig& session) noexcept {
+  const int gyr_bit = session.gyro == lpbus::GyroSource::kGyrII ? lpbus::kGyrIIRaw : lpbus::kGyrIRaw;
+  return calib::WireScales::lpbus(lpbus::scale16(lpbus::kAccRaw, session.format),
+                                  lpbus::scale16(gyr_bit, session.format), session.format.radians);
+}
+
+calib::CorrectorStage make_stage(const PipelineConfig& cfg, const calib::ImuCalibration& cal) noexcept {
+  return calib::CorrectorStage(cal, cfg.corrector, wire_scales(cfg.session));
 }
 
 std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) noexcept {

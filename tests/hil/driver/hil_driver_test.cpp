@@ -269,3 +269,43 @@ TEST(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
     EXPECT_GT(r.samples[i].sensor_time_ns, r.samples[i - 1].sensor_time_ns);
   }
 }
+
+namespace {
+// Runs `imurt stream ARGS` (the CLI as a user runs it) and returns its exit status, stdout+stderr in out.
+int run_cli(const std::string& args, std::string& out) {
+  const std::string cmd = std::string(IMURT_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+}  // namespace
+
+TEST(HilStreamCli, LiveAllanEstimatesAndFixedPointCorrector) {
+  // 400 Hz is outside SET_STREAM_FREQ's set: the session must leave the simulator's power-up rate alone.
+  SimProcess sim("cli", {"--rate", "400", "--duration", "6", "--seed", "5", "--precision", "16"});
+  ASSERT_TRUE(std::filesystem::exists(sim.link));
+  const std::string csv = ::testing::TempDir() + "imurt_hil_cli.csv";
+  std::string out;
+  const int rc = run_cli("stream --port " + sim.link + " --rate 400 --precision 16 --corrector fixed --allan 1" +
+                             " --duration 3 --rt-priority 0 --csv " + csv,
+                         out);
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("live Allan estimate"), std::string::npos) << out;
+  EXPECT_NE(out.find("final Allan estimate"), std::string::npos) << out;
+  EXPECT_NE(out.find("gyr_x: N "), std::string::npos) << out;
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, pipeline::kEurocCsvHeader);
+  int rows = 0;
+  while (std::getline(f, line)) ++rows;
+  EXPECT_GT(rows, 900);  // ~3 s at 400 Hz
+  // A bad combination is refused with a clear message.
+  std::string err;
+  EXPECT_EQ(run_cli("stream --port " + sim.link + " --corrector fixed --duration 1", err), 1);
+  EXPECT_NE(err.find("--precision 16"), std::string::npos) << err;
+}

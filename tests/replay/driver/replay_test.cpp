@@ -192,3 +192,35 @@ TEST(ReplayCli, ImurtReplayWritesTheSameCsvAndFailsClearlyOnARawDumpWithoutForma
       << std::string(buf, n);
   std::remove(raw.c_str());
 }
+
+TEST(ReplayFixtures, FixedPointCorrectorAgreesWithTheFloatPathOnSixteenBitData) {
+  // The same capture through the float and the fixed-point corrector stage, with a non-trivial calibration.
+  io::ReplayTransport probe(kDir + "static16.cap");
+  ASSERT_TRUE(probe.open().ok);
+  ASSERT_TRUE(probe.info().format.has_value());
+  pipeline::PipelineConfig cfg;
+  cfg.session.format = *probe.info().format;
+  cfg.session.stream_rate_hz = probe.info().stream_rate_hz;
+  cfg.calibration.acc.T << 1, -0.01, 0.02, 0, 1, -0.005, 0, 0, 1;
+  cfg.calibration.acc.K << 1.01, 0.99, 1.002;
+  cfg.calibration.acc.b << 0.1, -0.2, 0.05;
+  cfg.calibration.gyr.T << 1, 0.003, -0.002, 0.001, 1, 0.004, -0.002, 0.001, 1;
+  cfg.calibration.gyr.K << 0.98, 1.03, 1.0;
+  cfg.calibration.gyr.b << 0.01, -0.02, 0.003;
+  const Decoded flt = decode(kDir + "static16.cap", false, &cfg);
+  cfg.corrector = calib::CorrectorKind::kFixed;
+  const Decoded fix = decode(kDir + "static16.cap", false, &cfg);
+  ASSERT_TRUE(flt.ok && fix.ok);
+  ASSERT_EQ(flt.samples.size(), fix.samples.size());
+  ASSERT_GT(fix.samples.size(), 50u);
+  for (std::size_t i = 0; i < fix.samples.size(); ++i) {
+    const ImuSample& a = flt.samples[i];
+    const ImuSample& b = fix.samples[i];
+    ASSERT_TRUE(b.flags & kFlagFixedPoint) << i;
+    ASSERT_FALSE(a.flags & kFlagFixedPoint) << i;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a.acc[k], b.acc[k], 1e-4) << i;  // float rounding of ~10 m/s^2, plus 1e-5 output LSB
+      EXPECT_NEAR(a.gyr[k], b.gyr[k], 1e-5) << i;
+    }
+  }
+}

@@ -1,8 +1,8 @@
 // The driver pipeline (docs/driver.md, "Pipeline"):
 //   driver thread: Session (transport -> parser -> ImuSample with mapped time) -> try_push into the raw SpscRing
 //                  (never blocks; overflow counted) -> ring the Doorbell
-//   RT thread:     RtLoop pops, applies calib::FloatCorrector (a = T K (raw - b)), pushes to the output ring
-//   caller:        pops corrected samples from output() (wait on output_bell()).
+//   RT thread:     RtLoop pops, applies the corrector (a = T K (raw - b), float or fixed point), pushes to the output
+//   ring caller:        pops corrected samples from output() (wait on output_bell()).
 // Replays use InlinePipeline: the same session, parser and corrector on the caller's thread, lossless and
 // deterministic (no ring can overflow), so a capture always decodes to the same samples.
 // Thread context: construct, start(), stop(), run_inline() on one control thread; stats() from any thread.
@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "imurt/calib/corrector_stage.hpp"
 #include "imurt/calib/model.hpp"
 #include "imurt/io/session.hpp"
 #include "imurt/io/transport.hpp"
@@ -27,10 +28,11 @@ namespace imurt::pipeline {
 
 struct PipelineConfig {
   io::SessionConfig session{};
-  calib::ImuCalibration calibration{};  ///< identity by default
-  std::size_t raw_capacity = 4096;      ///< raw ring slots (10 s at 400 Hz)
-  std::size_t output_capacity = 8192;   ///< output ring slots
-  rt::RtLoopConfig rt{};                ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
+  calib::ImuCalibration calibration{};                            ///< identity by default
+  calib::CorrectorKind corrector = calib::CorrectorKind::kFloat;  ///< kFixed: fixed point on the 16-bit counts
+  std::size_t raw_capacity = 4096;                                ///< raw ring slots (10 s at 400 Hz)
+  std::size_t output_capacity = 8192;                             ///< output ring slots
+  rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
 };
 
 struct PipelineStats {
@@ -39,6 +41,11 @@ struct PipelineStats {
   std::uint64_t raw_dropped = 0;     ///< samples the raw ring refused (RT loop too slow)
   std::uint64_t output_dropped = 0;  ///< corrected samples the output ring refused (consumer too slow)
 };
+
+/// The corrector stage for a configuration: its kind, its calibration, and the wire scales of its format.
+calib::CorrectorStage make_stage(const PipelineConfig& cfg, const calib::ImuCalibration& cal) noexcept;
+/// The 16-bit wire scales of a session's data format and gyro source (for the fixed-point corrector).
+calib::WireScales wire_scales(const io::SessionConfig& session) noexcept;
 
 class Pipeline final : private io::SampleSink {
  public:
@@ -68,7 +75,7 @@ class Pipeline final : private io::SampleSink {
   [[nodiscard]] const io::Session& session() const noexcept { return session_; }
   io::Session& session() noexcept { return session_; }
   /// Replace the calibration while running (validated by the caller); lock-free for the RT thread.
-  void publish_calibration(const calib::ImuCalibration& cal) { loop_.publish_stage(calib::FloatCorrector(cal)); }
+  void publish_calibration(const calib::ImuCalibration& cal) { loop_.publish_stage(make_stage(cfg_, cal)); }
 
  private:
   bool on_sample(const ImuSample& s) noexcept override;  // driver thread: into the raw ring
@@ -79,7 +86,7 @@ class Pipeline final : private io::SampleSink {
   SpscRing<ImuSample> output_;
   Doorbell output_bell_;
   io::Session session_;
-  rt::RtLoop<calib::FloatCorrector> loop_;
+  rt::RtLoop<calib::CorrectorStage> loop_;
   std::thread driver_;
   std::atomic<bool> finished_{false};
   std::string rt_warning_;
@@ -103,7 +110,7 @@ class InlinePipeline final : private io::SampleSink {
 
  private:
   bool on_sample(const ImuSample& raw) noexcept override;
-  calib::FloatCorrector corrector_;
+  calib::CorrectorStage corrector_;
   std::function<void(const ImuSample&)> consumer_;
   io::Session session_;
 };
