@@ -12,6 +12,12 @@
 #include "imurt/io/replay.hpp"
 #include "imurt/io/session.hpp"
 
+// The replacements below pair operator new with malloc and operator delete with free, by design; once inlined, GCC
+// sees "free of a pointer from operator new" (-Wmismatched-new-delete), which is exactly what replacing them means.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 namespace {
 thread_local std::uint64_t t_allocs = 0;
 }
