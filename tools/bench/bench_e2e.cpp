@@ -203,8 +203,7 @@ int main(int argc, char** argv) {
   };
   std::vector<Got> got;
   got.reserve(max_frames);
-  const Nanoseconds consumer_cpu0 = thread_cpu_ns();
-  Nanoseconds proc_cpu0 = 0, sim_mark = 0, cons_mark = 0, wall0 = 0;
+  Nanoseconds proc_cpu0 = 0, cons_mark = 0, wall0 = 0;
   bool measuring = false;
   imurt::ImuSample s;
   for (;;) {
@@ -217,7 +216,6 @@ int main(int argc, char** argv) {
         proc_cpu0 = process_cpu_ns();
         cons_mark = thread_cpu_ns();
         wall0 = now;
-        (void)sim_mark;
       }
       if (measuring && got.size() < got.capacity()) got.push_back({s.sensor_ticks, now});
     }
@@ -231,7 +229,6 @@ int main(int argc, char** argv) {
   pipe.stop();
   // The simulator thread's CPU during the measured window is estimated pro rata (it runs at a constant rate).
   sim.stop();
-  (void)consumer_cpu0;
 
   // Match received samples to sent frames by sensor ticks (both in order).
   const auto& sent = sim.sent();
