@@ -48,6 +48,8 @@ function(imurt_add_test)
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  # Shared test helpers (allocation counters, simulator processes): tests/support/*.hpp.
+  target_include_directories(${ARG_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${ARG_NAME} PRIVATE IMURT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  IMURT_EXTERNAL_DATA_DIR="${IMURT_EXTERNAL_DATA_DIR}"
                                                  IMURT_BINARY_DIR="${PROJECT_BINARY_DIR}")
