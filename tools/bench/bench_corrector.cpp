@@ -67,6 +67,13 @@ void BM_Corrector_Float(benchmark::State& state) {
 }
 BENCHMARK(BM_Corrector_Float);
 
+// The scalar form of the float corrector (the reference the vector form is tested against), for comparison.
+void BM_Corrector_FloatScalar(benchmark::State& state) {
+  const FloatCorrector corr(bench_calibration());
+  run_corrector(state, [&corr](ImuSample& s) noexcept { corr.correct_scalar(s); });
+}
+BENCHMARK(BM_Corrector_FloatScalar);
+
 void BM_Corrector_Fixed(benchmark::State& state) {
   const FixedCorrector corr(bench_calibration(), WireScales{});
   if (!corr.valid()) state.SkipWithError("calibration outside the fixed-point bounds");

@@ -3,11 +3,12 @@
 // pop of the corrected sample) and the CPU use of the driver side (driver + real-time threads) at the stream rate,
 // beside the wire time of one frame at 921600 baud.
 //
-//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO]
+//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N]
 //
 // The simulator runs on its own thread in this process (imurt::sim::Device + Generator, paced with absolute
-// deadlines), so both ends read the same CLOCK_MONOTONIC. CPU of the driver side = process CPU time minus the
-// simulator thread's and the consumer thread's own CPU time.
+// deadlines), so both ends read the same CLOCK_MONOTONIC. CPU of the driver side = the driver thread's and the RT
+// thread's own CPU clocks (pthread_getcpuclockid) over the measured window; the process's total is printed beside
+// it. With --reps N the run is repeated N times and the medians are printed last.
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -15,9 +16,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -56,11 +57,12 @@ struct Sent {
 // Device side: answers the handshake and streams at the configured rate until stop.
 class SimThread {
  public:
-  SimThread(const imurt::sim::SimConfig& cfg, int master_fd, std::size_t max_frames)
-      : cfg_(cfg), fd_(master_fd) {
+  SimThread(const imurt::sim::SimConfig& cfg, int master_fd, std::size_t max_frames) : cfg_(cfg), fd_(master_fd) {
     sent_.reserve(max_frames);
   }
-  void start() { th_ = std::thread([this] { run(); }); }
+  void start() {
+    th_ = std::thread([this] { run(); });
+  }
   void stop() {
     stop_.store(true);
     if (th_.joinable()) th_.join();
@@ -146,23 +148,20 @@ double percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
-}  // namespace
+struct RunResult {
+  bool ok = false;
+  double wall_s = 0;
+  std::size_t matched = 0, sent = 0, received = 0;
+  unsigned long long raw_drops = 0, out_drops = 0, bad_frames = 0;
+  double p50 = 0, p99 = 0, p999 = 0, pmax = 0;
+  double driver_pct = 0, rt_pct = 0, process_pct = 0, us_per_sample = 0;
+  std::uint64_t rt_wakeups = 0;
+  std::size_t frame_bytes = 0;
+  std::string warning;
+};
 
-int main(int argc, char** argv) {
-  double rate = 400, seconds = 20;
-  int precision = 32, fifo = 0;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--rate") rate = std::atof(argv[i + 1]);
-    else if (a == "--seconds") seconds = std::atof(argv[i + 1]);
-    else if (a == "--precision") precision = std::atoi(argv[i + 1]);
-    else if (a == "--fifo") fifo = std::atoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO]\n");
-      return 2;
-    }
-  }
-
+RunResult run_once(double rate, double seconds, int precision, int fifo) {
+  RunResult out;
   imurt::sim::SimConfig cfg = imurt::sim::default_config();
   cfg.rate_hz = rate;
   cfg.duration_s = 0;  // endless; we stop it
@@ -172,7 +171,7 @@ int main(int argc, char** argv) {
   std::string err;
   if (!pty.open(err)) {
     std::fprintf(stderr, "bench_e2e: %s\n", err.c_str());
-    return 1;
+    return out;
   }
   ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);
 
@@ -193,9 +192,9 @@ int main(int argc, char** argv) {
   if (!res.ok) {
     std::fprintf(stderr, "bench_e2e: connect failed: %s\n", res.error.c_str());
     sim.stop();
-    return 1;
+    return out;
   }
-  if (!pipe.realtime_warning().empty()) std::fprintf(stderr, "bench_e2e: %s\n", pipe.realtime_warning().c_str());
+  out.warning = pipe.realtime_warning();
 
   struct Got {
     std::uint32_t ticks;
@@ -203,32 +202,44 @@ int main(int argc, char** argv) {
   };
   std::vector<Got> got;
   got.reserve(max_frames);
-  Nanoseconds proc_cpu0 = 0, cons_mark = 0, wall0 = 0;
-  bool measuring = false;
+  Nanoseconds proc_cpu0 = 0, wall0 = 0;
+  imurt::pipeline::ThreadCpu cpu0, cpu1;
+  std::uint64_t wake0 = 0;
+  bool measuring = false, closed = false;
+  Nanoseconds wall1 = 0, proc_cpu1 = 0;
+  const Nanoseconds end_ns = t_start + warmup_ns + static_cast<Nanoseconds>(seconds * 1e9);
   imurt::ImuSample s;
   for (;;) {
     const std::uint32_t seen = pipe.output_bell().epoch();
-    const bool done = pipe.finished();
     while (pipe.output().try_pop(s)) {
       const Nanoseconds now = imurt::monotonic_now();
       if (!measuring && now - t_start >= warmup_ns) {
         measuring = true;
         proc_cpu0 = process_cpu_ns();
-        cons_mark = thread_cpu_ns();
+        cpu0 = pipe.thread_cpu();
+        wake0 = pipe.stats().rt.wakeups;
         wall0 = now;
       }
       if (measuring && got.size() < got.capacity()) got.push_back({s.sensor_ticks, now});
     }
-    if (done) break;
+    // Close the CPU window while both threads still run (their clocks are gone once joined).
+    if (measuring && !closed && imurt::monotonic_now() >= end_ns - 200'000'000) {
+      closed = true;
+      wall1 = imurt::monotonic_now();
+      proc_cpu1 = process_cpu_ns();
+      cpu1 = pipe.thread_cpu();
+      out.rt_wakeups = pipe.stats().rt.wakeups - wake0;
+    }
+    if (pipe.finished()) break;
     pipe.output_bell().wait_for(seen, std::chrono::milliseconds(50));
   }
-  const Nanoseconds wall1 = imurt::monotonic_now();
-  const Nanoseconds proc_cpu1 = process_cpu_ns();
-  const Nanoseconds cons_cpu1 = thread_cpu_ns();
   const auto stats = pipe.stats();
   pipe.stop();
-  // The simulator thread's CPU during the measured window is estimated pro rata (it runs at a constant rate).
   sim.stop();
+  if (!closed) {
+    std::fprintf(stderr, "bench_e2e: the stream ended before the measured window closed\n");
+    return out;
+  }
 
   // Match received samples to sent frames by sensor ticks (both in order).
   const auto& sent = sim.sent();
@@ -240,28 +251,98 @@ int main(int argc, char** argv) {
     if (j == sent.size()) break;
     lat_us.push_back(static_cast<double>(g.pop_ns - sent[j].write_ns) / 1e3);
   }
-  const double wall_s = static_cast<double>(wall1 - wall0) / 1e9;
-  const double sim_total_s = static_cast<double>(wall1 - t_start) / 1e9;
-  const double sim_cpu_window = static_cast<double>(sim.cpu_ns()) * (wall_s / std::max(sim_total_s, 1e-9));
-  const double driver_cpu =
-      static_cast<double>(proc_cpu1 - proc_cpu0) - sim_cpu_window - static_cast<double>(cons_cpu1 - cons_mark);
+  out.wall_s = static_cast<double>(wall1 - wall0) / 1e9;
+  const double window_ns = static_cast<double>(wall1 - wall0);
+  const double drv = static_cast<double>(cpu1.driver_ns - cpu0.driver_ns);
+  const double rt = static_cast<double>(cpu1.rt_ns - cpu0.rt_ns);
+  out.driver_pct = 100.0 * drv / window_ns;
+  out.rt_pct = 100.0 * rt / window_ns;
+  out.process_pct = 100.0 * static_cast<double>(proc_cpu1 - proc_cpu0) / window_ns;
+  const double samples_in_window = out.wall_s * rate;
+  out.us_per_sample = (drv + rt) / 1e3 / std::max(1.0, samples_in_window);
 
+  out.matched = lat_us.size();
+  out.sent = sent.size();
+  out.received = got.size();
+  out.raw_drops = stats.raw_dropped;
+  out.out_drops = stats.output_dropped;
+  out.bad_frames = stats.session.parser.bad_checksum + stats.session.parser.bad_terminator;
+  out.p50 = percentile(lat_us, 50);
+  out.p99 = percentile(lat_us, 99);
+  out.p999 = percentile(lat_us, 99.9);
+  out.pmax = percentile(lat_us, 100);
   imurt::lpbus::DataFormat fmt = pcfg.session.format;
-  const std::size_t frame_bytes =
-      imurt::lpbus::kHeaderSize + imurt::lpbus::data_payload_size(fmt) + imurt::lpbus::kTrailerSize;
-  const double wire_us = static_cast<double>(frame_bytes) * 10.0 / 921600.0 * 1e6;
+  out.frame_bytes = imurt::lpbus::kHeaderSize + imurt::lpbus::data_payload_size(fmt) + imurt::lpbus::kTrailerSize;
+  out.ok = !lat_us.empty();
+  return out;
+}
 
-  std::printf("bench_e2e: sim on a pty -> driver -> ring -> RT corrector -> consumer, %.0f Hz, %d-bit, %.1f s measured\n",
-              rate, precision, wall_s);
-  std::printf("  samples matched        %zu (sent %zu, received %zu; raw drops %llu, output drops %llu, bad frames %llu)\n",
-              lat_us.size(), sent.size(), got.size(), static_cast<unsigned long long>(stats.raw_dropped),
-              static_cast<unsigned long long>(stats.output_dropped),
-              static_cast<unsigned long long>(stats.session.parser.bad_checksum + stats.session.parser.bad_terminator));
-  std::printf("  frame                  %zu bytes = %.1f us on the wire at 921600 baud (8N1)\n", frame_bytes, wire_us);
-  std::printf("  latency write->pop     p50 %.1f us   p99 %.1f us   p99.9 %.1f us   max %.1f us\n",
-              percentile(lat_us, 50), percentile(lat_us, 99), percentile(lat_us, 99.9), percentile(lat_us, 100));
-  std::printf("  driver+RT CPU          %.3f %% of one core (%.2f us per sample)\n", 100.0 * driver_cpu / (wall_s * 1e9),
-              driver_cpu / 1e3 / std::max<double>(1, static_cast<double>(got.size())));
-  if (!pipe.realtime_warning().empty()) std::printf("  scheduling             %s\n", pipe.realtime_warning().c_str());
-  return lat_us.empty() ? 1 : 0;
+double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
+  std::vector<double> v;
+  for (const auto& r : runs) v.push_back(r.*field);
+  return percentile(v, 50);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double rate = 400, seconds = 20;
+  int precision = 32, fifo = 0, reps = 1;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--rate")
+      rate = std::atof(argv[i + 1]);
+    else if (a == "--seconds")
+      seconds = std::atof(argv[i + 1]);
+    else if (a == "--precision")
+      precision = std::atoi(argv[i + 1]);
+    else if (a == "--fifo")
+      fifo = std::atoi(argv[i + 1]);
+    else if (a == "--reps")
+      reps = std::max(1, std::atoi(argv[i + 1]));
+    else {
+      std::fprintf(stderr, "usage: bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N]\n");
+      return 2;
+    }
+  }
+  if (argc % 2 == 0 || seconds < 1) {
+    std::fprintf(stderr,
+                 "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N]\n");
+    return 2;
+  }
+  std::vector<RunResult> runs;
+  for (int k = 0; k < reps; ++k) {
+    RunResult r = run_once(rate, seconds, precision, fifo);
+    if (!r.ok) return 1;
+    const double wire_us = static_cast<double>(r.frame_bytes) * 10.0 / 921600.0 * 1e6;
+    std::printf(
+        "bench_e2e: sim on a pty -> driver -> ring -> RT corrector -> consumer, %.0f Hz, %d-bit, %.1f s measured"
+        " (run %d of %d)\n",
+        rate, precision, r.wall_s, k + 1, reps);
+    std::printf(
+        "  samples matched        %zu (sent %zu, received %zu; raw drops %llu, output drops %llu, bad frames %llu)\n",
+        r.matched, r.sent, r.received, r.raw_drops, r.out_drops, r.bad_frames);
+    std::printf("  frame                  %zu bytes = %.1f us on the wire at 921600 baud (8N1)\n", r.frame_bytes,
+                wire_us);
+    std::printf("  latency write->pop     p50 %.1f us   p99 %.1f us   p99.9 %.1f us   max %.1f us\n", r.p50, r.p99,
+                r.p999, r.pmax);
+    std::printf(
+        "  CPU, %% of one core    driver thread %.3f %%  RT thread %.3f %%  driver+RT %.3f %% (%.2f us per sample;"
+        " RT wake-ups %llu)  whole process %.3f %%\n",
+        r.driver_pct, r.rt_pct, r.driver_pct + r.rt_pct, r.us_per_sample, static_cast<unsigned long long>(r.rt_wakeups),
+        r.process_pct);
+    if (!r.warning.empty()) std::printf("  scheduling             %s\n", r.warning.c_str());
+    std::fflush(stdout);
+    runs.push_back(r);
+  }
+  if (reps > 1) {
+    std::printf(
+        "median of %d runs: latency p50 %.1f us, p99 %.1f us, p99.9 %.1f us; driver %.3f %% + RT %.3f %% = %.3f %%"
+        " of one core (%.2f us per sample)\n",
+        reps, median_of(runs, &RunResult::p50), median_of(runs, &RunResult::p99), median_of(runs, &RunResult::p999),
+        median_of(runs, &RunResult::driver_pct), median_of(runs, &RunResult::rt_pct),
+        median_of(runs, &RunResult::driver_pct) + median_of(runs, &RunResult::rt_pct),
+        median_of(runs, &RunResult::us_per_sample));
+  }
+  return 0;
 }

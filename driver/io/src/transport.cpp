@@ -62,31 +62,39 @@ int poll_timeout_ms(Nanoseconds deadline_ns) noexcept {
 }
 
 // Reads from a non-blocking fd, waiting with poll until data, hang-up or the deadline.
-IoResult fd_read(int fd, std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
+// `drained` (in/out): the previous read left the kernel buffer empty (it returned less than its buffer), so this
+// one polls first instead of trying a read() that would only say EAGAIN: one syscall less per frame when frames
+// arrive one at a time (400 Hz). A full read leaves it false: more bytes may wait, read at once.
+IoResult fd_read(int fd, std::span<std::uint8_t> buf, Nanoseconds deadline_ns, bool& drained) noexcept {
   IoResult r;
   if (fd < 0) {
     r.status = IoStatus::kError;
     r.error_code = EBADF;
     return r;
   }
+  bool wait_first = drained;
   for (;;) {
-    const ssize_t n = ::read(fd, buf.data(), buf.size());
-    if (n > 0) {
-      r.status = IoStatus::kOk;
-      r.bytes = static_cast<std::size_t>(n);
-      r.host_time_ns = monotonic_now();
-      return r;
+    if (!wait_first) {
+      const ssize_t n = ::read(fd, buf.data(), buf.size());
+      if (n > 0) {
+        r.status = IoStatus::kOk;
+        r.bytes = static_cast<std::size_t>(n);
+        r.host_time_ns = monotonic_now();
+        drained = r.bytes < buf.size();
+        return r;
+      }
+      if (n == 0) {  // a tty returns 0 after hang-up
+        r.status = IoStatus::kEof;
+        return r;
+      }
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        r.error_code = errno;
+        r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
+        return r;
+      }
     }
-    if (n == 0) {  // a tty returns 0 after hang-up
-      r.status = IoStatus::kEof;
-      return r;
-    }
-    if (errno == EINTR) continue;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) {
-      r.error_code = errno;
-      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
-      return r;
-    }
+    wait_first = false;
     pollfd p{fd, POLLIN, 0};
     const int pr = ::poll(&p, 1, poll_timeout_ms(deadline_ns));
     if (pr < 0) {
@@ -231,7 +239,7 @@ OpenResult TermiosTransport::open() {
 }
 
 IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
-  return fd_read(fd_, buf, deadline_ns);
+  return fd_read(fd_, buf, deadline_ns, drained_);
 }
 
 IoResult TermiosTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
@@ -309,7 +317,7 @@ OpenResult SerialPortTransport::open() {
 }
 
 IoResult SerialPortTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
-  return fd_read(fd_, buf, deadline_ns);
+  return fd_read(fd_, buf, deadline_ns, drained_);
 }
 
 IoResult SerialPortTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {

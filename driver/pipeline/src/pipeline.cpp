@@ -62,6 +62,13 @@ std::string Pipeline::error() const {
   return error_;
 }
 
+ThreadCpu Pipeline::thread_cpu() noexcept {
+  ThreadCpu c;
+  if (driver_.joinable()) c.driver_ns = rt::thread_cpu_ns(driver_.native_handle());
+  c.rt_ns = loop_.thread_cpu_ns();
+  return c;
+}
+
 PipelineStats Pipeline::stats() const noexcept {
   PipelineStats s;
   s.session = session_.stats();
@@ -105,9 +112,13 @@ std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) n
 
 namespace {
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_reload{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "signal handlers may only touch lock-free atomics");
 void on_signal(int) {
   g_stop.store(true, std::memory_order_relaxed);
+}
+void on_reload_signal(int) {
+  g_reload.store(true, std::memory_order_relaxed);
 }
 }  // namespace
 
@@ -122,6 +133,18 @@ void install_stop_signals() noexcept {
 
 bool stop_signal_received() noexcept {
   return g_stop.load(std::memory_order_relaxed);
+}
+
+void install_reload_signal() noexcept {
+  struct sigaction sa {};
+  sa.sa_handler = on_reload_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // as for the stop signals: interrupted waits re-check their flags (the driver retries on EINTR)
+  sigaction(SIGHUP, &sa, nullptr);
+}
+
+bool take_reload_request() noexcept {
+  return g_reload.exchange(false, std::memory_order_relaxed);
 }
 
 }  // namespace imurt::pipeline

@@ -5,6 +5,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <cerrno>
 #include <cstring>
@@ -91,6 +92,14 @@ RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& opti
   prefault_stack(options.stack_prefault_bytes);
   if (!st.warning.empty()) st.warning = "real-time set-up incomplete: " + st.warning;
   return st;
+}
+
+std::int64_t thread_cpu_ns(pthread_t thread) noexcept {
+  clockid_t id{};
+  if (pthread_getcpuclockid(thread, &id) != 0) return -1;
+  timespec ts{};
+  if (clock_gettime(id, &ts) != 0) return -1;
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
 }
 
 }  // namespace imurt::rt

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstring>
 #include <random>
 
 #include "imurt/calib/model.hpp"
@@ -53,6 +54,39 @@ TEST(FloatCorrector, MatchesModelAndInverts) {
       EXPECT_NEAR(s.gyr[k], eg(k), 1e-5);
     }
     EXPECT_LT((cal.acc.invert(ea) - ra).norm(), 1e-9);
+  }
+}
+
+TEST(FloatCorrector, VectorPathIsBitIdenticalToScalarReference) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int c = 0; c < 20; ++c) {
+    ImuCalibration cal;
+    cal.acc.T << 1, 0.02 * u(rng), 0.02 * u(rng), 0, 1, 0.02 * u(rng), 0, 0, 1;
+    cal.acc.K << 1 + 0.05 * u(rng), 1 + 0.05 * u(rng), 1 + 0.05 * u(rng);
+    cal.acc.b << 0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng);
+    cal.gyr.T << 1, 0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng), 1, 0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng), 1;
+    cal.gyr.K << 1 + 0.05 * u(rng), 1 + 0.05 * u(rng), 1 + 0.05 * u(rng);
+    cal.gyr.b << 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng);
+    const FloatCorrector corr(cal);
+    for (int i = 0; i < 500; ++i) {
+      imurt::ImuSample s;
+      s.sequence = static_cast<std::uint32_t>(i);
+      s.acc_counts = {1, -2, 3};
+      s.gyr_counts = {-4, 5, -6};
+      for (int k = 0; k < 3; ++k) {
+        s.acc[k] = static_cast<float>(40 * u(rng));
+        s.gyr[k] = static_cast<float>(35 * u(rng));
+      }
+      imurt::ImuSample v = s, r = s;
+      corr(v);
+      corr.correct_scalar(r);
+      EXPECT_EQ(0, std::memcmp(&v, &r, sizeof v)) << "calibration " << c << " sample " << i;
+      // Neighbouring fields are untouched by the vector stores.
+      EXPECT_EQ(v.acc_counts, s.acc_counts);
+      EXPECT_EQ(v.gyr_counts, s.gyr_counts);
+      EXPECT_EQ(v.sensor_ticks, s.sensor_ticks);
+    }
   }
 }
 

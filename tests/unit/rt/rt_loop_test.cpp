@@ -317,6 +317,34 @@ TEST(RtLoop, IdleLoopTimesOutAndStopsPromptly) {
   EXPECT_EQ(loop.stats().processed, 0u);
 }
 
+TEST(RtLoop, ThreadCpuClockReadsTheLoopThreadOnly) {
+  SpscRing<ImuSample> input(1024), out(1024);
+  Doorbell in_bell;
+  RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, test_config());
+  loop.add_consumer(out);
+  EXPECT_EQ(loop.thread_cpu_ns(), -1);  // not started
+  (void)loop.start();
+  const std::int64_t c0 = loop.thread_cpu_ns();
+  EXPECT_GE(c0, 0);
+  // Burn CPU on this thread: the loop's clock must not count it (it is that thread's clock, not the process's).
+  const std::int64_t mine0 = imurt::rt::thread_cpu_ns(pthread_self());
+  volatile double x = 1;
+  while (imurt::rt::thread_cpu_ns(pthread_self()) - mine0 < 50'000'000) x = x * 1.0000001;
+  const std::int64_t c1 = loop.thread_cpu_ns();
+  EXPECT_GE(c1, c0);
+  EXPECT_LT(c1 - c0, 40'000'000);  // an idle loop (Doorbell sleeps) used far less than the 50 ms burnt here
+  // Work for the loop makes its clock advance.
+  ImuSample s;
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_TRUE(input.try_push(s));
+  }
+  in_bell.ring();
+  while (loop.stats().processed < 1000) std::this_thread::yield();
+  EXPECT_GT(loop.thread_cpu_ns(), c0);
+  loop.stop();
+  EXPECT_EQ(loop.thread_cpu_ns(), -1);
+}
+
 TEST(RtLoop, ConsumerTableErrors) {
   SpscRing<ImuSample> input(16);
   std::vector<std::unique_ptr<SpscRing<ImuSample>>> outs;

@@ -3,7 +3,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "imurt/types.hpp"
 
@@ -30,42 +35,75 @@ struct ImuCalibration {
 };
 
 /// Float corrector for the real-time loop: precomputed M = T K per triad, float math, no allocation.
+/// On x86-64 (SSE2, the baseline) each triad is three broadcasts, three multiplies and two adds on 4-lane vectors
+/// of M's columns; elsewhere the same arithmetic in scalar form. Both evaluate every output as
+/// (M[r][0] x + M[r][1] y) + M[r][2] z with x = raw0 - b0 ..., in float, without fused multiply-add, so they give
+/// bit-identical results (tested: correct_scalar() is the reference).
 class FloatCorrector {
  public:
   FloatCorrector() = default;
   explicit FloatCorrector(const ImuCalibration& cal) noexcept { load(cal); }
 
   void load(const ImuCalibration& cal) noexcept {
-    set(cal.acc, acc_m_, acc_b_);
-    set(cal.gyr, gyr_m_, gyr_b_);
+    set(cal.acc, acc_);
+    set(cal.gyr, gyr_);
   }
 
   /// Corrects acc and gyr of s in place and marks it corrected. Real-time safe.
   void operator()(ImuSample& s) const noexcept {
-    apply(acc_m_, acc_b_, s.acc);
-    apply(gyr_m_, gyr_b_, s.gyr);
+#if defined(__SSE2__)
+    apply_sse(acc_, s.acc);
+    apply_sse(gyr_, s.gyr);
+    s.flags |= kFlagCorrected;
+#else
+    correct_scalar(s);
+#endif
+  }
+
+  /// The scalar form of operator() (the reference the vector form is tested against).
+  void correct_scalar(ImuSample& s) const noexcept {
+    apply_scalar(acc_, s.acc);
+    apply_scalar(gyr_, s.gyr);
     s.flags |= kFlagCorrected;
   }
 
  private:
-  static void set(const TriadModel& m, float (&out_m)[9], float (&out_b)[3]) noexcept {
+  // M's columns padded to 4 lanes (lane 3 = 0) and the bias: col[c][r] = M(r, c).
+  struct alignas(16) Triad {
+    float col[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
+    float b[3] = {0, 0, 0};
+  };
+
+  static void set(const TriadModel& m, Triad& out) noexcept {
     const Eigen::Matrix3d tk = m.T * m.K.asDiagonal();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) out_m[3 * r + c] = static_cast<float>(tk(r, c));
-      out_b[r] = static_cast<float>(m.b(r));
+    for (int c = 0; c < 3; ++c) {
+      for (int r = 0; r < 3; ++r) out.col[c][r] = static_cast<float>(tk(r, c));
+      out.col[c][3] = 0;
+      out.b[c] = static_cast<float>(m.b(c));
     }
   }
-  static void apply(const float (&m)[9], const float (&b)[3], std::array<float, 3>& v) noexcept {
-    const float x = v[0] - b[0], y = v[1] - b[1], z = v[2] - b[2];
-    v[0] = m[0] * x + m[1] * y + m[2] * z;
-    v[1] = m[3] * x + m[4] * y + m[5] * z;
-    v[2] = m[6] * x + m[7] * y + m[8] * z;
+  static void apply_scalar(const Triad& t, std::array<float, 3>& v) noexcept {
+    const float x = v[0] - t.b[0], y = v[1] - t.b[1], z = v[2] - t.b[2];
+    v[0] = t.col[0][0] * x + t.col[1][0] * y + t.col[2][0] * z;
+    v[1] = t.col[0][1] * x + t.col[1][1] * y + t.col[2][1] * z;
+    v[2] = t.col[0][2] * x + t.col[1][2] * y + t.col[2][2] * z;
   }
+#if defined(__SSE2__)
+  static void apply_sse(const Triad& t, std::array<float, 3>& v) noexcept {
+    // Scalar loads (each inside one of the 16-byte stores that copied the sample out of the ring: no
+    // store-forwarding stall), vector arithmetic, then an 8-byte and a 4-byte store (never past v).
+    const __m128 x = _mm_set1_ps(v[0] - t.b[0]);
+    const __m128 y = _mm_set1_ps(v[1] - t.b[1]);
+    const __m128 z = _mm_set1_ps(v[2] - t.b[2]);
+    const __m128 r = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_load_ps(t.col[0]), x), _mm_mul_ps(_mm_load_ps(t.col[1]), y)),
+                                _mm_mul_ps(_mm_load_ps(t.col[2]), z));
+    _mm_storel_pi(reinterpret_cast<__m64*>(v.data()), r);
+    _mm_store_ss(v.data() + 2, _mm_movehl_ps(r, r));
+  }
+#endif
 
-  float acc_m_[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  float acc_b_[3] = {0, 0, 0};
-  float gyr_m_[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  float gyr_b_[3] = {0, 0, 0};
+  Triad acc_;
+  Triad gyr_;
 };
 
 }  // namespace imurt::calib

@@ -72,6 +72,7 @@ class TermiosTransport final : public Transport {
   std::string path_;
   std::uint32_t baud_;
   int fd_ = -1;
+  bool drained_ = true;  ///< the last read emptied the kernel buffer: poll before the next read
 };
 
 /// libserialport for real serial devices: 8N1, no flow control (XON/XOFF off, RTS/CTS and DTR/DSR off), chosen baud.
@@ -92,6 +93,7 @@ class SerialPortTransport final : public Transport {
   std::uint32_t baud_;
   void* port_ = nullptr;  // sp_port*
   int fd_ = -1;
+  bool drained_ = true;  ///< the last read emptied the kernel buffer: poll before the next read
 };
 
 /// Which implementation opens a serial path.

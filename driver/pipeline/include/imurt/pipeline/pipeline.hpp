@@ -35,6 +35,12 @@ struct PipelineConfig {
   rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
 };
 
+/// CPU time consumed so far by the pipeline's own threads, ns (-1: not running).
+struct ThreadCpu {
+  std::int64_t driver_ns = -1;  ///< driver thread: transport reads, parsing, clock mapping, raw ring pushes
+  std::int64_t rt_ns = -1;      ///< real-time thread: ring pops, corrector, output pushes, Doorbell waits
+};
+
 struct PipelineStats {
   io::SessionStats session{};
   rt::RtLoopStats rt{};
@@ -72,6 +78,8 @@ class Pipeline final : private io::SampleSink {
   /// Any thread.
   [[nodiscard]] PipelineStats stats() const noexcept;
   [[nodiscard]] const std::string& realtime_warning() const noexcept { return rt_warning_; }
+  /// CPU time of the driver and RT threads so far (per-thread CPU clocks). Control thread, while running.
+  [[nodiscard]] ThreadCpu thread_cpu() noexcept;
   [[nodiscard]] const io::Session& session() const noexcept { return session_; }
   io::Session& session() noexcept { return session_; }
   /// Replace the calibration while running (validated by the caller); lock-free for the RT thread.
@@ -126,5 +134,11 @@ std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) n
 /// SIGINT/SIGTERM set a flag (async-signal-safe) instead of killing the process; stop_requested() reads it.
 void install_stop_signals() noexcept;
 [[nodiscard]] bool stop_signal_received() noexcept;
+
+/// SIGHUP sets a flag (async-signal-safe) instead of terminating the process: the daemon convention for "re-read
+/// your configuration" (imurt stream re-reads its --calib file). take_reload_request() returns true once for any
+/// number of SIGHUPs since the last call (they coalesce); poll it from a control or consumer thread, never the RT one.
+void install_reload_signal() noexcept;
+[[nodiscard]] bool take_reload_request() noexcept;
 
 }  // namespace imurt::pipeline

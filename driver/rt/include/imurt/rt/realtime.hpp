@@ -3,7 +3,10 @@
 // string). Nothing here throws; what was not granted is reported in the returned status, never fatal.
 #pragma once
 
+#include <pthread.h>
+
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace imurt::rt {
@@ -32,6 +35,10 @@ struct RealtimeStatus {
 ///  - touches options.stack_prefault_bytes of stack so the loop takes no stack page faults.
 /// When SCHED_FIFO is refused the thread keeps normal scheduling.
 RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& options = {});
+
+/// CPU time (user + system) consumed so far by `thread`, ns, from its pthread_getcpuclockid() clock; -1 when it
+/// cannot be read. The thread must not have been joined yet. Any thread; no allocation.
+std::int64_t thread_cpu_ns(pthread_t thread) noexcept;
 
 /// Touches `bytes` of the calling thread's stack below the current frame (writes every page).
 void prefault_stack(std::size_t bytes) noexcept;

@@ -127,6 +127,12 @@ class RtLoop {
 
   [[nodiscard]] bool running() const noexcept { return thread_.joinable(); }
 
+  /// CPU time the RT thread has consumed so far, ns; -1 when not running. Control thread (the one calling
+  /// start()/stop()).
+  [[nodiscard]] std::int64_t thread_cpu_ns() noexcept {
+    return thread_.joinable() ? rt::thread_cpu_ns(thread_.native_handle()) : -1;
+  }
+
   /// Non-RT threads (serialised among themselves by a mutex the RT thread never takes): makes `next` the stage for
   /// the samples that follow. The caller validates first (e.g. loads and checks a calibration file) and simply does
   /// not publish a bad one, so the last good stage stays in effect. Lock-free for the RT thread.
