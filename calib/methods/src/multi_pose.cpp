@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -144,6 +145,60 @@ struct AccResidual {
   }
 };
 
+// Piecewise-linear acc bias offset d(t) relative to the bias in p (p(6..8) = b at the first knot during the fit).
+struct Drift {
+  std::vector<double> tau;         // knot times; fewer than 2: constant bias
+  std::vector<Eigen::Vector3d> d;  // offset at each knot (d[0] = 0 during the fit); empty: zero
+  [[nodiscard]] bool on() const { return tau.size() >= 2; }
+  // Segment j (knots j, j+1) holding t and the fraction f in [0, 1] along it.
+  void locate(double t, std::size_t& j, double& f) const {
+    const std::size_t m = tau.size() - 1;
+    j = 0;
+    while (j + 1 < m && t >= tau[j + 1]) ++j;
+    f = std::clamp((t - tau[j]) / (tau[j + 1] - tau[j]), 0.0, 1.0);
+  }
+  [[nodiscard]] Eigen::Vector3d at(double t) const {
+    if (!on() || d.size() != tau.size()) return Eigen::Vector3d::Zero();
+    std::size_t j = 0;
+    double f = 0;
+    locate(t, j, f);
+    return (1.0 - f) * d[j] + f * d[j + 1];
+  }
+};
+
+// One pose mean against |g| with the bias at the pose's time: b = p_b + off + ds .* ((1 - f) d_j + f d_{j+1}), where
+// off is a fixed offset (the fitted drift, when linearising around a solution) and d_0 is not a parameter (it is
+// the bias in p): the two-block form serves segment 0, the three-block form the others.
+struct AccDriftResidual {
+  Eigen::Vector3d raw;  // interval mean minus the fixed offset
+  double weight = 1;
+  double g = 9.80665;
+  double f = 0;
+  Eigen::Vector3d ds = Eigen::Vector3d::Ones();
+  const Scaling* sc = nullptr;
+  template <typename J>
+  bool eval(const J* x, const J* d0, const J* d1, J* r) const {
+    J p[9];
+    sc->params(x, p);
+    for (int k = 0; k < 3; ++k) {
+      const J dk = d0 ? J(1.0 - f) * d0[k] + J(f) * d1[k] : J(f) * d1[k];
+      p[6 + k] += J(ds(k)) * dk;
+    }
+    const Eigen::Matrix<J, 3, 1> a = apply_acc<J>(p, raw);
+    using std::sqrt;
+    r[0] = J(weight) * (J(g) - sqrt(a.squaredNorm()));
+    return true;
+  }
+  template <typename J>
+  bool operator()(const J* const x, const J* const d1, J* r) const {
+    return eval<J>(x, nullptr, d1, r);
+  }
+  template <typename J>
+  bool operator()(const J* const x, const J* const d0, const J* const d1, J* r) const {
+    return eval<J>(x, d0, d1, r);
+  }
+};
+
 struct GyroResidual {
   const std::vector<double>* t = nullptr;
   const std::vector<Eigen::Vector3d>* raw = nullptr;
@@ -198,10 +253,9 @@ struct Uncertainty {
   std::string why;
 };
 
-// Jacobian of the scaled problem at x = 0 (p = solution): column-normalised SVD for the condition number and the
-// weakest direction; ceres::Covariance (dense SVD) for cov(x), mapped back by s and scaled by sigma^2.
-Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, double sigma2, const char* const* names) {
-  Uncertainty u;
+// Column-normalised SVD of the Jacobian of `problem` (columns: its parameter blocks in the order added) for the
+// condition number and the weakest direction; false with u.why when a column is zero or the condition > 1e7.
+bool conditioning(ceres::Problem& problem, const std::vector<std::string>& names, Uncertainty& u) {
   ceres::CRSMatrix crs;
   double cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &crs);
@@ -210,14 +264,15 @@ Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, d
     for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
   if (!J.allFinite()) {
     u.why = "the Jacobian holds non-finite values (check the input for NaN/inf)";
-    return u;
+    return false;
   }
   Eigen::VectorXd cn = J.colwise().norm();
   for (int j = 0; j < cn.size(); ++j)
     if (!(cn(j) > 0)) {
-      u.why = std::string("parameter ") + names[j] + " has no effect on any residual: it is unobservable from these poses";
-      u.weakest = names[j];
-      return u;
+      u.why = "parameter " + names[static_cast<std::size_t>(j)] +
+              " has no effect on any residual: it is unobservable from these poses";
+      u.weakest = names[static_cast<std::size_t>(j)];
+      return false;
     }
   const Eigen::MatrixXd Js = J * cn.cwiseInverse().asDiagonal();
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
@@ -231,14 +286,23 @@ Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, d
     for (int k = 0; k < 3 && k < v.size(); ++k) {
       if (std::abs(v(idx[static_cast<std::size_t>(k)])) < 0.2) break;
       u.weakest += (k ? " " : "") + std::string(v(idx[static_cast<std::size_t>(k)]) > 0 ? "+" : "-") +
-                   names[idx[static_cast<std::size_t>(k)]];
+                   names[static_cast<std::size_t>(idx[static_cast<std::size_t>(k)])];
     }
   }
   if (u.condition > 1e7) {  // the covariance would be rank deficient: say why instead of asking Ceres
-    u.why = fmt("the poses leave a parameter combination undetermined (condition number %.3g): ", u.condition) +
-            u.weakest;
-    return u;
+    u.why =
+        fmt("the poses leave a parameter combination undetermined (condition number %.3g): ", u.condition) + u.weakest;
+    return false;
   }
+  return true;
+}
+
+// Jacobian of the scaled problem at x = 0 (p = solution): conditioning() for the condition number and the weakest
+// direction; ceres::Covariance (dense SVD) for cov(x), mapped back by s and scaled by sigma^2.
+Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, double sigma2,
+                        const char* const* names) {
+  Uncertainty u;
+  if (!conditioning(problem, std::vector<std::string>(names, names + 9), u)) return u;
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   ceres::Covariance cov(co);
@@ -276,34 +340,101 @@ struct AccInput {
   std::vector<Eigen::Vector3d> obs;  // samples or means
   std::vector<double> weight;        // per obs
   std::vector<std::size_t> pose;     // pose index of each obs
+  std::vector<double> t;             // default mode: mean time of each obs, s
+  std::vector<double> tau;           // bias knots (>= 2: drifting bias fitted; else constant)
 };
 
 struct AccSolve {
   bool ok = false;
   Vec9 p = Vec9::Zero();
+  Drift drift;  // b(t) = p_b + drift.at(t) (off unless the input has knots)
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
   std::string termination;
 };
 
-AccSolve solve_acc(const AccInput& in, double g, const Vec9& p_init, int max_iter) {
+// Observation i with the fitted drift removed (the bias in p then applies).
+Eigen::Vector3d debiased(const AccInput& in, std::size_t i, const Drift& dr) {
+  return dr.on() ? Eigen::Vector3d(in.obs[i] - dr.at(in.t[i])) : in.obs[i];
+}
+
+// Weights c_k (sum 1) of the knot values in the mean of b(t) over the observations' samples (weight^2 = count).
+std::vector<double> knot_mean_weights(const AccInput& in) {
+  std::vector<double> c(in.tau.size(), 0.0);
+  const Drift knots{in.tau, {}};
+  double n = 0;
+  for (std::size_t i = 0; i < in.obs.size(); ++i) {
+    std::size_t j = 0;
+    double f = 0;
+    knots.locate(in.t[i], j, f);
+    const double w = in.weight[i] * in.weight[i];
+    c[j] += w * (1.0 - f);
+    c[j + 1] += w * f;
+    n += w;
+  }
+  for (double& v : c) v /= n;
+  return c;
+}
+
+// Moves the bias in p to the mean of b(t) over the observations (drift then relative to that mean).
+void to_mean_bias(const AccInput& in, AccSolve& s) {
+  if (!s.drift.on()) return;
+  const std::vector<double> c = knot_mean_weights(in);
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < c.size(); ++k) m += c[k] * s.drift.d[k];
+  s.p.segment<3>(6) += m;
+  for (auto& d : s.drift.d) d -= m;
+}
+
+AccSolve solve_acc(const AccInput& in, double g, const Vec9& p_init, int max_iter, const Drift* warm = nullptr) {
   Scaling sc;
   sc.p0 = p_init;  // solve in raw parameters (x = p - p0), as imu_tk does: LM iterates are then imu_tk's
   ceres::Problem problem;
   Vec9 x = Vec9::Zero();
-  for (std::size_t i = 0; i < in.obs.size(); ++i) {
-    auto* f = new AccResidual{in.obs[i], in.weight[i], g, &sc};
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccResidual, 1, 9>(f), nullptr, x.data());
+  const bool drift = in.tau.size() >= 2;
+  // Drifting bias: p_b is b at the first knot; blocks d_1..d_m are the knot values relative to it.
+  std::vector<Eigen::Vector3d> d(drift ? in.tau.size() : 0, Eigen::Vector3d::Zero());
+  if (drift && warm && warm->d.size() == d.size()) {
+    sc.p0.segment<3>(6) += warm->d[0];
+    for (std::size_t k = 0; k < d.size(); ++k) d[k] = warm->d[k] - warm->d[0];
+  }
+  if (!drift) {
+    for (std::size_t i = 0; i < in.obs.size(); ++i) {
+      auto* f = new AccResidual{in.obs[i], in.weight[i], g, &sc};
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccResidual, 1, 9>(f), nullptr, x.data());
+    }
+  } else {
+    problem.AddParameterBlock(x.data(), 9);
+    for (std::size_t k = 1; k < d.size(); ++k) problem.AddParameterBlock(d[k].data(), 3);
+    const Drift knots{in.tau, {}};
+    for (std::size_t i = 0; i < in.obs.size(); ++i) {
+      std::size_t j = 0;
+      double f = 0;
+      knots.locate(in.t[i], j, f);
+      // d_j and d_{j+1} enter as (1 - f) d_j + f d_{j+1} around their start values: fixed part in the observation.
+      auto* r = new AccDriftResidual{in.obs[i], in.weight[i], g, f, Eigen::Vector3d::Ones(), &sc};
+      if (j == 0)
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3>(r), nullptr, x.data(),
+                                 d[1].data());
+      else
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3, 3>(r), nullptr, x.data(),
+                                 d[j].data(), d[j + 1].data());
+    }
   }
   ceres::Solver::Summary sum;
   ceres::Solve(solver_options(max_iter), &problem, &sum);
   AccSolve s;
-  s.p = p_init + x;
+  s.p = sc.p0 + x;
+  if (drift) s.drift = Drift{in.tau, d};
   s.initial_cost = sum.initial_cost;
   s.final_cost = sum.final_cost;
   s.iterations = static_cast<int>(sum.iterations.size()) - 1;
   s.termination = sum.message;
-  s.ok = sum.IsSolutionUsable() && s.p.allFinite() && std::isfinite(s.final_cost) && (s.p.segment<3>(3).array() > 0).all();
+  bool finite = true;
+  for (const auto& v : d) finite = finite && v.allFinite();
+  s.ok = sum.IsSolutionUsable() && s.p.allFinite() && finite && std::isfinite(s.final_cost) &&
+         (s.p.segment<3>(3).array() > 0).all();
+  if (s.ok) to_mean_bias(in, s);
   return s;
 }
 
@@ -331,11 +462,121 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, double&
   return uncertainty(problem, x.data(), sc, sigma2_out, kAccNames);
 }
 
-std::vector<double> acc_pose_residuals(const AccInput& in, double g, const Vec9& p, std::size_t n_poses,
-                                       bool weighted) {
+// Same with a drifting bias (p_b = mean bias, dr relative to it): perturbations x of p (x_b moves every knot) and
+// delta_k of knots 1..m; the covariance over all of them (Ceres, dense SVD) is mapped to that of p with b the mean,
+// b_mean = p_b + s_b (x_b + sum_k c_k delta_k).
+Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const Drift& dr, double& sigma2_out) {
+  if (!dr.on()) return acc_uncertainty(in, g, p, sigma2_out);
+  Scaling sc;
+  sc.p0 = p;
+  for (int j = 0; j < 3; ++j) {
+    sc.s(j) = 1.0;
+    sc.s(3 + j) = std::abs(p(3 + j));
+    sc.s(6 + j) = g / std::abs(p(3 + j));
+  }
+  const Eigen::Vector3d ds = sc.s.segment<3>(6);
+  const std::size_t m = dr.tau.size() - 1;
+  ceres::Problem problem;
+  Vec9 x = Vec9::Zero();
+  std::vector<Eigen::Vector3d> delta(m + 1, Eigen::Vector3d::Zero());
+  problem.AddParameterBlock(x.data(), 9);
+  for (std::size_t k = 1; k <= m; ++k) problem.AddParameterBlock(delta[k].data(), 3);
+  double ss = 0;
+  for (std::size_t i = 0; i < in.obs.size(); ++i) {
+    std::size_t j = 0;
+    double f = 0;
+    dr.locate(in.t[i], j, f);
+    AccDriftResidual r{debiased(in, i, dr), in.weight[i], g, f, ds, &sc};
+    double ri = 0;
+    r.eval<double>(x.data(), j == 0 ? nullptr : delta[j].data(), delta[j + 1].data(), &ri);
+    ss += ri * ri;
+    if (j == 0)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3>(new AccDriftResidual(r)),
+                               nullptr, x.data(), delta[1].data());
+    else
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3, 3>(new AccDriftResidual(r)),
+                               nullptr, x.data(), delta[j].data(), delta[j + 1].data());
+  }
+  const double n_par = 9.0 + 3.0 * static_cast<double>(m);
+  const double dof = static_cast<double>(in.obs.size()) - n_par;
+  sigma2_out = dof > 0 ? ss / dof : 0.0;
+  std::vector<std::string> names(kAccNames, kAccNames + 9);
+  for (std::size_t k = 1; k <= m; ++k)
+    for (const char* a : {"b_x", "b_y", "b_z"}) names.push_back(std::string(a) + "@knot" + std::to_string(k));
+  Uncertainty u;
+  if (!conditioning(problem, names, u)) return u;
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance cov(co);
+  std::vector<const double*> blocks{x.data()};
+  for (std::size_t k = 1; k <= m; ++k) blocks.push_back(delta[k].data());
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (std::size_t a = 0; a < blocks.size(); ++a)
+    for (std::size_t b = a; b < blocks.size(); ++b) pairs.emplace_back(blocks[a], blocks[b]);
+  if (!cov.Compute(pairs, &problem)) {
+    u.why = fmt("the covariance is rank deficient (condition number %.3g): ", u.condition) +
+            "the poses do not determine " + u.weakest;
+    return u;
+  }
+  const auto n = static_cast<Eigen::Index>(names.size());
+  Eigen::MatrixXd C(n, n);
+  cov.GetCovarianceMatrix(blocks, C.data());  // symmetric: storage order irrelevant
+  const std::vector<double> c = knot_mean_weights(in);
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(9, n);
+  for (int i = 0; i < 9; ++i) L(i, i) = sc.s(i);
+  for (std::size_t k = 1; k <= m; ++k)
+    for (int a = 0; a < 3; ++a) L(6 + a, 9 + 3 * static_cast<Eigen::Index>(k - 1) + a) = c[k] * ds(a);
+  u.cov = sigma2_out * L * C * L.transpose();
+  for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, u.cov(i, i)));
+  if (!u.std.allFinite()) {
+    u.why = "the covariance is not finite";
+    return u;
+  }
+  u.ok = true;
+  return u;
+}
+
+// Knot times for spacing S over [t0, t1]: round(span / S) equal intervals (at least 1).
+std::vector<double> knot_times(double t0, double t1, std::size_t intervals) {
+  std::vector<double> tau(intervals + 1);
+  for (std::size_t k = 0; k <= intervals; ++k)
+    tau[k] = t0 + (t1 - t0) * static_cast<double>(k) / static_cast<double>(intervals);
+  return tau;
+}
+
+// Empty when every knot interval holds >= min_poses poses whose gravity directions u span all three axes (smallest
+// eigenvalue of the mean u u^T >= 0.03; 1/3 for attitudes spread evenly), else which interval fails and why.
+std::string knot_check(const std::vector<double>& tau, const std::vector<double>& t_pose,
+                       const std::vector<Eigen::Vector3d>& u, std::size_t min_poses) {
+  const Drift knots{tau, {}};
+  const std::size_t m = tau.size() - 1;
+  std::vector<std::size_t> n(m, 0);
+  std::vector<Eigen::Matrix3d> S(m, Eigen::Matrix3d::Zero());
+  for (std::size_t i = 0; i < t_pose.size(); ++i) {
+    std::size_t j = 0;
+    double f = 0;
+    knots.locate(t_pose[i], j, f);
+    ++n[j];
+    S[j] += u[i] * u[i].transpose();
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const double lmin =
+        n[j] ? Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(S[j] / static_cast<double>(n[j])).eigenvalues()(0) : 0;
+    if (n[j] < min_poses || lmin < 0.03)
+      return fmt("knot interval %.0f (t = %.1f .. %.1f s) holds ", static_cast<double>(j), tau[j] - tau[0],
+                 tau[j + 1] - tau[0]) +
+             std::to_string(n[j]) + " poses" +
+             (n[j] >= min_poses ? fmt(" in too similar attitudes (%.3g)", lmin) : "") +
+             ", needs >= " + std::to_string(min_poses) + " in attitudes with each axis tilted";
+  }
+  return {};
+}
+
+std::vector<double> acc_pose_residuals(const AccInput& in, double g, const Vec9& p, const Drift& dr,
+                                       std::size_t n_poses, bool weighted) {
   std::vector<double> ss(n_poses, 0.0), n(n_poses, 0.0);
   for (std::size_t i = 0; i < in.obs.size(); ++i) {
-    const double r = g - apply_acc<double>(p.data(), in.obs[i]).norm();
+    const double r = g - apply_acc<double>(p.data(), debiased(in, i, dr)).norm();
     ss[in.pose[i]] += (weighted ? in.weight[i] * in.weight[i] : 1.0) * r * r;
     n[in.pose[i]] += 1.0;
   }
@@ -546,6 +787,13 @@ std::string interval_list(const std::vector<std::size_t>& idx) {
 
 }  // namespace
 
+Eigen::Vector3d AccBiasDrift::drift_at(double t_s, const Eigen::Vector3d& b) const {
+  if (!modelled || knot_t_s.size() < 2 || knot_b.size() != knot_t_s.size()) return Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> d;
+  for (const auto& kb : knot_b) d.push_back(kb - b);
+  return Drift{knot_t_s, d}.at(t_s);
+}
+
 std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
                                                   std::string& why) {
   if (means.size() < 10) {
@@ -691,8 +939,40 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   // Noise-free (synthetic) data: a still variance of exactly 0 would make every threshold 0.
   const double noise = res.init_variance_norm > 1e-9 * max_stat ? res.init_variance_norm : 1e-9 * max_stat;
 
+  // ---- accelerometer bias model: constant, or drifting with knots about `knot_req` s apart ----
+  const double span = t.back() - t.front();
+  double knot_req = 0;
+  bool knot_auto = false;
+  if (opt.acc_bias_knot_s && !(std::isfinite(*opt.acc_bias_knot_s) && *opt.acc_bias_knot_s >= 0)) {
+    res.error = fmt("acc bias knot spacing must be >= 0 s (0: constant bias), got %g", *opt.acc_bias_knot_s);
+    return finish();
+  }
+  if (ref) {
+    if (opt.acc_bias_knot_s && *opt.acc_bias_knot_s > 0) {
+      res.error =
+          "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias drift model "
+          "(acc bias knots) is for the default mode only";
+      return finish();
+    }
+  } else if (opt.acc_bias_knot_s) {
+    knot_req = *opt.acc_bias_knot_s;
+    res.acc_bias.how = knot_req > 0 ? fmt("drifting bias, knots every %.4g s requested", knot_req)
+                                    : std::string("constant bias requested");
+  } else {
+    knot_auto = true;
+    knot_req = span >= kAutoDriftMinRecordS ? kAutoKnotS : 0.0;
+    res.acc_bias.how = knot_req > 0
+                           ? fmt("automatic: record %.0f s >= %.0f s, drifting bias with knots about %.0f s apart",
+                                 span, kAutoDriftMinRecordS, kAutoKnotS)
+                           : fmt("automatic: record %.0f s < %.0f s, constant bias", span, kAutoDriftMinRecordS);
+  }
+  const std::size_t knot_intervals_req =
+      knot_req > 0 ? std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(span / knot_req))) : 0;
+
   // ---- accelerometer: every threshold ----
   const std::size_t n_use = opt.min_interval_samples;  // reference: first n samples; both: minimum interval length
+  int best_rank = 1;                                   // 0: the requested bias model; 1: a fallback to constant bias
+  std::string best_knot_why;
   Vec9 best_p = Vec9::Zero();
   double best_score = std::numeric_limits<double>::infinity();
   Uncertainty best_u;
@@ -729,8 +1009,12 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
         in.obs.push_back(means.back());
         in.weight.push_back(std::sqrt(static_cast<double>(ivs[s].size())));
         in.pose.push_back(s);
+        double ts = 0;
+        for (std::size_t j = ivs[s].start; j <= ivs[s].end; ++j) ts += t[j];
+        in.t.push_back(ts / static_cast<double>(ivs[s].size()));
       }
     }
+    std::string knot_why;  // why the requested drift model is not used for this threshold
     Vec9 p0;
     if (ref) {
       p0 = acc_params(opt.acc_guess);
@@ -744,6 +1028,21 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
         continue;
       }
       p0 = acc_params(*guess);
+      if (knot_intervals_req > 0) {
+        // Each knot interval needs poses in varied attitudes (directions from the ellipsoid guess); automatic:
+        // widen the spacing until it does; given: keep it or fall back to a constant bias.
+        std::vector<Eigen::Vector3d> dirs;
+        for (const auto& mn : means) dirs.push_back(guess->apply(mn).normalized());
+        for (std::size_t m = knot_intervals_req; m >= 1; --m) {
+          const auto tau = knot_times(t.front(), t.back(), m);
+          knot_why = knot_check(tau, in.t, dirs, opt.min_poses_per_knot_interval);
+          if (knot_why.empty()) {
+            in.tau = tau;
+            break;
+          }
+          if (!knot_auto) break;
+        }
+      }
     }
     AccSolve s = solve_acc(in, opt.gravity, p0, opt.max_iterations);
     std::vector<std::size_t> rejected;
@@ -752,7 +1051,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
       for (int round = 0; round < 3; ++round) {
         std::vector<double> z;
         for (std::size_t i = 0; i < in.obs.size(); ++i)
-          z.push_back(std::abs(in.weight[i] * (opt.gravity - apply_acc<double>(s.p.data(), in.obs[i]).norm())));
+          z.push_back(
+              std::abs(in.weight[i] * (opt.gravity - apply_acc<double>(s.p.data(), debiased(in, i, s.drift)).norm())));
         const double rs = 1.4826 * median(z);
         if (!(rs > 1e-12 * opt.gravity * in.weight[0])) break;  // exact data: nothing to reject
         const auto cap = static_cast<std::size_t>(opt.max_outlier_fraction * static_cast<double>(ivs.size()));
@@ -769,9 +1069,11 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
           kept.obs.push_back(in.obs[i]);
           kept.weight.push_back(in.weight[i]);
           kept.pose.push_back(in.pose[i]);
+          if (!in.t.empty()) kept.t.push_back(in.t[i]);
         }
+        kept.tau = in.tau;
         in = kept;
-        const AccSolve s2 = solve_acc(in, opt.gravity, s.p, opt.max_iterations);
+        const AccSolve s2 = solve_acc(in, opt.gravity, s.p, opt.max_iterations, &s.drift);
         if (!s2.ok) break;
         s = s2;
       }
@@ -784,7 +1086,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
       continue;
     }
     double sigma2 = 0;
-    Uncertainty u = acc_uncertainty(in, opt.gravity, s.p, sigma2);
+    Uncertainty u = acc_uncertainty(in, opt.gravity, s.p, s.drift, sigma2);
     tr.solved = true;
     if (ref) {
       tr.score = s.final_cost;
@@ -798,8 +1100,18 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     if (tr.note.empty())
       tr.note = std::to_string(s.iterations) + " iterations" +
                 (rejected.empty() ? "" : ", rejected poses " + interval_list(rejected));
+    if (s.drift.on())
+      tr.note += ", bias knots every " + fmt("%.0f s", (in.tau[1] - in.tau[0]));
+    else if (!knot_why.empty())
+      tr.note += ", constant bias (" + knot_why + ")";
     res.trials.push_back(tr);
-    if (tr.score < best_score || (ref && best_score == std::numeric_limits<double>::infinity())) {
+    const int rank = knot_intervals_req > 0 && !s.drift.on() ? 1 : 0;
+    const bool better =
+        ref ? tr.score < best_score || best_score == std::numeric_limits<double>::infinity()
+            : std::isfinite(tr.score) && (rank < best_rank || (rank == best_rank && tr.score < best_score));
+    if (better) {
+      best_rank = rank;
+      best_knot_why = knot_why;
       best_score = tr.score;
       best_p = s.p;
       best_u = u;
@@ -826,6 +1138,31 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   }
   res.intervals = best_ivs;
   const std::size_t n_poses = best_ivs.size();
+  const Drift& drift = best_s.drift;  // relative to the mean bias best_p(6..8)
+  // Mean time of each pose (the drift is linear within a knot interval: b at that time is the pose's mean bias).
+  std::vector<double> t_pose(n_poses, 0.0);
+  for (std::size_t s = 0; s < n_poses; ++s) {
+    for (std::size_t j = best_ivs[s].start; j <= best_ivs[s].end; ++j) t_pose[s] += t[j];
+    t_pose[s] /= static_cast<double>(best_ivs[s].size());
+  }
+  {
+    auto& ab = res.acc_bias;
+    ab.modelled = drift.on();
+    if (drift.on()) {
+      ab.knot_spacing_s = drift.tau[1] - drift.tau[0];
+      ab.knot_t_s = drift.tau;
+      for (const auto& d : drift.d) {
+        ab.knot_b.push_back(best_p.segment<3>(6) + d);
+        ab.max_abs_drift = ab.max_abs_drift.cwiseMax(d.cwiseAbs());
+      }
+      if (knot_auto && drift.tau.size() - 1 < knot_intervals_req)
+        ab.how += fmt("; widened to %.0f s so that every knot interval holds enough varied poses", ab.knot_spacing_s);
+    } else if (knot_intervals_req > 0) {
+      ab.how += "; fell back to a constant bias: " + best_knot_why;
+      res.warnings.push_back("accelerometer bias drift not modelled (constant bias fitted): " + best_knot_why +
+                             (knot_auto ? "" : "; give a larger --acc-bias-knots spacing or record more poses"));
+    }
+  }
   res.acc.ok = true;
   res.acc.model = acc_model(best_p);
   res.acc.initial_cost = best_s.initial_cost;
@@ -849,10 +1186,10 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     rs.final_cost = best_s.final_cost;
     rs.count = best_in.obs.size();
     // Per pose: RMS of |g| - |T K (a - b)| over that pose's observations (samples or mean), unweighted, in m/s^2.
-    rs.per_pose_rms = acc_pose_residuals(best_in, opt.gravity, best_p, n_poses, false);
+    rs.per_pose_rms = acc_pose_residuals(best_in, opt.gravity, best_p, drift, n_poses, false);
     double ss = 0, mx = 0;
     for (std::size_t i = 0; i < best_in.obs.size(); ++i) {
-      const double r = opt.gravity - apply_acc<double>(best_p.data(), best_in.obs[i]).norm();
+      const double r = opt.gravity - apply_acc<double>(best_p.data(), debiased(best_in, i, drift)).norm();
       ss += r * r;
       mx = std::max(mx, std::abs(r));
     }
@@ -861,18 +1198,20 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     if (!ref) {
       // Re-fill the rejected poses' residuals (they are not in best_in) so the list covers every pose.
       for (std::size_t k : best_rejected)
-        rs.per_pose_rms[k] = std::abs(opt.gravity - res.acc.model.apply(interval_mean(acc, best_ivs[k])).norm());
+        rs.per_pose_rms[k] =
+            std::abs(opt.gravity - res.acc.model.apply(interval_mean(acc, best_ivs[k]) - drift.at(t_pose[k])).norm());
     }
   }
   if (!best_rejected.empty())
     res.warnings.push_back("accelerometer: rejected " + std::to_string(best_rejected.size()) +
                            " outlier pose(s) (residual > " + fmt("%.3g", opt.outlier_sigma) +
                            " robust sigma): " + interval_list(best_rejected));
-  // Gravity directions (calibrated acc mean over each whole interval).
+  // Gravity directions (calibrated acc mean over each whole interval, with the bias b(t) of each sample).
   std::vector<Eigen::Vector3d> u(n_poses);
   for (std::size_t s = 0; s < n_poses; ++s) {
     Eigen::Vector3d m = Eigen::Vector3d::Zero();
-    for (std::size_t j = best_ivs[s].start; j <= best_ivs[s].end; ++j) m += res.acc.model.apply(acc[j]);
+    for (std::size_t j = best_ivs[s].start; j <= best_ivs[s].end; ++j)
+      m += res.acc.model.apply(drift.on() ? Eigen::Vector3d(acc[j] - drift.at(t[j])) : acc[j]);
     u[s] = m.normalized();
   }
   {
@@ -1004,7 +1343,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     auto directions = [&](const Vec9& pa) {
       const TriadModel ma = acc_model(pa);
       std::vector<Eigen::Vector3d> uu(n_poses);
-      for (std::size_t s = 0; s < n_poses; ++s) uu[s] = ma.apply(interval_mean(acc, best_ivs[s])).normalized();
+      for (std::size_t s = 0; s < n_poses; ++s)
+        uu[s] = ma.apply(interval_mean(acc, best_ivs[s]) - drift.at(t_pose[s])).normalized();
       std::vector<GyroPair> pr = pairs;
       for (auto& q : pr) {
         q.u0 = uu[q.pose0];

@@ -67,6 +67,20 @@ std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt)
     o += std::string("selection by ") +
          (opt.reference_mode ? "lowest final cost" : "smallest relative parameter uncertainty") + "\n";
     triad(o, "accelerometer (m/s^2)", r.acc, "m/s^2", false);
+    const auto& ab = r.acc_bias;
+    if (!ab.how.empty()) o += "  bias model: " + ab.how + "\n";  // default mode only
+    if (ab.modelled) {
+      line(o, "  b(t) piecewise linear, %.0f knots %.4g s apart; b above is its mean over the poses' still samples\n",
+           static_cast<double>(ab.knot_t_s.size()), ab.knot_spacing_s);
+      const Eigen::Vector3d d = ab.max_abs_drift.cwiseProduct(r.acc.model.K.cwiseAbs());
+      line(o, "  max |b(t) - b| (raw units): %.4g %.4g %.4g (x K: %.3g %.3g %.3g m/s^2)\n", ab.max_abs_drift(0),
+           ab.max_abs_drift(1), ab.max_abs_drift(2), d(0), d(1), d(2));
+      o += "  b(t) at the knots (t s: x y z, raw units):";
+      for (std::size_t k = 0; k < ab.knot_t_s.size(); ++k)
+        line(o, "\n    %8.1f: %.8g %.8g %.8g", ab.knot_t_s[k] - ab.knot_t_s[0], ab.knot_b[k](0), ab.knot_b[k](1),
+             ab.knot_b[k](2));
+      o += "\n";
+    }
     triad(o, "gyroscope (rad/s)", r.gyr, "rad/s", true);
   }
   if (!r.warnings.empty()) {

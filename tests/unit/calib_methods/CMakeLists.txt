@@ -4,3 +4,9 @@ imurt_add_test(NAME unit_calib_methods_sim SOURCES sim_accuracy_test.cpp LIBS im
                LABELS unit)
 imurt_add_test(NAME slow_calib_methods_honesty SOURCES sim_honesty_slow_test.cpp LIBS imurt::calib_methods imurt::sim
                LABELS slow)
+# Measurement tool for docs/calibration.md ("Accuracy": constant vs drifting acc bias), not a test.
+add_executable(calib_drift_sweep drift_sweep.cpp)
+target_link_libraries(calib_drift_sweep PRIVATE imurt::calib_methods imurt::sim)
+# High-accuracy protocol (long record, IG1 noise with random walk): drifting vs constant acc bias.
+imurt_add_test(NAME unit_calib_methods_drift SOURCES sim_drift_test.cpp LIBS imurt::calib_methods imurt::sim
+               LABELS unit TIMEOUT 900)

@@ -300,6 +300,90 @@ TEST(MultiPose, BadInputIsRejected) {
   EXPECT_NE(r.error.find("non-finite"), std::string::npos) << r.error;
 }
 
+// ---------- multi-pose: drifting accelerometer bias ----------
+
+// b(t) = b + rate t is piecewise linear for any knots: the drift model recovers it exactly, the constant model
+// cannot (the control), and the reported b is the mean of b(t) over the poses' still samples.
+TEST(MultiPoseDrift, LinearDriftIsRecoveredExactly) {
+  auto tr = synth::default_truth();
+  tr.acc_bias_rate << 0.02, -0.015, 0.01;  // counts/s: ~0.014 m/s^2 on x over the 320 s record
+  const auto rec = synth::multi_pose(tr, 64, 7, 30, 3, 1.5);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  o.acc_bias_knot_s = 60;
+  const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
+  EXPECT_EQ(r.acc_bias.knot_t_s.size(), 6u);  // 320 s / 60 s -> 5 intervals
+  // Mean of b(t) over the still samples of the intervals used.
+  double tm = 0, n = 0;
+  for (const auto& iv : r.intervals)
+    for (std::size_t j = iv.start; j <= iv.end; ++j) {
+      tm += rec.t[j];
+      n += 1;
+    }
+  imurt::calib::TriadModel want = tr.acc;
+  want.b = tr.acc.b + tr.acc_bias_rate * (tm / n);
+  expect_model_near(r.acc.model, want, 1e-9, 1e-9, 1e-5);
+  for (std::size_t k = 0; k < r.acc_bias.knot_t_s.size(); ++k)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(r.acc_bias.knot_b[k](j), tr.acc.b(j) + tr.acc_bias_rate(j) * r.acc_bias.knot_t_s[k], 1e-5);
+  const Eigen::Vector3d b_end = tr.acc.b + tr.acc_bias_rate * rec.t.back();
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_NEAR(r.acc_bias.max_abs_drift(j),
+                std::max(std::abs(b_end(j) - want.b(j)), std::abs(tr.acc.b(j) - want.b(j))), 1e-5);
+    EXPECT_NEAR(r.acc_bias.drift_at(rec.t.back(), r.acc.model.b)(j), b_end(j) - want.b(j), 1e-5);
+  }
+  EXPECT_TRUE(std::isfinite(r.acc.std.K(0)));
+  // The gyro uses gravity directions with b(t): still exact.
+  expect_model_near(r.gyr.model, tr.gyr, 1e-7, 1e-7, 1e-6);
+  EXPECT_NE(m::format_report(r, o).find("max |b(t) - b|"), std::string::npos);
+
+  o.acc_bias_knot_s = 0;  // control: a constant bias cannot follow the ramp
+  const auto c = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(c.ok) << c.error;
+  EXPECT_FALSE(c.acc_bias.modelled);
+  double worst = 0;
+  for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(c.acc.model.K(j) / tr.acc.K(j) - 1.0));
+  EXPECT_GT(worst, 1e-5);
+}
+
+TEST(MultiPoseDrift, TooFewPosesPerKnotIntervalFallsBackAndSaysSo) {
+  auto tr = synth::default_truth();
+  const auto rec = synth::multi_pose(tr, 30, 7, 30, 3, 1.5);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  o.acc_bias_knot_s = 10;  // ~2 poses per interval
+  const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_FALSE(r.acc_bias.modelled);
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.find("knot interval") != std::string::npos;
+  EXPECT_TRUE(warned) << m::format_report(r, o);
+  EXPECT_NE(r.acc_bias.how.find("fell back"), std::string::npos) << r.acc_bias.how;
+  expect_model_near(r.acc.model, tr.acc, 1e-9, 1e-9, 1e-5);
+}
+
+TEST(MultiPoseDrift, AutomaticIsConstantForShortRecordsAndRejectsBadValues) {
+  auto tr = synth::default_truth();
+  const auto rec = synth::multi_pose(tr, 24);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_FALSE(r.acc_bias.modelled);
+  EXPECT_NE(r.acc_bias.how.find("automatic"), std::string::npos) << r.acc_bias.how;
+  o.acc_bias_knot_s = -5;
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("knot spacing"), std::string::npos) << r.error;
+  o.acc_bias_knot_s = 60;
+  o.reference_mode = true;
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("reference mode"), std::string::npos) << r.error;
+}
+
 TEST(StaticPlot, WritesAnSvgWithIntervals) {
   m::StaticPlotInput in;
   for (int i = 0; i < 500; ++i) {

@@ -16,6 +16,8 @@ struct Run {
   /// The bias a calibration can observe: b plus the random walk, averaged over the still samples (acc) and over the
   /// initial still period (gyro), since the simulated bias drifts (IG1 random walk) during the recording.
   Eigen::Vector3d acc_bias_seen = Eigen::Vector3d::Zero(), gyr_bias_seen = Eigen::Vector3d::Zero();
+  /// True acc bias (b plus the random walk) at every sample, raw units.
+  std::vector<Eigen::Vector3d> acc_bias_true;
 };
 
 inline Run record(const imurt::sim::SimConfig& cfg) {
@@ -28,6 +30,7 @@ inline Run record(const imurt::sim::SimConfig& cfg) {
     run.t.push_back(t.t);
     run.acc.push_back(r.acc);
     run.gyr.push_back(r.gyr);
+    run.acc_bias_true.push_back(gen.acc_model().last_bias());
     if (t.motion.is_static) {
       run.acc_bias_seen += gen.acc_model().last_bias();
       ++n_static;

@@ -19,7 +19,8 @@ struct Truth {
   imurt::calib::TriadModel acc, gyr;
   double g = 9.80665;
   double rate_hz = 100;
-  double acc_noise = 0, gyr_noise = 0;  // per-sample std, raw units
+  double acc_noise = 0, gyr_noise = 0;                      // per-sample std, raw units
+  Eigen::Vector3d acc_bias_rate = Eigen::Vector3d::Zero();  // acc bias drift, raw units per s: b(t) = b + rate t
 };
 
 inline Truth default_truth() {
@@ -70,6 +71,7 @@ class Builder {
   void push(const Eigen::Vector3d& w_body) {
     const Eigen::Vector3d f = R_.transpose() * Eigen::Vector3d(0, 0, tr_.g);
     Eigen::Vector3d a = tr_.acc.invert(f), g = tr_.gyr.invert(w_body);
+    a += tr_.acc_bias_rate * (static_cast<double>(rec_.t.size()) / tr_.rate_hz);
     if (tr_.acc_noise > 0)
       for (int j = 0; j < 3; ++j) a(j) += tr_.acc_noise * nd_(rng_);
     if (tr_.gyr_noise > 0)

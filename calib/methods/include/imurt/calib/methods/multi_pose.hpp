@@ -10,7 +10,10 @@
 //                   final cost, the user's initial guess, bias over the time-based initial interval).
 //   default:        interval means weighted by their sample count; initial acc T K, b from a closed-form ellipsoid
 //                   fit, initial gyro scale from a 1-D search; outlier poses rejected; threshold chosen by the
-//                   smallest parameter uncertainty; std devs from ceres::Covariance; condition number warnings.
+//                   smallest parameter uncertainty; std devs from ceres::Covariance; condition number warnings;
+//                   optionally (automatic for long records) a drifting acc bias b(t), piecewise linear in time: each
+//                   pose mean is compared with |g| after removing b at the pose's mean time; the reported b is
+//                   the mean of b(t) over the poses' still samples, and the gyro's gravity directions use b(t).
 // Units: acc raw in, m/s^2 out (|g| local gravity); gyro raw in, rad/s out. Time in seconds. Not real-time code.
 #pragma once
 
@@ -26,19 +29,49 @@
 namespace imurt::calib::methods {
 
 struct MultiPoseOptions {
-  double gravity = 9.80665;              ///< local |g|, m/s^2. Default: standard gravity; set your site's value
-  bool reference_mode = false;           ///< reproduce imu_tk exactly (see the header comment)
-  std::optional<double> init_static_s;   ///< initial static duration, s. Unset: 30 s (reference) / detected (default)
-  int window = 101;                      ///< static detector window, samples (odd)
-  std::size_t min_interval_samples = 100;///< intervals shorter than this are dropped; reference: samples used each
-  std::size_t min_intervals = 12;        ///< a threshold yielding fewer intervals is skipped
-  int k_min = 2, k_max = 10;             ///< threshold multipliers tried
-  TriadModel acc_guess;                  ///< reference mode: the user's initial guess (e.g. b = 32768)
-  TriadModel gyr_guess;                  ///< reference mode: the user's initial guess (e.g. K = 1/6258)
-  double gyro_dt = 0;                    ///< > 0: fixed integration step, s (imu_tk's setGyroDataPeriod); else timestamps
-  double outlier_sigma = 5.0;            ///< default mode: reject poses whose residual exceeds this many robust sigmas
-  double max_outlier_fraction = 0.2;     ///< default mode: never reject more than this fraction of poses
-  int max_iterations = 100;              ///< LM iterations per solve
+  double gravity = 9.80665;                ///< local |g|, m/s^2. Default: standard gravity; set your site's value
+  bool reference_mode = false;             ///< reproduce imu_tk exactly (see the header comment)
+  std::optional<double> init_static_s;     ///< initial static duration, s. Unset: 30 s (reference) / detected (default)
+  int window = 101;                        ///< static detector window, samples (odd)
+  std::size_t min_interval_samples = 100;  ///< intervals shorter than this are dropped; reference: samples used each
+  std::size_t min_intervals = 12;          ///< a threshold yielding fewer intervals is skipped
+  int k_min = 2, k_max = 10;               ///< threshold multipliers tried
+  TriadModel acc_guess;                    ///< reference mode: the user's initial guess (e.g. b = 32768)
+  TriadModel gyr_guess;                    ///< reference mode: the user's initial guess (e.g. K = 1/6258)
+  double gyro_dt = 0;                 ///< > 0: fixed integration step, s (imu_tk's setGyroDataPeriod); else timestamps
+  double outlier_sigma = 5.0;         ///< default mode: reject poses whose residual exceeds this many robust sigmas
+  double max_outlier_fraction = 0.2;  ///< default mode: never reject more than this fraction of poses
+  int max_iterations = 100;           ///< LM iterations per solve
+  /// Default mode: accelerometer bias model. 0: constant b (as imu_tk). > 0: b(t) piecewise linear in time with
+  /// knots about this many seconds apart over the record (equal spacing span / round(span / S)); when a knot
+  /// interval holds too few poses in varied attitudes, a constant bias is fitted instead, with a warning. Unset:
+  /// automatic, constant for records shorter than kAutoDriftMinRecordS, else knots about kAutoKnotS apart, widened
+  /// until every interval holds enough poses. Reference mode ignores an unset value and rejects a value > 0.
+  std::optional<double> acc_bias_knot_s;
+  std::size_t min_poses_per_knot_interval = 6;  ///< drift model: poses (in varied attitudes) each knot interval needs
+};
+
+/// Automatic acc bias drift model, from the measurements in docs/calibration.md ("Accuracy"; IG1 noise, random
+/// attitudes): the bias random walk (K ~ 2e-4 m/s^2/sqrt(s)) moves the bias by about K sqrt(T/6) around its mean
+/// over a record of T s, and a constant-bias fit leaks that into T and K. Up to ~15 min the white noise dominates
+/// and the extra knots only cost precision (300 s: 2.3e-4 constant vs 3.2e-4 drifting, RMS of the 6 T/K errors;
+/// 14 min: 1.3e-4 vs 1.3-1.5e-4); from ~30 min on the drift model wins (34 min: 1.6e-4 vs 0.9e-4; 107 min: 1.2e-4
+/// vs 0.5e-4). Knots 300 s apart were best or equal among 180-600 s: they leave K sqrt(D/6) ~ 1.4e-3 m/s^2
+/// unmodelled while each interval keeps enough poses to separate bias from scale.
+inline constexpr double kAutoDriftMinRecordS = 1200.0;
+inline constexpr double kAutoKnotS = 300.0;
+
+/// The accelerometer bias over the record as fitted: b(t) = b + drift(t), piecewise linear between knots. The
+/// model's b (what the constant-b corrector applies) is the mean of b(t) over the still samples of the poses used.
+struct AccBiasDrift {
+  bool modelled = false;                ///< false: constant b fitted (no knots)
+  double knot_spacing_s = 0;            ///< spacing actually used (0: constant)
+  std::string how;                      ///< how the model was chosen (automatic, given, fallback and why)
+  std::vector<double> knot_t_s;         ///< knot times, s (the record's time base)
+  std::vector<Eigen::Vector3d> knot_b;  ///< b(t) at the knots, raw units
+  Eigen::Vector3d max_abs_drift = Eigen::Vector3d::Zero();  ///< max over the record of |b(t) - b| per axis, raw units
+  /// b(t) - b at time t (s), linear between knots, constant outside; zero when not modelled.
+  [[nodiscard]] Eigen::Vector3d drift_at(double t_s, const Eigen::Vector3d& b) const;
 };
 
 /// One static-detector threshold tried for the accelerometer.
@@ -76,6 +109,7 @@ struct MultiPoseResult {
   int chosen_k = 0;
   std::vector<Interval> intervals;      ///< static intervals of the chosen threshold
   TriadFit acc, gyr;
+  AccBiasDrift acc_bias;  ///< acc bias over time (acc.model.b is its mean; std of that mean in acc.std.b)
   std::vector<std::string> warnings;
   std::vector<std::string> notes;       ///< informational lines for the report (initial guesses, ...)
   double seconds = 0;                   ///< wall time of the calibration
