@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "imurt/calib/calib_file.hpp"
+#include "imurt/calib/methods/calibration_file.hpp"
 #include "imurt/calib/methods/multi_pose.hpp"
 #include "imurt/calib/methods/six_position.hpp"
 #include "imurt/calib/methods/static_plot.hpp"
@@ -64,33 +65,15 @@ double parse_number(const char* cmd, const std::string& flag, const std::string&
   const double x = std::strtod(a.c_str(), &end);
   if (end == a.c_str() || *end != '\0') fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
   const double y = std::strtod(b.c_str(), &end);
-  if (end == b.c_str() || *end != '\0' || y == 0) fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
+  if (end == b.c_str() || *end != '\0' || y == 0)
+    fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
   return x / y;
-}
-
-calib::TriadCalibration triad_file(const calib::TriadModel& m, const calib::TriadStd& sd,
-                                   const calib::ResidualStats& res, double cond, bool gyro, calib::InputFormat f) {
-  calib::TriadCalibration t;
-  t.model = m;
-  t.raw_unit = f == calib::InputFormat::kImuTk ? calib::RawUnit::kCount
-                                                : (gyro ? calib::RawUnit::kRadPerSecond : calib::RawUnit::kMetersPerSecond2);
-  t.output_unit = gyro ? calib::OutputUnit::kRadPerSecond : calib::OutputUnit::kMetersPerSecond2;
-  t.std = sd;
-  t.residuals = res;
-  if (std::isfinite(cond)) t.condition_number = cond;
-  return t;
 }
 
 void save(const char* cmd, const std::string& path, const calib::CalibrationFile& f) {
   std::string err;
   if (!calib::save_calibration(path, f, err)) fail(cmd, err);
   std::printf("wrote %s\n", path.c_str());
-}
-
-std::string g_text(double g) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.9g", g);
-  return b;
 }
 
 // ---------------- six-face ----------------
@@ -113,8 +96,8 @@ void print_linear(const char* what, const cm::LinearFitResult& r, const char* un
     std::printf("\n");
   }
   for (int j = 0; j < 3; ++j)
-    std::printf("  K_%c %.10g %s per raw unit (%.2e)  1/K = %.6g   b_%c %.8g raw (%.2e)\n", "xyz"[j], r.model.K(j), unit,
-                r.std.K(j), 1.0 / r.model.K(j), "xyz"[j], r.model.b(j), r.std.b(j));
+    std::printf("  K_%c %.10g %s per raw unit (%.2e)  1/K = %.6g   b_%c %.8g raw (%.2e)\n", "xyz"[j], r.model.K(j),
+                unit, r.std.K(j), 1.0 / r.model.K(j), "xyz"[j], r.model.b(j), r.std.b(j));
   std::printf("  residual RMS %.4g raw units (max %.4g), design condition number %.3g\n", r.residuals.rms,
               r.residuals.max_abs, r.condition_number);
   for (const auto& w : r.warnings) std::printf("  note: %s\n", w.c_str());
@@ -122,25 +105,24 @@ void print_linear(const char* what, const cm::LinearFitResult& r, const char* un
 
 void run_six_face(const SixFaceArgs& a) {
   const char* cmd = "six-face";
-  if (a.acc.empty() && a.gyro.empty()) fail(cmd, "give --acc FILE (six faces) and/or --gyro FILE --rates R (rate table)");
-  calib::CalibrationFile file;
-  file.method = "six-face";
-  file.date = calib::utc_now_iso8601();
-  file.settings.push_back({"gravity_mps2", g_text(a.g)});
-  file.settings.push_back({"window_samples", std::to_string(a.window)});
+  if (a.acc.empty() && a.gyro.empty())
+    fail(cmd, "give --acc FILE (six faces) and/or --gyro FILE --rates R (rate table)");
+  cm::SixFaceOptions so;
+  so.gravity = a.g;
+  so.window = a.window;
+  cm::RateTableOptions go;
+  go.window = a.window;
+  cm::FileContext ctx;
+  std::optional<cm::LinearFitResult> acc, gyr;
   if (!a.acc.empty()) {
     calib::ReadOptions ro;
     ro.format = format_of(cmd, a.format, a.acc);
     ro.acc_path = a.acc;
     const auto rec = read(cmd, ro);
-    cm::SixFaceOptions o;
-    o.gravity = a.g;
-    o.window = a.window;
-    const auto r = cm::calibrate_six_face(rec.acc, o);
-    if (!r.ok) fail(cmd, a.acc + ": accelerometer: " + r.error);
-    print_linear("accelerometer", r, "m/s^2");
-    file.acc = triad_file(r.model, r.std, r.residuals, r.condition_number, false, ro.format);
-    for (const auto& w : r.warnings) file.warnings.push_back("accelerometer: " + w);
+    acc = cm::calibrate_six_face(rec.acc, so);
+    if (!acc->ok) fail(cmd, a.acc + ": accelerometer: " + acc->error);
+    print_linear("accelerometer", *acc, "m/s^2");
+    ctx.acc_raw_counts = ro.format == calib::InputFormat::kImuTk;
   }
   if (!a.gyro.empty()) {
     if (a.rates.size() != 1 && a.rates.size() != 3) fail(cmd, "--rates: expected 1 or 3 table rates in rad/s");
@@ -148,17 +130,15 @@ void run_six_face(const SixFaceArgs& a) {
     ro.format = format_of(cmd, a.format, a.gyro);
     ro.acc_path = a.gyro;  // imu_tk: one "t x y z" file per triad, read through the acc column
     const auto rec = read(cmd, ro);
-    cm::RateTableOptions o;
-    o.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
-                                  : Eigen::Vector3d::Constant(a.rates[0]);
-    o.window = a.window;
-    const auto r = cm::calibrate_rate_table(ro.format == calib::InputFormat::kImuTk ? rec.acc : rec.gyr, o);
-    if (!r.ok) fail(cmd, a.gyro + ": gyroscope: " + r.error);
-    print_linear("gyroscope (rate table)", r, "rad/s");
-    file.gyr = triad_file(r.model, r.std, r.residuals, r.condition_number, true, ro.format);
-    file.settings.push_back({"table_rates_radps", g_text(o.rates(0)) + " " + g_text(o.rates(1)) + " " + g_text(o.rates(2))});
-    for (const auto& w : r.warnings) file.warnings.push_back("gyroscope: " + w);
+    go.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
+                                   : Eigen::Vector3d::Constant(a.rates[0]);
+    gyr = cm::calibrate_rate_table(ro.format == calib::InputFormat::kImuTk ? rec.acc : rec.gyr, go);
+    if (!gyr->ok) fail(cmd, a.gyro + ": gyroscope: " + gyr->error);
+    print_linear("gyroscope (rate table)", *gyr, "rad/s");
+    ctx.gyr_raw_counts = ro.format == calib::InputFormat::kImuTk;
   }
+  const calib::CalibrationFile file =
+      cm::to_calibration_file(acc ? &*acc : nullptr, so, gyr ? &*gyr : nullptr, go, ctx);
   if (!a.out.empty()) save(cmd, a.out, file);
 }
 
@@ -167,6 +147,7 @@ void run_six_face(const SixFaceArgs& a) {
 struct MultiPoseArgs {
   std::string acc, gyro, format, out, imu_tk_out, plot;
   std::string acc_bias_guess, acc_scale_guess, gyro_scale_guess;
+  std::string acc_bias_knots = "auto";
   double g = 9.80665;
   double init_static = 0;
   double gyro_dt = 0;
@@ -195,6 +176,12 @@ void run_multi_pose(const MultiPoseArgs& a) {
   if (a.init_static > 0) o.init_static_s = a.init_static;
   const bool guesses = !a.acc_bias_guess.empty() || !a.acc_scale_guess.empty() || !a.gyro_scale_guess.empty();
   if (guesses && !a.reference) fail(cmd, "initial guesses are for --reference-mode only (the default derives them)");
+  if (a.acc_bias_knots != "auto") {
+    const double s = parse_number(cmd, "--acc-bias-knots", a.acc_bias_knots);
+    if (s < 0) fail(cmd, "--acc-bias-knots '" + a.acc_bias_knots + "': expected auto, 0 (constant bias) or seconds > 0");
+    if (a.reference && s > 0) fail(cmd, "--acc-bias-knots is for the default mode (imu_tk's bias is constant)");
+    if (!a.reference) o.acc_bias_knot_s = s;
+  }
   if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(cmd, "--acc-bias-guess", a.acc_bias_guess));
   if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
   if (!a.gyro_scale_guess.empty())
@@ -210,27 +197,19 @@ void run_multi_pose(const MultiPoseArgs& a) {
     for (const auto& tr : r.trials)
       if (tr.k == r.chosen_k) p.threshold = tr.threshold;
     p.intervals = r.intervals;
-    p.title = "static-interval detection: " + std::to_string(r.intervals.size()) + " intervals, k = " +
-              std::to_string(r.chosen_k) + " (" + std::filesystem::path(a.acc).filename().string() + ")";
+    p.title = "static-interval detection: " + std::to_string(r.intervals.size()) +
+              " intervals, k = " + std::to_string(r.chosen_k) + " (" +
+              std::filesystem::path(a.acc).filename().string() + ")";
     std::string err;
     if (!cm::write_static_detection_svg(a.plot, p, err)) fail(cmd, err);
     std::printf("wrote %s\n", a.plot.c_str());
   }
   if (!r.ok) fail(cmd, r.error);
-  calib::CalibrationFile file;
-  file.method = a.reference ? "multi-pose (imu_tk reference mode)" : "multi-pose";
-  file.date = calib::utc_now_iso8601();
-  file.acc = triad_file(r.acc.model, r.acc.std, r.acc.residuals, r.acc.condition_number, false, ro.format);
-  file.gyr = triad_file(r.gyr.model, r.gyr.std, r.gyr.residuals, r.gyr.condition_number, true, ro.format);
-  file.settings = {{"gravity_mps2", g_text(a.g)},
-                   {"reference_mode", a.reference ? "true" : "false"},
-                   {"window_samples", std::to_string(o.window)},
-                   {"threshold_k", std::to_string(r.chosen_k)},
-                   {"static_intervals", std::to_string(r.intervals.size())},
-                   {"init_static_s", g_text(t[r.init_interval.end] - t[0])},
-                   {"acc_source", a.acc}};
-  if (!a.gyro.empty()) file.settings.push_back({"gyro_source", a.gyro});
-  file.warnings = r.warnings;
+  cm::FileContext ctx;
+  ctx.acc_raw_counts = ctx.gyr_raw_counts = ro.format == calib::InputFormat::kImuTk;
+  ctx.settings.emplace_back("acc_source", a.acc);
+  if (!a.gyro.empty()) ctx.settings.emplace_back("gyro_source", a.gyro);
+  const calib::CalibrationFile file = cm::to_calibration_file(r, o, t, ctx);
   if (!a.out.empty()) save(cmd, a.out, file);
   if (!a.imu_tk_out.empty()) {
     std::string err;
@@ -271,14 +250,19 @@ void register_calib(CLI::App& app) {
   multi->add_option("--g", mp->g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
   multi->add_option("--init-static", mp->init_static,
                     "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)");
-  multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")->check(CLI::Range(11, 100001));
+  multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")
+      ->check(CLI::Range(11, 100001));
   multi->add_option("--gyro-dt", mp->gyro_dt, "Fixed gyro integration step, s (default: from the timestamps)");
+  multi->add_option("--acc-bias-knots", mp->acc_bias_knots,
+                    "Acc bias model: auto (constant below 20 min, else drifting with knots ~300 s apart), 0 "
+                    "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto");
   multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
   multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
   multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");
   multi->add_option("--gyro-scale-guess", mp->gyro_scale_guess, "Reference mode: initial gyro scale, e.g. 1/6258");
   multi->add_option("-o,--output", mp->out, "Write the calibration YAML here");
-  multi->add_option("--imu-tk-out", mp->imu_tk_out, "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");
+  multi->add_option("--imu-tk-out", mp->imu_tk_out,
+                    "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");
   multi->add_option("--plot", mp->plot, "Write an SVG of the static-interval detection");
   multi->callback([mp] { run_multi_pose(*mp); });
 

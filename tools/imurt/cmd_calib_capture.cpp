@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "imurt/calib/calib_file.hpp"
 #include "imurt/calib/guided_capture.hpp"
+#include "imurt/calib/methods/calibration_file.hpp"
 #include "imurt/calib/methods/multi_pose.hpp"
 #include "imurt/calib/methods/six_position.hpp"
 #include "imurt/io/capture.hpp"
@@ -72,18 +73,6 @@ struct KeepSink final : io::SampleSink {
     return true;
   }
 };
-
-calib::TriadCalibration to_triad(const calib::TriadModel& m, const calib::TriadStd& sd, const calib::ResidualStats& r,
-                                 double cond, bool gyro) {
-  calib::TriadCalibration t;
-  t.model = m;
-  t.raw_unit = gyro ? calib::RawUnit::kRadPerSecond : calib::RawUnit::kMetersPerSecond2;
-  t.output_unit = gyro ? calib::OutputUnit::kRadPerSecond : calib::OutputUnit::kMetersPerSecond2;
-  t.std = sd;
-  t.residuals = r;
-  if (std::isfinite(cond) && cond > 0) t.condition_number = cond;
-  return t;
-}
 
 void print_progress(const calib::GuidedStatus& st, bool tty) {
   if (!tty) return;
@@ -207,23 +196,18 @@ void run_capture(const CaptureOptions& o) {
     return;
   }
 
+  calib::methods::FileContext ctx;
+  ctx.device = {dev.model, dev.serial, dev.firmware};
+  ctx.settings = {{"source", cap_path}, {"hold_s", num(g.hold_s)}, {"stream_rate_hz", std::to_string(o.rate)}};
   calib::CalibrationFile file;
-  file.device = {dev.model, dev.serial, dev.firmware};
-  file.date = calib::utc_now_iso8601();
-  file.settings = {{"source", cap_path},
-                   {"g", num(o.gravity)},
-                   {"init_static_s", num(g.init_static_s)},
-                   {"hold_s", num(g.hold_s)},
-                   {"stream_rate_hz", std::to_string(o.rate)}};
   if (six) {
     calib::methods::SixFaceOptions so;
     so.gravity = o.gravity;
     so.window = g.window;
     const auto r = calib::methods::calibrate_six_face(sink.acc, so);
     if (!r.ok) fail("six-face calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
-    file.method = "six-face";
-    file.acc = to_triad(r.model, r.std, r.residuals, r.condition_number, false);
-    file.warnings = r.warnings;
+    ctx.settings.emplace_back("init_static_s", num(g.init_static_s));
+    file = calib::methods::to_calibration_file(&r, so, nullptr, {}, ctx);
     std::printf("six-face accelerometer calibration (a = T K (raw - b), raw and output m/s^2):\n");
     for (int i = 0; i < 3; ++i)
       std::printf("  T[%d] = [% .6f % .6f % .6f]   K[%d] = %.6f +- %.1e   b[%d] = % .5f +- %.1e m/s^2\n", i,
@@ -240,11 +224,7 @@ void run_capture(const CaptureOptions& o) {
     const auto r = calib::methods::calibrate_multi_pose(sink.t_s, sink.acc, sink.gyr, mo);
     std::printf("%s", calib::methods::format_report(r, mo).c_str());
     if (!r.ok) fail("multi-pose calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
-    file.method = "multi-pose";
-    file.acc = to_triad(r.acc.model, r.acc.std, r.acc.residuals, r.acc.condition_number, false);
-    file.gyr = to_triad(r.gyr.model, r.gyr.std, r.gyr.residuals, r.gyr.condition_number, true);
-    file.warnings = r.warnings;
-    file.settings.emplace_back("chosen_k", std::to_string(r.chosen_k));
+    file = calib::methods::to_calibration_file(r, mo, sink.t_s, ctx);
   }
   if (!calib::save_calibration(yaml_path, file, err)) fail(err);
   std::fprintf(stderr, "imurt calib capture: calibration -> %s\n", yaml_path.c_str());
