@@ -1,6 +1,7 @@
 // OnlineAllanThread: a producer thread pushes ImuSamples into an SpscRing while the Allan thread consumes them;
 // snapshots are taken mid-run; the final sums equal a batch accumulator fed the same values; no allocation after
-// start() (global operator new counted).
+// start() (the shared counter, tests/support/alloc_counter.hpp, defined in this file, armed on all threads: the Allan
+// thread has no start hook).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -9,53 +10,45 @@
 #include <new>
 #include <thread>
 
+#define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
+#include "alloc_counter.hpp"
 #include "imurt/allan/online.hpp"
 #include "noise_gen.hpp"
 
-// The replacement operators below pair malloc/free by design; GCC cannot see that through inlining.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<std::uint64_t> g_allocs{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, std::align_val_t al) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-
 namespace imurt::allan {
 namespace {
+
+namespace alloc = imurt::test::alloc;
+
+// Positive control: counting on all threads sees an allocation made on another thread, and nothing once disarmed.
+TEST(OnlineAllan, AllocationCounterSeesOtherThreads) {
+  ASSERT_TRUE(alloc::hooks_installed()) << "sanitizer malloc hooks could not be installed";
+  const alloc::Counts before = alloc::snapshot();
+  void* volatile sink = nullptr;
+  std::atomic<int> step{0};
+  std::thread t([&] {  // created before counting starts: only what it does while counted is seen
+    while (step.load() != 1) std::this_thread::yield();
+    auto* v = new std::vector<double>(64);
+    sink = v;
+    delete v;
+    step.store(2);
+  });
+  {
+    const alloc::CountOnAllThreads counting;
+    step.store(1);
+    while (step.load() != 2) std::this_thread::yield();
+  }
+  t.join();
+  const alloc::Counts counted = alloc::snapshot() - before;
+  EXPECT_GE(counted.allocs, 2u);
+  EXPECT_GE(counted.frees, 2u);
+  std::thread quiet([&sink] {
+    sink = std::malloc(8);
+    std::free(sink);
+  });
+  quiet.join();
+  EXPECT_EQ(alloc::snapshot().allocs, before.allocs + counted.allocs);
+}
 
 ImuSample make_sample(const AxisArray& y, std::uint64_t i, double rate) {
   ImuSample s;
@@ -99,7 +92,7 @@ TEST(OnlineAllan, LiveSnapshotsMatchBatchAndNoAllocationAfterStart) {
     bell.ring();
     while (online.consumed() == 0) std::this_thread::yield();
   }
-  const std::uint64_t allocs_before = g_allocs.load();
+  const alloc::Counts before = alloc::snapshot();
   std::uint64_t next = 1;
   auto produce_until = [&](std::uint64_t end) {
     while (next < end) {
@@ -112,9 +105,13 @@ TEST(OnlineAllan, LiveSnapshotsMatchBatchAndNoAllocationAfterStart) {
     }
     while (online.consumed() < end) std::this_thread::yield();
   };
-  produce_until(n / 2);
-  const std::uint64_t allocs_during = g_allocs.load() - allocs_before;
-  EXPECT_EQ(allocs_during, 0u) << "the consumer thread allocated while running";
+  {
+    const alloc::CountOnAllThreads counting;  // this thread only pushes and rings: what is counted is the Allan thread
+    produce_until(n / 2);
+  }
+  const alloc::Counts during = alloc::snapshot() - before;
+  EXPECT_EQ(during.allocs, 0u) << "the consumer thread allocated while running";
+  EXPECT_EQ(during.frees, 0u) << "the consumer thread freed while running";
   EXPECT_GT(online.publications(), 10u);
 
   // Live estimate mid-run (reader side allocates, acquisition continues in a second producer thread).

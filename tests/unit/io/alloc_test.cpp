@@ -1,65 +1,22 @@
-// Zero heap allocation per sample on the driver thread after connect: operator new/malloc are counted per thread
-// in this binary (replaced global operator new; malloc via __libc_malloc hooks is not portable, so new/delete only
-// plus std::function/std::string paths that go through operator new).
+// Zero heap allocation per sample on the driver thread after connect: the shared counter
+// (tests/support/alloc_counter.hpp, defined in this file) counts operator new/delete and the malloc family of this
+// thread while armed.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 #include <vector>
 
+#define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
+#include "alloc_counter.hpp"
 #include "fake_device.hpp"
 #include "imurt/io/replay.hpp"
 #include "imurt/io/session.hpp"
 
-// The replacements below pair operator new with malloc and operator delete with free, by design; once inlined, GCC
-// sees "free of a pointer from operator new" (-Wmismatched-new-delete), which is exactly what replacing them means.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-namespace {
-thread_local std::uint64_t t_allocs = 0;
-}
-
-void* operator new(std::size_t n) {
-  ++t_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++t_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-  ++t_allocs;
-  const std::size_t al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-
 using namespace imurt;
 using namespace imurt::io;
 using imurt::testing::FakeDevice;
+namespace alloc = imurt::test::alloc;
 
 namespace {
 struct CountingSink final : SampleSink {
@@ -85,20 +42,36 @@ TEST(DriverAllocation, NoHeapAllocationPerSampleAfterConnect) {
   // warm up: first samples, first clock buckets
   Nanoseconds end = monotonic_now() + 100'000'000;
   while (monotonic_now() < end) ASSERT_TRUE(s.poll(end));
-  const std::uint64_t before_allocs = t_allocs;
+  const alloc::Counts before = alloc::snapshot();
   const std::uint64_t before_samples = sink.n;
-  end = monotonic_now() + 1'200'000'000;  // crosses clock-mapping buckets too
-  while (monotonic_now() < end) ASSERT_TRUE(s.poll(end));
+  {
+    const alloc::CountOnThisThread counting;
+    end = monotonic_now() + 1'200'000'000;  // crosses clock-mapping buckets too
+    while (monotonic_now() < end) ASSERT_TRUE(s.poll(end));
+  }
+  const alloc::Counts counted = alloc::snapshot() - before;
   const std::uint64_t samples = sink.n - before_samples;
   EXPECT_GT(samples, 200u);
-  EXPECT_EQ(t_allocs - before_allocs, 0u) << "allocations on the driver thread during " << samples << " samples";
+  EXPECT_EQ(counted.allocs, 0u) << "allocations on the driver thread during " << samples << " samples";
+  EXPECT_EQ(counted.frees, 0u) << "frees on the driver thread during " << samples << " samples";
   (void)s.stats();
   dev.stop();
 }
 
 TEST(DriverAllocation, CountingWorks) {
-  const std::uint64_t before = t_allocs;
-  auto* v = new std::vector<int>(100);
+  ASSERT_TRUE(alloc::hooks_installed()) << "sanitizer malloc hooks could not be installed";
+  const alloc::Counts before = alloc::snapshot();
+  {
+    const alloc::CountOnThisThread counting;
+    auto* v = new std::vector<int>(100);
+    delete v;
+    void* volatile p = std::malloc(16);
+    std::free(p);
+  }
+  const alloc::Counts counted = alloc::snapshot() - before;
+  EXPECT_GE(counted.allocs, 3u);
+  EXPECT_GE(counted.frees, 3u);
+  auto* v = new std::vector<int>(100);  // disarmed: not counted
   delete v;
-  EXPECT_GE(t_allocs - before, 2u);
+  EXPECT_EQ(alloc::snapshot().allocs, before.allocs + counted.allocs);
 }

@@ -1,13 +1,9 @@
 // Proves that RtLoop performs no heap allocation (and no free) on its thread after start-up.
 //
-// How: this binary replaces every global operator new/delete variant, and counts every malloc-family call:
-//  - release builds: malloc, calloc, realloc, reallocarray, free, aligned_alloc, posix_memalign, memalign, valloc and
-//    pvalloc are defined here and forward to glibc's __libc_* entry points;
-//  - ASan/TSan builds: the sanitizer owns malloc (defining it here would bypass its allocator), so the sanitizer's
-//    own hook, __sanitizer_install_malloc_and_free_hooks, reports every malloc/free instead. Same check, no skip.
-// A call is counted only while the calling thread is "armed" (thread_local flag). The RT thread arms itself in the
-// RtLoop's on_loop_enter hook (called after all set-up) and disarms in on_loop_exit, so the whole loop (waits,
-// wake-ups, idle timeouts, hot swaps, consumer overflows, the final drain) is covered.
+// How: the shared counter (tests/support/alloc_counter.hpp, defined in this file) counts every operator new/delete
+// and malloc-family call of a thread while it is armed. The RT thread arms itself in the RtLoop's on_loop_enter hook
+// (called after all set-up) and disarms in on_loop_exit, so the whole loop (waits, wake-ups, idle timeouts, hot swaps,
+// consumer overflows, the final drain) is covered.
 // Positive controls prove that the counting works in this very build: armed allocations on the main thread, on
 // another thread, and an RtLoop whose stage allocates on purpose are all detected.
 #include <gtest/gtest.h>
@@ -21,188 +17,12 @@
 #include <thread>
 #include <vector>
 
+#define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
+#include "alloc_counter.hpp"
 #include "imurt/calib/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
 #include "imurt/types.hpp"
-
-namespace {
-
-// Constant-initialised thread_local in the executable: static TLS, reading it never allocates.
-thread_local bool t_armed = false;
-std::atomic<std::uint64_t> g_allocs{0};  // malloc-family allocations and operator new while armed
-std::atomic<std::uint64_t> g_frees{0};   // free / operator delete while armed
-
-inline void note_alloc() noexcept {
-  if (t_armed) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
-inline void note_free(const void* p) noexcept {
-  if (t_armed && p != nullptr) g_frees.fetch_add(1, std::memory_order_relaxed);
-}
-
-void* checked(void* p) {
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-// Out of line so that the compiler does not inline free() into callers of delete and warn about new/free pairing.
-[[gnu::noinline]] void release(void* p) noexcept {
-  note_free(p);
-  std::free(p);
-}
-void* aligned(std::size_t n, std::align_val_t a) noexcept {
-  void* p = nullptr;
-  const std::size_t al = std::max(static_cast<std::size_t>(a), sizeof(void*));
-  return posix_memalign(&p, al, n ? n : 1) == 0 ? p : nullptr;
-}
-
-}  // namespace
-
-// ---- global operator new / delete: every replaceable variant ----
-void* operator new(std::size_t n) {
-  note_alloc();
-  return checked(std::malloc(n ? n : 1));
-}
-void* operator new[](std::size_t n) {
-  note_alloc();
-  return checked(std::malloc(n ? n : 1));
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  note_alloc();
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  note_alloc();
-  return std::malloc(n ? n : 1);
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-  note_alloc();
-  return checked(aligned(n, a));
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-  note_alloc();
-  return checked(aligned(n, a));
-}
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  note_alloc();
-  return aligned(n, a);
-}
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  note_alloc();
-  return aligned(n, a);
-}
-void operator delete(void* p) noexcept {
-  release(p);
-}
-void operator delete[](void* p) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  release(p);
-}
-void operator delete(void* p, const std::nothrow_t&) noexcept {
-  release(p);
-}
-void operator delete[](void* p, const std::nothrow_t&) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  release(p);
-}
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept {
-  release(p);
-}
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
-  release(p);
-}
-
-// ---- malloc family ----
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define IMURT_COUNT_VIA_SANITIZER_HOOKS 1
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
-                                                         void (*free_hook)(const volatile void*));
-namespace {
-// The hooks see operator new too (it calls malloc): an armed `new` counts twice, which is fine for "must be zero".
-void sanitizer_malloc_hook(const volatile void*, std::size_t) {
-  note_alloc();
-}
-void sanitizer_free_hook(const volatile void* p) {
-  note_free(const_cast<const void*>(p));
-}
-const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(sanitizer_malloc_hook, sanitizer_free_hook);
-}  // namespace
-#else
-#define IMURT_COUNT_VIA_SANITIZER_HOOKS 0
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void __libc_free(void*);
-void* __libc_memalign(std::size_t, std::size_t);
-void* __libc_valloc(std::size_t);
-void* __libc_pvalloc(std::size_t);
-
-void* malloc(std::size_t n) {
-  note_alloc();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) {
-  note_alloc();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) {
-  note_alloc();
-  return __libc_realloc(p, n);
-}
-void* reallocarray(void* p, std::size_t n, std::size_t m) {
-  note_alloc();
-  if (m != 0 && n > static_cast<std::size_t>(-1) / m) {
-    errno = ENOMEM;
-    return nullptr;
-  }
-  return __libc_realloc(p, n * m);
-}
-void free(void* p) {
-  note_free(p);
-  __libc_free(p);
-}
-void* aligned_alloc(std::size_t al, std::size_t n) {
-  note_alloc();
-  return __libc_memalign(al, n);
-}
-void* memalign(std::size_t al, std::size_t n) {
-  note_alloc();
-  return __libc_memalign(al, n);
-}
-int posix_memalign(void** out, std::size_t al, std::size_t n) {
-  note_alloc();
-  if (al < sizeof(void*) || (al & (al - 1)) != 0) return EINVAL;
-  void* p = __libc_memalign(al, n);
-  if (p == nullptr) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void* valloc(std::size_t n) {
-  note_alloc();
-  return __libc_valloc(n);
-}
-void* pvalloc(std::size_t n) {
-  note_alloc();
-  return __libc_pvalloc(n);
-}
-}  // extern "C"
-#endif
 
 namespace {
 
@@ -213,23 +33,16 @@ using imurt::calib::FloatCorrector;
 using imurt::calib::ImuCalibration;
 using imurt::rt::RtLoop;
 using imurt::rt::RtLoopConfig;
+namespace alloc = imurt::test::alloc;
+using alloc::Counts;
+using alloc::snapshot;
 
 void* volatile g_sink = nullptr;  // keeps the compiler from eliding the control allocations
 std::atomic<int> g_loop_entered{0};
 
 void arm(void*) {
-  t_armed = true;
+  alloc::arm_this_thread();
   g_loop_entered.fetch_add(1);
-}
-void disarm(void*) {
-  t_armed = false;
-}
-
-struct Counts {
-  std::uint64_t allocs, frees;
-};
-Counts snapshot() {
-  return {g_allocs.load(), g_frees.load()};
 }
 
 RtLoopConfig armed_config() {
@@ -238,7 +51,7 @@ RtLoopConfig armed_config() {
   cfg.max_batch = 16;
   cfg.realtime.lock_memory = false;  // the test process must not mlockall the shared machine's memory
   cfg.on_loop_enter = arm;
-  cfg.on_loop_exit = disarm;
+  cfg.on_loop_exit = alloc::disarm_this_thread;
   return cfg;
 }
 
@@ -266,22 +79,21 @@ struct AllocatingStage {
 };
 
 TEST(NoAllocation, CounterSeesArmedAllocationsOnThisThread) {
-#if IMURT_COUNT_VIA_SANITIZER_HOOKS
-  ASSERT_EQ(g_hooks_installed, 1) << "sanitizer malloc hooks could not be installed";
-#endif
+  ASSERT_TRUE(alloc::hooks_installed()) << "sanitizer malloc hooks could not be installed";
   const Counts before = snapshot();
-  t_armed = true;
-  g_sink = std::malloc(24);
-  std::free(g_sink);
-  g_sink = std::calloc(3, 8);
-  g_sink = std::realloc(g_sink, 100);
-  std::free(g_sink);
-  g_sink = ::operator new(40);
-  ::operator delete(g_sink);
-  auto* arr = new std::uint32_t[10];
-  g_sink = arr;
-  delete[] arr;
-  t_armed = false;
+  {
+    const alloc::CountOnThisThread counting;
+    g_sink = std::malloc(24);
+    std::free(g_sink);
+    g_sink = std::calloc(3, 8);
+    g_sink = std::realloc(g_sink, 100);
+    std::free(g_sink);
+    g_sink = ::operator new(40);
+    ::operator delete(g_sink);
+    auto* arr = new std::uint32_t[10];
+    g_sink = arr;
+    delete[] arr;
+  }
   const Counts after = snapshot();
   EXPECT_GE(after.allocs - before.allocs, 5u);
   EXPECT_GE(after.frees - before.frees, 4u);
@@ -294,11 +106,10 @@ TEST(NoAllocation, CounterSeesArmedAllocationsOnThisThread) {
 TEST(NoAllocation, CounterSeesArmedAllocationsOnAnotherThread) {
   const Counts before = snapshot();
   std::thread t([] {
-    t_armed = true;
+    const alloc::CountOnThisThread counting;
     std::vector<int> v;
     for (int i = 0; i < 100; ++i) v.push_back(i);
     g_sink = v.data();
-    t_armed = false;
   });
   t.join();
   EXPECT_GE(snapshot().allocs - before.allocs, 1u);
