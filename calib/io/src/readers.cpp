@@ -365,11 +365,10 @@ bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSa
   lpbus::ImuData data;
   ImuSample smp;
   TimedSample s;
-  // Sensor ticks (2 ms) are unwrapped into 64 bits: forward steps are taken modulo 2^32 (wrap after ~99 days); a
-  // backward step means the sensor was reset, and time then advances by the last forward step so it stays monotonic.
-  bool have_prev = false;
-  std::uint32_t prev_ticks = 0;
-  std::int64_t unwrapped = 0, last_step = 1;
+  // Sensor ticks (2 ms) unwrapped into 64 bits (wrap after ~99 days). A sensor reset (a jump back of 1 s or more, or
+  // forward of more than 1 h) advances time by the last sample step, so time stays monotonic and dt the sample period;
+  // a smaller step back repeats the previous time (out of order).
+  lpbus::TickUnwrapper unwrap(500, 1'800'000, lpbus::TickUnwrapper::ResetStep::kLastStep);
   std::uint64_t size_mismatch = 0, other_frames = 0;
   std::size_t last_bad_size = 0;
   bool stop = false;
@@ -389,20 +388,10 @@ bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSa
       }
       smp = ImuSample{};
       lpbus::to_sample(data, *fmt, opt.gyro_source, smp);
-      if (have_prev) {
-        const std::uint32_t d = smp.sensor_ticks - prev_ticks;
-        if (d < 0x80000000u) {
-          unwrapped += d;
-          if (d > 0) last_step = d;
-        } else {
-          unwrapped += last_step;
-        }
-      } else {
-        unwrapped = smp.sensor_ticks;
-        have_prev = true;
-      }
-      prev_ticks = smp.sensor_ticks;
-      s.t_ns = unwrapped * lpbus::kTickNs;
+      const lpbus::TickUnwrapper::Result u = unwrap.update(smp.sensor_ticks);
+      if (u.reset) ++st.sensor_resets;
+      if (u.out_of_order) ++st.ticks_out_of_order;
+      s.t_ns = u.ticks * lpbus::kTickNs;
       s.has_acc = (smp.flags & kFlagAcc) != 0;
       s.has_gyr = (smp.flags & kFlagGyr) != 0;
       s.acc = {smp.acc[0], smp.acc[1], smp.acc[2]};

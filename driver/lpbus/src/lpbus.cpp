@@ -398,12 +398,13 @@ TickUnwrapper::Result TickUnwrapper::update(std::uint32_t raw) noexcept {
   if (d >= 0 && static_cast<std::uint32_t>(d) <= max_forward_) {
     ticks_ += d;
     r.step = d;
+    if (d > 0) last_step_ = d;
     last_raw_ = raw;
   } else if (d < 0 && static_cast<std::uint32_t>(-static_cast<std::int64_t>(d)) < reset_backward_) {
     r.out_of_order = true;  // keep last_raw_: the stream continues from the newest value seen
   } else {
-    ticks_ += 1;
-    r.step = 1;
+    r.step = reset_step_ == ResetStep::kLastStep ? last_step_ : 1;
+    ticks_ += r.step;
     r.reset = true;
     ++resets_;
     last_raw_ = raw;

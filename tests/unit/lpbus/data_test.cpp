@@ -352,3 +352,29 @@ TEST(LpbusTicks, ResetDetection) {
   o.clear();
   EXPECT_TRUE(o.update(5).first);
 }
+
+TEST(LpbusTicks, ResetCanAdvanceByTheLastStep) {
+  lp::TickUnwrapper u(500, 1'800'000, lp::TickUnwrapper::ResetStep::kLastStep);
+  auto r = u.update(2'000'000);
+  r = u.update(2'000'000);  // duplicate: step 0 is not a sample step
+  r = u.update(4'000'000);  // more than 1 h ahead: reset before any nonzero step, advances by 1
+  EXPECT_TRUE(r.reset);
+  EXPECT_EQ(r.step, 1);
+  EXPECT_EQ(r.ticks, 2'000'001);
+  r = u.update(4'000'005);
+  EXPECT_EQ(r.step, 5);
+  r = u.update(4'000'005);
+  r = u.update(10);  // sensor reset: advances by the last nonzero step
+  EXPECT_TRUE(r.reset);
+  EXPECT_EQ(r.step, 5);
+  EXPECT_EQ(r.ticks, 2'000'011);
+  EXPECT_EQ(u.resets(), 2u);
+  r = u.update(15);
+  EXPECT_FALSE(r.reset);
+  EXPECT_EQ(r.ticks, 2'000'016);
+  // The default still advances a reset by one tick.
+  lp::TickUnwrapper d;
+  d.update(100'000);
+  d.update(100'005);
+  EXPECT_EQ(d.update(0).step, 1);
+}

@@ -188,8 +188,10 @@ TEST(EurocReader, ErrorsNameLineAndColumn) {
 
 namespace {
 
-// Writes a capture of n frames: acc raw + gyro I raw, ticks starting at start_ticks (wrapping past 2^32).
-std::string write_capture(const std::string& name, bool precision32, std::uint32_t start_ticks, int n, bool raw_dump) {
+// Writes a capture of one frame per entry of `ticks`: acc raw + gyro I raw.
+std::string write_capture_ticks(const std::string& name, bool precision32, const std::vector<std::uint32_t>& ticks,
+                                bool raw_dump) {
+  const int n = static_cast<int>(ticks.size());
   lpbus::DataFormat fmt;
   fmt.mask = (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw);
   fmt.precision32 = precision32;
@@ -210,7 +212,7 @@ std::string write_capture(const std::string& name, bool precision32, std::uint32
   std::vector<std::uint8_t> payload(512), frame(lpbus::kMaxFrameSize);
   for (int i = 0; i < n; ++i) {
     lpbus::ImuData d;
-    d.timestamp_ticks = start_ticks + static_cast<std::uint32_t>(i);
+    d.timestamp_ticks = ticks[static_cast<std::size_t>(i)];
     d.present = fmt.mask;
     for (int k = 0; k < 3; ++k) {
       d.value[lpbus::kAccRaw][static_cast<std::size_t>(k)] = 0.001f * static_cast<float>(i + k);  // g
@@ -233,7 +235,59 @@ std::string write_capture(const std::string& name, bool precision32, std::uint32
   return p;
 }
 
+// Writes a capture of n frames, ticks starting at start_ticks (wrapping past 2^32).
+std::string write_capture(const std::string& name, bool precision32, std::uint32_t start_ticks, int n, bool raw_dump) {
+  std::vector<std::uint32_t> ticks;
+  for (int i = 0; i < n; ++i) ticks.push_back(start_ticks + static_cast<std::uint32_t>(i));
+  return write_capture_ticks(name, precision32, ticks, raw_dump);
+}
+
+std::vector<std::int64_t> capture_times(const std::vector<std::uint32_t>& ticks, ReadStats* st = nullptr) {
+  ReadOptions o;
+  o.format = InputFormat::kCapture;
+  o.acc_path = write_capture_ticks("ticks.cap", true, ticks, false);
+  bool ok = false;
+  std::string err;
+  std::vector<std::int64_t> t;
+  for (const auto& s : read_all(o, ok, err, st)) t.push_back(s.t_ns / lpbus::kTickNs);
+  EXPECT_TRUE(ok) << err;
+  return t;
+}
+
 }  // namespace
+
+// Sensor time of a capture (calibration recordings: the multi-pose gyro integration takes dt from it).
+// Wrap at 2^32, at 100 Hz (5 ticks per sample): continuous.
+TEST(CaptureReader, TicksContinueAcrossTheWrap) {
+  const std::vector<std::int64_t> want{0xFFFFFFF6ll, 0xFFFFFFFBll, 0x100000000ll, 0x100000005ll, 0x10000000All};
+  EXPECT_EQ(capture_times({0xFFFFFFF6u, 0xFFFFFFFBu, 0u, 5u, 10u}), want);
+}
+
+// A sensor reset (large backwards jump): time advances by the last step, so dt stays the sample period, and
+// continues from there; a duplicate tick (step 0) does not change that step.
+TEST(CaptureReader, TicksAfterASensorResetAdvanceByTheLastStep) {
+  const std::vector<std::int64_t> want{1'000'000, 1'000'005, 1'000'005, 1'000'010, 1'000'015, 1'000'020};
+  ReadStats st;
+  EXPECT_EQ(capture_times({1'000'000u, 1'000'005u, 1'000'005u, 3u, 8u, 13u}, &st), want);
+  EXPECT_EQ(st.sensor_resets, 1u);
+  EXPECT_EQ(st.ticks_out_of_order, 0u);
+}
+
+// Since the reader uses lpbus::TickUnwrapper (as the live driver does): a reset from a high count, which modulo 2^32
+// looks like a forward jump of more than 1 h, is a reset too (it used to add that jump, days of time), and a step
+// back of less than 1 s repeats the previous time and continues from the newest ticks (it used to advance by the last
+// step and then count the step from the older ticks, a jump ahead).
+TEST(CaptureReader, TicksOfAResetFromAHighCountAndOutOfOrderTicks) {
+  ReadStats st;
+  const std::vector<std::int64_t> want_high{3'000'000'000ll, 3'000'000'005ll, 3'000'000'010ll, 3'000'000'015ll};
+  EXPECT_EQ(capture_times({3'000'000'000u, 3'000'000'005u, 0u, 5u}, &st), want_high);
+  EXPECT_EQ(st.sensor_resets, 1u);
+  ReadStats so;
+  const std::vector<std::int64_t> want_ooo{1000, 1005, 1005, 1010};
+  EXPECT_EQ(capture_times({1000u, 1005u, 995u, 1010u}, &so), want_ooo);
+  EXPECT_EQ(so.ticks_out_of_order, 1u);
+  EXPECT_EQ(so.sensor_resets, 0u);
+}
 
 TEST(CaptureReader, DecodesAndUnwrapsTicks) {
   for (bool p32 : {true, false}) {

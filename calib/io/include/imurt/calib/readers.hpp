@@ -45,15 +45,18 @@ struct ReadOptions {
 /// Statistics of a read, for reports.
 struct ReadStats {
   std::uint64_t samples = 0;
-  std::uint64_t lines_skipped = 0;  ///< comment/header lines
-  std::uint64_t frames_bad = 0;     ///< capture: frames dropped by the parser (bad checksum, ...)
+  std::uint64_t lines_skipped = 0;       ///< comment/header lines
+  std::uint64_t frames_bad = 0;          ///< capture: frames dropped by the parser (bad checksum, ...)
+  std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
+  std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
 };
 
 /// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
 /// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
 /// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
-/// ticks are unwrapped to 64 bits, t_ns = ticks * 2 ms. Returns false with a message naming the file, line or byte and
-/// what was expected, when the input is malformed. on_sample may return false to stop early (not an error).
+/// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
+/// Returns false with a message naming the file, line or byte and what was expected, when the input is malformed.
+/// on_sample may return false to stop early (not an error).
 bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
                      std::string& error, ReadStats* stats = nullptr);
 

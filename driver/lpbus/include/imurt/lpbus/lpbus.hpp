@@ -315,9 +315,15 @@ inline constexpr Nanoseconds kTickNs = 2'000'000;
 ///  0 <= d <= max_forward_ticks           : normal step (across the wrap too); ticks += d
 ///  -reset_backward_ticks < d < 0         : out of order (should not happen on a sane link); ticks unchanged
 ///  otherwise (big backwards or forwards) : sensor reset or SET_TIMESTAMP; ticks += 1 (continuity unknown), reset set
+///                                          (ResetStep::kLastStep: ticks += the last nonzero normal step instead)
 /// Not thread-safe; one per stream. No allocation.
 class TickUnwrapper {
  public:
+  /// How far a reset advances the ticks. kOneTick: continuity unknown, the consumer re-anchors on the reset flag (the
+  /// clock mapper). kLastStep: by the last nonzero normal step (1 before any), so the time step across the reset is
+  /// the sample period, for recordings whose time steps feed an integration (calibration readers).
+  enum class ResetStep { kOneTick, kLastStep };
+
   struct Result {
     std::int64_t ticks = 0;  ///< monotonic (non-decreasing) unwrapped ticks
     std::int64_t step = 0;   ///< ticks advanced by this update (0 on the first call and when out of order)
@@ -327,19 +333,25 @@ class TickUnwrapper {
   };
   /// Defaults: a backwards jump of 1 s or more is a reset; a forward jump of more than 1 h is a reset too
   /// (e.g. a reset from a high count to 0 looks like a huge forward step modulo 2^32).
-  explicit TickUnwrapper(std::uint32_t reset_backward_ticks = 500, std::uint32_t max_forward_ticks = 1'800'000) noexcept
-      : reset_backward_(reset_backward_ticks), max_forward_(max_forward_ticks) {}
+  explicit TickUnwrapper(std::uint32_t reset_backward_ticks = 500, std::uint32_t max_forward_ticks = 1'800'000,
+                         ResetStep reset_step = ResetStep::kOneTick) noexcept
+      : reset_backward_(reset_backward_ticks), max_forward_(max_forward_ticks), reset_step_(reset_step) {}
 
   Result update(std::uint32_t raw) noexcept;
   [[nodiscard]] std::uint64_t resets() const noexcept { return resets_; }
   [[nodiscard]] bool started() const noexcept { return started_; }
-  void clear() noexcept { started_ = false; }
+  void clear() noexcept {
+    started_ = false;
+    last_step_ = 1;
+  }
 
  private:
   std::uint32_t reset_backward_;
   std::uint32_t max_forward_;
+  ResetStep reset_step_;
   std::uint32_t last_raw_ = 0;
   std::int64_t ticks_ = 0;
+  std::int64_t last_step_ = 1;  ///< last nonzero normal step (ResetStep::kLastStep)
   std::uint64_t resets_ = 0;
   bool started_ = false;
 };
