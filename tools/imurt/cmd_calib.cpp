@@ -15,6 +15,7 @@
 #include "imurt/calib/methods/six_position.hpp"
 #include "imurt/calib/methods/static_plot.hpp"
 #include "imurt/calib/readers.hpp"
+#include "input_file.hpp"
 
 namespace imurt::cli {
 namespace {
@@ -26,14 +27,16 @@ namespace cm = imurt::calib::methods;
   throw CLI::RuntimeError(1);
 }
 
+// Checks that the file can be read (naming it and why not), then the format: given, or guessed from the content.
 calib::InputFormat format_of(const char* cmd, const std::string& name, const std::string& path) {
+  if (const std::string e = input_file_problem(path); !e.empty()) fail(cmd, e);
   if (!name.empty()) {
     const auto f = calib::parse_input_format(name);
     if (!f) fail(cmd, "--format '" + name + "': expected imu_tk, euroc or capture");
     return *f;
   }
   const auto f = calib::guess_input_format(path);
-  if (!f) fail(cmd, path + ": cannot tell the format (missing file, or not imu_tk/euroc/capture); give --format");
+  if (!f) fail(cmd, path + ": cannot tell the format (not imu_tk, euroc or capture); give --format");
   return *f;
 }
 
@@ -162,6 +165,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
   ro.acc_path = a.acc;
   if (ro.format == calib::InputFormat::kImuTk) {
     if (a.gyro.empty()) fail(cmd, "imu_tk input needs --gyro FILE (one file per triad)");
+    if (const std::string e = input_file_problem(a.gyro, "--gyro"); !e.empty()) fail(cmd, e);
     ro.gyr_path = a.gyro;
   } else if (!a.gyro.empty() && a.gyro != a.acc) {
     fail(cmd, "--gyro is for imu_tk input only: euroc and capture files hold both triads");

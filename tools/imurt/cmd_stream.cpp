@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
@@ -11,6 +12,7 @@
 #include "imurt/calib/calib_file.hpp"
 #include "imurt/calib/fixed_corrector.hpp"
 #include "imurt/io/transport.hpp"
+#include "imurt/pipeline/calib_reload.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 
@@ -58,25 +60,32 @@ void run_stream(const StreamOptions& o) {
   cfg.session.stream_rate_hz = o.rate;
   cfg.session.baud = o.baud;
   cfg.rt.priority = o.rt_priority;
-  if (!o.calib.empty()) {
-    auto cal = calib::load_calibration(o.calib, err);
-    if (!cal) fail(err);
-    cfg.calibration = *cal;
-  }
   if (o.corrector == "fixed") {
     if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
     cfg.corrector = calib::CorrectorKind::kFixed;
-    if (!calib::FixedCorrector::check(cfg.calibration, wire_scales(cfg.session), err))
-      fail("--corrector fixed: " + err);
   } else if (o.corrector != "float") {
     fail("--corrector " + o.corrector + ": expected float or fixed");
   }
+  // The start-up file passes the same checks as every reload (SIGHUP) later.
+  LoadedCalibration initial;
+  if (!o.calib.empty()) {
+    auto loaded = load_calibration_for(o.calib, cfg.corrector, wire_scales(cfg.session), err);
+    if (!loaded) fail(err);
+    initial = std::move(*loaded);
+  } else {
+    if (!check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session), err))
+      fail("--corrector " + o.corrector + ": " + err);
+    initial.loaded_at = calib::utc_now_iso8601();
+  }
+  cfg.calibration = initial.cal;
+  CalibrationReloader reloader(std::move(initial), cfg.corrector, wire_scales(cfg.session));
   FILE* out = stdout;
   if (o.csv != "-") {
     out = std::fopen(o.csv.c_str(), "w");
     if (!out) fail("cannot create " + o.csv);
   }
   install_stop_signals();
+  install_reload_signal();  // SIGHUP: re-read --calib (without it: say so); never terminates the daemon
   auto transport = io::make_serial_transport(o.port, o.baud);
   Pipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
@@ -135,6 +144,23 @@ void run_stream(const StreamOptions& o) {
                    live ? "\n" : "", static_cast<unsigned long long>(allan->consumed()),
                    static_cast<unsigned long long>(allan_ring->dropped()), allan::summary_text(est).c_str());
     }
+    if (!stopping && take_reload_request()) {
+      // Off the RT thread: read and validate here, publish only a good calibration (lock-free swap in the loop).
+      const ReloadResult rr = reloader.reload();
+      // Rows already formatted go to disk first: the CSV is flushed at every reload, so a reader can tell which
+      // rows were written before it.
+      std::fflush(out);
+      if (rr.status == ReloadStatus::kReloaded) {
+        p.publish_calibration(reloader.current().cal);
+        std::fprintf(stderr, "%simurt stream: %s\n", live ? "\n" : "", rr.message.c_str());
+      } else if (rr.status == ReloadStatus::kRejected) {
+        std::fprintf(stderr, "%simurt stream: error: %s\n", live ? "\n" : "", rr.message.c_str());
+      } else {
+        std::fprintf(stderr, "%simurt stream: SIGHUP: %s (start with --calib FILE to reload one)\n", live ? "\n" : "",
+                     rr.message.c_str());
+      }
+      std::fflush(stderr);
+    }
     if (stopping) break;
     if (stop_signal_received() || p.finished() || (end > 0 && now >= end)) {
       p.stop();  // joins the driver and drains the RT loop; one more pass empties the output ring
@@ -160,6 +186,9 @@ void run_stream(const StreamOptions& o) {
                static_cast<unsigned long long>(st.session.samples), secs,
                secs > 0 ? static_cast<double>(st.session.samples) / secs : 0.0);
   std::fputs(summary(st.session, &st, "imurt stream:   ").c_str(), stderr);
+  std::fprintf(stderr, "imurt stream:   %-26s %llu\nimurt stream:   %-26s %llu\n", "calib reloads ok",
+               static_cast<unsigned long long>(reloader.reloads_ok()), "calib reloads rejected",
+               static_cast<unsigned long long>(reloader.reloads_rejected()));
   if (!p.error().empty()) fail(p.error());
 }
 }  // namespace
@@ -170,7 +199,9 @@ void register_stream(CLI::App& app) {
   c->add_option("--port", o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)")->required();
   c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
   c->add_option("--rate", o->rate, "Stream rate, Hz (SET_STREAM_FREQ)")->capture_default_str();
-  c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");
+  c->add_option("--calib", o->calib,
+                "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "
+                "in the running loop; an invalid one is rejected with the reason and the last good one stays");
   c->add_option("--csv", o->csv, "CSV output file, - for stdout")->capture_default_str();
   c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
   c->add_option("--mask", o->mask, "Transmit mask, hex (default acc raw + gyro I raw + temperature)")
@@ -191,6 +222,9 @@ void register_stream(CLI::App& app) {
                 "Accumulate Allan statistics on a background thread and print live estimates every S seconds")
       ->expected(0, 1)
       ->default_str("10");
+  c->footer(
+      "Signals: SIGINT or SIGTERM end the stream (counters on stderr, exit 0). SIGHUP re-reads the --calib file "
+      "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload.");
   c->callback([o] { run_stream(*o); });
 }
 

@@ -1,6 +1,7 @@
 // Pipeline wiring (pipeline.hpp).
 #include "imurt/pipeline/pipeline.hpp"
 
+#include <sched.h>
 #include <signal.h>
 
 #include <cinttypes>
@@ -32,6 +33,16 @@ io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
   // handshake and the first read (the samples would arrive in one late burst).
   const rt::RealtimeStatus st = loop_.start();
   rt_warning_ = st.warning;
+  if (cfg_.driver_cpu >= 0) {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0 || cfg_.driver_cpu >= CPU_SETSIZE ||
+        !CPU_ISSET(static_cast<std::size_t>(cfg_.driver_cpu), &allowed)) {
+      rt_warning_ += std::string(rt_warning_.empty() ? "" : "; ") + "driver thread: CPU " +
+                     std::to_string(cfg_.driver_cpu) + " is not available to this process, not pinned";
+      cfg_.driver_cpu = -1;
+    }
+  }
   started_ = true;
   io::SessionResult r = session_.connect();
   if (!r.ok) {
@@ -41,6 +52,7 @@ io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
   }
   finished_.store(false, std::memory_order_relaxed);
   driver_ = std::thread([this, end_time_ns] {
+    if (cfg_.driver_cpu >= 0) rt::pin_current_thread(cfg_.driver_cpu);  // refusal: reported by rt.cpu's own pinning
     const io::SessionResult res = session_.stream(end_time_ns);
     if (!res.ok) error_ = res.error;
     finished_.store(true, std::memory_order_release);

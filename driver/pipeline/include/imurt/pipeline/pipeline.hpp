@@ -33,6 +33,10 @@ struct PipelineConfig {
   std::size_t raw_capacity = 4096;                                ///< raw ring slots (10 s at 400 Hz)
   std::size_t output_capacity = 8192;                             ///< output ring slots
   rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
+  /// CPU to pin the driver thread to (-1: no pinning). With rt.cpu set to the same CPU, every hand-over between
+  /// the driver and the RT thread is a local wake-up (no inter-processor interrupt): the cheapest set-up on a
+  /// machine that reserves one core for the IMU (docs/realtime.md).
+  int driver_cpu = -1;
 };
 
 /// CPU time consumed so far by the pipeline's own threads, ns (-1: not running).
