@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
+#include "input_file.hpp"
 
 namespace imurt::cli {
 namespace {
@@ -29,6 +30,9 @@ struct AllanArgs {
 }
 
 void run(const AllanArgs& a) {
+  if (const std::string e = input_file_problem(a.input); !e.empty()) fail(e);
+  if (!a.gyr_input.empty())
+    if (const std::string e = input_file_problem(a.gyr_input, "--gyr"); !e.empty()) fail(e);
   calib::ReadOptions in;
   in.acc_path = a.input;
   in.gyr_path = a.gyr_input;
@@ -38,7 +42,7 @@ void run(const AllanArgs& a) {
     in.format = *f;
   } else {
     const auto f = calib::guess_input_format(a.input);
-    if (!f) fail(a.input + ": cannot tell the format (missing file, or not capture/euroc/imu_tk); give --format");
+    if (!f) fail(a.input + ": cannot tell the format (not capture, euroc or imu_tk); give --format");
     in.format = *f;
   }
   if (!a.mask.empty() || a.precision != 0 || !a.angles.empty()) {

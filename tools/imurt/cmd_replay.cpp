@@ -1,5 +1,7 @@
 // imurt replay: a capture or raw dump through the same session, parser and corrector as `imurt stream`.
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <string>
 
@@ -8,6 +10,7 @@
 #include "imurt/io/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "input_file.hpp"
 
 namespace imurt::cli {
 
@@ -28,6 +31,7 @@ struct ReplayOptions {
 void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   std::string err;
+  if (const std::string e = input_file_problem(o.capture); !e.empty()) fail(e);
   io::ReplayTransport probe(o.capture);
   const io::OpenResult opened = probe.open();
   if (!opened.ok) fail(opened.message);
@@ -64,7 +68,7 @@ void run_replay(const ReplayOptions& o) {
   FILE* out = stdout;
   if (o.csv != "-") {
     out = std::fopen(o.csv.c_str(), "w");
-    if (!out) fail("cannot create " + o.csv);
+    if (!out) fail(o.csv + ": cannot create: " + std::strerror(errno));
   }
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   install_stop_signals();

@@ -1,0 +1,5 @@
+# The imurt executable's handling of bad inputs (missing, unreadable files): runs the CLI as a child process, no
+# simulator on a pty, a few milliseconds per case.
+imurt_add_test(NAME unit_cli_inputs SOURCES cli_inputs_test.cpp LABELS unit)
+target_compile_definitions(unit_cli_inputs PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>")
+add_dependencies(unit_cli_inputs imurt)

@@ -1,0 +1,106 @@
+// Input-taking commands (allan, replay, calib six-face / multi-pose) on a missing or unreadable input: the message
+// names the file and the reason (errno text) and the exit code is non-zero.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#ifndef IMURT_CLI
+#error "needs IMURT_CLI, the path of the imurt executable"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+// Arguments are test-made paths and flags (no quotes or spaces), joined for the shell.
+CliRun run(const std::vector<std::string>& args) {
+  std::string cmd = IMURT_CLI;
+  for (const auto& a : args) cmd += " '" + a + "'";
+  cmd += " 2>&1 </dev/null";
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  return r;
+}
+
+class CliInputs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) / ("imurt_cli_inputs_" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "a_directory");
+    std::ofstream(dir_ / "acc.txt") << "0 0 0 9.81\n";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const char* name) const { return (dir_ / name).string(); }
+  std::string missing() const { return path("no_such_file.csv"); }
+  std::string directory() const { return path("a_directory"); }
+  std::string existing() const { return path("acc.txt"); }
+
+  // Non-zero exit, and the output names the file and the reason.
+  static void expect_named(const CliRun& r, const std::string& file, const std::string& reason) {
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << "no '" << file << "' in: " << r.output;
+    EXPECT_NE(r.output.find(reason), std::string::npos) << "no '" << reason << "' in: " << r.output;
+  }
+
+ private:
+  fs::path dir_;
+};
+
+const char* kNoEnt = "No such file or directory";
+const char* kIsDir = "Is a directory";
+
+TEST_F(CliInputs, Allan) {
+  expect_named(run({"allan", missing()}), missing(), kNoEnt);
+  expect_named(run({"allan", directory()}), directory(), kIsDir);
+  expect_named(run({"allan", missing(), "--format", "euroc"}), missing(), kNoEnt);
+  expect_named(run({"allan", existing(), "--format", "imu_tk", "--gyr", missing()}), missing(), kNoEnt);
+}
+
+TEST_F(CliInputs, Replay) {
+  expect_named(run({"replay", missing()}), missing(), kNoEnt);
+  expect_named(run({"replay", directory()}), directory(), kIsDir);
+  // An output that cannot be created is named too.
+  const std::string dump = path("dump.bin");
+  ASSERT_EQ(run({"sim", "--out", dump, "--duration", "0.05"}).exit_code, 0);
+  const std::string out = path("no_such_dir/out.csv");
+  expect_named(run({"replay", dump, "--mask", "1080D", "--precision", "32", "--csv", out}), out, kNoEnt);
+}
+
+TEST_F(CliInputs, CalibMultiPose) {
+  expect_named(run({"calib", "multi-pose", "--acc", missing()}), missing(), kNoEnt);
+  expect_named(run({"calib", "multi-pose", "--acc", directory(), "--format", "euroc"}), directory(), kIsDir);
+  expect_named(run({"calib", "multi-pose", "--acc", existing(), "--format", "imu_tk", "--gyro", missing()}), missing(),
+               kNoEnt);
+}
+
+TEST_F(CliInputs, CalibSixFace) {
+  expect_named(run({"calib", "six-face", "--acc", missing()}), missing(), kNoEnt);
+  expect_named(run({"calib", "six-face", "--acc", directory()}), directory(), kIsDir);
+  expect_named(run({"calib", "six-face", "--gyro", missing(), "--rates", "1"}), missing(), kNoEnt);
+}
+
+// Control: an existing file passes the check (the error is then about its content, not about opening it).
+TEST_F(CliInputs, ReadableFilePassesTheCheck) {
+  const CliRun r = run({"allan", existing()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.output.find("cannot open"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(kNoEnt), std::string::npos) << r.output;
+}
+
+}  // namespace
