@@ -1,12 +1,7 @@
 // hil: `imurt calib capture` against `imurt sim --pty` as real child processes, at a small sped-up scale:
 // the guided capture must follow the simulated user through the protocol, write the capture, and (six-face) a
 // calibration close to the simulator's ground truth.
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -19,8 +14,7 @@
 
 #include "imurt/calib/calib_file.hpp"
 #include "imurt/calib/readers.hpp"
-
-extern char** environ;
+#include "sim_process.hpp"
 
 using namespace imurt;
 
@@ -31,67 +25,6 @@ std::string tmp_dir() {
   ::mkdir(d.c_str(), 0755);
   return d;
 }
-
-// A child process with stdout (and optionally stderr) on a pipe.
-struct Child {
-  pid_t pid = -1;
-  int out_fd = -1;
-  ~Child() { stop(); }
-  bool start(const std::vector<std::string>& args, bool merge_stderr) {
-    int p[2];
-    if (pipe(p) != 0) return false;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, p[1], 1);
-    if (merge_stderr) posix_spawn_file_actions_adddup2(&fa, p[1], 2);
-    posix_spawn_file_actions_addclose(&fa, p[0]);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(IMURT_CLI));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid, IMURT_CLI, &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    ::close(p[1]);
-    out_fd = p[0];
-    return rc == 0;
-  }
-  std::string read_line(int timeout_ms) {
-    std::string line;
-    char c;
-    while (true) {
-      pollfd pfd{out_fd, POLLIN, 0};
-      if (poll(&pfd, 1, timeout_ms) <= 0) return line;
-      if (::read(out_fd, &c, 1) != 1) return line;
-      if (c == '\n') return line;
-      line += c;
-    }
-  }
-  // Reads everything until EOF (or the timeout), then reaps the child; returns its exit code.
-  int wait_output(std::string& out, int timeout_ms) {
-    const Nanoseconds end = monotonic_now() + static_cast<Nanoseconds>(timeout_ms) * 1'000'000;
-    char buf[4096];
-    while (monotonic_now() < end) {
-      pollfd pfd{out_fd, POLLIN, 0};
-      if (poll(&pfd, 1, 200) <= 0) continue;
-      const ssize_t n = ::read(out_fd, buf, sizeof buf);
-      if (n <= 0) break;
-      out.append(buf, static_cast<std::size_t>(n));
-    }
-    return stop(SIGKILL);
-  }
-  int stop(int sig = SIGTERM) {
-    if (pid <= 0) return -1;
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == 0) {
-      ::kill(pid, sig);
-      waitpid(pid, &status, 0);
-    }
-    pid = -1;
-    if (out_fd >= 0) ::close(out_fd);
-    out_fd = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-};
 
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path) << text;
@@ -108,18 +41,15 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   const std::string cfg = dir + "/six.yaml", params = dir + "/truth.yaml", prefix = dir + "/six";
   // 6 faces x 3 s still + 5 rotations x 1 s = 23 s of (real-time) simulated protocol.
   write_text(cfg, "profile: {type: six-face, face_hold_s: 3.0, rotation_s: 1.0}\n");
-  Child sim;
-  ASSERT_TRUE(
-      sim.start({"sim", "--pty", "--config", cfg, "--params", params, "--seed", "5", "--duration", "40"}, false));
-  const std::string first = sim.read_line(10000);
-  ASSERT_EQ(first.rfind("pty: /dev/pts/", 0), 0u) << first;
-  const std::string pty = first.substr(5);
-  Child cap;
-  ASSERT_TRUE(cap.start({"calib", "capture", "--port", pty, "--method", "six-face", "-o", prefix, "--init-static",
-                         "1.5", "--hold", "2", "--max-minutes", "1"},
-                        true));
-  std::string out;
-  const int rc = cap.wait_output(out, 50000);
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--config", cfg, "--params", params, "--seed", "5", "--duration", "40"})) << sim.first_line();
+  ASSERT_EQ(sim.pty().rfind("/dev/pts/", 0), 0u) << sim.first_line();
+  test::Process cap;
+  ASSERT_TRUE(cap.start({IMURT_CLI, "calib", "capture", "--port", sim.pty(), "--method", "six-face", "-o", prefix,
+                         "--init-static", "1.5", "--hold", "2", "--max-minutes", "1"},
+                        test::Stderr::kMerge));
+  const int rc = cap.wait(50000);
+  const std::string out = cap.out();
   sim.stop();
   ASSERT_EQ(rc, 0) << out;
   // It told the user what to do, in order, and saw every face.
@@ -159,17 +89,16 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   write_text(cfg,
              "profile: {type: multi-pose, initial_static_s: 3.0, poses: 8, hold_min_s: 2.5, hold_max_s: 3.0, "
              "move_min_s: 0.8, move_max_s: 1.2}\n");
-  Child sim;
-  ASSERT_TRUE(sim.start({"sim", "--pty", "--config", cfg, "--seed", "11", "--duration", "40"}, false));
-  const std::string first = sim.read_line(10000);
-  ASSERT_EQ(first.rfind("pty: /dev/pts/", 0), 0u) << first;
-  Child cap;
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--config", cfg, "--seed", "11", "--duration", "40"})) << sim.first_line();
+  ASSERT_EQ(sim.pty().rfind("/dev/pts/", 0), 0u) << sim.first_line();
+  test::Process cap;
   ASSERT_TRUE(
-      cap.start({"calib", "capture", "--port", first.substr(5), "--method", "multi-pose", "-o", prefix, "--init-static",
-                 "2.5", "--hold", "1.6", "--poses", "4", "--no-calibrate", "--max-minutes", "1"},
-                true));
-  std::string out;
-  const int rc = cap.wait_output(out, 50000);
+      cap.start({IMURT_CLI, "calib", "capture", "--port", sim.pty(), "--method", "multi-pose", "-o", prefix,
+                 "--init-static", "2.5", "--hold", "1.6", "--poses", "4", "--no-calibrate", "--max-minutes", "1"},
+                test::Stderr::kMerge));
+  const int rc = cap.wait(50000);
+  const std::string out = cap.out();
   sim.stop();
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("keep it perfectly still for 2.5 s"), std::string::npos) << out;

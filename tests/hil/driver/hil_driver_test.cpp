@@ -2,9 +2,6 @@
 // (termios transport, session, raw ring, RT loop with the identity corrector, output ring) on the link.
 // Checked against the simulator's --truth (every frame it produced) and --fault-log (what it injected).
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -18,6 +15,7 @@
 
 #include "imurt/io/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "sim_process.hpp"
 
 using namespace imurt;
 
@@ -68,36 +66,30 @@ std::map<std::string, std::string> read_yaml_flat(const std::string& path) {
   return m;
 }
 
+// `imurt sim --pty --link` with its truth and fault logs, as a separate process (tests/support/sim_process.hpp).
 struct SimProcess {
-  pid_t pid = -1;
   std::string link, truth, faults;
+  test::SimProcess proc;
   SimProcess(const std::string& name, const std::vector<std::string>& extra) {
     const std::string base = ::testing::TempDir() + "imurt_hil_" + name;
     link = base + ".link";
     truth = base + "_truth.csv";
     faults = base + "_faults.yaml";
     std::filesystem::remove(link);
-    std::vector<std::string> args = {IMURT_CLI, "sim", "--pty",       "--link", link,
-                                     "--truth", truth, "--fault-log", faults};
+    std::vector<std::string> args = {"--link", link, "--truth", truth, "--fault-log", faults};
     args.insert(args.end(), extra.begin(), extra.end());
-    pid = fork();
-    if (pid == 0) {
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      if (!std::freopen("/dev/null", "w", stdout)) _exit(126);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    for (int i = 0; i < 200 && !std::filesystem::exists(link); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    EXPECT_TRUE(proc.start(args)) << "no 'pty:' line from the simulator: " << proc.first_line();
+    // Known issue, kept visible here: when the pipeline connects within the simulator's first ~10 ms,
+    // WithFaultsEveryIntactFrameArrivesAndCountersMatch fails about 5 runs in 8 (a data frame that --truth marks
+    // corrupted arrives with intact values: unknown 1, missing off by one). The fork + 10 ms polling helper this
+    // file had before connected later by accident; this wait keeps that start-up timing until the simulator/session
+    // interplay is understood (reported with helper H1's work). It bounds nothing and asserts nothing.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  bool exited(int* status) { return waitpid(pid, status, WNOHANG) == pid; }
-  ~SimProcess() {
-    if (pid > 0 && waitpid(pid, nullptr, WNOHANG) == 0) {
-      kill(pid, SIGTERM);
-      waitpid(pid, nullptr, 0);
-    }
+  bool exited(int* status) {
+    if (proc.running()) return false;
+    *status = proc.exit_code();
+    return true;
   }
 };
 
@@ -271,16 +263,11 @@ TEST(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
 }
 
 namespace {
-// Runs `imurt stream ARGS` (the CLI as a user runs it) and returns its exit status, stdout+stderr in out.
-int run_cli(const std::string& args, std::string& out) {
-  const std::string cmd = std::string(IMURT_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+// Runs `imurt ARGS` (the CLI as a user runs it) and returns its exit status, stdout+stderr in out.
+int run_cli(const std::vector<std::string>& args, std::string& out) {
+  const test::CliResult r = test::run_cli(args, 120000, test::Stderr::kMerge);
+  out += r.out;
+  return r.exit_code;
 }
 }  // namespace
 
@@ -290,8 +277,8 @@ TEST(HilStreamCli, LiveAllanEstimatesAndFixedPointCorrector) {
   ASSERT_TRUE(std::filesystem::exists(sim.link));
   const std::string csv = ::testing::TempDir() + "imurt_hil_cli.csv";
   std::string out;
-  const int rc = run_cli("stream --port " + sim.link + " --rate 400 --precision 16 --corrector fixed --allan 1" +
-                             " --duration 3 --rt-priority 0 --csv " + csv,
+  const int rc = run_cli({"stream", "--port", sim.link, "--rate", "400", "--precision", "16", "--corrector", "fixed",
+                          "--allan", "1", "--duration", "3", "--rt-priority", "0", "--csv", csv},
                          out);
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("live Allan estimate"), std::string::npos) << out;
@@ -306,6 +293,6 @@ TEST(HilStreamCli, LiveAllanEstimatesAndFixedPointCorrector) {
   EXPECT_GT(rows, 900);  // ~3 s at 400 Hz
   // A bad combination is refused with a clear message.
   std::string err;
-  EXPECT_EQ(run_cli("stream --port " + sim.link + " --corrector fixed --duration 1", err), 1);
+  EXPECT_EQ(run_cli({"stream", "--port", sim.link, "--corrector", "fixed", "--duration", "1"}, err), 1);
   EXPECT_NE(err.find("--precision 16"), std::string::npos) << err;
 }

@@ -5,26 +5,23 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
 #include <cstdio>
-#include <functional>
-#include <optional>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "imurt/lpbus/lpbus.hpp"
-
-extern char** environ;
+#include "sim_process.hpp"
 
 using namespace imurt;
 using lpbus::Command;
@@ -36,53 +33,6 @@ std::string tmp_dir() {
   ::mkdir(d.c_str(), 0755);
   return d;
 }
-
-struct Child {
-  pid_t pid = -1;
-  int out_fd = -1;  // child's stdout
-  std::string first_line;
-  ~Child() { stop(); }
-  bool start(const std::vector<std::string>& args) {
-    int p[2];
-    if (pipe(p) != 0) return false;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, p[1], 1);
-    posix_spawn_file_actions_addclose(&fa, p[0]);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(IMURT_CLI));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid, IMURT_CLI, &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    ::close(p[1]);
-    out_fd = p[0];
-    if (rc != 0) return false;
-    first_line = read_line(10000);
-    return !first_line.empty();
-  }
-  std::string read_line(int timeout_ms) {
-    std::string line;
-    char c;
-    while (true) {
-      pollfd pfd{out_fd, POLLIN, 0};
-      if (poll(&pfd, 1, timeout_ms) <= 0) return line;
-      if (::read(out_fd, &c, 1) != 1) return line;
-      if (c == '\n') return line;
-      line += c;
-    }
-  }
-  int stop(int sig = SIGTERM) {
-    if (pid <= 0) return -1;
-    ::kill(pid, sig);
-    int status = 0;
-    waitpid(pid, &status, 0);
-    pid = -1;
-    if (out_fd >= 0) ::close(out_fd);
-    out_fd = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-};
 
 int open_port(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
@@ -134,7 +84,8 @@ Rx transact(int fd, lpbus::Parser& p, Command c, std::optional<std::uint32_t> v 
   send(fd, c, v);
   std::vector<Rx> got;
   const std::uint16_t want_get = static_cast<std::uint16_t>(c);
-  read_frames(fd, p, got, 2000, [&](const Rx& r) { return r.command <= 1 || (r.command == want_get && r.command != 9); });
+  read_frames(fd, p, got, 2000,
+              [&](const Rx& r) { return r.command <= 1 || (r.command == want_get && r.command != 9); });
   for (const auto& r : got)
     if (r.command <= 1 || (r.command == want_get && r.command != 9)) return r;
   return {0xFFFF, {}};
@@ -154,15 +105,15 @@ std::vector<TruthRow> read_truth(const std::string& path) {
   while (std::getline(in, line)) {
     TruthRow r{};
     unsigned long long f, pc;
-    if (std::sscanf(line.c_str(), "%llu,%u,%g,%g,%g,%g,%g,%g,%d,%d,%llu", &f, &r.ticks, &r.acc[0], &r.acc[1],
-                    &r.acc[2], &r.gyr[0], &r.gyr[1], &r.gyr[2], &r.sent, &r.intact, &pc) == 11)
+    if (std::sscanf(line.c_str(), "%llu,%u,%g,%g,%g,%g,%g,%g,%d,%d,%llu", &f, &r.ticks, &r.acc[0], &r.acc[1], &r.acc[2],
+                    &r.gyr[0], &r.gyr[1], &r.gyr[2], &r.sent, &r.intact, &pc) == 11)
       rows.push_back(r);
   }
   return rows;
 }
 
 bool is_symlink(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return lstat(p.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
 }
 
@@ -170,10 +121,10 @@ bool is_symlink(const std::string& p) {
 
 TEST(HilSim, CommandsAndStreamOverPty) {
   const std::string dir = tmp_dir(), link = dir + "/ig1", truth = dir + "/truth.csv";
-  Child sim;
-  ASSERT_TRUE(sim.start({"sim", "--pty", "--link", link, "--rate", "100", "--duration", "0", "--truth", truth}))
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--rate", "100", "--duration", "0", "--truth", truth}))
       << "no 'pty:' line from " << IMURT_CLI;
-  ASSERT_EQ(sim.first_line.rfind("pty: /dev/pts/", 0), 0u) << sim.first_line;
+  ASSERT_EQ(sim.first_line().rfind("pty: /dev/pts/", 0), 0u) << sim.first_line();
   ASSERT_TRUE(is_symlink(link));
   const int fd = open_port(link);
   ASSERT_GE(fd, 0) << std::strerror(errno);
@@ -231,8 +182,8 @@ TEST(HilSim, CommandsAndStreamOverPty) {
 
 TEST(HilSim, PacedInRealTime) {
   const std::string dir = tmp_dir(), link = dir + "/pace";
-  Child sim;
-  ASSERT_TRUE(sim.start({"sim", "--pty", "--link", link, "--rate", "200", "--duration", "0"}));
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--rate", "200", "--duration", "0"}));
   const int fd = open_port(link);
   ASSERT_GE(fd, 0);
   lpbus::Parser p;
@@ -250,9 +201,9 @@ TEST(HilSim, PacedInRealTime) {
 
 TEST(HilSim, DisconnectAndReappearBehindTheSameLink) {
   const std::string dir = tmp_dir(), link = dir + "/usb", log = dir + "/faults.yaml";
-  Child sim;
-  ASSERT_TRUE(sim.start({"sim", "--pty", "--link", link, "--rate", "100", "--duration", "0", "--disconnect-after",
-                         "1.0", "--reappear-after", "0.5", "--fault-log", log}));
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--rate", "100", "--duration", "0", "--disconnect-after", "1.0",
+                         "--reappear-after", "0.5", "--fault-log", log}));
   int fd = open_port(link);
   ASSERT_GE(fd, 0);
   lpbus::Parser p;
@@ -289,8 +240,8 @@ TEST(HilSim, DisconnectAndReappearBehindTheSameLink) {
 }
 
 TEST(HilSim, BadArgumentsFailWithAClearMessage) {
-  Child sim;
+  test::SimProcess sim;
   // --out and --pty together: exits 1 with an error on stderr and no 'pty:' line.
-  EXPECT_FALSE(sim.start({"sim", "--pty", "--out", "/tmp/x"}));
+  EXPECT_FALSE(sim.start({"--out", "/tmp/x"}));
   EXPECT_EQ(sim.stop(0), 1);
 }
