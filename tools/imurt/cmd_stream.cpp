@@ -1,7 +1,11 @@
 // imurt stream: configure the device, stream corrected samples as EuRoC CSV (docs/driver.md).
+#include <sys/inotify.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <utility>
@@ -32,7 +36,52 @@ struct StreamOptions {
   int rt_priority = 80;
   double gyr_scale16 = 100;
   std::string corrector = "float";
-  double allan_every = 0;  ///< s between live Allan estimates on stderr; 0: off
+  double allan_every = 0;    ///< s between live Allan estimates on stderr; 0: off
+  bool calib_watch = false;  ///< reload --calib when it is written or replaced (inotify), as on SIGHUP
+};
+
+// Watches one file through its directory (inotify): editors and save_calibration() replace a file by renaming a
+// temporary over it, which a watch on the file itself would miss after the first time. A change is a close after
+// writing (IN_CLOSE_WRITE) or a rename onto the name (IN_MOVED_TO); a queue overflow counts as a change.
+class FileWatch {
+ public:
+  FileWatch() = default;
+  FileWatch(const FileWatch&) = delete;
+  FileWatch& operator=(const FileWatch&) = delete;
+  ~FileWatch() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool open(const std::string& path, std::string& err) {
+    const std::filesystem::path p(path);
+    name_ = p.filename().string();
+    const std::string dir = p.parent_path().empty() ? "." : p.parent_path().string();
+    fd_ = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+    if (fd_ < 0 || ::inotify_add_watch(fd_, dir.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO) < 0) {
+      err = "--calib-watch: cannot watch " + dir + ": " + std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+  /// Non-blocking: true if the file changed since the last call (any number of events coalesce).
+  bool changed() {
+    if (fd_ < 0) return false;
+    bool hit = false;
+    alignas(inotify_event) char buf[4096];
+    for (;;) {
+      const ssize_t n = ::read(fd_, buf, sizeof buf);
+      if (n <= 0) break;  // EAGAIN: drained
+      for (ssize_t off = 0; off < n;) {
+        const auto* ev = reinterpret_cast<const inotify_event*>(buf + off);
+        if ((ev->mask & IN_Q_OVERFLOW) != 0 || (ev->len > 0 && name_ == ev->name)) hit = true;
+        off += static_cast<ssize_t>(sizeof(inotify_event) + ev->len);
+      }
+    }
+    return hit;
+  }
+
+ private:
+  int fd_ = -1;
+  std::string name_;
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -86,6 +135,11 @@ void run_stream(const StreamOptions& o) {
   }
   install_stop_signals();
   install_reload_signal();  // SIGHUP: re-read --calib (without it: say so); never terminates the daemon
+  FileWatch watch;
+  if (o.calib_watch) {
+    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
+    if (!watch.open(o.calib, err)) fail(err);
+  }
   auto transport = io::make_serial_transport(o.port, o.baud);
   Pipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
@@ -111,6 +165,7 @@ void run_stream(const StreamOptions& o) {
     allan->start();
   }
   Nanoseconds last_allan = t0;
+  Nanoseconds last_watch = t0;
   const bool live = ::isatty(STDERR_FILENO) != 0;
   Nanoseconds last_report = t0;
   std::uint64_t last_samples = 0;
@@ -144,7 +199,17 @@ void run_stream(const StreamOptions& o) {
                    live ? "\n" : "", static_cast<unsigned long long>(allan->consumed()),
                    static_cast<unsigned long long>(allan_ring->dropped()), allan::summary_text(est).c_str());
     }
-    if (!stopping && take_reload_request()) {
+    // SIGHUP, or (--calib-watch) the file was written or replaced, looked at every 100 ms at most.
+    bool reload = take_reload_request();
+    const char* why = "SIGHUP";
+    if (o.calib_watch && now - last_watch >= 100'000'000) {
+      last_watch = now;
+      if (watch.changed()) {
+        reload = true;
+        why = "file changed";
+      }
+    }
+    if (!stopping && reload) {
       // Off the RT thread: read and validate here, publish only a good calibration (lock-free swap in the loop).
       const ReloadResult rr = reloader.reload();
       // Rows already formatted go to disk first: the CSV is flushed at every reload, so a reader can tell which
@@ -152,9 +217,9 @@ void run_stream(const StreamOptions& o) {
       std::fflush(out);
       if (rr.status == ReloadStatus::kReloaded) {
         p.publish_calibration(reloader.current().cal);
-        std::fprintf(stderr, "%simurt stream: %s\n", live ? "\n" : "", rr.message.c_str());
+        std::fprintf(stderr, "%simurt stream: %s (%s)\n", live ? "\n" : "", rr.message.c_str(), why);
       } else if (rr.status == ReloadStatus::kRejected) {
-        std::fprintf(stderr, "%simurt stream: error: %s\n", live ? "\n" : "", rr.message.c_str());
+        std::fprintf(stderr, "%simurt stream: error: %s (%s)\n", live ? "\n" : "", rr.message.c_str(), why);
       } else {
         std::fprintf(stderr, "%simurt stream: SIGHUP: %s (start with --calib FILE to reload one)\n", live ? "\n" : "",
                      rr.message.c_str());
@@ -218,13 +283,17 @@ void register_stream(CLI::App& app) {
   c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
       ->check(CLI::IsMember({"float", "fixed"}))
       ->capture_default_str();
+  c->add_flag("--calib-watch", o->calib_watch,
+              "Also reload --calib whenever the file is written or replaced (inotify on its directory), with the "
+              "same checks as SIGHUP");
   c->add_option("--allan", o->allan_every,
                 "Accumulate Allan statistics on a background thread and print live estimates every S seconds")
       ->expected(0, 1)
       ->default_str("10");
   c->footer(
       "Signals: SIGINT or SIGTERM end the stream (counters on stderr, exit 0). SIGHUP re-reads the --calib file "
-      "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload.");
+      "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload. "
+      "--calib-watch does the same when the file changes.");
   c->callback([o] { run_stream(*o); });
 }
 

@@ -150,6 +150,30 @@ bool matches(const CsvRow& row, const Calib& c, const TruthRow& t) {
   return true;
 }
 
+// For each CSV row: 1 or 2 when it is c1 or c2 applied to a simulator frame (frames matched in order), 0 when neither.
+std::vector<int> classify(const std::vector<CsvRow>& rows, const std::vector<TruthRow>& frames, const Calib& c1,
+                          const Calib& c2) {
+  std::vector<int> which(rows.size(), 0);
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    for (std::size_t k = j; k < frames.size(); ++k) {
+      if (matches(rows[i], c1, frames[k])) which[i] = 1;
+      if (which[i] == 0 && matches(rows[i], c2, frames[k])) which[i] = 2;
+      if (which[i] != 0) {
+        j = k + 1;
+        break;
+      }
+    }
+  }
+  return which;
+}
+
+// Writes a temporary file and renames it over path, as save_calibration() and most editors do.
+void replace_file(const std::string& path, const std::string& text) {
+  write_text(path + ".tmp", text);
+  std::filesystem::rename(path + ".tmp", path);
+}
+
 std::uint64_t counter(const std::string& err, const std::string& name) {
   const auto at = err.find(name + " ");
   if (at == std::string::npos) return ~0ull;
@@ -223,19 +247,15 @@ TEST(HilDaemon, SighupReloadsAGoodCalibrationAndKeepsTheLastGoodOneOnABadFile) {
   const auto rows = read_csv(csv);
   ASSERT_GT(frames.size(), 300u);
   ASSERT_GT(rows.size(), 300u);
-  std::size_t j = 0, unknown = 0, c1_after_reject = 0, c2_rows = 0, c2_before_sighup = 0, back_to_c1 = 0;
-  for (const CsvRow& r : rows) {
-    int which = 0;
-    std::size_t k = j;
-    for (; k < frames.size() && which == 0; ++k) {
-      if (matches(r, c1, frames[k])) which = 1;
-      if (which == 0 && matches(r, c2, frames[k])) which = 2;
-    }
+  const std::vector<int> cls = classify(rows, frames, c1, c2);
+  std::size_t unknown = 0, c1_after_reject = 0, c2_rows = 0, c2_before_sighup = 0, back_to_c1 = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const CsvRow& r = rows[i];
+    const int which = cls[i];
     if (which == 0) {
       ++unknown;
       continue;
     }
-    j = k;
     if (which == 1) {
       if (r.begin >= after_reject && r.end <= before_good) ++c1_after_reject;
     } else {
@@ -269,5 +289,61 @@ TEST(HilDaemon, SighupWithoutACalibrationFileSaysSoAndKeepsStreaming) {
   EXPECT_EQ(counter(daemon.err(), "calib reloads ok"), 0u) << daemon.err();
   EXPECT_EQ(counter(daemon.err(), "calib reloads rejected"), 0u) << daemon.err();
   EXPECT_EQ(sim.stop(SIGTERM), 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(HilDaemon, CalibWatchReloadsWhenTheFileIsReplaced) {
+  const std::string dir = tmp_dir("watch");
+  const std::string link = dir + "/ig1", truth = dir + "/truth.csv", cal = dir + "/cal.yaml", csv = dir + "/out.csv";
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start(
+      {"--link", link, "--profile", "static", "--seed", "23", "--rate", "100", "--duration", "0", "--truth", truth}))
+      << sim.first_line();
+  Calib c1, c2;
+  c1.acc.b = {0.1, -0.2, 0.3};
+  c2.acc.K = {0.9, 1.1, 1.05};
+  c2.acc.b = {-0.4, 0.6, 0.8};
+  c2.gyr.b = {-0.02, 0.01, 0.02};
+  write_text(cal, calib_yaml(c1, "2026-12-13T19:20:00Z"));
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURT_CLI, "stream", "--port", link, "--rate", "100", "--rt-priority", "0", "--calib", cal,
+                            "--calib-watch", "--csv", csv},
+                           test::Stderr::kPipe));
+  ASSERT_NE(daemon.wait_for_text("firmware", true, 60000), std::string::npos) << daemon.err();
+  ASSERT_TRUE(wait_for_size(csv, 8192, daemon, 60000)) << daemon.err();
+
+  // Replaced by a good file: reloaded without a signal.
+  replace_file(cal, calib_yaml(c2, "2027-01-02T00:00:00Z"));
+  const std::size_t ok = daemon.wait_for_text("calibration reloaded from " + cal, true, 60000);
+  ASSERT_NE(ok, std::string::npos) << daemon.err();
+  EXPECT_NE(daemon.err().find("(file changed)", ok), std::string::npos) << daemon.err();
+  ASSERT_TRUE(wait_for_size(csv, file_size(csv) + 8192, daemon, 60000)) << daemon.err();
+
+  // Replaced by a singular one: rejected, c2 stays.
+  Calib singular = c2;
+  singular.acc.T = {{{1, 1, 0}, {1, 1, 0}, {0, 0, 1}}};
+  replace_file(cal, calib_yaml(singular, "2027-01-03T00:00:00Z"));
+  const std::size_t rej = daemon.wait_for_text("rejected", true, 60000);
+  ASSERT_NE(rej, std::string::npos) << daemon.err();
+  EXPECT_NE(daemon.err().find("accelerometer.T", rej), std::string::npos) << daemon.err();
+  EXPECT_NE(daemon.err().find("singular", rej), std::string::npos) << daemon.err();
+  const std::size_t after_reject = file_size(csv);
+  ASSERT_TRUE(wait_for_size(csv, after_reject + 8192, daemon, 60000)) << daemon.err();
+
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(counter(daemon.err(), "calib reloads ok"), 1u) << daemon.err();
+  EXPECT_EQ(counter(daemon.err(), "calib reloads rejected"), 1u) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+
+  const auto rows = read_csv(csv);
+  const std::vector<int> cls = classify(rows, read_truth(truth), c1, c2);
+  std::size_t unknown = 0, c2_after_reject = 0, not_c2_after_reject = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (cls[i] == 0) ++unknown;
+    if (rows[i].begin >= after_reject) ++(cls[i] == 2 ? c2_after_reject : not_c2_after_reject);
+  }
+  EXPECT_EQ(unknown, 0u);
+  EXPECT_GT(c2_after_reject, 50u);
+  EXPECT_EQ(not_c2_after_reject, 0u);
   std::filesystem::remove_all(dir);
 }
