@@ -182,7 +182,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
   if (guesses && !a.reference) fail(cmd, "initial guesses are for --reference-mode only (the default derives them)");
   if (a.acc_bias_knots != "auto") {
     const double s = parse_number(cmd, "--acc-bias-knots", a.acc_bias_knots);
-    if (s < 0) fail(cmd, "--acc-bias-knots '" + a.acc_bias_knots + "': expected auto, 0 (constant bias) or seconds > 0");
+    if (s < 0) fail(cmd, "--acc-bias-knots '" + a.acc_bias_knots + "': expected auto, 0 (constant) or seconds > 0");
     if (a.reference && s > 0) fail(cmd, "--acc-bias-knots is for the default mode (imu_tk's bias is constant)");
     if (!a.reference) o.acc_bias_knot_s = s;
   }

@@ -53,6 +53,10 @@ CalibrationFile to_calibration_file(const MultiPoseResult& r, const MultiPoseOpt
   const Interval& init = r.init_interval;
   if (!t_s.empty() && init.end < t_s.size() && init.start <= init.end)
     f.settings.emplace_back("init_static_s", setting_number(t_s[init.end] - t_s.front()));
+  if (!opt.reference_mode) {  // acc bias model as requested (auto, 0: constant, S) and as fitted (0: constant)
+    f.settings.emplace_back("acc_bias_knots", opt.acc_bias_knot_s ? setting_number(*opt.acc_bias_knot_s) : "auto");
+    f.settings.emplace_back("acc_bias_knot_spacing_s", setting_number(r.acc_bias.knot_spacing_s));
+  }
   f.warnings = r.warnings;
   finish(f, ctx);
   return f;

@@ -248,6 +248,7 @@ struct Uncertainty {
   bool ok = false;
   Vec9 std = Vec9::Zero();
   Mat9 cov = Mat9::Zero();  // of p (unscaled)
+  Eigen::MatrixXd cov_full;  // drifting acc bias: of (p with b shifting every knot, knots 1..m alone), unscaled
   double condition = std::numeric_limits<double>::infinity();
   std::string weakest;
   std::string why;
@@ -527,6 +528,10 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const D
   for (std::size_t k = 1; k <= m; ++k)
     for (int a = 0; a < 3; ++a) L(6 + a, 9 + 3 * static_cast<Eigen::Index>(k - 1) + a) = c[k] * ds(a);
   u.cov = sigma2_out * L * C * L.transpose();
+  Eigen::VectorXd D(n);
+  for (int i = 0; i < 9; ++i) D(i) = sc.s(i);
+  for (Eigen::Index i = 9; i < n; ++i) D(i) = ds((i - 9) % 3);
+  u.cov_full = sigma2_out * D.asDiagonal() * C * D.asDiagonal();
   for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, u.cov(i, i)));
   if (!u.std.allFinite()) {
     u.why = "the covariance is not finite";
@@ -1340,30 +1345,53 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
       pm(k) -= d;
       Jg.col(k) = (gyro_residuals(t, gyr, pairs, pp, opt.gyro_dt) - gyro_residuals(t, gyr, pairs, pm, opt.gyro_dt)) / (2 * d);
     }
-    auto directions = [&](const Vec9& pa) {
+    // The rotations do not depend on the acc parameters: integrate once (same residuals as gyro_residuals).
+    std::vector<Eigen::Matrix3d> Rt;
+    for (const auto& q : pairs) Rt.push_back(integrate_scaled(t, gyr, q, gs.p, opt.gyro_dt).transpose());
+    std::vector<Eigen::Vector3d> pose_mean(n_poses);
+    for (std::size_t s = 0; s < n_poses; ++s) pose_mean[s] = interval_mean(acc, best_ivs[s]);
+    auto directions = [&](const Vec9& pa, const Drift& dr) {
       const TriadModel ma = acc_model(pa);
       std::vector<Eigen::Vector3d> uu(n_poses);
-      for (std::size_t s = 0; s < n_poses; ++s)
-        uu[s] = ma.apply(interval_mean(acc, best_ivs[s]) - drift.at(t_pose[s])).normalized();
-      std::vector<GyroPair> pr = pairs;
-      for (auto& q : pr) {
-        q.u0 = uu[q.pose0];
-        q.u1 = uu[q.pose0 + 1];
-      }
-      return gyro_residuals(t, gyr, pr, gs.p, opt.gyro_dt);
+      for (std::size_t s = 0; s < n_poses; ++s) uu[s] = ma.apply(pose_mean[s] - dr.at(t_pose[s])).normalized();
+      Eigen::VectorXd r(nr);
+      for (std::size_t i = 0; i < pairs.size(); ++i)
+        r.segment<3>(3 * static_cast<Eigen::Index>(i)) = Rt[i] * uu[pairs[i].pose0] - uu[pairs[i].pose0 + 1];
+      return r;
     };
     for (int k = 0; k < 9; ++k) {
       const double d = std::max(best_u.std(k), 1e-12 * std::max(1.0, std::abs(best_p(k))));
       Vec9 pp = best_p, pm = best_p;
       pp(k) += d;
       pm(k) -= d;
-      Ja.col(k) = (directions(pp) - directions(pm)) / (2 * d);
+      Ja.col(k) = (directions(pp, drift) - directions(pm, drift)) / (2 * d);
     }
     const Mat9 JtJ = Jg.transpose() * Jg;
-    const Eigen::Matrix<double, 9, 9> S = -JtJ.ldlt().solve(Jg.transpose() * Ja);
-    const Mat9 extra = S * best_u.cov * S.transpose();
-    if (extra.allFinite())
-      for (int i = 0; i < 9; ++i) gu.std(i) = std::sqrt(gu.std(i) * gu.std(i) + std::max(0.0, extra(i, i)));
+    if (drift.on() && best_u.cov_full.rows() > 9) {
+      // Drifting acc bias: every knot moves the directions of its poses too; propagate the full acc covariance.
+      const Eigen::Index na = best_u.cov_full.rows();
+      Eigen::MatrixXd Jk(nr, na);
+      Jk.leftCols(9) = Ja;
+      for (Eigen::Index c = 9; c < na; ++c) {
+        const auto knot = static_cast<std::size_t>(1 + (c - 9) / 3);
+        const auto axis = static_cast<Eigen::Index>((c - 9) % 3);
+        const double d = std::max(std::sqrt(std::max(0.0, best_u.cov_full(c, c))),
+                                  1e-12 * std::max(1.0, std::abs(best_p(6 + axis))));
+        Drift dp = drift, dm = drift;
+        dp.d[knot](axis) += d;
+        dm.d[knot](axis) -= d;
+        Jk.col(c) = (directions(best_p, dp) - directions(best_p, dm)) / (2 * d);
+      }
+      const Eigen::MatrixXd S = -JtJ.ldlt().solve(Jg.transpose() * Jk);
+      const Eigen::MatrixXd extra = S * best_u.cov_full * S.transpose();
+      if (extra.allFinite())
+        for (int i = 0; i < 9; ++i) gu.std(i) = std::sqrt(gu.std(i) * gu.std(i) + std::max(0.0, extra(i, i)));
+    } else {
+      const Eigen::Matrix<double, 9, 9> S = -JtJ.ldlt().solve(Jg.transpose() * Ja);
+      const Mat9 extra = S * best_u.cov * S.transpose();
+      if (extra.allFinite())
+        for (int i = 0; i < 9; ++i) gu.std(i) = std::sqrt(gu.std(i) * gu.std(i) + std::max(0.0, extra(i, i)));
+    }
   }
   if (!(gs.p.segment<3>(6).array().abs() > 0).all()) {
     res.error = "gyroscope scale converged to zero: the rotations do not determine it";

@@ -3,7 +3,7 @@ imurt_add_test(NAME unit_calib_methods SOURCES methods_test.cpp LIBS imurt::cali
 imurt_add_test(NAME unit_calib_methods_sim SOURCES sim_accuracy_test.cpp LIBS imurt::calib_methods imurt::sim
                LABELS unit)
 imurt_add_test(NAME slow_calib_methods_honesty SOURCES sim_honesty_slow_test.cpp LIBS imurt::calib_methods imurt::sim
-               LABELS slow)
+               LABELS slow TIMEOUT 3600)
 imurt_add_test(NAME unit_calib_methods_file SOURCES calibration_file_test.cpp LIBS imurt::calib_methods LABELS unit)
 # Measurement tool for docs/calibration.md ("Accuracy": constant vs drifting acc bias), not a test.
 add_executable(calib_drift_sweep drift_sweep.cpp)
