@@ -3,12 +3,13 @@
 // pop of the corrected sample) and the CPU use of the driver side (driver + real-time threads) at the stream rate,
 // beside the wire time of one frame at 921600 baud.
 //
-//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N]
+//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]
 //
 // The simulator runs on its own thread in this process (imurt::sim::Device + Generator, paced with absolute
 // deadlines), so both ends read the same CLOCK_MONOTONIC. CPU of the driver side = the driver thread's and the RT
 // thread's own CPU clocks (pthread_getcpuclockid) over the measured window; the process's total is printed beside
-// it. With --reps N the run is repeated N times and the medians are printed last.
+// it. With --reps N the run is repeated N times and the medians are printed last. --cpu N pins the driver thread,
+// the RT thread and the consumer to CPU N and the simulator (the "device") to another CPU.
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -29,6 +30,7 @@
 #include "imurt/io/transport.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/rt/realtime.hpp"
 #include "imurt/sim/device.hpp"
 #include "imurt/sim/generator.hpp"
 #include "imurt/sim/runner.hpp"
@@ -57,7 +59,8 @@ struct Sent {
 // Device side: answers the handshake and streams at the configured rate until stop.
 class SimThread {
  public:
-  SimThread(const imurt::sim::SimConfig& cfg, int master_fd, std::size_t max_frames) : cfg_(cfg), fd_(master_fd) {
+  SimThread(const imurt::sim::SimConfig& cfg, int master_fd, std::size_t max_frames, int cpu)
+      : cfg_(cfg), fd_(master_fd), cpu_(cpu) {
     sent_.reserve(max_frames);
   }
   void start() {
@@ -90,6 +93,7 @@ class SimThread {
     }
   }
   void run() {
+    if (cpu_ >= 0) (void)imurt::rt::pin_current_thread(cpu_);
     imurt::sim::Device dev(cfg_);
     imurt::sim::Generator gen(cfg_, true);
     std::vector<std::uint8_t> replies;
@@ -134,6 +138,7 @@ class SimThread {
 
   imurt::sim::SimConfig cfg_;
   int fd_;
+  int cpu_;
   std::vector<Sent> sent_;
   std::atomic<bool> stop_{false};
   std::thread th_;
@@ -160,7 +165,7 @@ struct RunResult {
   std::string warning;
 };
 
-RunResult run_once(double rate, double seconds, int precision, int fifo) {
+RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu) {
   RunResult out;
   imurt::sim::SimConfig cfg = imurt::sim::default_config();
   cfg.rate_hz = rate;
@@ -176,7 +181,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo) {
   ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);
 
   const auto max_frames = static_cast<std::size_t>(rate * (seconds + 10));
-  SimThread sim(cfg, pty.fd(), max_frames);
+  SimThread sim(cfg, pty.fd(), max_frames, cpu >= 0 ? (cpu == 0 ? 1 : 0) : -1);
   sim.start();
 
   imurt::pipeline::PipelineConfig pcfg;
@@ -184,6 +189,9 @@ RunResult run_once(double rate, double seconds, int precision, int fifo) {
   pcfg.session.format.precision32 = precision == 32;
   pcfg.session.reconnect = false;
   pcfg.rt.priority = fifo;
+  pcfg.rt.cpu = cpu;
+  pcfg.driver_cpu = cpu;
+  if (cpu >= 0) (void)imurt::rt::pin_current_thread(cpu);  // the consumer too
   auto transport = imurt::io::make_serial_transport(pty.slave_path(), 921600);
   imurt::pipeline::Pipeline pipe(*transport, pcfg);
   const Nanoseconds warmup_ns = 2'000'000'000;
@@ -287,7 +295,7 @@ double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
 
 int main(int argc, char** argv) {
   double rate = 400, seconds = 20;
-  int precision = 32, fifo = 0, reps = 1;
+  int precision = 32, fifo = 0, reps = 1, cpu = -1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--rate")
@@ -300,19 +308,24 @@ int main(int argc, char** argv) {
       fifo = std::atoi(argv[i + 1]);
     else if (a == "--reps")
       reps = std::max(1, std::atoi(argv[i + 1]));
+    else if (a == "--cpu")
+      cpu = std::atoi(argv[i + 1]);
     else {
-      std::fprintf(stderr, "usage: bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]\n");
       return 2;
     }
   }
   if (argc % 2 == 0 || seconds < 1) {
-    std::fprintf(stderr,
-                 "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N]\n");
+    std::fprintf(
+        stderr,
+        "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]\n");
     return 2;
   }
   std::vector<RunResult> runs;
   for (int k = 0; k < reps; ++k) {
-    RunResult r = run_once(rate, seconds, precision, fifo);
+    RunResult r = run_once(rate, seconds, precision, fifo, cpu);
     if (!r.ok) return 1;
     const double wire_us = static_cast<double>(r.frame_bytes) * 10.0 / 921600.0 * 1e6;
     std::printf(

@@ -214,9 +214,10 @@ OpenResult TermiosTransport::open() {
   tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);  // the real capture lost 0x11/0x13 to XON/XOFF
   tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE | CRTSCTS);
   tio.c_cflag |= CS8 | CLOCAL | CREAD;
-  // VMIN=1: with O_NONBLOCK an empty line reads EAGAIN, so read() == 0 means hang-up only (VMIN=0 would return 0).
-  tio.c_cc[VMIN] = 1;
-  tio.c_cc[VTIME] = 0;
+  // VMIN=0, VTIME=1: a blocking read (rfd_) returns as soon as one byte is there, or 0 after 100 ms. On the
+  // non-blocking descriptor (fd_) an empty line still reads EAGAIN (VTIME > 0), so there read() == 0 is a hang-up.
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = static_cast<cc_t>(kVtimeNs / 100'000'000);
   const speed_t sp = to_speed(baud_);
   if (sp == 0) {
     ::close(fd);
@@ -232,14 +233,74 @@ OpenResult TermiosTransport::open() {
     res.message = "cannot configure " + path_ + " (tcsetattr: " + errno_text(e) + ")";
     return res;
   }
+  // A second, blocking descriptor of the same tty for reads that may wait a whole VTIME (see read()). CLOCAL is set,
+  // so opening it does not wait for a carrier.
+  const int rfd = ::open(path_.c_str(), O_RDONLY | O_NOCTTY | O_CLOEXEC);
+  if (rfd < 0) {
+    const int e = errno;
+    ::close(fd);
+    res.message = "cannot open " + path_ + " for blocking reads: " + errno_text(e);
+    return res;
+  }
   ::tcflush(fd, TCIFLUSH);  // stale bytes from before we opened are not this session's
   fd_ = fd;
+  rfd_ = rfd;
+  drained_ = true;
   res.ok = true;
   return res;
 }
 
+// Two ways to wait for bytes:
+//  - a wait of about one VTIME or more (>= 90 ms; the session's poll interval is 100 ms) with the line drained:
+//    ONE blocking read() on rfd_, which returns as soon as a byte arrives (VMIN = 0, VTIME = 1) or after 100 ms
+//    with 0. That is one syscall per frame at 400 Hz instead of poll() + read(). A 0 is a timeout unless poll()
+//    then reports a hang-up (a hung-up tty also reads 0);
+//  - a shorter wait (ACK deadlines, the end of a run): poll() until the deadline, then read what is there.
 IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
-  return fd_read(fd_, buf, deadline_ns, drained_);
+  if (fd_ < 0 || rfd_ < 0) return fd_read(fd_, buf, deadline_ns, drained_);
+  const Nanoseconds left = deadline_ns - monotonic_now();
+  if (!drained_ || left < kVtimeNs - kVtimeNs / 10) {  // a wait of >= 90 ms may end up to 10 ms late
+    bool wait_first = true;  // the read descriptor blocks: never read before poll() says there is something
+    const IoResult r = fd_read(rfd_, buf, deadline_ns, wait_first);
+    if (r.ok()) drained_ = wait_first;
+    return r;
+  }
+  IoResult r;
+  bool retried = false;
+  for (;;) {
+    const ssize_t n = ::read(rfd_, buf.data(), buf.size());
+    if (n > 0) {
+      r.status = IoStatus::kOk;
+      r.bytes = static_cast<std::size_t>(n);
+      r.host_time_ns = monotonic_now();
+      drained_ = r.bytes < buf.size();
+      return r;
+    }
+    if (n < 0 && errno == EINTR) {
+      // A signal (stop request): report a timeout so the caller re-checks its flags.
+      r.status = IoStatus::kTimeout;
+      return r;
+    }
+    if (n < 0) {
+      r.error_code = errno;
+      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
+      return r;
+    }
+    // n == 0: VTIME passed without a byte, or the tty hung up (a hung-up tty polls POLLIN | POLLHUP and reads 0).
+    pollfd p{rfd_, POLLIN, 0};
+    const int pr = ::poll(&p, 1, 0);
+    if (pr > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
+      r.status = IoStatus::kEof;
+      r.error_code = (p.revents & POLLNVAL) ? EBADF : EIO;
+      return r;
+    }
+    if (pr > 0 && (p.revents & POLLIN) != 0 && !retried) {  // a byte arrived just after the timeout
+      retried = true;
+      continue;
+    }
+    r.status = IoStatus::kTimeout;
+    return r;
+  }
 }
 
 IoResult TermiosTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
@@ -247,6 +308,10 @@ IoResult TermiosTransport::write(std::span<const std::uint8_t> bytes, Nanosecond
 }
 
 void TermiosTransport::close() noexcept {
+  if (rfd_ >= 0) {
+    ::close(rfd_);
+    rfd_ = -1;
+  }
   if (fd_ >= 0) {
     ::close(fd_);
     fd_ = -1;

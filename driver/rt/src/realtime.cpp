@@ -75,13 +75,7 @@ RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& opti
     }
   }
   if (cpu >= 0) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    int rc = EINVAL;
-    if (cpu < CPU_SETSIZE) {
-      CPU_SET(static_cast<std::size_t>(cpu), &set);
-      rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
-    }
+    const int rc = pin_current_thread(cpu);
     if (rc == 0) {
       st.pinned = true;
     } else {
@@ -92,6 +86,14 @@ RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& opti
   prefault_stack(options.stack_prefault_bytes);
   if (!st.warning.empty()) st.warning = "real-time set-up incomplete: " + st.warning;
   return st;
+}
+
+int pin_current_thread(int cpu) noexcept {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return EINVAL;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(static_cast<std::size_t>(cpu), &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
 }
 
 std::int64_t thread_cpu_ns(pthread_t thread) noexcept {

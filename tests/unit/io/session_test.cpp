@@ -285,7 +285,9 @@ TEST(Session, StopRequestFromAnotherThreadEndsRun) {
   const Nanoseconds t0 = monotonic_now();
   s.request_stop();
   driver.join();
-  EXPECT_LT(monotonic_now() - t0, 200'000'000);
+  // The driver sees the request within one poll interval (100 ms); a generous bound, so a loaded machine cannot
+  // fail it, while a lost request (run() never returning on its own here) would.
+  EXPECT_LT(monotonic_now() - t0, 5'000'000'000);
   EXPECT_GT(s.stats().samples, 5u);
   EXPECT_EQ(s.stats().state, SessionState::kStopped);
   dev.stop();

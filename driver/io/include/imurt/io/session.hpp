@@ -39,8 +39,10 @@ struct SessionConfig {
   Nanoseconds backoff_max_ns = 2'000'000'000;      ///< backoff doubles up to this
   Nanoseconds give_up_after_ns = 0;                ///< stop reconnecting after this long disconnected; 0: never
   bool reconnect = true;                           ///< false: a hang-up / end of data ends run()
-  Nanoseconds poll_interval_ns = 20'000'000;       ///< longest single read wait (stop requests are seen this fast)
-  ClockMapperConfig clock{};                       ///< stream_rate_hz is filled from stream_rate_hz
+  /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
+  /// transport wait for each frame with a single blocking read() (transport.cpp).
+  Nanoseconds poll_interval_ns = 100'000'000;
+  ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
 };
 
 /// What the handshake read from the device.

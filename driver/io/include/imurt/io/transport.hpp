@@ -70,9 +70,12 @@ class TermiosTransport final : public Transport {
 
  private:
   std::string path_;
+  static constexpr Nanoseconds kVtimeNs = 100'000'000;  ///< VTIME of the tty: one blocking read's longest wait
+
   std::uint32_t baud_;
-  int fd_ = -1;
-  bool drained_ = true;  ///< the last read emptied the kernel buffer: poll before the next read
+  int fd_ = -1;          ///< O_NONBLOCK: writes, and reads after poll()
+  int rfd_ = -1;         ///< blocking, same tty: reads that wait up to one VTIME in one syscall
+  bool drained_ = true;  ///< the last read emptied the kernel buffer: wait before the next read
 };
 
 /// libserialport for real serial devices: 8N1, no flow control (XON/XOFF off, RTS/CTS and DTR/DSR off), chosen baud.

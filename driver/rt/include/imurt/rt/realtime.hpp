@@ -36,6 +36,9 @@ struct RealtimeStatus {
 /// When SCHED_FIFO is refused the thread keeps normal scheduling.
 RealtimeStatus enter_realtime(int priority, int cpu, const RealtimeOptions& options = {});
 
+/// Binds the calling thread to one CPU. Returns 0, or the error number (EINVAL for a CPU out of range).
+int pin_current_thread(int cpu) noexcept;
+
 /// CPU time (user + system) consumed so far by `thread`, ns, from its pthread_getcpuclockid() clock; -1 when it
 /// cannot be read. The thread must not have been joined yet. Any thread; no allocation.
 std::int64_t thread_cpu_ns(pthread_t thread) noexcept;
