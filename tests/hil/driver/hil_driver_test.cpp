@@ -235,7 +235,10 @@ TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
 }
 
 TEST(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
-  SimProcess sim("replug", {"--rate", "100", "--duration", "5", "--seed", "3", "--disconnect-after", "1.5",
+  // Unplugged at 1.5 s, back at 2.5 s; the next unplug would come at 4.0 s, after the end (3.8 s). With 5 s the
+  // second reappearance fell on the very end of the run, and whether the driver managed to reconnect in time
+  // depended on the machine's load (reconnects 1 vs reappears 2).
+  SimProcess sim("replug", {"--rate", "100", "--duration", "3.8", "--seed", "3", "--disconnect-after", "1.5",
                             "--reappear-after", "1.0"});
   const RunResult r = run_pipeline(sim, base_config());
   EXPECT_EQ(r.sim_status, 0);
