@@ -21,6 +21,11 @@ namespace imurt::calib::methods {
 
 using Vec9 = Eigen::Matrix<double, 9, 1>;
 using Mat9 = Eigen::Matrix<double, 9, 9>;
+// Not JacobiSVD<MatrixXd> (default preconditioner): Ceres' dense-SVD covariance instantiates that one inside the
+// (non-sanitized) system library, where Eigen allocates with plain malloc; under ASan Eigen's own aligned malloc is
+// used instead, and one merged (ODR) definition then frees the other's memory once a covariance has > 16 parameters
+// (the drifting acc bias). A type Ceres does not instantiate keeps the two apart.
+using SvdX = Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::HouseholderQRPreconditioner>;
 
 Eigen::Matrix3d acc_T(double yz, double zy, double zx) {
   Eigen::Matrix3d T;
@@ -276,7 +281,7 @@ bool conditioning(ceres::Problem& problem, const std::vector<std::string>& names
       return false;
     }
   const Eigen::MatrixXd Js = J * cn.cwiseInverse().asDiagonal();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
+  SvdX svd(Js, Eigen::ComputeThinV);
   const auto& sv = svd.singularValues();
   u.condition = sv(sv.size() - 1) > 0 ? sv(0) / sv(sv.size() - 1) : std::numeric_limits<double>::infinity();
   {
@@ -823,7 +828,7 @@ std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vecto
         2 * x(1) * x(2), x(0), x(1), x(2), 1.0;
   }
   // Algebraic fit x^T Q x + v^T x + c = 0 with |theta| = 1: the right singular vector of the smallest singular value.
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  SvdX svd(A, Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
   if (!(sv(8) > 1e-9 * sv(0))) {
     why = fmt("the static poses do not span an ellipsoid (design condition %.3g): turn the sensor to more varied "
