@@ -1,5 +1,7 @@
 #include "imurt/sim/faults.hpp"
 
+#include "imurt/lpbus/lpbus.hpp"
+
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -8,17 +10,21 @@ namespace imurt::sim {
 
 const char* fate_name(FrameFate f) noexcept {
   switch (f) {
-    case FrameFate::kIntact: return "intact";
-    case FrameFate::kCorrupted: return "corrupted";
-    case FrameFate::kStalled: return "stalled";
-    case FrameFate::kUnsent: return "unsent";
+    case FrameFate::kIntact:
+      return "intact";
+    case FrameFate::kCorrupted:
+      return "corrupted";
+    case FrameFate::kStalled:
+      return "stalled";
+    case FrameFate::kUnsent:
+      return "unsent";
   }
   return "?";
 }
 
 FaultInjector::FaultInjector(const FaultConfig& cfg, std::uint64_t seed) : cfg_(cfg), rng_(seed) {
-  active_ = cfg.bit_error_rate > 0 || cfg.drop_rate > 0 || cfg.drop_xonxoff || cfg.garbage_every_s > 0 ||
-            cfg.stall_s > 0;
+  active_ =
+      cfg.bit_error_rate > 0 || cfg.drop_rate > 0 || cfg.drop_xonxoff || cfg.garbage_every_s > 0 || cfg.stall_s > 0;
   to_bit_error_ = next_gap(cfg.bit_error_rate);
   to_drop_ = next_gap(cfg.drop_rate);
   next_garbage_t_ = cfg.garbage_every_s > 0 ? cfg.garbage_every_s : std::numeric_limits<double>::infinity();
@@ -43,8 +49,10 @@ bool FaultInjector::in_stall(double t) const noexcept {
 FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, bool is_data,
                                  std::vector<std::uint8_t>& out) {
   const bool faulty = is_data || cfg_.affect_replies;
-  if (is_data) ++c_.frames_total;
-  else ++c_.replies_total;
+  if (is_data)
+    ++c_.frames_total;
+  else
+    ++c_.replies_total;
   if (!faulty || !active_) {
     out.insert(out.end(), frame.begin(), frame.end());
     if (is_data) ++c_.frames_intact;
@@ -67,6 +75,8 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
     next_garbage_t_ += cfg_.garbage_every_s;
   }
   bool damaged = false;
+  last_undetectable_ = false;
+  const std::size_t before = out.size();
   for (std::uint8_t b : frame) {
     if (cfg_.drop_xonxoff && (b == 0x11 || b == 0x13)) {
       ++c_.bytes_dropped_xonxoff;
@@ -90,9 +100,19 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
     }
     out.push_back(b);
   }
+  const std::size_t written = out.size() - before;
   if (damaged) {
-    if (is_data) ++c_.frames_corrupted;
-    else ++c_.replies_corrupted;
+    if (is_data)
+      ++c_.frames_corrupted;
+    else
+      ++c_.replies_corrupted;
+    // Does the damaged frame still pass a receiver's checks (start byte, length, checksum, CR LF)?
+    const std::span<const std::uint8_t> sent(out.data() + (out.size() - written), written);
+    lpbus::Parser check;
+    std::size_t valid = 0;
+    check.feed(sent, 0, [&](const lpbus::Frame&) { ++valid; });
+    last_undetectable_ = valid == 1 && check.stats().bytes_in_frames == sent.size();
+    if (last_undetectable_ && is_data) ++c_.frames_undetectable;
     return FrameFate::kCorrupted;
   }
   if (is_data) ++c_.frames_intact;
@@ -100,9 +120,12 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
 }
 
 void FaultInjector::mark_unsent(FrameFate was) {
-  if (was == FrameFate::kIntact) --c_.frames_intact;
-  else if (was == FrameFate::kCorrupted) --c_.frames_corrupted;
-  else return;
+  if (was == FrameFate::kIntact)
+    --c_.frames_intact;
+  else if (was == FrameFate::kCorrupted)
+    --c_.frames_corrupted;
+  else
+    return;
   ++c_.frames_unsent;
 }
 
@@ -113,6 +136,7 @@ std::string fault_log_yaml(const FaultCounters& c, const FaultConfig& f) {
     << "frames_total: " << c.frames_total << "\n"
     << "frames_intact: " << c.frames_intact << "\n"
     << "frames_corrupted: " << c.frames_corrupted << "\n"
+    << "frames_undetectable: " << c.frames_undetectable << "\n"
     << "frames_stalled: " << c.frames_stalled << "\n"
     << "frames_unsent: " << c.frames_unsent << "\n"
     << "replies_total: " << c.replies_total << "\n"

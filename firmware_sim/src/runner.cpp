@@ -23,7 +23,9 @@ namespace {
 std::atomic<bool> g_stop{false};
 static_assert(std::atomic<bool>::is_always_lock_free);
 
-extern "C" void on_stop_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+extern "C" void on_stop_signal(int) {
+  g_stop.store(true, std::memory_order_relaxed);
+}
 
 timespec to_timespec(Nanoseconds ns) {
   timespec ts{};
@@ -32,13 +34,17 @@ timespec to_timespec(Nanoseconds ns) {
   return ts;
 }
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 }  // namespace
 
-void request_stop() noexcept { g_stop.store(true, std::memory_order_relaxed); }
+void request_stop() noexcept {
+  g_stop.store(true, std::memory_order_relaxed);
+}
 
 void install_stop_signals() {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: sleeps and polls return EINTR so the loop sees the flag at once
@@ -87,7 +93,7 @@ void Pty::close() noexcept {
 }
 
 bool update_symlink(const std::string& link, const std::string& target, std::string& err) {
-  struct stat st{};
+  struct stat st {};
   if (lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
     err = link + ": exists and is not a symlink; refusing to replace it";
     return false;
@@ -120,18 +126,19 @@ bool WireTruthWriter::open(const std::string& path, std::string& err) {
   }
   path_ = path;
   std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
-  std::fputs("frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle\n", f_);
+  std::fputs("frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable\n", f_);
   return true;
 }
 
-void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle) {
+void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable) {
   if (!f_) return;
   const ImuSample& s = t.sample;
   const int sent = fate == FrameFate::kIntact || fate == FrameFate::kCorrupted ? 1 : 0;
-  std::fprintf(f_, "%llu,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%llu\n", static_cast<unsigned long long>(t.frame),
+  std::fprintf(f_, "%llu,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%llu,%d\n", static_cast<unsigned long long>(t.frame),
                t.ticks, static_cast<double>(s.acc[0]), static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]),
                static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]), static_cast<double>(s.gyr[2]), sent,
-               fate == FrameFate::kIntact ? 1 : 0, static_cast<unsigned long long>(power_cycle));
+               fate == FrameFate::kIntact ? 1 : 0, static_cast<unsigned long long>(power_cycle),
+               fate == FrameFate::kCorrupted && undetectable ? 1 : 0);
 }
 
 bool WireTruthWriter::close(std::string& err) {
@@ -267,7 +274,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
       FrameFate fate{};
       out.clear();
       if (produce(real_t, out, fate)) {
-        if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles);
+        if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
         if (!out.empty() && std::fwrite(out.data(), 1, out.size(), f) != out.size()) {
           err = opt.out_path + ": write failed: " + errno_text();
           std::fclose(f);
@@ -385,7 +392,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
         inj.mark_unsent(fate);
         fate = FrameFate::kUnsent;
       }
-      if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles);
+      if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
     }
   }
   take_down();

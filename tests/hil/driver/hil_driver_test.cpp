@@ -27,6 +27,7 @@ struct TruthRow {
   float acc[3]{}, gyr[3]{};
   bool sent = false, intact = false;
   int power_cycle = 0;
+  bool undetectable = false;  // corrupted, yet a valid frame on the wire (two bit flips the checksum cannot see)
 };
 
 std::vector<TruthRow> read_truth(const std::string& path) {
@@ -36,15 +37,16 @@ std::vector<TruthRow> read_truth(const std::string& path) {
   std::getline(f, line);  // header
   while (std::getline(f, line)) {
     TruthRow r;
-    int sent = 0, intact = 0;
+    int sent = 0, intact = 0, undetectable = 0;
     unsigned long long frame = 0;
     unsigned ticks = 0;
-    if (std::sscanf(line.c_str(), "%llu,%u,%f,%f,%f,%f,%f,%f,%d,%d,%d", &frame, &ticks, &r.acc[0], &r.acc[1], &r.acc[2],
-                    &r.gyr[0], &r.gyr[1], &r.gyr[2], &sent, &intact, &r.power_cycle) == 11) {
+    if (std::sscanf(line.c_str(), "%llu,%u,%f,%f,%f,%f,%f,%f,%d,%d,%d,%d", &frame, &ticks, &r.acc[0], &r.acc[1],
+                    &r.acc[2], &r.gyr[0], &r.gyr[1], &r.gyr[2], &sent, &intact, &r.power_cycle, &undetectable) == 12) {
       r.frame = frame;
       r.ticks = ticks;
       r.sent = sent != 0;
       r.intact = intact != 0;
+      r.undetectable = undetectable != 0;
       rows.push_back(r);
     }
   }
@@ -135,6 +137,7 @@ struct MatchReport {
   std::size_t not_received = 0;   // frames in the streaming windows that did not arrive (not sent, corrupted, ...)
   std::size_t unknown = 0;        // received samples with no truth row
   std::size_t value_mismatch = 0;
+  std::size_t undetectable = 0;  // received corrupted frames the LPBUS checksum cannot tell from intact ones
 };
 
 // Every received sample must be, in order, an intact truth frame with equal values; every intact frame after the
@@ -147,7 +150,9 @@ MatchReport match(const std::vector<TruthRow>& truth, const std::vector<ImuSampl
   std::size_t pending_missed = 0, pending_not_received = 0;
   for (const ImuSample& s : got) {
     std::size_t k = j;
-    while (k < truth.size() && !(truth[k].sent && truth[k].intact && truth[k].ticks == s.sensor_ticks)) ++k;
+    while (k < truth.size() &&
+           !(truth[k].sent && (truth[k].intact || truth[k].undetectable) && truth[k].ticks == s.sensor_ticks))
+      ++k;
     if (k == truth.size()) {
       ++m.unknown;
       continue;
@@ -163,8 +168,12 @@ MatchReport match(const std::vector<TruthRow>& truth, const std::vector<ImuSampl
       cycle = truth[k].power_cycle;
     }
     (void)pending_not_received;
-    for (int a = 0; a < 3; ++a) {
-      if (truth[k].acc[a] != s.acc[a] || truth[k].gyr[a] != s.gyr[a]) ++m.value_mismatch;
+    if (truth[k].undetectable) {
+      ++m.undetectable;  // its values are the damaged ones: nothing to compare
+    } else {
+      for (int a = 0; a < 3; ++a) {
+        if (truth[k].acc[a] != s.acc[a] || truth[k].gyr[a] != s.gyr[a]) ++m.value_mismatch;
+      }
     }
     ++m.matched;
     j = k + 1;
@@ -229,6 +238,9 @@ TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
   EXPECT_EQ(st.samples_missing, m.not_received);
   EXPECT_GT(st.parser.bad_checksum + st.parser.bad_terminator + st.parser.oversize_length, 0u);
   EXPECT_GT(std::stoull(log.at("frames_corrupted")), 0u);
+  // A corrupted frame can still be a valid one (LPBUS's checksum is a 16-bit sum: a flip in a data byte and one in
+  // the checksum can cancel). The simulator marks those; the driver cannot but accept them.
+  EXPECT_LE(m.undetectable, std::stoull(log.at("frames_undetectable")));
   // the simulator's stalls (0.4 s of silence every 1.5 s) are the driver's stalls
   EXPECT_EQ(st.stalls, std::stoull(log.at("stalls")));
   EXPECT_EQ(st.reconnects, 0u);

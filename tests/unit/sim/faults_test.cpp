@@ -1,6 +1,7 @@
 // Fault injection counts against what a parser recovers, and the file runner with its truth files.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -37,7 +38,7 @@ std::vector<TruthRow> read_truth(const std::string& p) {
   std::ifstream in(p);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle");
+  EXPECT_EQ(line, "frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable");
   std::vector<TruthRow> rows;
   while (std::getline(in, line)) {
     TruthRow r{};
@@ -153,8 +154,8 @@ TEST(SimFaults, CountsMatchWhatTheParserSees) {
   EXPECT_GT(k.bit_errors, 0u);
   EXPECT_GT(k.bytes_dropped_random, 0u);
   EXPECT_GT(k.bytes_dropped_xonxoff, 0u);
-  EXPECT_EQ(k.garbage_bursts, 39u);  // at 0.5, 1.0, ..., 19.5 s
-  EXPECT_EQ(k.stalls, 3u);           // at 5, 10, 15 s
+  EXPECT_EQ(k.garbage_bursts, 39u);       // at 0.5, 1.0, ..., 19.5 s
+  EXPECT_EQ(k.stalls, 3u);                // at 5, 10, 15 s
   EXPECT_EQ(k.frames_stalled, 3u * 75u);  // 0.3 s at 250 Hz each
   EXPECT_GT(k.frames_corrupted, 100u);
   // The parser recovers exactly the intact frames (resync after every bad one).
@@ -219,6 +220,36 @@ TEST(SimFaults, InjectorIsReproducible) {
   std::vector<std::uint8_t> r;
   EXPECT_EQ(x.process(frame, 2.0, false, r), FrameFate::kIntact);
   EXPECT_EQ(r, frame);
+}
+
+// A damaged frame is flagged undetectable exactly when it still parses as one valid frame (two flips that cancel
+// in the 16-bit checksum); at a high bit error rate both kinds occur.
+TEST(SimFaults, UndetectableDamageIsExactlyWhatStillParses) {
+  FaultConfig f;
+  f.bit_error_rate = 0.02;
+  f.drop_rate = 0.002;
+  FaultInjector inj(f, 21);
+  std::array<std::uint8_t, lpbus::kMaxEncodedFrame> frame{};
+  std::uint64_t undetectable = 0, detected = 0;
+  for (std::uint32_t i = 0; i < 40000; ++i) {
+    // Frames with varied bytes (a GET_FIRMWARE-like reply carrying i), 10-byte payload.
+    std::uint8_t payload[10];
+    for (std::size_t k = 0; k < sizeof payload; ++k)
+      payload[k] = static_cast<std::uint8_t>((i * 131u + k * 17u) & 0xFF);
+    const std::size_t n = lpbus::encode(1, 9, std::span<const std::uint8_t>(payload, sizeof payload), frame);
+    ASSERT_GT(n, 0u);
+    std::vector<std::uint8_t> out;
+    if (inj.process(std::span<const std::uint8_t>(frame.data(), n), 0.0, true, out) != FrameFate::kCorrupted) continue;
+    lpbus::Parser p;
+    std::size_t valid = 0;
+    p.feed(out, 0, [&](const lpbus::Frame&) { ++valid; });
+    const bool parses = valid == 1 && p.stats().bytes_in_frames == out.size();
+    EXPECT_EQ(inj.last_undetectable(), parses) << "frame " << i;
+    (parses ? undetectable : detected) += 1;
+  }
+  EXPECT_GT(undetectable, 0u);
+  EXPECT_GT(detected, 100u * undetectable);  // rare: the checksum catches nearly all
+  EXPECT_EQ(inj.counters().frames_undetectable, undetectable);
 }
 
 TEST(SimRunner, EndlessNeedsPty) {

@@ -14,13 +14,16 @@
 namespace imurt::sim {
 
 struct FaultCounters {
-  std::uint64_t frames_total = 0;       ///< data frames the device produced while connected
-  std::uint64_t frames_intact = 0;      ///< ... written byte for byte unchanged
-  std::uint64_t frames_corrupted = 0;   ///< ... written with at least one flipped or dropped byte
-  std::uint64_t frames_stalled = 0;     ///< ... not written because of a stall
-  std::uint64_t frames_unsent = 0;      ///< ... not (fully) written because the transport refused them (pty full)
+  std::uint64_t frames_total = 0;      ///< data frames the device produced while connected
+  std::uint64_t frames_intact = 0;     ///< ... written byte for byte unchanged
+  std::uint64_t frames_corrupted = 0;  ///< ... written with at least one flipped or dropped byte
+  /// ... of which the damage still leaves a valid LPBUS frame (the 16-bit additive checksum cannot see it, e.g. two
+  /// bit flips that change a data byte and the checksum by the same amount): a receiver must accept those.
+  std::uint64_t frames_undetectable = 0;
+  std::uint64_t frames_stalled = 0;  ///< ... not written because of a stall
+  std::uint64_t frames_unsent = 0;   ///< ... not (fully) written because the transport refused them (pty full)
   std::uint64_t replies_total = 0, replies_corrupted = 0;
-  std::uint64_t bit_errors = 0;          ///< bytes with one flipped bit
+  std::uint64_t bit_errors = 0;  ///< bytes with one flipped bit
   std::uint64_t bytes_dropped_random = 0;
   std::uint64_t bytes_dropped_xonxoff = 0;
   std::uint64_t garbage_bursts = 0, garbage_bytes = 0;
@@ -47,6 +50,8 @@ class FaultInjector {
   [[nodiscard]] const FaultCounters& counters() const noexcept { return c_; }
   FaultCounters& counters() noexcept { return c_; }
   [[nodiscard]] bool active() const noexcept { return active_; }
+  /// The last frame process() returned kCorrupted for still parses as one valid frame (see frames_undetectable).
+  [[nodiscard]] bool last_undetectable() const noexcept { return last_undetectable_; }
 
  private:
   std::uint64_t next_gap(double p) noexcept;  // bytes until the next event of per-byte probability p
@@ -57,6 +62,7 @@ class FaultInjector {
   std::uint64_t to_bit_error_ = 0, to_drop_ = 0;
   double next_garbage_t_ = 0;
   std::int64_t last_stall_ = -1;
+  bool last_undetectable_ = false;
 };
 
 /// Fault log as YAML (every counter, plus the configuration that produced it).

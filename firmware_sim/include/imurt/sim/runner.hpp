@@ -13,21 +13,21 @@
 namespace imurt::sim {
 
 struct RunOptions {
-  bool pty = false;              ///< pty transport (else file)
-  std::string link_path;         ///< pty: stable symlink to the current slave (re-pointed after a reappear)
-  std::string out_path;          ///< file transport: the device's byte stream
-  std::string truth_path;        ///< CSV: every data frame's ticks, decoded SI acc/gyr raw, sent/intact
-  std::string motion_path;       ///< CSV: true motion per sample (MotionCsvWriter)
-  std::string fault_log_path;    ///< YAML fault counters
-  std::FILE* info = stdout;      ///< "pty: /dev/pts/N" lines (flushed at once)
+  bool pty = false;            ///< pty transport (else file)
+  std::string link_path;       ///< pty: stable symlink to the current slave (re-pointed after a reappear)
+  std::string out_path;        ///< file transport: the device's byte stream
+  std::string truth_path;      ///< CSV: every data frame's ticks, decoded SI acc/gyr raw, sent/intact
+  std::string motion_path;     ///< CSV: true motion per sample (MotionCsvWriter)
+  std::string fault_log_path;  ///< YAML fault counters
+  std::FILE* info = stdout;    ///< "pty: /dev/pts/N" lines (flushed at once)
 };
 
 struct RunResult {
-  std::uint64_t samples = 0;     ///< generator samples
+  std::uint64_t samples = 0;  ///< generator samples
   std::uint64_t bytes_written = 0;
   FaultCounters faults;
   DeviceCounters device;
-  double elapsed_s = 0;          ///< wall time
+  double elapsed_s = 0;  ///< wall time
 };
 
 /// Runs to the configured duration (0 on a pty: until request_stop()). False with err on an I/O error.
@@ -58,12 +58,14 @@ class Pty {
 /// Points link at target atomically (symlink to a temporary name, then rename). Refuses to replace a non-link.
 bool update_symlink(const std::string& link, const std::string& target, std::string& err);
 
-/// CSV of the wire truth: frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle (SI, %.9g).
+/// CSV of the wire truth: frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable
+/// (SI, %.9g). undetectable = 1: corrupted (intact 0), yet a valid frame on the wire: a receiver accepts it.
 class WireTruthWriter {
  public:
   ~WireTruthWriter();
   bool open(const std::string& path, std::string& err);
-  void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle);
+  /// undetectable: the frame was corrupted but still parses as a valid frame (FaultInjector::last_undetectable()).
+  void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable = false);
   bool close(std::string& err);
 
  private:
