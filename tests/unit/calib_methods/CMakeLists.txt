@@ -8,6 +8,7 @@ imurt_add_test(NAME unit_calib_methods_file SOURCES calibration_file_test.cpp LI
 # Measurement tool for docs/calibration.md ("Accuracy": constant vs drifting acc bias), not a test.
 add_executable(calib_drift_sweep drift_sweep.cpp)
 target_link_libraries(calib_drift_sweep PRIVATE imurt::calib_methods imurt::sim)
+imurt_project_options(calib_drift_sweep)  # warnings, and the sanitizer flags of sanitizer builds
 # High-accuracy protocol (long record, IG1 noise with random walk): drifting vs constant acc bias.
 imurt_add_test(NAME unit_calib_methods_drift SOURCES sim_drift_test.cpp LIBS imurt::calib_methods imurt::sim
                LABELS unit TIMEOUT 900)
