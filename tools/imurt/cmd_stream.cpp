@@ -34,6 +34,7 @@ struct StreamOptions {
   int precision = 32;
   std::string gyro = "auto";
   int rt_priority = 80;
+  int cpu = -1;  ///< pin the driver and RT threads to this CPU; -1: no pinning
   double gyr_scale16 = 100;
   std::string corrector = "float";
   double allan_every = 0;    ///< s between live Allan estimates on stderr; 0: off
@@ -109,6 +110,8 @@ void run_stream(const StreamOptions& o) {
   cfg.session.stream_rate_hz = o.rate;
   cfg.session.baud = o.baud;
   cfg.rt.priority = o.rt_priority;
+  cfg.rt.cpu = o.cpu;
+  cfg.driver_cpu = o.cpu;
   if (o.corrector == "fixed") {
     if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
     cfg.corrector = calib::CorrectorKind::kFixed;
@@ -279,6 +282,10 @@ void register_stream(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--rt-priority", o->rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal scheduling)")
       ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  c->add_option("--cpu", o->cpu,
+                "Pin the driver thread and the real-time loop to this CPU (-1: no pinning). One core kept for the IMU "
+                "makes every driver->RT hand-over a local wake-up (docs/realtime.md)")
       ->capture_default_str();
   c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
       ->check(CLI::IsMember({"float", "fixed"}))

@@ -311,3 +311,23 @@ TEST(HilStreamCli, LiveAllanEstimatesAndFixedPointCorrector) {
   EXPECT_EQ(run_cli({"stream", "--port", sim.link, "--corrector", "fixed", "--duration", "1"}, err), 1);
   EXPECT_NE(err.find("--precision 16"), std::string::npos) << err;
 }
+
+TEST(HilStreamCli, CpuPinningStreamsAndAnUnavailableCpuIsExplained) {
+  SimProcess sim("pin", {"--rate", "100", "--duration", "5", "--seed", "8"});
+  ASSERT_TRUE(std::filesystem::exists(sim.link));
+  for (const char* cpu : {"0", "4095"}) {
+    const std::string csv = ::testing::TempDir() + "imurt_hil_pin_" + cpu + ".csv";
+    std::string out;
+    const int rc = run_cli({"stream", "--port", sim.link, "--rate", "100", "--cpu", cpu, "--duration", "1.5",
+                            "--rt-priority", "0", "--csv", csv},
+                           out);
+    ASSERT_EQ(rc, 0) << out;
+    std::ifstream f(csv);
+    std::string line;
+    int rows = -1;  // the header
+    while (std::getline(f, line)) ++rows;
+    EXPECT_GT(rows, 100) << "cpu " << cpu;  // ~1.5 s at 100 Hz
+    const bool warned = out.find("CPU 4095") != std::string::npos;
+    EXPECT_EQ(warned, std::string(cpu) == "4095") << out;  // CPU 0 exists everywhere; 4095 is refused, explained
+  }
+}
