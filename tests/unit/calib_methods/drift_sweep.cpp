@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
       if (knots[q] >= 0) o.acc_bias_knot_s = knots[q];
       const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
       if (!r.ok) {
-        std::printf("seed %u knot %g: FAILED %s\n", cfg.seed, knots[q], r.error.c_str());
+        std::printf("seed %llu knot %g: FAILED %s\n", static_cast<unsigned long long>(cfg.seed), knots[q],
+                    r.error.c_str());
         continue;
       }
       const int ai[3][2] = {{0, 1}, {0, 2}, {1, 2}};
@@ -64,11 +65,11 @@ int main(int argc, char** argv) {
       if (emax < 1e-4) ++all_in[q];
       for (int k = 0; k < 6; ++k) sz[q] += std::pow(e[k] / sd[k], 2);
       std::printf(
-          "seed %u knot %g (%s, %zu knots, T %.0f s): max err %.2e |z|max %.2f sd %.1e..%.1e  b err %.1e  "
+          "seed %llu knot %g (%s, %zu knots, T %.0f s): max err %.2e |z|max %.2f sd %.1e..%.1e  b err %.1e  "
           "drift %.1e  cpu %.2f s\n",
-          cfg.seed, knots[q], r.acc_bias.modelled ? "drift" : "const", r.acc_bias.knot_t_s.size(),
-          run.t.back() - run.t.front(), emax, zmax, std::min({sd[0], sd[3]}), std::max({sd[2], sd[5]}),
-          eb.cwiseAbs().maxCoeff(), r.acc_bias.max_abs_drift.maxCoeff(), r.cpu_seconds);
+          static_cast<unsigned long long>(cfg.seed), knots[q], r.acc_bias.modelled ? "drift" : "const",
+          r.acc_bias.knot_t_s.size(), run.t.back() - run.t.front(), emax, zmax, std::min({sd[0], sd[3]}),
+          std::max({sd[2], sd[5]}), eb.cwiseAbs().maxCoeff(), r.acc_bias.max_abs_drift.maxCoeff(), r.cpu_seconds);
       std::fflush(stdout);
     }
   }
