@@ -61,6 +61,17 @@ int poll_timeout_ms(Nanoseconds deadline_ns) noexcept {
   return ms > INT_MAX ? INT_MAX : static_cast<int>(ms);
 }
 
+// A read() that returned n > 0 bytes into a buffer of `size`: the result, stamped now; `drained` tells whether the
+// kernel buffer was emptied (the read returned less than it could take).
+IoResult got_bytes(std::size_t n, std::size_t size, bool& drained) noexcept {
+  IoResult r;
+  r.status = IoStatus::kOk;
+  r.bytes = n;
+  r.host_time_ns = monotonic_now();
+  drained = n < size;
+  return r;
+}
+
 // Reads from a non-blocking fd, waiting with poll until data, hang-up or the deadline.
 // `drained` (in/out): the previous read left the kernel buffer empty (it returned less than its buffer), so this
 // one polls first instead of trying a read() that would only say EAGAIN: one syscall less per frame when frames
@@ -76,13 +87,7 @@ IoResult fd_read(int fd, std::span<std::uint8_t> buf, Nanoseconds deadline_ns, b
   for (;;) {
     if (!wait_first) {
       const ssize_t n = ::read(fd, buf.data(), buf.size());
-      if (n > 0) {
-        r.status = IoStatus::kOk;
-        r.bytes = static_cast<std::size_t>(n);
-        r.host_time_ns = monotonic_now();
-        drained = r.bytes < buf.size();
-        return r;
-      }
+      if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained);
       if (n == 0) {  // a tty returns 0 after hang-up
         r.status = IoStatus::kEof;
         return r;
@@ -269,13 +274,7 @@ IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadlin
   bool retried = false;
   for (;;) {
     const ssize_t n = ::read(rfd_, buf.data(), buf.size());
-    if (n > 0) {
-      r.status = IoStatus::kOk;
-      r.bytes = static_cast<std::size_t>(n);
-      r.host_time_ns = monotonic_now();
-      drained_ = r.bytes < buf.size();
-      return r;
-    }
+    if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained_);
     if (n < 0 && errno == EINTR) {
       // A signal (stop request): report a timeout so the caller re-checks its flags.
       r.status = IoStatus::kTimeout;
