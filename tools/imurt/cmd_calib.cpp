@@ -170,8 +170,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
   } else if (!a.gyro.empty() && a.gyro != a.acc) {
     fail(cmd, "--gyro is for imu_tk input only: euroc and capture files hold both triads");
   }
-  const auto rec = read(cmd, ro);
-  const std::vector<double> t = seconds(rec);
+  // The options first: a bad flag is reported before a long recording is read.
   cm::MultiPoseOptions o;
   o.gravity = a.g;
   o.reference_mode = a.reference;
@@ -190,6 +189,8 @@ void run_multi_pose(const MultiPoseArgs& a) {
   if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
   if (!a.gyro_scale_guess.empty())
     o.gyr_guess.K.setConstant(parse_number(cmd, "--gyro-scale-guess", a.gyro_scale_guess));
+  const auto rec = read(cmd, ro);
+  const std::vector<double> t = seconds(rec);
   const auto r = cm::calibrate_multi_pose(t, rec.acc, rec.gyr, o);
   std::printf("%s", cm::format_report(r, o).c_str());
   if (!a.plot.empty() && !r.intervals.empty()) {
