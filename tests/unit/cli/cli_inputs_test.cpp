@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,38 @@ TEST_F(CliInputs, CalibMultiPose) {
   expect_named(run({"calib", "multi-pose", "--acc", directory(), "--format", "euroc"}), directory(), kIsDir);
   expect_named(run({"calib", "multi-pose", "--acc", existing(), "--format", "imu_tk", "--gyro", missing()}), missing(),
                kNoEnt);
+}
+
+// --acc-bias-knots end to end: a simulated multi-pose record (sim -> replay -> calib), the setting written to the
+// calibration file as asked and as fitted; bad values refused naming the flag, before the recording is read.
+TEST_F(CliInputs, CalibMultiPoseAccBiasKnots) {
+  const std::string dump = path("mp.bin"), csv = path("mp.csv");
+  ASSERT_EQ(run({"sim", "--profile", "multi-pose", "--rate", "100", "--seed", "4", "--out", dump}).exit_code, 0);
+  ASSERT_EQ(run({"replay", dump, "--mask", "1080D", "--precision", "32", "--csv", csv}).exit_code, 0);
+  auto yaml_of = [&](const std::string& knots) {
+    const std::string out = path(("mp_" + knots + ".yaml").c_str());
+    const CliRun r =
+        run({"calib", "multi-pose", "--acc", csv, "--format", "euroc", "--acc-bias-knots", knots, "-o", out});
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::ifstream f(out);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  };
+  const std::string constant = yaml_of("0");
+  EXPECT_NE(constant.find("acc_bias_knots: 0\n"), std::string::npos) << constant;
+  EXPECT_NE(constant.find("acc_bias_knot_spacing_s: 0\n"), std::string::npos) << constant;
+  const std::string drifting = yaml_of("600");  // longer than the ~240 s record: one interval, a linear drift
+  EXPECT_NE(drifting.find("acc_bias_knots: 600\n"), std::string::npos) << drifting;
+  EXPECT_EQ(drifting.find("acc_bias_knot_spacing_s: 0\n"), std::string::npos) << drifting;
+  for (const char* bad : {"abc", "-5"}) {
+    const CliRun r =
+        run({"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--acc-bias-knots=" + std::string(bad)});
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("--acc-bias-knots"), std::string::npos) << r.output;
+  }
+  const CliRun ref = run(
+      {"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--reference-mode", "--acc-bias-knots", "300"});
+  EXPECT_EQ(ref.exit_code, 1) << ref.output;
+  EXPECT_NE(ref.output.find("default mode"), std::string::npos) << ref.output;
 }
 
 TEST_F(CliInputs, CalibSixFace) {
