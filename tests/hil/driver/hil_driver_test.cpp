@@ -81,12 +81,6 @@ struct SimProcess {
     std::vector<std::string> args = {"--link", link, "--truth", truth, "--fault-log", faults};
     args.insert(args.end(), extra.begin(), extra.end());
     EXPECT_TRUE(proc.start(args)) << "no 'pty:' line from the simulator: " << proc.first_line();
-    // Known issue, kept visible here: when the pipeline connects within the simulator's first ~10 ms,
-    // WithFaultsEveryIntactFrameArrivesAndCountersMatch fails about 5 runs in 8 (a data frame that --truth marks
-    // corrupted arrives with intact values: unknown 1, missing off by one). The fork + 10 ms polling helper this
-    // file had before connected later by accident; this wait keeps that start-up timing until the simulator/session
-    // interplay is understood (reported with helper H1's work). It bounds nothing and asserts nothing.
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   bool exited(int* status) {
     if (proc.running()) return false;
