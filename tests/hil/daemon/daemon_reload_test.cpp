@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "sim_process.hpp"
+#include "wire_truth.hpp"
 
 using namespace imurt;
 
@@ -77,25 +78,13 @@ std::array<double, 3> apply(const Triad& t, const float (&raw)[3]) {
   return out;
 }
 
-struct TruthRow {
-  float acc[3], gyr[3];
-};
+using TruthRow = test::WireTruthRow;
 
+// The frames the simulator sent unchanged.
 std::vector<TruthRow> read_truth(const std::string& path) {
   std::vector<TruthRow> rows;
-  std::ifstream f(path);
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) {
-    TruthRow r{};
-    unsigned long long frame = 0, cycle = 0;
-    unsigned ticks = 0;
-    int sent = 0, intact = 0;
-    if (std::sscanf(line.c_str(), "%llu,%u,%g,%g,%g,%g,%g,%g,%d,%d,%llu", &frame, &ticks, &r.acc[0], &r.acc[1],
-                    &r.acc[2], &r.gyr[0], &r.gyr[1], &r.gyr[2], &sent, &intact, &cycle) == 11 &&
-        sent && intact)
-      rows.push_back(r);
-  }
+  for (const auto& r : test::read_wire_truth(path))
+    if (r.sent && r.intact) rows.push_back(r);
   return rows;
 }
 

@@ -16,41 +16,16 @@
 #include "imurt/io/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "sim_process.hpp"
+#include "wire_truth.hpp"
 
 using namespace imurt;
 
 namespace {
 
-struct TruthRow {
-  std::uint64_t frame = 0;
-  std::uint32_t ticks = 0;
-  float acc[3]{}, gyr[3]{};
-  bool sent = false, intact = false;
-  int power_cycle = 0;
-  bool undetectable = false;  // corrupted, yet a valid frame on the wire (two bit flips the checksum cannot see)
-};
+using TruthRow = test::WireTruthRow;
 
 std::vector<TruthRow> read_truth(const std::string& path) {
-  std::vector<TruthRow> rows;
-  std::ifstream f(path);
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) {
-    TruthRow r;
-    int sent = 0, intact = 0, undetectable = 0;
-    unsigned long long frame = 0;
-    unsigned ticks = 0;
-    if (std::sscanf(line.c_str(), "%llu,%u,%f,%f,%f,%f,%f,%f,%d,%d,%d,%d", &frame, &ticks, &r.acc[0], &r.acc[1],
-                    &r.acc[2], &r.gyr[0], &r.gyr[1], &r.gyr[2], &sent, &intact, &r.power_cycle, &undetectable) == 12) {
-      r.frame = frame;
-      r.ticks = ticks;
-      r.sent = sent != 0;
-      r.intact = intact != 0;
-      r.undetectable = undetectable != 0;
-      rows.push_back(r);
-    }
-  }
-  return rows;
+  return test::read_wire_truth(path);
 }
 
 std::map<std::string, std::string> read_yaml_flat(const std::string& path) {
