@@ -3,17 +3,23 @@
 // pop of the corrected sample) and the CPU use of the driver side (driver + real-time threads) at the stream rate,
 // beside the wire time of one frame at 921600 baud.
 //
-//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]
+//   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N] [--threads 1|2|both]
+//             [--consumer-poll-ms MS]
 //
 // The simulator runs on its own thread in this process (imurt::sim::Device + Generator, paced with absolute
 // deadlines), so both ends read the same CLOCK_MONOTONIC. CPU of the driver side = the driver thread's and the RT
 // thread's own CPU clocks (pthread_getcpuclockid) over the measured window; the process's total is printed beside
 // it. With --reps N the run is repeated N times and the medians are printed last. --cpu N pins the driver thread,
-// the RT thread and the consumer to CPU N and the simulator (the "device") to another CPU.
+// the RT thread and the consumer to CPU N and the simulator (the "device") to another CPU. --threads 2 runs the
+// corrector on its own RT thread (the default pipeline), 1 on the driver thread (CorrectorThread::kDriver); both
+// (the default) alternates the two, run by run, so that they see the same machine, and prints the medians of each.
+// --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its Doorbell, so the
+// pipeline never has to wake it (latency then includes up to MS ms of waiting in the ring).
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sys/resource.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -165,7 +171,7 @@ struct RunResult {
   std::string warning;
 };
 
-RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu) {
+RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu, int threads, int consumer_poll_ms) {
   RunResult out;
   imurt::sim::SimConfig cfg = imurt::sim::default_config();
   cfg.rate_hz = rate;
@@ -191,6 +197,8 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   pcfg.rt.priority = fifo;
   pcfg.rt.cpu = cpu;
   pcfg.driver_cpu = cpu;
+  pcfg.corrector_thread =
+      threads == 1 ? imurt::pipeline::CorrectorThread::kDriver : imurt::pipeline::CorrectorThread::kRt;
   if (cpu >= 0) (void)imurt::rt::pin_current_thread(cpu);  // the consumer too
   auto transport = imurt::io::make_serial_transport(pty.slave_path(), 921600);
   imurt::pipeline::Pipeline pipe(*transport, pcfg);
@@ -239,7 +247,11 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
       out.rt_wakeups = pipe.stats().rt.wakeups - wake0;
     }
     if (pipe.finished()) break;
-    pipe.output_bell().wait_for(seen, std::chrono::milliseconds(50));
+    if (consumer_poll_ms > 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(consumer_poll_ms));  // drains in batches, never rung
+    } else {
+      pipe.output_bell().wait_for(seen, std::chrono::milliseconds(50));
+    }
   }
   const auto stats = pipe.stats();
   pipe.stop();
@@ -285,6 +297,72 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   return out;
 }
 
+// The floor: what one wake-up per frame costs on this machine before any driver work. A thread that only reads each
+// frame off the same pty (blocking read on a raw tty, VMIN 0 / VTIME 100 ms, as the driver's transport does) and
+// throws it away, fed by the same simulator thread at the same rate. Its CPU per frame is the kernel's and the
+// hypervisor's share (tty wake-up, context switches, interrupts); driver + corrector minus the floor is the driver's
+// own cost.
+RunResult run_floor(double rate, double seconds, int cpu) {
+  RunResult out;
+  imurt::sim::SimConfig cfg = imurt::sim::default_config();
+  cfg.rate_hz = rate;
+  cfg.duration_s = 0;
+  cfg.profile.type = imurt::sim::ProfileType::kStatic;
+  imurt::sim::Pty pty;
+  std::string err;
+  if (!pty.open(err)) {
+    std::fprintf(stderr, "bench_e2e: %s\n", err.c_str());
+    return out;
+  }
+  ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);
+  const int fd = ::open(pty.slave_path().c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    std::fprintf(stderr, "bench_e2e: cannot open %s: %s\n", pty.slave_path().c_str(), std::strerror(errno));
+    return out;
+  }
+  termios tio{};
+  ::tcgetattr(fd, &tio);
+  ::cfmakeraw(&tio);
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = 1;
+  ::tcsetattr(fd, TCSANOW, &tio);
+  const auto max_frames = static_cast<std::size_t>(rate * (seconds + 10));
+  SimThread sim(cfg, pty.fd(), max_frames, cpu >= 0 ? (cpu == 0 ? 1 : 0) : -1);
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> reads{0}, bytes{0};
+  std::thread reader([&] {
+    if (cpu >= 0) (void)imurt::rt::pin_current_thread(cpu);
+    std::uint8_t buf[4096];
+    while (!stop.load(std::memory_order_relaxed)) {
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n > 0) {
+        reads.fetch_add(1, std::memory_order_relaxed);
+        bytes.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+      }
+    }
+  });
+  sim.start();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const Nanoseconds wall0 = imurt::monotonic_now();
+  const std::int64_t cpu0 = imurt::rt::thread_cpu_ns(reader.native_handle());
+  const std::uint64_t reads0 = reads.load();
+  std::this_thread::sleep_for(std::chrono::nanoseconds(static_cast<Nanoseconds>(seconds * 1e9)));
+  const Nanoseconds wall1 = imurt::monotonic_now();
+  const std::int64_t cpu1 = imurt::rt::thread_cpu_ns(reader.native_handle());
+  const std::uint64_t reads1 = reads.load();
+  stop.store(true);
+  sim.stop();
+  reader.join();
+  ::close(fd);
+  out.wall_s = static_cast<double>(wall1 - wall0) / 1e9;
+  out.driver_pct = 100.0 * static_cast<double>(cpu1 - cpu0) / static_cast<double>(wall1 - wall0);
+  out.us_per_sample = static_cast<double>(cpu1 - cpu0) / 1e3 / std::max(1.0, out.wall_s * rate);
+  out.received = static_cast<std::size_t>(reads1 - reads0);
+  out.sent = sim.sent().size();
+  out.ok = bytes.load() > 0;
+  return out;
+}
+
 double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
   std::vector<double> v;
   for (const auto& r : runs) v.push_back(r.*field);
@@ -295,7 +373,11 @@ double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
 
 int main(int argc, char** argv) {
   double rate = 400, seconds = 20;
-  int precision = 32, fifo = 0, reps = 1, cpu = -1;
+  int precision = 32, fifo = 0, reps = 1, cpu = -1, consumer_poll_ms = 0;
+  std::string threads = "both";
+  const char* usage =
+      "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]"
+      " [--threads 1|2|both] [--consumer-poll-ms MS]\n";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--rate")
@@ -310,52 +392,89 @@ int main(int argc, char** argv) {
       reps = std::max(1, std::atoi(argv[i + 1]));
     else if (a == "--cpu")
       cpu = std::atoi(argv[i + 1]);
+    else if (a == "--consumer-poll-ms")
+      consumer_poll_ms = std::max(0, std::atoi(argv[i + 1]));
+    else if (a == "--threads")
+      threads = argv[i + 1];
     else {
-      std::fprintf(
-          stderr,
-          "usage: bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]\n");
+      std::fprintf(stderr, "%s", usage);
       return 2;
     }
   }
-  if (argc % 2 == 0 || seconds < 1) {
-    std::fprintf(
-        stderr,
-        "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]\n");
+  if (argc % 2 == 0 || seconds < 1 || (threads != "1" && threads != "2" && threads != "both")) {
+    std::fprintf(stderr, "%s", usage);
     return 2;
   }
-  std::vector<RunResult> runs;
+  std::vector<int> modes = {0};  // 0: the floor (a bare reader), 1 and 2: the pipeline with 1 or 2 threads
+  if (threads != "2") modes.push_back(1);
+  if (threads != "1") modes.push_back(2);
+  std::vector<RunResult> runs[3];
   for (int k = 0; k < reps; ++k) {
-    RunResult r = run_once(rate, seconds, precision, fifo, cpu);
-    if (!r.ok) return 1;
-    const double wire_us = static_cast<double>(r.frame_bytes) * 10.0 / 921600.0 * 1e6;
-    std::printf(
-        "bench_e2e: sim on a pty -> driver -> ring -> RT corrector -> consumer, %.0f Hz, %d-bit, %.1f s measured"
-        " (run %d of %d)\n",
-        rate, precision, r.wall_s, k + 1, reps);
-    std::printf(
-        "  samples matched        %zu (sent %zu, received %zu; raw drops %llu, output drops %llu, bad frames %llu)\n",
-        r.matched, r.sent, r.received, r.raw_drops, r.out_drops, r.bad_frames);
-    std::printf("  frame                  %zu bytes = %.1f us on the wire at 921600 baud (8N1)\n", r.frame_bytes,
-                wire_us);
-    std::printf("  latency write->pop     p50 %.1f us   p99 %.1f us   p99.9 %.1f us   max %.1f us\n", r.p50, r.p99,
-                r.p999, r.pmax);
-    std::printf(
-        "  CPU, %% of one core    driver thread %.3f %%  RT thread %.3f %%  driver+RT %.3f %% (%.2f us per sample;"
-        " RT wake-ups %llu)  whole process %.3f %%\n",
-        r.driver_pct, r.rt_pct, r.driver_pct + r.rt_pct, r.us_per_sample, static_cast<unsigned long long>(r.rt_wakeups),
-        r.process_pct);
-    if (!r.warning.empty()) std::printf("  scheduling             %s\n", r.warning.c_str());
-    std::fflush(stdout);
-    runs.push_back(r);
+    for (const int m : modes) {
+      if (m == 0) {
+        RunResult f = run_floor(rate, seconds, cpu);
+        if (!f.ok) return 1;
+        std::printf(
+            "bench_e2e: floor, a bare reader of the same pty (one blocking read per frame, nothing else), %.0f Hz,"
+            " %.1f s (run %d of %d)\n  CPU, %% of one core    reader thread %.3f %% (%.2f us per frame; %zu reads)\n",
+            rate, f.wall_s, k + 1, reps, f.driver_pct, f.us_per_sample, f.received);
+        std::fflush(stdout);
+        runs[0].push_back(f);
+        continue;
+      }
+      RunResult r = run_once(rate, seconds, precision, fifo, cpu, m, consumer_poll_ms);
+      if (!r.ok) return 1;
+      const double wire_us = static_cast<double>(r.frame_bytes) * 10.0 / 921600.0 * 1e6;
+      std::printf(
+          "bench_e2e: sim on a pty -> driver -> %s -> consumer, %.0f Hz, %d-bit, %.1f s measured"
+          " (run %d of %d)\n",
+          m == 1 ? "corrector on the driver thread" : "ring -> RT corrector thread", rate, precision, r.wall_s, k + 1,
+          reps);
+      std::printf(
+          "  samples matched        %zu (sent %zu, received %zu; raw drops %llu, output drops %llu, bad frames "
+          "%llu)\n",
+          r.matched, r.sent, r.received, r.raw_drops, r.out_drops, r.bad_frames);
+      std::printf("  frame                  %zu bytes = %.1f us on the wire at 921600 baud (8N1)\n", r.frame_bytes,
+                  wire_us);
+      std::printf("  latency write->pop     p50 %.1f us   p99 %.1f us   p99.9 %.1f us   max %.1f us\n", r.p50, r.p99,
+                  r.p999, r.pmax);
+      std::printf(
+          "  CPU, %% of one core    driver thread %.3f %%  RT thread %.3f %%  driver+RT %.3f %% (%.2f us per sample;"
+          " RT wake-ups %llu)  whole process %.3f %%\n",
+          r.driver_pct, r.rt_pct, r.driver_pct + r.rt_pct, r.us_per_sample,
+          static_cast<unsigned long long>(r.rt_wakeups), r.process_pct);
+      if (!r.warning.empty()) std::printf("  scheduling             %s\n", r.warning.c_str());
+      std::fflush(stdout);
+      runs[m].push_back(r);
+    }
   }
   if (reps > 1) {
-    std::printf(
-        "median of %d runs: latency p50 %.1f us, p99 %.1f us, p99.9 %.1f us; driver %.3f %% + RT %.3f %% = %.3f %%"
-        " of one core (%.2f us per sample)\n",
-        reps, median_of(runs, &RunResult::p50), median_of(runs, &RunResult::p99), median_of(runs, &RunResult::p999),
-        median_of(runs, &RunResult::driver_pct), median_of(runs, &RunResult::rt_pct),
-        median_of(runs, &RunResult::driver_pct) + median_of(runs, &RunResult::rt_pct),
-        median_of(runs, &RunResult::us_per_sample));
+    std::vector<double> floor_pct;
+    for (const auto& r : runs[0]) floor_pct.push_back(r.driver_pct);
+    const double floor_median = percentile(floor_pct, 50);
+    std::printf("median of %d runs, floor (bare reader): %.3f %% of one core (min %.3f %%; %.2f us per frame)\n", reps,
+                floor_median, *std::min_element(floor_pct.begin(), floor_pct.end()),
+                median_of(runs[0], &RunResult::us_per_sample));
+    for (const int m : modes) {
+      if (m == 0) continue;
+      auto& v = runs[m];
+      std::vector<double> total;
+      for (const auto& r : v) total.push_back(r.driver_pct + r.rt_pct);
+      const double min_total = *std::min_element(total.begin(), total.end());
+      std::printf(
+          "median of %d runs, %s: latency p50 %.1f us, p99 %.1f us, p99.9 %.1f us; driver %.3f %% + RT %.3f %%,"
+          " driver+RT %.3f %% of one core (min %.3f %%; %.2f us per sample)\n",
+          reps, m == 1 ? "1 thread (corrector on the driver thread)" : "2 threads (RT corrector thread)",
+          median_of(v, &RunResult::p50), median_of(v, &RunResult::p99), median_of(v, &RunResult::p999),
+          median_of(v, &RunResult::driver_pct), median_of(v, &RunResult::rt_pct), percentile(total, 50), min_total,
+          median_of(v, &RunResult::us_per_sample));
+      // Run by run: the pipeline minus the floor measured just before it (the machine's state changes slowly).
+      std::vector<double> over;
+      for (std::size_t i = 0; i < v.size() && i < runs[0].size(); ++i)
+        over.push_back(v[i].driver_pct + v[i].rt_pct - runs[0][i].driver_pct);
+      std::printf("    above the floor: median %.3f %% of one core (%.2f us per sample)\n", percentile(over, 50),
+                  percentile(over, 50) / 100.0 / rate * 1e6);
+    }
   }
   return 0;
 }

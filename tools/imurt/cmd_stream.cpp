@@ -34,7 +34,8 @@ struct StreamOptions {
   int precision = 32;
   std::string gyro = "auto";
   int rt_priority = 80;
-  int cpu = -1;  ///< pin the driver and RT threads to this CPU; -1: no pinning
+  int cpu = -1;     ///< pin the driver and RT threads to this CPU; -1: no pinning
+  int threads = 2;  ///< 2: corrector on its own RT thread; 1: on the driver thread
   double gyr_scale16 = 100;
   std::string corrector = "float";
   double allan_every = 0;    ///< s between live Allan estimates on stderr; 0: off
@@ -112,6 +113,7 @@ void run_stream(const StreamOptions& o) {
   cfg.rt.priority = o.rt_priority;
   cfg.rt.cpu = o.cpu;
   cfg.driver_cpu = o.cpu;
+  cfg.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
   if (o.corrector == "fixed") {
     if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
     cfg.corrector = calib::CorrectorKind::kFixed;
@@ -286,6 +288,12 @@ void register_stream(CLI::App& app) {
   c->add_option("--cpu", o->cpu,
                 "Pin the driver thread and the real-time loop to this CPU (-1: no pinning). One core kept for the IMU "
                 "makes every driver->RT hand-over a local wake-up (docs/realtime.md)")
+      ->capture_default_str();
+  c->add_option("--threads", o->threads,
+                "2: the corrector runs on its own real-time thread behind the raw ring; 1: on the driver thread, "
+                "which then takes --rt-priority and --cpu (one wake-up per sample instead of two: less CPU, lower "
+                "latency; docs/realtime.md)")
+      ->check(CLI::IsMember({1, 2}))
       ->capture_default_str();
   c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
       ->check(CLI::IsMember({"float", "fixed"}))

@@ -6,8 +6,21 @@
 
 #include <cinttypes>
 #include <cstdio>
+#include <future>
+#include <string>
+#include <string_view>
 
 namespace imurt::pipeline {
+
+namespace {
+// Appends one more clause to a one-line warning (enter_realtime()'s prefix is kept once).
+void add_warning(std::string& warning, std::string more) {
+  if (more.empty()) return;
+  static constexpr std::string_view kPrefix = "real-time set-up incomplete: ";
+  if (!warning.empty() && std::string_view(more).substr(0, kPrefix.size()) == kPrefix) more.erase(0, kPrefix.size());
+  warning += (warning.empty() ? "" : "; ") + more;
+}
+}  // namespace
 
 Pipeline::Pipeline(io::Transport& transport, const PipelineConfig& cfg)
     : cfg_(cfg),
@@ -23,23 +36,35 @@ Pipeline::~Pipeline() {
 }
 
 bool Pipeline::on_sample(const ImuSample& s) noexcept {
+  if (cfg_.corrector_thread == CorrectorThread::kDriver) {
+    loop_.process_inline(s);  // a full output ring counts its own drop, as in the RT thread
+    return true;
+  }
   if (!raw_.try_push(s)) return false;  // counted by the session (ring_overflows) and the ring (dropped)
   raw_bell_.ring();
   return true;
 }
 
 io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
+  const bool one_thread = cfg_.corrector_thread == CorrectorThread::kDriver;
   // The RT loop first: its set-up (mlockall, stack prefault) takes tens of ms, which must not sit between the
-  // handshake and the first read (the samples would arrive in one late burst).
-  const rt::RealtimeStatus st = loop_.start();
-  rt_warning_ = st.warning;
+  // handshake and the first read (the samples would arrive in one late burst). One thread: the memory is locked
+  // here (process-wide), the driver thread's own set-up (priority, pinning, stack) is quick.
+  rt_warning_.clear();
+  if (one_thread) {
+    rt::RealtimeOptions lock_only = cfg_.rt.realtime;
+    lock_only.stack_prefault_bytes = 0;
+    if (lock_only.lock_memory) rt_warning_ = rt::enter_realtime(0, -1, lock_only).warning;
+  } else {
+    rt_warning_ = loop_.start().warning;
+  }
   if (cfg_.driver_cpu >= 0) {
     cpu_set_t allowed;
     CPU_ZERO(&allowed);
     if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0 || cfg_.driver_cpu >= CPU_SETSIZE ||
         !CPU_ISSET(static_cast<std::size_t>(cfg_.driver_cpu), &allowed)) {
-      rt_warning_ += std::string(rt_warning_.empty() ? "" : "; ") + "driver thread: CPU " +
-                     std::to_string(cfg_.driver_cpu) + " is not available to this process, not pinned";
+      add_warning(rt_warning_, "driver thread: CPU " + std::to_string(cfg_.driver_cpu) +
+                                   " is not available to this process, not pinned");
       cfg_.driver_cpu = -1;
     }
   }
@@ -51,13 +76,26 @@ io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
     return r;
   }
   finished_.store(false, std::memory_order_relaxed);
-  driver_ = std::thread([this, end_time_ns] {
-    if (cfg_.driver_cpu >= 0) rt::pin_current_thread(cfg_.driver_cpu);  // refusal: reported by rt.cpu's own pinning
+  std::promise<rt::RealtimeStatus> driver_setup;
+  std::future<rt::RealtimeStatus> driver_status = driver_setup.get_future();
+  driver_ = std::thread([this, end_time_ns, one_thread, &driver_setup] {
+    if (one_thread) {
+      rt::RealtimeOptions no_lock = cfg_.rt.realtime;
+      no_lock.lock_memory = false;  // done by start()
+      const int cpu = cfg_.driver_cpu >= 0 ? cfg_.driver_cpu : cfg_.rt.cpu;
+      driver_setup.set_value(rt::enter_realtime(cfg_.rt.priority, cpu, no_lock));
+      if (cfg_.rt.on_loop_enter != nullptr) cfg_.rt.on_loop_enter(cfg_.rt.hook_ctx);
+    } else {
+      if (cfg_.driver_cpu >= 0) rt::pin_current_thread(cfg_.driver_cpu);  // refusal: reported by rt.cpu's pinning
+      driver_setup.set_value({});
+    }
     const io::SessionResult res = session_.stream(end_time_ns);
+    if (one_thread && cfg_.rt.on_loop_exit != nullptr) cfg_.rt.on_loop_exit(cfg_.rt.hook_ctx);
     if (!res.ok) error_ = res.error;
     finished_.store(true, std::memory_order_release);
     output_bell_.ring();  // wake a consumer waiting for samples so it sees finished()
   });
+  add_warning(rt_warning_, driver_status.get().warning);  // before start() returns, like the RT loop's
   return r;
 }
 
@@ -77,7 +115,7 @@ std::string Pipeline::error() const {
 ThreadCpu Pipeline::thread_cpu() noexcept {
   ThreadCpu c;
   if (driver_.joinable()) c.driver_ns = rt::thread_cpu_ns(driver_.native_handle());
-  c.rt_ns = loop_.thread_cpu_ns();
+  c.rt_ns = cfg_.corrector_thread == CorrectorThread::kDriver ? 0 : loop_.thread_cpu_ns();
   return c;
 }
 

@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <ostream>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "imurt/io/transport.hpp"
@@ -155,8 +157,9 @@ MatchReport match(const std::vector<TruthRow>& truth, const std::vector<ImuSampl
   return m;
 }
 
-pipeline::PipelineConfig base_config() {
+pipeline::PipelineConfig base_config(pipeline::CorrectorThread where) {
   pipeline::PipelineConfig cfg;
+  cfg.corrector_thread = where;
   cfg.session.stream_rate_hz = 100;
   cfg.session.backoff_initial_ns = 20'000'000;
   cfg.session.backoff_max_ns = 200'000'000;
@@ -166,9 +169,36 @@ pipeline::PipelineConfig base_config() {
 
 }  // namespace
 
-TEST(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
-  SimProcess sim("clean", {"--rate", "100", "--duration", "3", "--seed", "11"});
-  const RunResult r = run_pipeline(sim, base_config());
+namespace imurt::pipeline {
+// Readable test names: "... GetParam() = DriverThread".
+void PrintTo(CorrectorThread t, std::ostream* os) {
+  *os << (t == CorrectorThread::kDriver ? "DriverThread" : "RtThread");
+}
+}  // namespace imurt::pipeline
+
+namespace {
+
+// Every driver test runs both ways: the corrector on its own RT thread (default) and on the driver thread.
+class HilDriver : public ::testing::TestWithParam<pipeline::CorrectorThread> {
+ protected:
+  static std::string tag(const char* name) {
+    return std::string(name) + (GetParam() == pipeline::CorrectorThread::kDriver ? "_1thread" : "_2threads");
+  }
+  static pipeline::PipelineConfig config() { return base_config(GetParam()); }
+};
+
+}  // namespace
+
+INSTANTIATE_TEST_SUITE_P(CorrectorThread, HilDriver,
+                         ::testing::Values(pipeline::CorrectorThread::kRt, pipeline::CorrectorThread::kDriver),
+                         [](const ::testing::TestParamInfo<pipeline::CorrectorThread>& i) {
+                           return i.param == pipeline::CorrectorThread::kDriver ? std::string("DriverThread")
+                                                                                : std::string("RtThread");
+                         });
+
+TEST_P(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
+  SimProcess sim(tag("clean"), {"--rate", "100", "--duration", "3", "--seed", "11"});
+  const RunResult r = run_pipeline(sim, config());
   EXPECT_EQ(r.sim_status, 0);
   const auto truth = read_truth(sim.truth);
   ASSERT_GT(truth.size(), 250u);
@@ -181,6 +211,7 @@ TEST(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
   EXPECT_EQ(r.stats.session.gaps, 0u);
   EXPECT_EQ(r.stats.session.parser.bad_checksum + r.stats.session.parser.bad_terminator, 0u);
   EXPECT_EQ(r.stats.raw_dropped + r.stats.output_dropped, 0u);
+  EXPECT_EQ(r.stats.rt.processed, r.samples.size());  // the corrector saw every sample, on either thread
   for (std::size_t i = 1; i < r.samples.size(); ++i) {
     EXPECT_EQ(r.samples[i].sequence, r.samples[i - 1].sequence + 1);
     EXPECT_GT(r.samples[i].sensor_time_ns, r.samples[i - 1].sensor_time_ns);
@@ -188,11 +219,11 @@ TEST(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
   }
 }
 
-TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
-  SimProcess sim("faults",
+TEST_P(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
+  SimProcess sim(tag("faults"),
                  {"--rate", "100", "--duration", "4", "--seed", "5", "--bit-error-rate", "0.001", "--garbage-every",
                   "0.3", "--drop-rate", "0.0005", "--stall", "0.4", "--stall-every", "1.5"});
-  const RunResult r = run_pipeline(sim, base_config());
+  const RunResult r = run_pipeline(sim, config());
   EXPECT_EQ(r.sim_status, 0);
   const auto truth = read_truth(sim.truth);
   const auto log = read_yaml_flat(sim.faults);
@@ -215,13 +246,13 @@ TEST(HilDriver, WithFaultsEveryIntactFrameArrivesAndCountersMatch) {
   EXPECT_EQ(st.reconnects, 0u);
 }
 
-TEST(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
+TEST_P(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
   // Unplugged at 1.5 s, back at 2.5 s; the next unplug would come at 4.0 s, after the end (3.8 s). With 5 s the
   // second reappearance fell on the very end of the run, and whether the driver managed to reconnect in time
   // depended on the machine's load (reconnects 1 vs reappears 2).
-  SimProcess sim("replug", {"--rate", "100", "--duration", "3.8", "--seed", "3", "--disconnect-after", "1.5",
-                            "--reappear-after", "1.0"});
-  const RunResult r = run_pipeline(sim, base_config());
+  SimProcess sim(tag("replug"), {"--rate", "100", "--duration", "3.8", "--seed", "3", "--disconnect-after", "1.5",
+                                 "--reappear-after", "1.0"});
+  const RunResult r = run_pipeline(sim, config());
   EXPECT_EQ(r.sim_status, 0);
   const auto truth = read_truth(sim.truth);
   const auto log = read_yaml_flat(sim.faults);
@@ -282,21 +313,28 @@ TEST(HilStreamCli, LiveAllanEstimatesAndFixedPointCorrector) {
 }
 
 TEST(HilStreamCli, CpuPinningStreamsAndAnUnavailableCpuIsExplained) {
-  SimProcess sim("pin", {"--rate", "100", "--duration", "5", "--seed", "8"});
+  SimProcess sim("pin", {"--rate", "100", "--duration", "14", "--seed", "8"});
   ASSERT_TRUE(std::filesystem::exists(sim.link));
-  for (const char* cpu : {"0", "4095"}) {
-    const std::string csv = ::testing::TempDir() + "imurt_hil_pin_" + cpu + ".csv";
+  // {cpu, threads}: two threads pinned, an unavailable CPU, and the corrector on the (pinned) driver thread.
+  const std::pair<std::string, std::string> runs[] = {{"0", "2"}, {"4095", "2"}, {"0", "1"}, {"4095", "1"}};
+  for (const auto& [cpu, threads] : runs) {
+    const std::string csv = ::testing::TempDir() + "imurt_hil_pin_" + cpu + "_" + threads + ".csv";
     std::string out;
-    const int rc = run_cli({"stream", "--port", sim.link, "--rate", "100", "--cpu", cpu, "--duration", "1.5",
-                            "--rt-priority", "0", "--csv", csv},
+    const int rc = run_cli({"stream", "--port", sim.link, "--rate", "100", "--cpu", cpu, "--threads", threads,
+                            "--duration", "1.5", "--rt-priority", "0", "--csv", csv},
                            out);
     ASSERT_EQ(rc, 0) << out;
     std::ifstream f(csv);
     std::string line;
-    int rows = -1;  // the header
+    std::getline(f, line);
+    EXPECT_EQ(line, pipeline::kEurocCsvHeader);
+    int rows = 0;
     while (std::getline(f, line)) ++rows;
-    EXPECT_GT(rows, 100) << "cpu " << cpu;  // ~1.5 s at 100 Hz
+    EXPECT_GT(rows, 100) << "cpu " << cpu << ", threads " << threads;  // ~1.5 s at 100 Hz
     const bool warned = out.find("CPU 4095") != std::string::npos;
-    EXPECT_EQ(warned, std::string(cpu) == "4095") << out;  // CPU 0 exists everywhere; 4095 is refused, explained
+    EXPECT_EQ(warned, cpu == "4095") << out;  // CPU 0 exists everywhere; 4095 is refused, explained
   }
+  std::string err;
+  EXPECT_NE(run_cli({"stream", "--port", sim.link, "--threads", "3", "--duration", "1"}, err), 0);
+  EXPECT_NE(err.find("--threads"), std::string::npos) << err;
 }

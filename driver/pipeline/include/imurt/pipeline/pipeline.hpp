@@ -1,8 +1,15 @@
-// The driver pipeline (docs/driver.md, "Pipeline"):
+// The driver pipeline (docs/driver.md, "Pipeline"), two ways (PipelineConfig::corrector_thread):
+// kRt (default), two threads:
 //   driver thread: Session (transport -> parser -> ImuSample with mapped time) -> try_push into the raw SpscRing
 //                  (never blocks; overflow counted) -> ring the Doorbell
 //   RT thread:     RtLoop pops, applies the corrector (a = T K (raw - b), float or fixed point), pushes to the output
-//   ring caller:        pops corrected samples from output() (wait on output_bell()).
+//                  ring
+//   caller:        pops corrected samples from output() (wait on output_bell()).
+// kDriver, one thread: the driver thread itself is the real-time thread (SCHED_FIFO, pinning as cfg.rt asks) and
+//   applies the corrector to each sample right after parsing it (RtLoop::process_inline: the same stage, hot swap,
+//   fan-out and counters), then pushes to the output ring. One wake-up per sample instead of two: the lowest CPU
+//   use and latency; the price is that the corrector shares its thread with the transport and the session logic
+//   (reconnects, clock mapping), which never allocate or lock per sample either (docs/realtime.md).
 // Replays use InlinePipeline: the same session, parser and corrector on the caller's thread, lossless and
 // deterministic (no ring can overflow), so a capture always decodes to the same samples.
 // Thread context: construct, start(), stop(), run_inline() on one control thread; stats() from any thread.
@@ -26,6 +33,12 @@
 
 namespace imurt::pipeline {
 
+/// Where the corrector runs (see the top of this file).
+enum class CorrectorThread {
+  kRt,      ///< on its own real-time thread (RtLoop) behind the raw ring
+  kDriver,  ///< on the driver thread, right after each frame is parsed (one thread)
+};
+
 struct PipelineConfig {
   io::SessionConfig session{};
   calib::ImuCalibration calibration{};                            ///< identity by default
@@ -33,6 +46,9 @@ struct PipelineConfig {
   std::size_t raw_capacity = 4096;                                ///< raw ring slots (10 s at 400 Hz)
   std::size_t output_capacity = 8192;                             ///< output ring slots
   rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
+  /// kDriver: rt.priority, rt.realtime and the hooks apply to the driver thread; it is pinned to driver_cpu, or to
+  /// rt.cpu when driver_cpu is -1. rt.idle_timeout and rt.max_batch are not used.
+  CorrectorThread corrector_thread = CorrectorThread::kRt;
   /// CPU to pin the driver thread to (-1: no pinning). With rt.cpu set to the same CPU, every hand-over between
   /// the driver and the RT thread is a local wake-up (no inter-processor interrupt): the cheapest set-up on a
   /// machine that reserves one core for the IMU (docs/realtime.md).
@@ -42,7 +58,8 @@ struct PipelineConfig {
 /// CPU time consumed so far by the pipeline's own threads, ns (-1: not running).
 struct ThreadCpu {
   std::int64_t driver_ns = -1;  ///< driver thread: transport reads, parsing, clock mapping, raw ring pushes
-  std::int64_t rt_ns = -1;      ///< real-time thread: ring pops, corrector, output pushes, Doorbell waits
+  std::int64_t rt_ns = -1;      ///< real-time thread: ring pops, corrector, output pushes, Doorbell waits (0 with
+                                ///< CorrectorThread::kDriver: the corrector's time is in driver_ns)
 };
 
 struct PipelineStats {

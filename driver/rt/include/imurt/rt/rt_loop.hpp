@@ -11,6 +11,8 @@
 // "latest" slot (one atomic exchange); the RT thread picks it up between two samples with one atomic load and, when
 // new, one exchange. The RT thread never waits for the publisher and never sees a half-written stage.
 // Everything (three Stage copies, consumer table, counters) is allocated in the constructor / start().
+// Inline use (process_inline()): the same stage, hot swap, fan-out and counters driven by the producer's own thread,
+// for a pipeline that runs the corrector on its driver thread (one wake-up per sample instead of two).
 #pragma once
 
 #include <algorithm>
@@ -127,6 +129,18 @@ class RtLoop {
 
   [[nodiscard]] bool running() const noexcept { return thread_.joinable(); }
 
+  /// Inline use, for a loop that is never start()ed: the CALLING thread is the real-time thread (one thread, the
+  /// producer, for the loop's whole life; it must not be mixed with start()). Processes one sample exactly as the
+  /// loop's own thread does (picks up a published stage, applies it, offers the result to every consumer ring,
+  /// counts it in stats()) and rings the consumers' Doorbells. No allocation, lock or syscall beyond the futex wake
+  /// of a consumer that sleeps. The input ring and its Doorbell are not used.
+  void process_inline(const T& raw) noexcept {
+    T sample = raw;
+    (void)process_one(sample, monotonic_now());
+    bump(processed_);
+    ring_consumers();
+  }
+
   /// CPU time the RT thread has consumed so far, ns; -1 when not running. Control thread (the one calling
   /// start()/stop()).
   [[nodiscard]] std::int64_t thread_cpu_ns() noexcept {
@@ -187,22 +201,28 @@ class RtLoop {
     }
   }
 
+  // RT thread: stage swap, stage, fan-out and the service-time statistics of one sample. t_prev: when the service
+  // of this sample began (the pop, or the end of the previous sample's service); returns when it ended.
+  Nanoseconds process_one(T& sample, Nanoseconds t_prev) noexcept {
+    pick_up_stage();
+    stages_[front_](sample);
+    for (std::size_t i = 0; i < n_consumers_; ++i) (void)consumers_[i].ring->try_push(sample);  // drop counted
+    const Nanoseconds t_now = monotonic_now();
+    const auto service = static_cast<std::uint64_t>(std::max<Nanoseconds>(t_now - t_prev, 0));
+    bump(hist_[std::min<std::size_t>(static_cast<std::size_t>(std::bit_width(service)), kHistogramBuckets - 1)]);
+    if (service > max_service_ns_.load(std::memory_order_relaxed)) {
+      max_service_ns_.store(service, std::memory_order_relaxed);
+    }
+    return t_now;
+  }
+
   // RT thread: pops and processes up to max_batch samples; returns how many.
   std::size_t drain_batch() noexcept {
     std::size_t n = 0;
     Nanoseconds t_prev = monotonic_now();
     T sample;
     while (n < config_.max_batch && input_.try_pop(sample)) {
-      pick_up_stage();
-      stages_[front_](sample);
-      for (std::size_t i = 0; i < n_consumers_; ++i) (void)consumers_[i].ring->try_push(sample);  // drop counted
-      const Nanoseconds t_now = monotonic_now();
-      const auto service = static_cast<std::uint64_t>(std::max<Nanoseconds>(t_now - t_prev, 0));
-      t_prev = t_now;
-      bump(hist_[std::min<std::size_t>(static_cast<std::size_t>(std::bit_width(service)), kHistogramBuckets - 1)]);
-      if (service > max_service_ns_.load(std::memory_order_relaxed)) {
-        max_service_ns_.store(service, std::memory_order_relaxed);
-      }
+      t_prev = process_one(sample, t_prev);
       ++n;
     }
     if (n != 0) {
