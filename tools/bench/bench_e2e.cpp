@@ -4,7 +4,7 @@
 // beside the wire time of one frame at 921600 baud.
 //
 //   bench_e2e [--rate HZ] [--seconds S] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N] [--threads 1|2|both]
-//             [--consumer-poll-ms MS]
+//             [--consumer-poll-ms MS] [--read-period-ms MS]
 //
 // The simulator runs on its own thread in this process (imurt::sim::Device + Generator, paced with absolute
 // deadlines), so both ends read the same CLOCK_MONOTONIC. CPU of the driver side = the driver thread's and the RT
@@ -14,7 +14,8 @@
 // corrector on its own RT thread (the default pipeline), 1 on the driver thread (CorrectorThread::kDriver); both
 // (the default) alternates the two, run by run, so that they see the same machine, and prints the medians of each.
 // --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its Doorbell, so the
-// pipeline never has to wake it (latency then includes up to MS ms of waiting in the ring).
+// pipeline never has to wake it (latency then includes up to MS ms of waiting in the ring). --read-period-ms MS: the
+// driver reads periodically (SessionConfig::read_period_ns) instead of waking for every frame.
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -171,7 +172,8 @@ struct RunResult {
   std::string warning;
 };
 
-RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu, int threads, int consumer_poll_ms) {
+RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu, int threads, int consumer_poll_ms,
+                   double read_period_ms) {
   RunResult out;
   imurt::sim::SimConfig cfg = imurt::sim::default_config();
   cfg.rate_hz = rate;
@@ -194,6 +196,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   pcfg.session.stream_rate_hz = static_cast<std::uint32_t>(rate);
   pcfg.session.format.precision32 = precision == 32;
   pcfg.session.reconnect = false;
+  pcfg.session.read_period_ns = static_cast<Nanoseconds>(read_period_ms * 1e6);
   pcfg.rt.priority = fifo;
   pcfg.rt.cpu = cpu;
   pcfg.driver_cpu = cpu;
@@ -374,10 +377,11 @@ double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
 int main(int argc, char** argv) {
   double rate = 400, seconds = 20;
   int precision = 32, fifo = 0, reps = 1, cpu = -1, consumer_poll_ms = 0;
+  double read_period_ms = 0;
   std::string threads = "both";
   const char* usage =
       "usage: bench_e2e [--rate HZ] [--seconds S>=1] [--precision 16|32] [--fifo PRIO] [--reps N] [--cpu N]"
-      " [--threads 1|2|both] [--consumer-poll-ms MS]\n";
+      " [--threads 1|2|both] [--consumer-poll-ms MS] [--read-period-ms MS]\n";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--rate")
@@ -392,6 +396,8 @@ int main(int argc, char** argv) {
       reps = std::max(1, std::atoi(argv[i + 1]));
     else if (a == "--cpu")
       cpu = std::atoi(argv[i + 1]);
+    else if (a == "--read-period-ms")
+      read_period_ms = std::max(0.0, std::atof(argv[i + 1]));
     else if (a == "--consumer-poll-ms")
       consumer_poll_ms = std::max(0, std::atoi(argv[i + 1]));
     else if (a == "--threads")
@@ -422,7 +428,7 @@ int main(int argc, char** argv) {
         runs[0].push_back(f);
         continue;
       }
-      RunResult r = run_once(rate, seconds, precision, fifo, cpu, m, consumer_poll_ms);
+      RunResult r = run_once(rate, seconds, precision, fifo, cpu, m, consumer_poll_ms, read_period_ms);
       if (!r.ok) return 1;
       const double wire_us = static_cast<double>(r.frame_bytes) * 10.0 / 921600.0 * 1e6;
       std::printf(
@@ -469,6 +475,7 @@ int main(int argc, char** argv) {
           median_of(v, &RunResult::driver_pct), median_of(v, &RunResult::rt_pct), percentile(total, 50), min_total,
           median_of(v, &RunResult::us_per_sample));
       // Run by run: the pipeline minus the floor measured just before it (the machine's state changes slowly).
+      if (read_period_ms > 0) continue;  // the floor wakes for every frame: no like-for-like difference
       std::vector<double> over;
       for (std::size_t i = 0; i < v.size() && i < runs[0].size(); ++i)
         over.push_back(v[i].driver_pct + v[i].rt_pct - runs[0][i].driver_pct);

@@ -34,8 +34,9 @@ struct StreamOptions {
   int precision = 32;
   std::string gyro = "auto";
   int rt_priority = 80;
-  int cpu = -1;     ///< pin the driver and RT threads to this CPU; -1: no pinning
-  int threads = 2;  ///< 2: corrector on its own RT thread; 1: on the driver thread
+  int cpu = -1;               ///< pin the driver and RT threads to this CPU; -1: no pinning
+  int threads = 2;            ///< 2: corrector on its own RT thread; 1: on the driver thread
+  double read_period_ms = 0;  ///< > 0: periodic reads (one wake-up per period instead of per frame)
   double gyr_scale16 = 100;
   std::string corrector = "float";
   double allan_every = 0;    ///< s between live Allan estimates on stderr; 0: off
@@ -114,6 +115,7 @@ void run_stream(const StreamOptions& o) {
   cfg.rt.cpu = o.cpu;
   cfg.driver_cpu = o.cpu;
   cfg.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
+  cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
   if (o.corrector == "fixed") {
     if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
     cfg.corrector = calib::CorrectorKind::kFixed;
@@ -294,6 +296,12 @@ void register_stream(CLI::App& app) {
                 "which then takes --rt-priority and --cpu (one wake-up per sample instead of two: less CPU, lower "
                 "latency; docs/realtime.md)")
       ->check(CLI::IsMember({1, 2}))
+      ->capture_default_str();
+  c->add_option("--read-period", o->read_period_ms,
+                "0: wake the driver for every frame (lowest latency). MS > 0: wake every MS ms on average (dithered "
+                "+-25 %) and read all frames that arrived: fewer wake-ups, less CPU; samples wait up to MS ms longer "
+                "and the mapped timestamps lose ~0.2 ms of accuracy (docs/realtime.md)")
+      ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
   c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
       ->check(CLI::IsMember({"float", "fixed"}))

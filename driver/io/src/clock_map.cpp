@@ -58,9 +58,10 @@ std::uint32_t ClockMapper::detect_missing(std::int64_t dticks) noexcept {
 }
 
 void ClockMapper::refit() noexcept {
-  // Least squares through the bucket minima. The newest bucket is still filling (its minimum is biased upwards)
-  // so it is left out once at least two complete buckets exist.
-  const int use = count_ >= 3 ? count_ - 1 : count_;
+  // Least squares through the bucket minima. The newest bucket is still filling (its minimum is biased upwards:
+  // right after it opened it may hold one sample, which with periodic reads can have waited a whole read period)
+  // so it is left out once one complete bucket exists; with one complete bucket the line is flat through its minimum.
+  const int use = count_ >= 2 ? count_ - 1 : count_;
   double st = 0, so = 0, stt = 0, sto = 0;
   for (int i = 0; i < use; ++i) {
     const int k = (head_ - (count_ - 1 - i) + kMaxBuckets) % kMaxBuckets;  // oldest first; last one skipped

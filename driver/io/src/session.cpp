@@ -39,6 +39,12 @@ void sleep_ns(Nanoseconds ns) noexcept {
   }
 }
 
+// Absolute CLOCK_MONOTONIC sleep; a signal ends it early (the caller re-checks its stop flag).
+void sleep_until(Nanoseconds t) noexcept {
+  const timespec ts{static_cast<time_t>(t / 1'000'000'000LL), static_cast<long>(t % 1'000'000'000LL)};
+  (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+}
+
 std::string cmd_name(lpbus::Command c) {
   const char* n = lpbus::command_name(static_cast<std::uint16_t>(c));
   return n ? n : std::to_string(static_cast<unsigned>(c));
@@ -47,11 +53,15 @@ std::string cmd_name(lpbus::Command c) {
 }  // namespace
 
 Session::Session(Transport& transport, const SessionConfig& cfg, SampleSink& sink)
-    : transport_(transport), cfg_(cfg), sink_(sink), clock_([&] {
+    : transport_(transport),
+      cfg_(cfg),
+      sink_(sink),
+      clock_([&] {
         ClockMapperConfig c = cfg.clock;
         c.stream_rate_hz = cfg.stream_rate_hz;
         return c;
-      }()) {
+      }()),
+      schedule_(std::clamp<Nanoseconds>(cfg.read_period_ns, 1, cfg.poll_interval_ns)) {
   for (auto& a : pub_.v) a.store(0, std::memory_order_relaxed);
 }
 
@@ -327,9 +337,15 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
 }
 
 bool Session::poll(Nanoseconds deadline_ns) noexcept {
-  const Nanoseconds now = monotonic_now();
+  Nanoseconds now = monotonic_now();
+  if (cfg_.read_period_ns > 0 && !in_stall_ && !read_full_) {
+    // Periodic reads: sleep to the next wake-up, then take everything that arrived meanwhile.
+    sleep_until(std::min(schedule_.next(now), deadline_ns));
+    now = monotonic_now();
+  }
   const Nanoseconds until = std::min(deadline_ns, now + cfg_.poll_interval_ns);
   const IoResult r = transport_.read(rx_, until);
+  read_full_ = r.ok() && r.bytes == rx_.size();
   bool alive = true;
   if (r.ok()) {
     local_.bytes_read += r.bytes;

@@ -338,3 +338,38 @@ TEST(HilStreamCli, CpuPinningStreamsAndAnUnavailableCpuIsExplained) {
   EXPECT_NE(run_cli({"stream", "--port", sim.link, "--threads", "3", "--duration", "1"}, err), 0);
   EXPECT_NE(err.find("--threads"), std::string::npos) << err;
 }
+
+// The low-CPU configuration from the CLI: corrector on the driver thread, periodic reads every 10 ms at 400 Hz.
+// Every row comes once, in order (strictly increasing timestamps about 2.5 ms apart); a bad period is refused.
+TEST(HilStreamCli, OneThreadWithPeriodicReadsStreamsEverySample) {
+  SimProcess sim("periodic", {"--rate", "400", "--duration", "8", "--seed", "9"});
+  ASSERT_TRUE(std::filesystem::exists(sim.link));
+  const std::string csv = ::testing::TempDir() + "imurt_hil_periodic.csv";
+  std::string out;
+  const int rc = run_cli({"stream", "--port", sim.link, "--rate", "400", "--threads", "1", "--read-period", "10",
+                          "--duration", "2", "--rt-priority", "0", "--csv", csv},
+                         out);
+  ASSERT_EQ(rc, 0) << out;
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, pipeline::kEurocCsvHeader);
+  std::vector<long long> ts;
+  while (std::getline(f, line)) ts.push_back(std::stoll(line.substr(0, line.find(','))));
+  EXPECT_GT(ts.size(), 600u) << out;  // ~2 s at 400 Hz
+  // The sensor clock counts 2 ms: at 400 Hz consecutive samples are 2 or 4 ms apart in sensor time, 2.5 ms on
+  // average. A lost sample would show as a step of 6 ms or more, a doubled one as a step <= 0. The first 50 rows
+  // are left out: until the clock mapping has its first minimum the start-up burst is spread over a few ns
+  // (docs/driver.md, "Clock mapping").
+  std::size_t odd_steps = 0;
+  for (std::size_t i = 50; i < ts.size(); ++i) {
+    const long long step = ts[i] - ts[i - 1];
+    if (step < 1'500'000 || step > 4'500'000) ++odd_steps;
+  }
+  EXPECT_EQ(odd_steps, 0u);
+  ASSERT_GT(ts.size(), 1u);
+  EXPECT_NEAR(static_cast<double>(ts.back() - ts.front()) / static_cast<double>(ts.size() - 1), 2.5e6, 0.05e6);
+  std::string err;
+  EXPECT_NE(run_cli({"stream", "--port", sim.link, "--read-period", "500", "--duration", "1"}, err), 0);
+  EXPECT_NE(err.find("--read-period"), std::string::npos) << err;
+}

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "imurt/io/clock_map.hpp"
+#include "imurt/io/read_schedule.hpp"
 
 using namespace imurt;
 using namespace imurt::io;
@@ -219,4 +220,103 @@ TEST(ClockMapper, LearnsTheStepWhenTheRateIsUnknown) {
     }
   }
   EXPECT_EQ(gaps, 1u);
+}
+
+namespace {
+// Periodic reads (SessionConfig::read_period_ns): frames wait in the kernel until the driver thread's next wake-up
+// (io::ReadSchedule), and every frame of one read gets that read's receipt time.
+ErrStats run_periodic(Sim& sim, int seconds, ClockMapper& m, ReadSchedule sched) {
+  std::vector<double> errs;
+  const std::int64_t n = static_cast<std::int64_t>(seconds) * sim.rate;
+  std::vector<Nanoseconds> arrival(static_cast<std::size_t>(n));
+  for (std::int64_t k = 0; k < n; ++k) arrival[static_cast<std::size_t>(k)] = sim.truth(k) + sim.delay();
+  // The transport delivers bytes in order: a frame is readable once it and every earlier one arrived.
+  for (std::size_t k = 1; k < arrival.size(); ++k) arrival[k] = std::max(arrival[k], arrival[k - 1]);
+  std::int64_t next = 0;
+  Nanoseconds now = sim.host0;
+  while (next < n) {
+    now = sched.next(now);
+    while (next < n && arrival[static_cast<std::size_t>(next)] <= now) {
+      const MappedTime mt = m.map(sim.ticks(next), now);
+      // Frames of one read share its receipt time; the strictly increasing rule may put one a few ns after it.
+      EXPECT_LE(mt.sensor_time_ns, now + 100);
+      EXPECT_FALSE(mt.gap) << next;
+      if (next >= 5 * static_cast<std::int64_t>(sim.rate))
+        errs.push_back(static_cast<double>(mt.sensor_time_ns - (sim.truth(next) + sim.base_latency)));
+      ++next;
+    }
+  }
+  ErrStats s;
+  std::vector<double> a;
+  for (double e : errs) {
+    s.max_abs = std::max(s.max_abs, std::abs(e));
+    s.mean += e;
+    a.push_back(std::abs(e));
+  }
+  s.mean /= static_cast<double>(errs.size());
+  std::sort(a.begin(), a.end());
+  s.p99 = a[a.size() * 99 / 100];
+  return s;
+}
+}  // namespace
+
+// Reading every 8 or 16 ms at 250 Hz (2 or 4 frames per read) must not cost the mapping its accuracy: with the
+// schedule's dither some reads come right after a frame arrived, and the lower envelope finds them. (250 Hz: the
+// synthetic sensor clock needs a whole number of 2 ms ticks per sample.)
+TEST(ClockMapper, PeriodicDitheredReadsKeepTheMappedTimeAccurate) {
+  for (const Nanoseconds period : {8'000'000LL, 16'000'000LL}) {
+    for (double drift : {0.0, 100e-6, -100e-6}) {
+      Sim sim;
+      sim.rate = 250;
+      sim.drift = drift;
+      ClockMapper m(ClockMapperConfig{sim.rate});
+      const ErrStats s = run_periodic(sim, 60, m, ReadSchedule(period));
+      Sim fixed_sim;
+      fixed_sim.rate = 250;
+      fixed_sim.drift = drift;
+      ClockMapper fixed_m(ClockMapperConfig{fixed_sim.rate});
+      const ErrStats f = run_periodic(fixed_sim, 60, fixed_m, ReadSchedule(period, 0.0));
+      Sim each_sim;  // the same arrivals read as they come (a read every 0.1 ms: the default mode)
+      each_sim.rate = 250;
+      each_sim.drift = drift;
+      ClockMapper each_m(ClockMapperConfig{each_sim.rate});
+      const ErrStats e = run_periodic(each_sim, 60, each_m, ReadSchedule(100'000, 0.0));
+      std::printf(
+          "read every %2lld ms, drift %+4.0f ppm: mapped-time error mean %6.1f us, p99 %6.1f us, max %6.1f us;"
+          " fixed period without dither: mean %6.1f us, max %6.1f us; every frame: mean %6.1f us, max %6.1f us\n",
+          static_cast<long long>(period / 1'000'000), drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3,
+          f.mean / 1e3, f.max_abs / 1e3, e.mean / 1e3, e.max_abs / 1e3);
+      // The price of periodic reads: ~0.2 ms of mapped-time error instead of ~0.02 ms (docs/realtime.md).
+      EXPECT_LT(s.max_abs, 1'000'000.0) << "period " << period << ", drift " << drift;
+      EXPECT_LT(std::abs(s.mean), 400'000.0) << "period " << period << ", drift " << drift;
+      EXPECT_NEAR(m.drift_ppm(), -drift * 1e6, 20.0);
+      // Why the dither: a fixed period locks onto the frames' phase (without drift, for good).
+      if (drift == 0.0) {
+        EXPECT_LT(3 * std::abs(s.mean), std::abs(f.mean));
+      }
+    }
+  }
+}
+
+TEST(ReadSchedule, AveragesItsPeriodWithinTheDitherAndRestartsAfterAStall) {
+  ReadSchedule s(4'000'000);
+  Nanoseconds now = s.next(1'000'000'000);  // the first wake-up starts the grid
+  const Nanoseconds start = now;
+  Nanoseconds lo = 1LL << 62, hi = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const Nanoseconds t = s.next(now);
+    EXPECT_GE(t, now);
+    lo = std::min(lo, t - now);
+    hi = std::max(hi, t - now);
+    now = t;
+  }
+  EXPECT_NEAR(static_cast<double>(now - start) / 1000.0, 4e6, 0.1e6);  // the mean period
+  EXPECT_GE(lo, 1'000'000);                                            // 4 ms - 2 x 1 ms at worst
+  EXPECT_LE(hi, 7'000'000);
+  EXPECT_GT(hi - lo, 1'000'000) << "no dither";
+  // After a 1 s stall the grid restarts at the present instead of firing a burst of overdue wake-ups.
+  now += 1'000'000'000;
+  const Nanoseconds t1 = s.next(now);
+  const Nanoseconds t2 = s.next(t1);
+  EXPECT_GE(t2 - t1, 1'000'000);
 }

@@ -317,3 +317,51 @@ TEST(Session, ReplayWithoutHandshakeEndsAtEndOfData) {
   EXPECT_NEAR(x.gyr[0], gyr[0] * kDegToRad, 1e-5);
   dev.stop();
 }
+
+// Periodic reads (read_period_ns): one read per ~20 ms instead of one per frame at 250 Hz, every sample still
+// arrives once, in order, with its values; a stall is still seen and counted, and streaming resumes after it.
+TEST(Session, PeriodicReadsTakeSeveralFramesPerWakeUpAndLoseNothing) {
+  FakeDevice dev(link_path("periodic"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config(250);
+  cfg.read_period_ns = 20'000'000;
+  Session s(*t, cfg, sink);
+  std::uint64_t chunks = 0;
+  s.on_chunk = [&](const IoResult& r) { chunks += r.bytes > 0 ? 1 : 0; };
+  ASSERT_TRUE(s.connect().ok);
+  const Nanoseconds t0 = monotonic_now();
+  stream_for(s, 1'000'000'000);
+  dev.paused = true;  // a 0.5 s stall: the session must notice it although it sleeps between reads
+  stream_for(s, 500'000'000);
+  dev.paused = false;
+  stream_for(s, 500'000'000);
+  const double seconds = static_cast<double>(monotonic_now() - t0) / 1e9;
+  const SessionStats st = s.stats();
+  std::printf("%zu samples in %llu reads over %.2f s\n", sink.v.size(), static_cast<unsigned long long>(chunks),
+              seconds);
+  ASSERT_GT(sink.v.size(), 300u);  // ~1.5 s of streaming at 250 Hz
+  // ~50 reads per second of streaming (each 20 ms +-5 ms) instead of 250; the stall adds a few wake-ups.
+  EXPECT_LT(static_cast<double>(chunks), 0.5 * static_cast<double>(sink.v.size()));
+  EXPECT_EQ(st.stalls, 1u);
+  EXPECT_EQ(st.decode_errors, 0u);
+  EXPECT_EQ(st.samples, sink.v.size());
+  for (std::size_t i = 0; i < sink.v.size(); ++i) {
+    const ImuSample& x = sink.v[i];
+    float acc[3], gyr[3];
+    imurt::testing::fake_values((x.sensor_ticks - 1000) / 2, true, acc, gyr);
+    EXPECT_NEAR(x.acc[0], acc[0] * kStandardGravity, 1e-4);
+    if (i > 0) {
+      // +1, except across the stall (the fake's clock ran on: one gap, its samples counted as missing)
+      if (x.flags & kFlagGapBefore) {
+        EXPECT_GT(x.sequence, sink.v[i - 1].sequence + 1);
+      } else {
+        EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
+      }
+      EXPECT_GT(x.sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+    }
+  }
+  EXPECT_EQ(st.gaps, 1u);
+  dev.stop();
+}

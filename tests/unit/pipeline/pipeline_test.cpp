@@ -129,12 +129,20 @@ void disarm(void*) {
 
 // The driver thread is armed from the first instruction of its streaming loop to the last (the hooks of cfg.rt run
 // on it in this mode): reads, parsing, clock mapping, the corrector, the output pushes and Doorbell rings, hot swaps.
-TEST(PipelineOneThread, DriverThreadAllocatesNothingWhileItStreams) {
+// Both read modes: a wake-up per frame, and periodic reads (SessionConfig::read_period_ns, absolute sleeps).
+class PipelineOneThreadAlloc : public ::testing::TestWithParam<Nanoseconds> {};
+INSTANTIATE_TEST_SUITE_P(ReadPeriod, PipelineOneThreadAlloc, ::testing::Values(0, 10'000'000),
+                         [](const ::testing::TestParamInfo<Nanoseconds>& i) {
+                           return i.param == 0 ? std::string("EveryFrame") : std::string("Every10ms");
+                         });
+
+TEST_P(PipelineOneThreadAlloc, DriverThreadAllocatesNothingWhileItStreams) {
   ASSERT_TRUE(alloc::hooks_installed()) << "sanitizer malloc hooks could not be installed";
-  FakeDevice dev(link_path("one_thread_alloc"));
+  FakeDevice dev(link_path(GetParam() == 0 ? "one_thread_alloc" : "one_thread_alloc_periodic"));
   dev.start();
   auto transport = io::make_serial_transport(dev.link(), 921600);
   pipeline::PipelineConfig cfg = one_thread_config();
+  cfg.session.read_period_ns = GetParam();
   cfg.rt.on_loop_enter = arm;
   cfg.rt.on_loop_exit = disarm;
   pipeline::Pipeline p(*transport, cfg);

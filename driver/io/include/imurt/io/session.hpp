@@ -14,6 +14,7 @@
 #include <string>
 
 #include "imurt/io/clock_map.hpp"
+#include "imurt/io/read_schedule.hpp"
 #include "imurt/io/transport.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/types.hpp"
@@ -42,6 +43,11 @@ struct SessionConfig {
   /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
   /// transport wait for each frame with a single blocking read() (transport.cpp).
   Nanoseconds poll_interval_ns = 100'000'000;
+  /// 0 (default): wait for every frame (lowest latency, one wake-up per frame). > 0: periodic reads: the driver
+  /// thread sleeps until its next wake-up (this period on average, each moved by up to +-25 %, io/read_schedule.hpp)
+  /// and then reads everything that arrived: one wake-up per period, samples wait up to one period longer. While no
+  /// data comes (a stall) it waits for the next byte as in the default mode. At most poll_interval_ns.
+  Nanoseconds read_period_ns = 0;
   ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
 };
 
@@ -150,6 +156,8 @@ class Session {
   bool first_sample_ = true;
   Nanoseconds last_data_mono_ = 0;
   bool in_stall_ = false;
+  ReadSchedule schedule_;
+  bool read_full_ = false;  // the last read filled rx_: more is waiting, read again before sleeping
   std::array<std::uint8_t, 4096> rx_{};
   SessionStats local_{};  // driver thread's own counters (parser stats copied in publish())
 
