@@ -162,6 +162,8 @@ void apply_profile(const YAML::Node& node, ProfileConfig& pc, const std::string&
       if (!parse_profile(s, pc.type)) fail(key, "expected static, six-face, multi-pose or turntable, got '" + s + "'");
     } else if (k == "initial_static_s") pc.initial_static_s = get_double(v, key);
     else if (k == "face_hold_s") pc.face_hold_s = get_double(v, key);
+    else if (k == "face_cycles")
+      pc.face_cycles = static_cast<int>(get_uint(v, key, 100000));
     else if (k == "rotation_s") pc.rotation_s = get_double(v, key);
     else if (k == "poses") pc.poses = static_cast<int>(get_uint(v, key, 100000));
     else if (k == "hold_min_s") pc.hold_min_s = get_double(v, key);
@@ -340,6 +342,7 @@ bool validate(const SimConfig& c, std::string& err) {
       p.hold_max_s < p.hold_min_s || p.move_min_s <= 0 || p.move_max_s < p.move_min_s || p.spin_s <= 0 ||
       p.ramp_s <= 0 || p.rest_s < 0)
     return err = "profile: durations must be positive (and max >= min)", false;
+  if (p.face_cycles < 1) return err = "profile.face_cycles: must be >= 1", false;
   if (!check_triad(c.acc, "acc", err) || !check_triad(c.gyr, "gyr", err)) return false;
   if (!(c.temperature.time_constant_s > 0)) return err = "temperature.time_constant_s: must be > 0", false;
   const DeviceConfig& d = c.device;
@@ -408,6 +411,7 @@ std::string to_yaml(const SimConfig& c) {
   e << YAML::Key << "type" << YAML::Value << profile_name(p.type);
   e << YAML::Key << "initial_static_s" << YAML::Value << num(p.initial_static_s);
   e << YAML::Key << "face_hold_s" << YAML::Value << num(p.face_hold_s);
+  e << YAML::Key << "face_cycles" << YAML::Value << p.face_cycles;
   e << YAML::Key << "rotation_s" << YAML::Value << num(p.rotation_s);
   e << YAML::Key << "poses" << YAML::Value << p.poses;
   e << YAML::Key << "hold_min_s" << YAML::Value << num(p.hold_min_s);

@@ -87,11 +87,13 @@ MotionProfile::MotionProfile(const ProfileConfig& cfg, double gravity, std::uint
       const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
       const Eigen::Vector3d axes[6] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
                                        -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
-      for (int f = 0; f < 6; ++f) {
+      // face_cycles > 1 repeats the sequence (the last face rotates back to the first), numbering poses on.
+      for (int i = 0; i < 6 * std::max(1, cfg.face_cycles); ++i) {
+        const int f = i % 6;
         Q qf;
         if (axes[f].dot(up) < -0.5) qf = Q(Eigen::AngleAxisd(kPiD, Eigen::Vector3d::UnitX()));
         else qf = Q::FromTwoVectors(axes[f], up);
-        if (f == 0) {
+        if (i == 0) {
           Segment s;
           s.kind = Segment::Kind::kHold;
           s.duration = cfg.face_hold_s;
@@ -99,8 +101,8 @@ MotionProfile::MotionProfile(const ProfileConfig& cfg, double gravity, std::uint
           s.pose = 0;
           add(s);
         } else {
-          add_move_to(qf, cfg.rotation_s, f);
-          add_hold(cfg.face_hold_s, f);
+          add_move_to(qf, cfg.rotation_s, i);
+          add_hold(cfg.face_hold_s, i);
         }
       }
       break;

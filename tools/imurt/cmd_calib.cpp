@@ -154,6 +154,7 @@ struct MultiPoseArgs {
   double g = 9.80665;
   double init_static = 0;
   double gyro_dt = 0;
+  double acc_bias_rw = 0;
   bool reference = false;
   int window = 101;
 };
@@ -185,6 +186,9 @@ void run_multi_pose(const MultiPoseArgs& a) {
     if (a.reference && s > 0) fail(cmd, "--acc-bias-knots is for the default mode (imu_tk's bias is constant)");
     if (!a.reference) o.acc_bias_knot_s = s;
   }
+  if (!(a.acc_bias_rw >= 0)) fail(cmd, "--acc-bias-rw must be >= 0 m/s^2/sqrt(s) (0: off)");
+  if (a.reference && a.acc_bias_rw > 0) fail(cmd, "--acc-bias-rw is for the default mode (imu_tk's bias is constant)");
+  o.acc_bias_rw = a.acc_bias_rw;
   if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(cmd, "--acc-bias-guess", a.acc_bias_guess));
   if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
   if (!a.gyro_scale_guess.empty())
@@ -261,6 +265,9 @@ void register_calib(CLI::App& app) {
   multi->add_option("--acc-bias-knots", mp->acc_bias_knots,
                     "Acc bias model: auto (constant below 20 min, else drifting with knots ~300 s apart), 0 "
                     "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto");
+  multi->add_option("--acc-bias-rw", mp->acc_bias_rw,
+                    "Acc bias random walk K, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), as `imurt allan` reports; IG1 ~2e-4): "
+                    "a random-walk prior on the bias knots; default 0 (off)");
   multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
   multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
   multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");

@@ -17,6 +17,7 @@ struct SimArgs {
   std::uint64_t seed = 0;
   std::uint32_t start_ticks = 0;
   int precision = 0;
+  int face_cycles = 1;
   double acc_noise = -1, acc_rw = -1, gyro_noise = -1, gyro_rw = -1;
   double bit_error_rate = -1, drop_rate = -1, garbage_every = -1, stall = -1, stall_every = -1, disconnect_after = -1,
          reappear_after = -1, clock_drift_ppm = 0;
@@ -38,6 +39,7 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   if (given("--seed")) cfg.seed = a.seed;
   if (given("--profile") && !sim::parse_profile(a.profile, cfg.profile.type))
     fail("--profile: expected static, six-face, multi-pose or turntable, got '" + a.profile + "'");
+  if (given("--face-cycles")) cfg.profile.face_cycles = a.face_cycles;
   if (given("--precision")) cfg.device.precision32 = a.precision == 32;
   if (given("--mask")) {
     char* end = nullptr;
@@ -108,6 +110,7 @@ void register_sim(CLI::App& app) {
                   "Seconds to run (default: the profile's length, static 60 s; 0 with --pty: until SIGINT/SIGTERM)");
   cmd->add_option("--profile", a->profile, "static | six-face | multi-pose | turntable");
   cmd->add_option("--config", a->config, "YAML configuration (docs/simulator.md)");
+  cmd->add_option("--face-cycles", a->face_cycles, "Six-face: repeat the six-face sequence N times (default 1)");
   cmd->add_option("--seed", a->seed, "Random seed (same seed, same output)");
   cmd->add_option("--truth", a->truth, "CSV of every data frame: ticks, decoded SI acc/gyro raw, sent, intact");
   cmd->add_option("--motion", a->motion, "CSV of the true motion per sample");

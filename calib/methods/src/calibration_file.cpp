@@ -56,6 +56,7 @@ CalibrationFile to_calibration_file(const MultiPoseResult& r, const MultiPoseOpt
   if (!opt.reference_mode) {  // acc bias model as requested (auto, 0: constant, S) and as fitted (0: constant)
     f.settings.emplace_back("acc_bias_knots", opt.acc_bias_knot_s ? setting_number(*opt.acc_bias_knot_s) : "auto");
     f.settings.emplace_back("acc_bias_knot_spacing_s", setting_number(r.acc_bias.knot_spacing_s));
+    f.settings.emplace_back("acc_bias_rw_mps2_per_sqrt_s", setting_number(opt.acc_bias_rw));
   }
   f.warnings = r.warnings;
   finish(f, ctx);

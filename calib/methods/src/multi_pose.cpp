@@ -204,6 +204,33 @@ struct AccDriftResidual {
   }
 };
 
+// Random-walk prior on consecutive knots: r = w .* (d_b - d_a) (d_a absent: the first knot, which is the bias in p).
+struct KnotPrior {
+  Eigen::Vector3d w =
+      Eigen::Vector3d::Zero();  // per axis: sigma_white * scale / (K_rw sqrt(D)), in the residual's unit
+  template <typename J>
+  bool operator()(const J* const db, J* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = J(w(k)) * db[k];
+    return true;
+  }
+  template <typename J>
+  bool operator()(const J* const da, const J* const db, J* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = J(w(k)) * (db[k] - da[k]);
+    return true;
+  }
+};
+
+// Adds the prior's residual blocks over knots 1..m (d[0] is fixed: the bias in p); d[k] points to knot k's block.
+void add_knot_prior(ceres::Problem& problem, const std::vector<double*>& d, const Eigen::Vector3d& w) {
+  for (std::size_t k = 1; k < d.size(); ++k) {
+    if (k == 1)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KnotPrior, 3, 3>(new KnotPrior{w}), nullptr, d[1]);
+    else
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KnotPrior, 3, 3, 3>(new KnotPrior{w}), nullptr, d[k - 1],
+                               d[k]);
+  }
+}
+
 struct GyroResidual {
   const std::vector<double>* t = nullptr;
   const std::vector<Eigen::Vector3d>* raw = nullptr;
@@ -348,6 +375,10 @@ struct AccInput {
   std::vector<std::size_t> pose;     // pose index of each obs
   std::vector<double> t;             // default mode: mean time of each obs, s
   std::vector<double> tau;           // bias knots (>= 2: drifting bias fitted; else constant)
+  // Random-walk prior on the knots (drifting bias only): weight of a knot difference, raw units -> residual units,
+  // per axis (sigma_white K_a / (K_rw sqrt(D))); zero: no prior.
+  Eigen::Vector3d prior_w = Eigen::Vector3d::Zero();
+  [[nodiscard]] bool prior() const { return tau.size() >= 2 && (prior_w.array() > 0).all(); }
 };
 
 struct AccSolve {
@@ -426,6 +457,11 @@ AccSolve solve_acc(const AccInput& in, double g, const Vec9& p_init, int max_ite
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3, 3>(r), nullptr, x.data(),
                                  d[j].data(), d[j + 1].data());
     }
+    if (in.prior()) {
+      std::vector<double*> blocks;
+      for (auto& v : d) blocks.push_back(v.data());
+      add_knot_prior(problem, blocks, in.prior_w);
+    }
   }
   ceres::Solver::Summary sum;
   ceres::Solve(solver_options(max_iter), &problem, &sum);
@@ -503,7 +539,19 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const D
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccDriftResidual, 1, 9, 3, 3>(new AccDriftResidual(r)),
                                nullptr, x.data(), delta[j].data(), delta[j + 1].data());
   }
-  const double n_par = 9.0 + 3.0 * static_cast<double>(m);
+  if (in.prior()) {
+    // The prior's residuals are pseudo-observations of the knot differences: their cost counts in sigma^2 and they
+    // add as many rows as the knots add unknowns (dof = poses - 9).
+    std::vector<double*> blocks;
+    for (auto& v : delta) blocks.push_back(v.data());
+    const Eigen::Vector3d w = in.prior_w.cwiseProduct(ds);
+    add_knot_prior(problem, blocks, w);
+    for (std::size_t k = 1; k <= m; ++k) {
+      const Eigen::Vector3d dd = (dr.d[k] - dr.d[k - 1]).cwiseProduct(in.prior_w);
+      ss += dd.squaredNorm();
+    }
+  }
+  const double n_par = in.prior() ? 9.0 : 9.0 + 3.0 * static_cast<double>(m);
   const double dof = static_cast<double>(in.obs.size()) - n_par;
   sigma2_out = dof > 0 ? ss / dof : 0.0;
   std::vector<std::string> names(kAccNames, kAccNames + 9);
@@ -945,7 +993,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     res.notes.push_back(fmt("initial static interval detected: %.3g s (samples 0..%.0f)", t[i - 1] - t[0],
                             static_cast<double>(i - 1)));
   }
-  res.init_variance_norm = interval_variance(acc, res.init_interval).norm();
+  const Eigen::Vector3d init_var = interval_variance(acc, res.init_interval);
+  res.init_variance_norm = init_var.norm();
   // Noise-free (synthetic) data: a still variance of exactly 0 would make every threshold 0.
   const double noise = res.init_variance_norm > 1e-9 * max_stat ? res.init_variance_norm : 1e-9 * max_stat;
 
@@ -957,6 +1006,18 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     res.error = fmt("acc bias knot spacing must be >= 0 s (0: constant bias), got %g", *opt.acc_bias_knot_s);
     return finish();
   }
+  if (!(std::isfinite(opt.acc_bias_rw) && opt.acc_bias_rw >= 0)) {
+    res.error =
+        fmt("acc bias random walk must be >= 0 m/s^2/sqrt(s) (0: no prior on the knots), got %g", opt.acc_bias_rw);
+    return finish();
+  }
+  if (ref && opt.acc_bias_rw > 0) {
+    res.error =
+        "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias random-walk prior "
+        "(acc bias rw) is for the default mode only";
+    return finish();
+  }
+  const bool rw_prior = !ref && opt.acc_bias_rw > 0;
   if (ref) {
     if (opt.acc_bias_knot_s && *opt.acc_bias_knot_s > 0) {
       res.error =
@@ -1038,7 +1099,17 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
         continue;
       }
       p0 = acc_params(*guess);
-      if (knot_intervals_req > 0) {
+      if (knot_intervals_req > 0 && rw_prior) {
+        // The prior ties every knot to its neighbours: no minimum of poses per interval. Its weight: the white
+        // noise of one still sample (per-axis variance of the initial interval, in m/s^2 with the guessed scale)
+        // against the random walk over one spacing.
+        in.tau = knot_times(t.front(), t.back(), knot_intervals_req);
+        const double D = in.tau[1] - in.tau[0];
+        const Eigen::Vector3d k_guess = p0.segment<3>(3).cwiseAbs();
+        // (floored at 1e-6 m/s^2: noise-free synthetic data would leave sparse intervals undetermined)
+        const double white = std::max(1e-6, std::sqrt(init_var.cwiseProduct(k_guess.cwiseAbs2()).mean()));
+        in.prior_w = (white / (opt.acc_bias_rw * std::sqrt(D))) * k_guess;
+      } else if (knot_intervals_req > 0) {
         // Each knot interval needs poses in varied attitudes (directions from the ellipsoid guess); automatic:
         // widen the spacing until it does; given: keep it or fall back to a constant bias.
         std::vector<Eigen::Vector3d> dirs;
@@ -1082,6 +1153,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
           if (!in.t.empty()) kept.t.push_back(in.t[i]);
         }
         kept.tau = in.tau;
+        kept.prior_w = in.prior_w;
         in = kept;
         const AccSolve s2 = solve_acc(in, opt.gravity, s.p, opt.max_iterations, &s.drift);
         if (!s2.ok) break;
@@ -1167,6 +1239,9 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
       }
       if (knot_auto && drift.tau.size() - 1 < knot_intervals_req)
         ab.how += fmt("; widened to %.0f s so that every knot interval holds enough varied poses", ab.knot_spacing_s);
+      if (best_in.prior())
+        ab.how += fmt("; random-walk prior on the knots (K %.3g m/s^2/sqrt(s), 1 sigma %.3g m/s^2 per spacing)",
+                      opt.acc_bias_rw, opt.acc_bias_rw * std::sqrt(ab.knot_spacing_s));
     } else if (knot_intervals_req > 0) {
       ab.how += "; fell back to a constant bias: " + best_knot_why;
       res.warnings.push_back("accelerometer bias drift not modelled (constant bias fitted): " + best_knot_why +

@@ -121,9 +121,11 @@ TEST(CalibrationFileFromResults, MultiPoseFieldsStdDevsMethodAndSettings) {
   EXPECT_EQ(*f.acc->condition_number, 12.5);
   EXPECT_FALSE(f.gyr->condition_number.has_value());
   EXPECT_EQ(f.warnings, std::vector<std::string>{"pose 3 rejected"});
-  const Settings want{{"gravity_mps2", "9.81744"}, {"reference_mode", "false"}, {"window_samples", "51"},
-                      {"threshold_k", "4"},        {"static_intervals", "37"},  {"init_static_s", "2.25"},
-                      {"acc_bias_knots", "auto"},  {"acc_bias_knot_spacing_s", "0"}, {"source", "cal.cap"}};
+  const Settings want{
+      {"gravity_mps2", "9.81744"}, {"reference_mode", "false"},      {"window_samples", "51"},
+      {"threshold_k", "4"},        {"static_intervals", "37"},       {"init_static_s", "2.25"},
+      {"acc_bias_knots", "auto"},  {"acc_bias_knot_spacing_s", "0"}, {"acc_bias_rw_mps2_per_sqrt_s", "0"},
+      {"source", "cal.cap"}};
   EXPECT_EQ(f.settings, want);
 }
 

@@ -1,7 +1,11 @@
 // Measurement tool (not a test): accelerometer misalignment / scale / bias errors of the multi-pose fit on the
 // simulator with the IG1 noise, constant vs drifting bias, over seeds. Arguments:
 //   drift_sweep POSES HOLD_S SEEDS FIRST_SEED KNOT_S [KNOT_S ...]   (KNOT_S 0: constant; -1: automatic)
-// Env RW=0 switches the bias random walk off. Prints one line per (seed, knot) and an RMS summary per knot.
+// Env RW=0 switches the bias random walk off; ACC_RW=K gives the fit a random-walk prior on the knots (K in
+// m/s^2/sqrt(s)); HZ=R simulates at R Hz (default: the simulator's 100 Hz).
+// Env SIX_FACE=1: the six-face profile and method instead, POSES = face cycles, HOLD_S = hold per face (the knot
+// arguments are then ignored; the errors are the 6 off-diagonals of T and the 3 relative scales).
+// Prints one line per (seed, knot) and an RMS summary per knot.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,9 +13,65 @@
 #include <vector>
 
 #include "imurt/calib/methods/multi_pose.hpp"
+#include "imurt/calib/methods/six_position.hpp"
 #include "sim_common.hpp"
 
 namespace m = imurt::calib::methods;
+
+int six_face(int cycles, double hold, int seeds, unsigned first) {
+  double ss = 0, ssb = 0, mx = 0, sz = 0;
+  int all_in = 0, ok = 0;
+  for (int s = 0; s < seeds; ++s) {
+    auto cfg = imurt::sim::default_config();
+    cfg.profile.type = imurt::sim::ProfileType::kSixFace;
+    cfg.profile.face_cycles = cycles;
+    cfg.profile.face_hold_s = hold;
+    cfg.seed = first + static_cast<unsigned>(s);
+    if (const char* rw = std::getenv("RW")) cfg.acc.random_walk *= std::atof(rw);
+    if (const char* hz = std::getenv("HZ")) cfg.rate_hz = std::atof(hz);
+    const auto run = simrec::record(cfg);
+    m::SixFaceOptions o;
+    o.gravity = cfg.gravity;
+    const auto r = m::calibrate_six_face(run.acc, o);
+    if (!r.ok) {
+      std::printf("seed %llu: FAILED %s\n", static_cast<unsigned long long>(cfg.seed), r.error.c_str());
+      continue;
+    }
+    ++ok;
+    std::vector<double> e, sd;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (i != j) {
+          e.push_back(r.model.T(i, j) - run.acc_truth.T(i, j));
+          sd.push_back(r.std.T(i, j));
+        }
+    for (int k = 0; k < 3; ++k) {
+      e.push_back(r.model.K(k) / run.acc_truth.K(k) - 1.0);
+      sd.push_back(r.std.K(k) / run.acc_truth.K(k));
+    }
+    double emax = 0, zmax = 0;
+    for (std::size_t k = 0; k < e.size(); ++k) {
+      ss += e[k] * e[k];
+      sz += std::pow(e[k] / sd[k], 2);
+      emax = std::max(emax, std::abs(e[k]));
+      zmax = std::max(zmax, std::abs(e[k]) / sd[k]);
+    }
+    const Eigen::Vector3d eb = r.model.b - run.acc_bias_seen;
+    ssb += eb.squaredNorm();
+    mx = std::max(mx, emax);
+    if (emax < 1e-4) ++all_in;
+    std::printf("seed %llu six-face (%d x 6 x %g s, T %.0f s): max err %.2e |z|max %.2f  b err %.1e\n",
+                static_cast<unsigned long long>(cfg.seed), cycles, hold, run.t.back() - run.t.front(), emax, zmax,
+                eb.cwiseAbs().maxCoeff());
+    std::fflush(stdout);
+  }
+  std::printf(
+      "SUMMARY six-face cycles %d hold %g: rms err (6 mis + 3 scale) %.2e, max %.2e, all<1e-4 %d/%d, rms z %.2f, "
+      "rms b err %.2e\n",
+      cycles, hold, std::sqrt(ss / (9.0 * ok)), mx, all_in, ok, std::sqrt(sz / (9.0 * ok)),
+      std::sqrt(ssb / (3.0 * ok)));
+  return 0;
+}
 
 int main(int argc, char** argv) {
   if (argc < 6) {
@@ -22,6 +82,7 @@ int main(int argc, char** argv) {
   const double hold = std::atof(argv[2]);
   const int seeds = std::atoi(argv[3]);
   const unsigned first = static_cast<unsigned>(std::atoi(argv[4]));
+  if (std::getenv("SIX_FACE")) return six_face(poses, hold, seeds, first);
   std::vector<double> knots;
   for (int i = 5; i < argc; ++i) knots.push_back(std::atof(argv[i]));
   std::vector<double> ss(knots.size(), 0.0), ssb(knots.size(), 0.0), sz(knots.size(), 0.0), mx(knots.size(), 0.0);
@@ -35,10 +96,12 @@ int main(int argc, char** argv) {
     cfg.profile.hold_max_s = hold * 1.2;
     cfg.seed = first + static_cast<unsigned>(s);
     if (const char* rw = std::getenv("RW")) cfg.acc.random_walk *= std::atof(rw);
+    if (const char* hz = std::getenv("HZ")) cfg.rate_hz = std::atof(hz);
     const auto run = simrec::record(cfg);
     for (std::size_t q = 0; q < knots.size(); ++q) {
       m::MultiPoseOptions o;
       o.gravity = cfg.gravity;
+      if (const char* k = std::getenv("ACC_RW")) o.acc_bias_rw = std::atof(k);
       if (knots[q] >= 0) o.acc_bias_knot_s = knots[q];
       const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
       if (!r.ok) {

@@ -364,6 +364,80 @@ TEST(MultiPoseDrift, TooFewPosesPerKnotIntervalFallsBackAndSaysSo) {
   expect_model_near(r.acc.model, tr.acc, 1e-9, 1e-9, 1e-5);
 }
 
+// The random-walk prior on the knots (acc_bias_rw). On exact (integer) data with a linear drift and knots 60 s
+// apart, a weak prior changes nothing (the free fit is exact, see above); a very strong one ties the knots together (a
+// constant bias, and the ramp then leaks into K as in the constant fit). Bad values are refused.
+TEST(MultiPoseDrift, RandomWalkPriorWeakChangesNothingStrongTiesTheKnots) {
+  auto tr = synth::default_truth();
+  tr.acc_bias_rate << 0.02, -0.015, 0.01;
+  const auto rec = synth::multi_pose(tr, 64, 7, 30, 3, 1.5);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  o.acc_bias_knot_s = 60;
+  o.acc_bias_rw = 1.0;  // a random walk far above this drift's (K 2e-4 would call its 3e-3 m/s^2 per knot 2 sigma)
+  auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
+  EXPECT_NE(r.acc_bias.how.find("random-walk prior"), std::string::npos) << r.acc_bias.how;
+  ASSERT_EQ(r.acc_bias.knot_t_s.size(), 6u);
+  for (std::size_t k = 0; k < r.acc_bias.knot_t_s.size(); ++k)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(r.acc_bias.knot_b[k](j), tr.acc.b(j) + tr.acc_bias_rate(j) * r.acc_bias.knot_t_s[k], 1e-4);
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(r.acc.model.K(j) / tr.acc.K(j), 1.0, 1e-8);
+  for (int j = 0; j < 3; ++j)
+    for (int c = j + 1; c < 3; ++c) EXPECT_NEAR(r.acc.model.T(j, c), tr.acc.T(j, c), 1e-8);
+  expect_model_near(r.gyr.model, tr.gyr, 1e-7, 1e-7, 1e-6);
+
+  o.acc_bias_rw = 1e-12;  // a random walk this small: the knots cannot move
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.acc_bias.modelled);
+  const double ramp = (tr.acc_bias_rate * (rec.t.back() - rec.t.front())).cwiseAbs().maxCoeff();
+  EXPECT_LT(r.acc_bias.max_abs_drift.maxCoeff(), 1e-3 * ramp);
+  double worst = 0;
+  for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(r.acc.model.K(j) / tr.acc.K(j) - 1.0));
+  EXPECT_GT(worst, 1e-5);
+
+  for (double bad : {-1e-4, std::nan("")}) {
+    o.acc_bias_rw = bad;
+    r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("random walk"), std::string::npos) << r.error;
+  }
+  o = m::MultiPoseOptions{};
+  o.gravity = tr.g;
+  o.reference_mode = true;
+  o.acc_bias_rw = 2e-4;
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("reference mode"), std::string::npos) << r.error;
+}
+
+// With the prior, knots 20 s apart (~4 poses per interval, which the free fit refuses: the control) are fitted on
+// noisy data (IG1-like white noise, linear drift), and the errors lie within the reported sigmas.
+TEST(MultiPoseDrift, RandomWalkPriorAllowsDenseKnots) {
+  auto tr = synth::default_truth();
+  tr.acc_bias_rate << 0.02, -0.015, 0.01;
+  tr.acc_noise = 38;  // counts per sample: ~0.09 m/s^2 (IG1 at 100 Hz)
+  const auto rec = synth::multi_pose(tr, 64, 7, 30, 3, 1.5);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  o.acc_bias_knot_s = 20;
+  auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_FALSE(r.acc_bias.modelled) << r.acc_bias.how;
+  o.acc_bias_rw = 2e-4;
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
+  EXPECT_EQ(r.acc_bias.knot_t_s.size(), 17u);  // 320 s / 20 s
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LT(std::abs(r.acc.model.K(j) - tr.acc.K(j)), 4 * r.acc.std.K(j)) << "K(" << j << ")";
+    for (int c = j + 1; c < 3; ++c)
+      EXPECT_LT(std::abs(r.acc.model.T(j, c) - tr.acc.T(j, c)), 4 * r.acc.std.T(j, c)) << "T(" << j << c << ")";
+  }
+}
+
 TEST(MultiPoseDrift, AutomaticIsConstantForShortRecordsAndRejectsBadValues) {
   auto tr = synth::default_truth();
   const auto rec = synth::multi_pose(tr, 24);

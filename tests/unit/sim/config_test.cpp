@@ -30,6 +30,9 @@ TEST(SimConfig, OverridesApply) {
   EXPECT_EQ(c.rate_hz, 400);
   EXPECT_EQ(c.profile.type, ProfileType::kMultiPose);
   EXPECT_EQ(c.profile.poses, 36);
+  ASSERT_TRUE(apply_yaml("profile: {face_cycles: 4}\n", c, err)) << err;
+  EXPECT_EQ(c.profile.face_cycles, 4);
+  EXPECT_EQ(c.profile.poses, 36);  // untouched
   EXPECT_EQ(c.acc.noise_density, 0.02);
   EXPECT_EQ(c.acc.b(2), 0.3);
   ASSERT_EQ(c.acc.bias_instability.size(), 1u);
@@ -56,6 +59,8 @@ TEST(SimConfig, ErrorsNameTheKey) {
       {"seed: -3", "seed: expected an unsigned integer"},
       {"acc: {T: [[2,0,0],[0,1,0],[0,0,1]]}", "acc.T: diagonal must be exactly 1"},
       {"acc: [1, 2", "YAML syntax error at line"},
+      {"profile: {face_cycles: 0}", "profile.face_cycles: must be >= 1"},
+      {"profile: {face_cycles: -2}", "profile.face_cycles: expected an unsigned integer <= 100000, got '-2'"},
   };
   for (const Case& k : cases) {
     SimConfig c = default_config();

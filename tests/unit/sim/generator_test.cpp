@@ -155,6 +155,27 @@ TEST(SimProfile, SixFaceGivesPlusMinusGOnEachAxis) {
   }
 }
 
+// face_cycles repeats the sequence: the last face (-z up) rotates back to +x up, poses numbered on.
+TEST(SimProfile, SixFaceCyclesRepeatTheSequence) {
+  SimConfig c = noiseless(ProfileType::kSixFace);
+  c.profile.face_cycles = 3;
+  MotionProfile p(c.profile, c.gravity, c.seed);
+  ASSERT_NEAR(p.duration(), 18 * c.profile.face_hold_s + 17 * c.profile.rotation_s, 1e-9);
+  const Eigen::Vector3d expect[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int i = 0; i < 18; ++i) {
+    const double t = i * (c.profile.face_hold_s + c.profile.rotation_s) + 0.5 * c.profile.face_hold_s;
+    TrueMotion m;
+    p.at(t, m);
+    EXPECT_EQ(m.pose, i);
+    EXPECT_TRUE(m.is_static);
+    EXPECT_LT((m.acc - c.gravity * expect[i % 6]).norm(), 1e-9) << "hold " << i << ": " << m.acc.transpose();
+    if (i + 1 < 18) {  // mid-rotation to the next face: moving
+      p.at(t + 0.5 * c.profile.face_hold_s + 0.5 * c.profile.rotation_s, m);
+      EXPECT_FALSE(m.is_static) << "after hold " << i;
+    }
+  }
+}
+
 namespace {
 // Quaternion RK4 integration of the body rate (calibration-notes.md section 3).
 Eigen::Quaterniond integrate(const Eigen::Quaterniond& q0, const std::vector<Eigen::Vector3d>& w, double dt) {

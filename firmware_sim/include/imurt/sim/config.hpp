@@ -21,6 +21,7 @@ struct ProfileConfig {
   double initial_static_s = 50.0;  ///< multi-pose: initial still period (six-face/turntable: first rest)
   // six-face
   double face_hold_s = 10.0;       ///< still time per face
+  int face_cycles = 1;             ///< six-face: the six-face sequence this many times in a row (>= 1)
   double rotation_s = 3.0;         ///< smooth rotation between faces
   // multi-pose
   int poses = 40;                  ///< attitudes after the initial static period (protocol: 36-50)

@@ -49,6 +49,12 @@ struct MultiPoseOptions {
   /// until every interval holds enough poses. Reference mode ignores an unset value and rejects a value > 0.
   std::optional<double> acc_bias_knot_s;
   std::size_t min_poses_per_knot_interval = 6;  ///< drift model: poses (in varied attitudes) each knot interval needs
+  /// Drift model: bias random walk K of the accelerometer, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), the unit `imurt allan`
+  /// reports; IG1 ~2e-4). > 0 adds a random-walk prior on the knots: each difference of consecutive knot values is
+  /// N(0, K^2 D) per axis (D the knot spacing), weighted against the pose residuals with the white noise of the
+  /// initial still interval; every knot interval then needs no minimum of poses (the prior ties it to its
+  /// neighbours). 0: off (the knots are free).
+  double acc_bias_rw = 0;
 };
 
 /// Automatic acc bias drift model, from the measurements in docs/calibration.md ("Accuracy"; IG1 noise, random
