@@ -207,7 +207,7 @@ TEST(HilDaemon, SighupReloadsAGoodCalibrationAndKeepsTheLastGoodOneOnABadFile) {
   ASSERT_NE(rej, std::string::npos) << daemon.err();
   const std::size_t after_reject = file_size(csv);  // the daemon flushed its CSV before it printed the line
   const std::string rej_line = daemon.err().substr(daemon.err().rfind('\n', rej) + 1);
-  EXPECT_EQ(rej_line.rfind("imurt stream: error: reload of " + cal + " rejected: ", 0), 0u) << rej_line;
+  EXPECT_EQ(rej_line.rfind("imurt stream: error: reload rejected: " + cal + ":", 0), 0u) << rej_line;
   EXPECT_NE(rej_line.find("accelerometer.K[1]"), std::string::npos) << rej_line;
   EXPECT_NE(rej_line.find("keeping the calibration loaded at "), std::string::npos) << rej_line;
   EXPECT_NE(rej_line.find(" from " + cal), std::string::npos) << rej_line;

@@ -103,7 +103,9 @@ TEST(CalibReload, AnInvalidFileIsRejectedAndTheLastGoodCalibrationStays) {
     const ReloadResult res = r.reload();
     EXPECT_EQ(res.status, ReloadStatus::kRejected) << res.message;
     EXPECT_EQ(r.reloads_rejected(), ++rejected);
-    EXPECT_EQ(res.message.rfind("reload of " + p + " rejected: ", 0), 0u) << res.message;
+    // The file is named once, by the loader's message ("F: field ..." or "F: cannot ...").
+    EXPECT_EQ(res.message.rfind("reload rejected: " + p + ":", 0), 0u) << res.message;
+    EXPECT_EQ(res.message.find(p + " rejected"), std::string::npos) << res.message;
     for (const auto& n : c.needles) EXPECT_NE(res.message.find(n), std::string::npos) << n << " in " << res.message;
     EXPECT_NE(res.message.find("; keeping the calibration loaded at " + good.loaded_at + " from " + p),
               std::string::npos)
