@@ -172,21 +172,32 @@ struct RunResult {
   std::string warning;
 };
 
-RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu, int threads, int consumer_poll_ms,
-                   double read_period_ms) {
-  RunResult out;
+// The simulated device: static, endless (the bench stops it), at `rate`.
+imurt::sim::SimConfig static_config(double rate) {
   imurt::sim::SimConfig cfg = imurt::sim::default_config();
   cfg.rate_hz = rate;
-  cfg.duration_s = 0;  // endless; we stop it
+  cfg.duration_s = 0;
   cfg.profile.type = imurt::sim::ProfileType::kStatic;
+  return cfg;
+}
 
-  imurt::sim::Pty pty;
+// A pty whose master (the device side) does not block the simulator thread.
+bool open_device_pty(imurt::sim::Pty& pty) {
   std::string err;
   if (!pty.open(err)) {
     std::fprintf(stderr, "bench_e2e: %s\n", err.c_str());
-    return out;
+    return false;
   }
   ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);
+  return true;
+}
+
+RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu, int threads, int consumer_poll_ms,
+                   double read_period_ms) {
+  RunResult out;
+  const imurt::sim::SimConfig cfg = static_config(rate);
+  imurt::sim::Pty pty;
+  if (!open_device_pty(pty)) return out;
 
   const auto max_frames = static_cast<std::size_t>(rate * (seconds + 10));
   SimThread sim(cfg, pty.fd(), max_frames, cpu >= 0 ? (cpu == 0 ? 1 : 0) : -1);
@@ -307,17 +318,9 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
 // own cost.
 RunResult run_floor(double rate, double seconds, int cpu) {
   RunResult out;
-  imurt::sim::SimConfig cfg = imurt::sim::default_config();
-  cfg.rate_hz = rate;
-  cfg.duration_s = 0;
-  cfg.profile.type = imurt::sim::ProfileType::kStatic;
+  const imurt::sim::SimConfig cfg = static_config(rate);
   imurt::sim::Pty pty;
-  std::string err;
-  if (!pty.open(err)) {
-    std::fprintf(stderr, "bench_e2e: %s\n", err.c_str());
-    return out;
-  }
-  ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);
+  if (!open_device_pty(pty)) return out;
   const int fd = ::open(pty.slave_path().c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
   if (fd < 0) {
     std::fprintf(stderr, "bench_e2e: cannot open %s: %s\n", pty.slave_path().c_str(), std::strerror(errno));

@@ -59,9 +59,8 @@ ReloadResult CalibrationReloader::reload() {
     // The loader's messages start with the file name; say it once.
     const bool named = err.rfind(path + ":", 0) == 0;
     r.message = (named ? "reload rejected: " : "reload of " + path + " rejected: ") + err +
-                "; keeping the calibration loaded at " +
-                current_.loaded_at + " from " + current_.path + " (method " + current_.method + ", date " +
-                current_.date + ")";
+                "; keeping the calibration loaded at " + current_.loaded_at + " from " + current_.path + " (method " +
+                current_.method + ", date " + current_.date + ")";
     return r;
   }
   current_ = std::move(*next);

@@ -278,6 +278,17 @@ TEST_P(HilDriver, SurvivesUnplugAndReappearWithTheGapCounted) {
 }
 
 namespace {
+// The timestamp column of an `imurt stream --csv` file, after checking its EuRoC header.
+std::vector<long long> csv_timestamps(const std::string& csv) {
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, pipeline::kEurocCsvHeader) << csv;
+  std::vector<long long> ts;
+  while (std::getline(f, line)) ts.push_back(std::stoll(line.substr(0, line.find(','))));
+  return ts;
+}
+
 // Runs `imurt ARGS` (the CLI as a user runs it) and returns its exit status, stdout+stderr in out.
 int run_cli(const std::vector<std::string>& args, std::string& out) {
   const test::CliResult r = test::run_cli(args, 120000, test::Stderr::kMerge);
@@ -324,13 +335,7 @@ TEST(HilStreamCli, CpuPinningStreamsAndAnUnavailableCpuIsExplained) {
                             "--duration", "1.5", "--rt-priority", "0", "--csv", csv},
                            out);
     ASSERT_EQ(rc, 0) << out;
-    std::ifstream f(csv);
-    std::string line;
-    std::getline(f, line);
-    EXPECT_EQ(line, pipeline::kEurocCsvHeader);
-    int rows = 0;
-    while (std::getline(f, line)) ++rows;
-    EXPECT_GT(rows, 100) << "cpu " << cpu << ", threads " << threads;  // ~1.5 s at 100 Hz
+    EXPECT_GT(csv_timestamps(csv).size(), 100u) << "cpu " << cpu << ", threads " << threads;  // ~1.5 s at 100 Hz
     const bool warned = out.find("CPU 4095") != std::string::npos;
     EXPECT_EQ(warned, cpu == "4095") << out;  // CPU 0 exists everywhere; 4095 is refused, explained
   }
@@ -350,12 +355,7 @@ TEST(HilStreamCli, OneThreadWithPeriodicReadsStreamsEverySample) {
                           "--duration", "2", "--rt-priority", "0", "--csv", csv},
                          out);
   ASSERT_EQ(rc, 0) << out;
-  std::ifstream f(csv);
-  std::string line;
-  std::getline(f, line);
-  EXPECT_EQ(line, pipeline::kEurocCsvHeader);
-  std::vector<long long> ts;
-  while (std::getline(f, line)) ts.push_back(std::stoll(line.substr(0, line.find(','))));
+  const std::vector<long long> ts = csv_timestamps(csv);
   EXPECT_GT(ts.size(), 600u) << out;  // ~2 s at 400 Hz
   // The sensor clock counts 2 ms: at 400 Hz consecutive samples are 2 or 4 ms apart in sensor time, 2.5 ms on
   // average. A lost sample would show as a step of 6 ms or more, a doubled one as a step <= 0. The first 50 rows
