@@ -267,7 +267,7 @@ void register_calib(CLI::App& app) {
                     "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto");
   multi->add_option("--acc-bias-rw", mp->acc_bias_rw,
                     "Acc bias random walk K, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), as `imurt allan` reports; IG1 ~2e-4): "
-                    "a random-walk prior on the bias knots; default 0 (off)");
+                    "a random-walk prior on the bias knots (auto knots then 120 s apart); default 0 (off)");
   multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
   multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
   multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");

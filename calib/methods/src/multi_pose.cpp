@@ -308,11 +308,19 @@ bool conditioning(ceres::Problem& problem, const std::vector<std::string>& names
       return false;
     }
   const Eigen::MatrixXd Js = J * cn.cwiseInverse().asDiagonal();
-  SvdX svd(Js, Eigen::ComputeThinV);
-  const auto& sv = svd.singularValues();
+  // Many bias knots (hundreds of columns): divide and conquer, ~10x faster than Jacobi there; 9 parameters: Jacobi.
+  Eigen::VectorXd sv, v;
+  if (Js.cols() > 30) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
+    sv = svd.singularValues();
+    v = svd.matrixV().col(sv.size() - 1);
+  } else {
+    SvdX svd(Js, Eigen::ComputeThinV);
+    sv = svd.singularValues();
+    v = svd.matrixV().col(sv.size() - 1);
+  }
   u.condition = sv(sv.size() - 1) > 0 ? sv(0) / sv(sv.size() - 1) : std::numeric_limits<double>::infinity();
   {
-    const Eigen::VectorXd v = svd.matrixV().col(sv.size() - 1);
     std::vector<int> idx(static_cast<std::size_t>(v.size()));
     std::iota(idx.begin(), idx.end(), 0);
     std::sort(idx.begin(), idx.end(), [&](int a, int b) { return std::abs(v(a)) > std::abs(v(b)); });
@@ -1031,10 +1039,11 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
                                     : std::string("constant bias requested");
   } else {
     knot_auto = true;
-    knot_req = span >= kAutoDriftMinRecordS ? kAutoKnotS : 0.0;
+    const double auto_knot = rw_prior ? kAutoKnotPriorS : kAutoKnotS;
+    knot_req = span >= kAutoDriftMinRecordS ? auto_knot : 0.0;
     res.acc_bias.how = knot_req > 0
                            ? fmt("automatic: record %.0f s >= %.0f s, drifting bias with knots about %.0f s apart",
-                                 span, kAutoDriftMinRecordS, kAutoKnotS)
+                                 span, kAutoDriftMinRecordS, auto_knot)
                            : fmt("automatic: record %.0f s < %.0f s, constant bias", span, kAutoDriftMinRecordS);
   }
   const std::size_t knot_intervals_req =

@@ -3,8 +3,9 @@
 //   drift_sweep POSES HOLD_S SEEDS FIRST_SEED KNOT_S [KNOT_S ...]   (KNOT_S 0: constant; -1: automatic)
 // Env RW=0 switches the bias random walk off; ACC_RW=K gives the fit a random-walk prior on the knots (K in
 // m/s^2/sqrt(s)); HZ=R simulates at R Hz (default: the simulator's 100 Hz).
-// Env SIX_FACE=1: the six-face profile and method instead, POSES = face cycles, HOLD_S = hold per face (the knot
+// Env SIX_FACE=1: coverage::run_six_face instead (2 threads), POSES = face cycles, HOLD_S = hold per face (the knot
 // arguments are then ignored; the errors are the 6 off-diagonals of T and the 3 relative scales).
+// Env COVERAGE=1: coverage::run instead (first KNOT_S only, 2 threads): 3-sigma coverage of the 18 parameters.
 // Prints one line per (seed, knot) and an RMS summary per knot.
 #include <cmath>
 #include <cstdio>
@@ -12,66 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "coverage.hpp"
 #include "imurt/calib/methods/multi_pose.hpp"
-#include "imurt/calib/methods/six_position.hpp"
 #include "sim_common.hpp"
 
 namespace m = imurt::calib::methods;
-
-int six_face(int cycles, double hold, int seeds, unsigned first) {
-  double ss = 0, ssb = 0, mx = 0, sz = 0;
-  int all_in = 0, ok = 0;
-  for (int s = 0; s < seeds; ++s) {
-    auto cfg = imurt::sim::default_config();
-    cfg.profile.type = imurt::sim::ProfileType::kSixFace;
-    cfg.profile.face_cycles = cycles;
-    cfg.profile.face_hold_s = hold;
-    cfg.seed = first + static_cast<unsigned>(s);
-    if (const char* rw = std::getenv("RW")) cfg.acc.random_walk *= std::atof(rw);
-    if (const char* hz = std::getenv("HZ")) cfg.rate_hz = std::atof(hz);
-    const auto run = simrec::record(cfg);
-    m::SixFaceOptions o;
-    o.gravity = cfg.gravity;
-    const auto r = m::calibrate_six_face(run.acc, o);
-    if (!r.ok) {
-      std::printf("seed %llu: FAILED %s\n", static_cast<unsigned long long>(cfg.seed), r.error.c_str());
-      continue;
-    }
-    ++ok;
-    std::vector<double> e, sd;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        if (i != j) {
-          e.push_back(r.model.T(i, j) - run.acc_truth.T(i, j));
-          sd.push_back(r.std.T(i, j));
-        }
-    for (int k = 0; k < 3; ++k) {
-      e.push_back(r.model.K(k) / run.acc_truth.K(k) - 1.0);
-      sd.push_back(r.std.K(k) / run.acc_truth.K(k));
-    }
-    double emax = 0, zmax = 0;
-    for (std::size_t k = 0; k < e.size(); ++k) {
-      ss += e[k] * e[k];
-      sz += std::pow(e[k] / sd[k], 2);
-      emax = std::max(emax, std::abs(e[k]));
-      zmax = std::max(zmax, std::abs(e[k]) / sd[k]);
-    }
-    const Eigen::Vector3d eb = r.model.b - run.acc_bias_seen;
-    ssb += eb.squaredNorm();
-    mx = std::max(mx, emax);
-    if (emax < 1e-4) ++all_in;
-    std::printf("seed %llu six-face (%d x 6 x %g s, T %.0f s): max err %.2e |z|max %.2f  b err %.1e\n",
-                static_cast<unsigned long long>(cfg.seed), cycles, hold, run.t.back() - run.t.front(), emax, zmax,
-                eb.cwiseAbs().maxCoeff());
-    std::fflush(stdout);
-  }
-  std::printf(
-      "SUMMARY six-face cycles %d hold %g: rms err (6 mis + 3 scale) %.2e, max %.2e, all<1e-4 %d/%d, rms z %.2f, "
-      "rms b err %.2e\n",
-      cycles, hold, std::sqrt(ss / (9.0 * ok)), mx, all_in, ok, std::sqrt(sz / (9.0 * ok)),
-      std::sqrt(ssb / (3.0 * ok)));
-  return 0;
-}
 
 int main(int argc, char** argv) {
   if (argc < 6) {
@@ -82,7 +28,24 @@ int main(int argc, char** argv) {
   const double hold = std::atof(argv[2]);
   const int seeds = std::atoi(argv[3]);
   const unsigned first = static_cast<unsigned>(std::atoi(argv[4]));
-  if (std::getenv("SIX_FACE")) return six_face(poses, hold, seeds, first);
+  if (std::getenv("SIX_FACE")) {
+    const double hz = std::getenv("HZ") ? std::atof(std::getenv("HZ")) : 100.0;
+    const auto c = coverage::run_six_face(seeds, poses, hold, first, 2, hz);
+    std::printf("SIX_FACE cycles %d hold %g: %s", poses, hold, c.text.c_str());
+    return 0;
+  }
+  if (std::getenv("COVERAGE")) {  // coverage::run (the tests' figures: 3-sigma coverage of all 18 parameters)
+    coverage::Protocol p;
+    p.hold_min_s = hold * 0.8;
+    p.hold_max_s = hold * 1.2;
+    if (const double k = std::atof(argv[5]); k >= 0) p.acc_bias_knot_s = k;
+    if (const char* k = std::getenv("ACC_RW")) p.acc_bias_rw = std::atof(k);
+    if (const char* hz = std::getenv("HZ")) p.rate_hz = std::atof(hz);
+    p.threads = 2;
+    const auto c = coverage::run(seeds, poses, first, p);
+    std::printf("COVERAGE poses %d hold %g knot %s rw %g: %s", poses, hold, argv[5], p.acc_bias_rw, c.text.c_str());
+    return 0;
+  }
   std::vector<double> knots;
   for (int i = 5; i < argc; ++i) knots.push_back(std::atof(argv[i]));
   std::vector<double> ss(knots.size(), 0.0), ssb(knots.size(), 0.0), sz(knots.size(), 0.0), mx(knots.size(), 0.0);

@@ -46,7 +46,8 @@ struct MultiPoseOptions {
   /// knots about this many seconds apart over the record (equal spacing span / round(span / S)); when a knot
   /// interval holds too few poses in varied attitudes, a constant bias is fitted instead, with a warning. Unset:
   /// automatic, constant for records shorter than kAutoDriftMinRecordS, else knots about kAutoKnotS apart, widened
-  /// until every interval holds enough poses. Reference mode ignores an unset value and rejects a value > 0.
+  /// until every interval holds enough poses (with acc_bias_rw > 0: kAutoKnotPriorS apart, no widening). Reference
+  /// mode ignores an unset value and rejects a value > 0.
   std::optional<double> acc_bias_knot_s;
   std::size_t min_poses_per_knot_interval = 6;  ///< drift model: poses (in varied attitudes) each knot interval needs
   /// Drift model: bias random walk K of the accelerometer, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), the unit `imurt allan`
@@ -66,6 +67,10 @@ struct MultiPoseOptions {
 /// unmodelled while each interval keeps enough poses to separate bias from scale.
 inline constexpr double kAutoDriftMinRecordS = 1200.0;
 inline constexpr double kAutoKnotS = 300.0;
+/// Automatic knot spacing with the random-walk prior (acc_bias_rw > 0), which needs no minimum of poses per interval:
+/// 120 s (105-min protocol, 50 seeds: RMS of the 6 T/K errors 5.3e-5 vs 5.5e-5 at 300 s and 5.2e-5 at 60 s, whose
+/// 3x more parameters cost 3x the CPU; without the prior, 300 s: 5.85e-5).
+inline constexpr double kAutoKnotPriorS = 120.0;
 
 /// The accelerometer bias over the record as fitted: b(t) = b + drift(t), piecewise linear between knots. The
 /// model's b (what the constant-b corrector applies) is the mean of b(t) over the still samples of the poses used.
