@@ -6,7 +6,6 @@
 
 #include <cinttypes>
 #include <cstdio>
-#include <future>
 #include <string>
 #include <string_view>
 
@@ -76,18 +75,19 @@ io::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
     return r;
   }
   finished_.store(false, std::memory_order_relaxed);
-  std::promise<rt::RealtimeStatus> driver_setup;
-  std::future<rt::RealtimeStatus> driver_status = driver_setup.get_future();
-  driver_ = std::thread([this, end_time_ns, one_thread, &driver_setup] {
+  // A member, not a local: the driver thread may still be inside set_value() when start() has its result.
+  driver_setup_ = std::promise<rt::RealtimeStatus>();
+  std::future<rt::RealtimeStatus> driver_status = driver_setup_.get_future();
+  driver_ = std::thread([this, end_time_ns, one_thread] {
     if (one_thread) {
       rt::RealtimeOptions no_lock = cfg_.rt.realtime;
       no_lock.lock_memory = false;  // done by start()
       const int cpu = cfg_.driver_cpu >= 0 ? cfg_.driver_cpu : cfg_.rt.cpu;
-      driver_setup.set_value(rt::enter_realtime(cfg_.rt.priority, cpu, no_lock));
+      driver_setup_.set_value(rt::enter_realtime(cfg_.rt.priority, cpu, no_lock));
       if (cfg_.rt.on_loop_enter != nullptr) cfg_.rt.on_loop_enter(cfg_.rt.hook_ctx);
     } else {
       if (cfg_.driver_cpu >= 0) rt::pin_current_thread(cfg_.driver_cpu);  // refusal: reported by rt.cpu's pinning
-      driver_setup.set_value({});
+      driver_setup_.set_value({});
     }
     const io::SessionResult res = session_.stream(end_time_ns);
     if (one_thread && cfg_.rt.on_loop_exit != nullptr) cfg_.rt.on_loop_exit(cfg_.rt.hook_ctx);

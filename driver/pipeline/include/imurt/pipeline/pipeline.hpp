@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <future>
 #include <memory>
 #include <string>
 #include <thread>
@@ -117,6 +118,7 @@ class Pipeline final : private io::SampleSink {
   io::Session session_;
   rt::RtLoop<calib::CorrectorStage> loop_;
   std::thread driver_;
+  std::promise<rt::RealtimeStatus> driver_setup_;  // the driver thread's real-time set-up, for start()
   std::atomic<bool> finished_{false};
   std::string rt_warning_;
   std::string error_;  // written by the driver thread before finished_ is set
