@@ -15,6 +15,9 @@ run() {  # run PRESET LABEL-REGEX [TARGET]
   ctest --preset "$preset" -L "$labels" -j "$jobs"
 }
 run release "$tiers"
+# Accuracy (label accuracy: 50 seeded simulator runs per protocol, two threads each; release only, never under ASan)
+echo "=== [release] ctest -L accuracy" >&2
+ctest --preset release -L accuracy
 run asan "$tiers"
 run tsan threaded threaded_tests  # only the threaded tests are built and run under TSan
 echo "all test passes green"

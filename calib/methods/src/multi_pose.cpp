@@ -308,19 +308,11 @@ bool conditioning(ceres::Problem& problem, const std::vector<std::string>& names
       return false;
     }
   const Eigen::MatrixXd Js = J * cn.cwiseInverse().asDiagonal();
-  // Many bias knots (hundreds of columns): divide and conquer, ~10x faster than Jacobi there; 9 parameters: Jacobi.
-  Eigen::VectorXd sv, v;
-  if (Js.cols() > 30) {
-    Eigen::BDCSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
-    sv = svd.singularValues();
-    v = svd.matrixV().col(sv.size() - 1);
-  } else {
-    SvdX svd(Js, Eigen::ComputeThinV);
-    sv = svd.singularValues();
-    v = svd.matrixV().col(sv.size() - 1);
-  }
+  SvdX svd(Js, Eigen::ComputeThinV);
+  const auto& sv = svd.singularValues();
   u.condition = sv(sv.size() - 1) > 0 ? sv(0) / sv(sv.size() - 1) : std::numeric_limits<double>::infinity();
   {
+    const Eigen::VectorXd v = svd.matrixV().col(sv.size() - 1);
     std::vector<int> idx(static_cast<std::size_t>(v.size()));
     std::iota(idx.begin(), idx.end(), 0);
     std::sort(idx.begin(), idx.end(), [&](int a, int b) { return std::abs(v(a)) > std::abs(v(b)); });

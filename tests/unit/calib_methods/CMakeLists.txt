@@ -12,3 +12,8 @@ imurt_project_options(calib_drift_sweep)  # warnings, and the sanitizer flags of
 # High-accuracy protocol (long record, IG1 noise with random walk): drifting vs constant acc bias.
 imurt_add_test(NAME unit_calib_methods_drift SOURCES sim_drift_test.cpp LIBS imurt::calib_methods imurt::sim
                LABELS unit TIMEOUT 900)
+# Accelerometer misalignment / scale within 1e-4 in >= 48 of 50 seeds (IG1 noise), repeated six faces: label
+# 'accuracy', run by tools/run-tests.sh in release only (two threads). The multi-pose version (~4 h records, ~10 min
+# of CPU) is in slow_calib_methods_honesty.
+imurt_add_test(NAME accuracy_calib_methods_1e4 SOURCES sim_accuracy_1e4_test.cpp LIBS imurt::calib_methods imurt::sim
+               LABELS accuracy TIMEOUT 1800)
