@@ -5,7 +5,8 @@
 // m/s^2/sqrt(s)); HZ=R simulates at R Hz (default: the simulator's 100 Hz).
 // Env SIX_FACE=1: coverage::run_six_face instead (2 threads), POSES = face cycles, HOLD_S = hold per face (the knot
 // arguments are then ignored; the errors are the 6 off-diagonals of T and the 3 relative scales).
-// Env COVERAGE=1: coverage::run instead (first KNOT_S only, 2 threads): 3-sigma coverage of the 18 parameters.
+// Env COVERAGE=1: coverage::run instead (first KNOT_S only, 2 threads): 3-sigma coverage of the 18 parameters
+// (ACC_RW and HZ apply there and with SIX_FACE=1 (HZ), RW=0 does not: coverage keeps the IG1 random walk).
 // Prints one line per (seed, knot) and an RMS summary per knot.
 #include <cmath>
 #include <cstdio>
