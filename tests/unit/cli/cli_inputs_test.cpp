@@ -122,6 +122,46 @@ TEST_F(CliInputs, CalibMultiPoseAccBiasKnots) {
   EXPECT_NE(ref.output.find("default mode"), std::string::npos) << ref.output;
 }
 
+// --acc-bias-rw end to end (the random-walk prior on the bias knots): written to the calibration file as given; a
+// negative or NaN value, or the reference mode, refused naming the flag.
+TEST_F(CliInputs, CalibMultiPoseAccBiasRw) {
+  const std::string dump = path("rw.bin"), csv = path("rw.csv"), out = path("rw.yaml");
+  ASSERT_EQ(run({"sim", "--profile", "multi-pose", "--rate", "100", "--seed", "4", "--out", dump}).exit_code, 0);
+  ASSERT_EQ(run({"replay", dump, "--mask", "1080D", "--precision", "32", "--csv", csv}).exit_code, 0);
+  const CliRun ok = run({"calib", "multi-pose", "--acc", csv, "--format", "euroc", "--acc-bias-knots", "120",
+                         "--acc-bias-rw", "0.0002", "-o", out});
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  std::ifstream f(out);
+  const std::string yaml((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(yaml.find("acc_bias_rw_mps2_per_sqrt_s: 0.0002\n"), std::string::npos) << yaml;
+  for (const char* bad : {"-1", "nan"}) {
+    const CliRun r =
+        run({"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--acc-bias-rw=" + std::string(bad)});
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("--acc-bias-rw"), std::string::npos) << r.output;
+  }
+  const CliRun ref = run(
+      {"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--reference-mode", "--acc-bias-rw", "2e-4"});
+  EXPECT_EQ(ref.exit_code, 1) << ref.output;
+  EXPECT_NE(ref.output.find("default mode"), std::string::npos) << ref.output;
+}
+
+// imurt sim --face-cycles N repeats the six-face sequence (about N times the samples); 0 is refused by name.
+TEST_F(CliInputs, SimFaceCycles) {
+  auto samples = [&](const char* cycles) {
+    const CliRun r = run({"sim", "--profile", "six-face", "--rate", "50", "--seed", "1", "--face-cycles", cycles,
+                          "--out", path("faces.bin")});
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return std::stoul(r.output.substr(r.output.find("imurt sim: ") + 11));
+  };
+  const unsigned long one = samples("1"), two = samples("2");
+  EXPECT_GT(two, 2 * one - one / 10) << one << " vs " << two;
+  EXPECT_LT(two, 2 * one + one / 10) << one << " vs " << two;
+  const CliRun bad = run({"sim", "--profile", "six-face", "--face-cycles", "0", "--out", path("faces0.bin")});
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("face_cycles"), std::string::npos) << bad.output;
+}
+
 TEST_F(CliInputs, CalibSixFace) {
   expect_named(run({"calib", "six-face", "--acc", missing()}), missing(), kNoEnt);
   expect_named(run({"calib", "six-face", "--acc", directory()}), directory(), kIsDir);
