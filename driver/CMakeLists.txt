@@ -1,4 +1,5 @@
-# driver/: bytes in, raw timestamped samples out. Never sees calibration.
-# Components: core/ (sample types, time), lpbus/ (codec), ring/ (SPSC ring), rt/ (real-time loop), io/ (transports,
-# device session, clock mapping, captures). Each folder adds itself.
+# driver/: bytes (or CAN frames) in, raw timestamped samples out. Never sees calibration: the top-level
+# CMakeLists.txt fails the configure if a driver component links a calib/, firmware_sim/ or tools/ one.
+# Components (docs/architecture.md lists what each may include): core, lpbus, ring, clock, capture, rt, transport,
+# session. Each folder adds itself.
 imurt_add_subfolders()

@@ -1,2 +1,2 @@
-# firmware_sim/: the device side. A simulated IG1 speaking LPBUS.
-imurt_add_component(NAME sim DEPS imurt::lpbus imurt::core Eigen3::Eigen yaml-cpp)
+# firmware_sim/: the device side: sim, a simulated IG1 speaking LPBUS.
+imurt_add_subfolders()

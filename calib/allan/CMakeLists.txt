@@ -1,3 +1,3 @@
 # calib/allan: overlapping Allan deviation (exact and bounded-memory streaming), EDF and confidence intervals, noise-term
-# fit (Q, N, B, K, R), result/Kalibr/imu_utils YAML, CSV, SVG plot, and the online accumulator thread.
-imurt_add_component(NAME allan DEPS imurt::core imurt::ring imurt::calib_io Eigen3::Eigen yaml-cpp Threads::Threads)
+# fit (Q, N, B, K, R), result/Kalibr/imu_utils YAML, CSV, SVG plot.
+imurt_add_component(NAME allan DEPS imurt::readers Eigen3::Eigen yaml-cpp)

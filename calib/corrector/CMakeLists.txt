@@ -1,1 +1,2 @@
-imurt_add_component(NAME corrector DEPS imurt::core Eigen3::Eigen yaml-cpp)
+# calib/corrector: the calibrated model a = T K (raw - b) and its float / fixed-point correctors. Embedded-style.
+imurt_add_component(NAME corrector DEPS imurt::core Eigen3::Eigen)

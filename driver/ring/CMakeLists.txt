@@ -1,1 +1,1 @@
-imurt_add_component(NAME ring DEPS imurt::core)
+imurt_add_component(NAME ring)

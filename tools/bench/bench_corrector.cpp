@@ -10,11 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "imurt/calib/fixed_corrector.hpp"
-#include "imurt/calib/readers.hpp"
+#include "imurt/corrector/fixed_corrector.hpp"
+#include "imurt/readers/readers.hpp"
 
 using namespace imurt;
-using namespace imurt::calib;
+using namespace imurt::corrector;
+using namespace imurt::readers;
 
 namespace {
 

@@ -13,7 +13,7 @@
 // the RT thread and the consumer to CPU N and the simulator (the "device") to another CPU. --threads 2 runs the
 // corrector on its own RT thread (the default pipeline), 1 on the driver thread (CorrectorThread::kDriver); both
 // (the default) alternates the two, run by run, so that they see the same machine, and prints the medians of each.
-// --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its Doorbell, so the
+// --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its imurt::ring::Doorbell, so the
 // pipeline never has to wake it (latency then includes up to MS ms of waiting in the ring). --read-period-ms MS: the
 // driver reads periodically (SessionConfig::read_period_ns) instead of waking for every frame.
 #include <fcntl.h>
@@ -34,14 +34,14 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/io/transport.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/rt/realtime.hpp"
 #include "imurt/sim/device.hpp"
 #include "imurt/sim/generator.hpp"
 #include "imurt/sim/runner.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace {
 
@@ -214,7 +214,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   pcfg.corrector_thread =
       threads == 1 ? imurt::pipeline::CorrectorThread::kDriver : imurt::pipeline::CorrectorThread::kRt;
   if (cpu >= 0) (void)imurt::rt::pin_current_thread(cpu);  // the consumer too
-  auto transport = imurt::io::make_serial_transport(pty.slave_path(), 921600);
+  auto transport = imurt::transport::make_serial_transport(pty.slave_path(), 921600);
   imurt::pipeline::Pipeline pipe(*transport, pcfg);
   const Nanoseconds warmup_ns = 2'000'000'000;
   const Nanoseconds t_start = imurt::monotonic_now();

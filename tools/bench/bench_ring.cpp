@@ -1,9 +1,9 @@
-// bench_ring: imurt::SpscRing against boost::lockfree::spsc_queue and moodycamel::ReaderWriterQueue, side by side
+// bench_ring: imurt::ring::SpscRing against boost::lockfree::spsc_queue and moodycamel::ReaderWriterQueue, side by side
 // in one run, 64-byte imurt::ImuSample elements, producer and consumer pinned to two different CPUs.
 //  - throughput: one producer pushes --items samples (spinning while full), one consumer pops them; items/s.
 //  - round trip: ping-pong through two queues (main -> echo -> main), one sample in flight; p50/p99/p99.9 in ns.
 // Every figure is the median over --reps repetitions (queues interleaved within each repetition).
-// Extra row: SpscRing + Doorbell with a SLEEPING echo thread (futex wake-up per message): the RT loop's idle case.
+// Extra row: imurt::ring::SpscRing + imurt::ring::Doorbell with a SLEEPING echo thread (futex wake-up per message): the RT loop's idle case.
 // Usage: bench_ring [--reps N] [--items N] [--trips N] [--capacity N] [--cpus A,B] [--fifo PRIO]
 // --fifo runs the two measuring threads SCHED_FIFO (needs CAP_SYS_NICE / ulimit -r): on a loaded machine, normal
 // scheduling time-slices the spinning threads against other work and the figures measure the scheduler instead.
@@ -25,10 +25,10 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/calib/model.hpp"
+#include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace {
 
@@ -48,7 +48,7 @@ struct ImurtQueue {
   explicit ImurtQueue(std::size_t cap) : q(cap) {}
   bool push(const ImuSample& s) noexcept { return q.try_push(s); }
   bool pop(ImuSample& s) noexcept { return q.try_pop(s); }
-  imurt::SpscRing<ImuSample> q;
+  imurt::ring::SpscRing<ImuSample> q;
 };
 struct BoostQueue {
   explicit BoostQueue(std::size_t) {}
@@ -169,10 +169,10 @@ Percentiles round_trip_once(const Options& o) {
   return percentiles(rtt);
 }
 
-// Ping-pong where the echo thread sleeps on a Doorbell between messages (futex wake per message).
+// Ping-pong where the echo thread sleeps on a imurt::ring::Doorbell between messages (futex wake per message).
 Percentiles round_trip_doorbell_once(const Options& o) {
-  imurt::SpscRing<ImuSample> ping(o.capacity), pong(o.capacity);
-  imurt::Doorbell bell;
+  imurt::ring::SpscRing<ImuSample> ping(o.capacity), pong(o.capacity);
+  imurt::ring::Doorbell bell;
   const std::uint64_t trips = std::max<std::uint64_t>(o.trips / 10, 1000);  // each trip sleeps: fewer of them
   std::vector<std::int64_t> rtt(trips);
   std::atomic<bool> ready{false};
@@ -214,20 +214,20 @@ Percentiles round_trip_doorbell_once(const Options& o) {
 // RtLoop<FloatCorrector>: main thread (cpu_a) pushes raw samples, the RT thread (cpu_b) corrects them into one
 // consumer ring big enough to hold them all (no consumer thread competes for the two CPUs). Returns samples/s.
 double rt_loop_once(const Options& o, imurt::rt::RtLoopStats& stats) {
-  imurt::calib::ImuCalibration cal;
+  imurt::corrector::ImuCalibration cal;
   cal.acc.T(0, 1) = 0.01;
   cal.acc.K = Eigen::Vector3d(1.01, 0.99, 1.002);
   cal.acc.b = Eigen::Vector3d(0.05, -0.1, 0.2);
   cal.gyr.K = Eigen::Vector3d(0.99, 1.02, 1.0);
   cal.gyr.b = Eigen::Vector3d(0.001, -0.002, 0.003);
   const std::uint64_t n = std::min<std::uint64_t>(o.items, 1'000'000);
-  imurt::SpscRing<ImuSample> raw(4096), out(n);
-  imurt::Doorbell bell;
+  imurt::ring::SpscRing<ImuSample> raw(4096), out(n);
+  imurt::ring::Doorbell bell;
   imurt::rt::RtLoopConfig cfg;
   cfg.priority = g_fifo_priority;
   cfg.cpu = o.cpu_b;
   cfg.realtime.lock_memory = false;
-  imurt::rt::RtLoop<imurt::calib::FloatCorrector> loop(raw, bell, imurt::calib::FloatCorrector(cal), cfg);
+  imurt::rt::RtLoop<imurt::corrector::FloatCorrector> loop(raw, bell, imurt::corrector::FloatCorrector(cal), cfg);
   loop.add_consumer(out);
   (void)loop.start();
   const std::int64_t t0 = now_ns();
@@ -318,10 +318,10 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(o.trips), o.cpu_a, o.cpu_b,
               g_fifo_priority > 0 ? ("SCHED_FIFO " + std::to_string(g_fifo_priority)).c_str() : "normal scheduling");
 
-  Row imurt_row{"imurt::SpscRing", {}, {}, {}, {}};
+  Row imurt_row{"imurt::ring::SpscRing", {}, {}, {}, {}};
   Row boost_row{"boost::lockfree::spsc_queue", {}, {}, {}, {}};
   Row moody_row{"moodycamel::ReaderWriterQueue", {}, {}, {}, {}};
-  Row bell_row{"imurt::SpscRing + Doorbell (sleeping echo)", {}, {}, {}, {}};
+  Row bell_row{"imurt::ring::SpscRing + imurt::ring::Doorbell (sleeping echo)", {}, {}, {}, {}};
   for (int r = 0; r < o.reps; ++r) {
     // Rotate the order each repetition so that no queue always runs first (cache / frequency effects).
     for (int k = 0; k < 3; ++k) {
@@ -365,7 +365,7 @@ int main(int argc, char** argv) {
     rt_max.push_back(static_cast<double>(st.max_service_ns));
   }
   std::printf(
-      "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the Doorbell per "
+      "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the imurt::ring::Doorbell per "
       "sample):\n  %.1f M samples/s; service time per sample (pop to last push, log2-bucket upper bounds) p50 <= "
       "%.0f ns, p99 <= %.0f ns, max %.0f ns (medians of reps)\n",
       median(rt_rate) * 1e-6, median(rt_p50), median(rt_p99), median(rt_max));

@@ -33,20 +33,20 @@ void run(const AllanArgs& a) {
   if (const std::string e = input_file_problem(a.input); !e.empty()) fail(e);
   if (!a.gyr_input.empty())
     if (const std::string e = input_file_problem(a.gyr_input, "--gyr"); !e.empty()) fail(e);
-  calib::ReadOptions in;
+  readers::ReadOptions in;
   in.acc_path = a.input;
   in.gyr_path = a.gyr_input;
   if (!a.format.empty()) {
-    const auto f = calib::parse_input_format(a.format);
+    const auto f = readers::parse_input_format(a.format);
     if (!f) fail("--format '" + a.format + "': expected capture, euroc or imu_tk");
     in.format = *f;
   } else {
-    const auto f = calib::guess_input_format(a.input);
+    const auto f = readers::guess_input_format(a.input);
     if (!f) fail(a.input + ": cannot tell the format (not capture, euroc or imu_tk); give --format");
     in.format = *f;
   }
   if (!a.mask.empty() || a.precision != 0 || !a.angles.empty()) {
-    if (in.format != calib::InputFormat::kCapture) fail("--mask/--precision/--angles are for LPBUS raw dumps only");
+    if (in.format != readers::InputFormat::kCapture) fail("--mask/--precision/--angles are for LPBUS raw dumps only");
     if (a.mask.empty() || a.precision == 0) fail("a raw LPBUS dump needs both --mask HEX and --precision 16|32");
     lpbus::DataFormat df;
     try {
@@ -60,7 +60,7 @@ void run(const AllanArgs& a) {
     df.radians = a.angles == "rad";  // the device powers up in degrees
     in.data_format = df;
   }
-  if (in.format != calib::InputFormat::kImuTk && !a.gyr_input.empty())
+  if (in.format != readers::InputFormat::kImuTk && !a.gyr_input.empty())
     fail("--gyr is for imu_tk input only (one file per triad)");
   allan::AnalysisConfig cfg;
   cfg.grid.points_per_decade = a.points_per_decade;

@@ -1,6 +1,6 @@
 // imurt calib: six-face (accelerometer six-position, gyro rate table) and multi-pose (imu_tk method) calibration of
 // a recording; `imurt calib capture` (guided capture) is registered by cmd_calib_capture.cpp.
-// Logic: imurt::calib::methods (calib/methods); docs/calibration.md.
+// Logic: imurt::methods (calib/methods); docs/calibration.md.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -9,18 +9,18 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "imurt/calib/calib_file.hpp"
-#include "imurt/calib/methods/calibration_file.hpp"
-#include "imurt/calib/methods/multi_pose.hpp"
-#include "imurt/calib/methods/six_position.hpp"
-#include "imurt/calib/methods/static_plot.hpp"
-#include "imurt/calib/readers.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
+#include "imurt/methods/multi_pose.hpp"
+#include "imurt/methods/six_face.hpp"
+#include "imurt/methods/static_plot.hpp"
+#include "imurt/readers/readers.hpp"
 #include "input_file.hpp"
 
 namespace imurt::cli {
 namespace {
 
-namespace cm = imurt::calib::methods;
+namespace cm = imurt::methods;
 
 [[noreturn]] void fail(const char* cmd, const std::string& what) {
   std::fprintf(stderr, "imurt calib %s: error: %s\n", cmd, what.c_str());
@@ -28,27 +28,27 @@ namespace cm = imurt::calib::methods;
 }
 
 // Checks that the file can be read (naming it and why not), then the format: given, or guessed from the content.
-calib::InputFormat format_of(const char* cmd, const std::string& name, const std::string& path) {
+readers::InputFormat format_of(const char* cmd, const std::string& name, const std::string& path) {
   if (const std::string e = input_file_problem(path); !e.empty()) fail(cmd, e);
   if (!name.empty()) {
-    const auto f = calib::parse_input_format(name);
+    const auto f = readers::parse_input_format(name);
     if (!f) fail(cmd, "--format '" + name + "': expected imu_tk, euroc or capture");
     return *f;
   }
-  const auto f = calib::guess_input_format(path);
+  const auto f = readers::guess_input_format(path);
   if (!f) fail(cmd, path + ": cannot tell the format (not imu_tk, euroc or capture); give --format");
   return *f;
 }
 
-calib::Recording read(const char* cmd, calib::ReadOptions ro) {
+readers::Recording read(const char* cmd, readers::ReadOptions ro) {
   std::string err;
-  auto rec = calib::read_recording(ro, err);
+  auto rec = readers::read_recording(ro, err);
   if (!rec) fail(cmd, err);
   if (rec->t_ns.empty()) fail(cmd, ro.acc_path + ": no samples");
   return std::move(*rec);
 }
 
-std::vector<double> seconds(const calib::Recording& r) {
+std::vector<double> seconds(const readers::Recording& r) {
   std::vector<double> t;
   t.reserve(r.t_ns.size());
   for (auto ns : r.t_ns) t.push_back(static_cast<double>(ns - r.t_ns.front()) * 1e-9);
@@ -73,9 +73,9 @@ double parse_number(const char* cmd, const std::string& flag, const std::string&
   return x / y;
 }
 
-void save(const char* cmd, const std::string& path, const calib::CalibrationFile& f) {
+void save(const char* cmd, const std::string& path, const calib_file::CalibrationFile& f) {
   std::string err;
-  if (!calib::save_calibration(path, f, err)) fail(cmd, err);
+  if (!calib_file::save_calibration(path, f, err)) fail(cmd, err);
   std::printf("wrote %s\n", path.c_str());
 }
 
@@ -118,29 +118,29 @@ void run_six_face(const SixFaceArgs& a) {
   cm::FileContext ctx;
   std::optional<cm::LinearFitResult> acc, gyr;
   if (!a.acc.empty()) {
-    calib::ReadOptions ro;
+    readers::ReadOptions ro;
     ro.format = format_of(cmd, a.format, a.acc);
     ro.acc_path = a.acc;
     const auto rec = read(cmd, ro);
     acc = cm::calibrate_six_face(rec.acc, so);
     if (!acc->ok) fail(cmd, a.acc + ": accelerometer: " + acc->error);
     print_linear("accelerometer", *acc, "m/s^2");
-    ctx.acc_raw_counts = ro.format == calib::InputFormat::kImuTk;
+    ctx.acc_raw_counts = ro.format == readers::InputFormat::kImuTk;
   }
   if (!a.gyro.empty()) {
     if (a.rates.size() != 1 && a.rates.size() != 3) fail(cmd, "--rates: expected 1 or 3 table rates in rad/s");
-    calib::ReadOptions ro;
+    readers::ReadOptions ro;
     ro.format = format_of(cmd, a.format, a.gyro);
     ro.acc_path = a.gyro;  // imu_tk: one "t x y z" file per triad, read through the acc column
     const auto rec = read(cmd, ro);
     go.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
                                    : Eigen::Vector3d::Constant(a.rates[0]);
-    gyr = cm::calibrate_rate_table(ro.format == calib::InputFormat::kImuTk ? rec.acc : rec.gyr, go);
+    gyr = cm::calibrate_rate_table(ro.format == readers::InputFormat::kImuTk ? rec.acc : rec.gyr, go);
     if (!gyr->ok) fail(cmd, a.gyro + ": gyroscope: " + gyr->error);
     print_linear("gyroscope (rate table)", *gyr, "rad/s");
-    ctx.gyr_raw_counts = ro.format == calib::InputFormat::kImuTk;
+    ctx.gyr_raw_counts = ro.format == readers::InputFormat::kImuTk;
   }
-  const calib::CalibrationFile file =
+  const calib_file::CalibrationFile file =
       cm::to_calibration_file(acc ? &*acc : nullptr, so, gyr ? &*gyr : nullptr, go, ctx);
   if (!a.out.empty()) save(cmd, a.out, file);
 }
@@ -161,10 +161,10 @@ struct MultiPoseArgs {
 
 void run_multi_pose(const MultiPoseArgs& a) {
   const char* cmd = "multi-pose";
-  calib::ReadOptions ro;
+  readers::ReadOptions ro;
   ro.format = format_of(cmd, a.format, a.acc);
   ro.acc_path = a.acc;
-  if (ro.format == calib::InputFormat::kImuTk) {
+  if (ro.format == readers::InputFormat::kImuTk) {
     if (a.gyro.empty()) fail(cmd, "imu_tk input needs --gyro FILE (one file per triad)");
     if (const std::string e = input_file_problem(a.gyro, "--gyro"); !e.empty()) fail(cmd, e);
     ro.gyr_path = a.gyro;
@@ -215,16 +215,16 @@ void run_multi_pose(const MultiPoseArgs& a) {
   }
   if (!r.ok) fail(cmd, r.error);
   cm::FileContext ctx;
-  ctx.acc_raw_counts = ctx.gyr_raw_counts = ro.format == calib::InputFormat::kImuTk;
+  ctx.acc_raw_counts = ctx.gyr_raw_counts = ro.format == readers::InputFormat::kImuTk;
   ctx.settings.emplace_back("acc_source", a.acc);
   if (!a.gyro.empty()) ctx.settings.emplace_back("gyro_source", a.gyro);
-  const calib::CalibrationFile file = cm::to_calibration_file(r, o, t, ctx);
+  const calib_file::CalibrationFile file = cm::to_calibration_file(r, o, t, ctx);
   if (!a.out.empty()) save(cmd, a.out, file);
   if (!a.imu_tk_out.empty()) {
     std::string err;
     for (const auto& [suffix, model] : {std::pair{"_acc.calib", r.acc.model}, std::pair{"_gyro.calib", r.gyr.model}}) {
       const std::string path = a.imu_tk_out + suffix;
-      if (!calib::save_imu_tk_calib(path, model, err)) fail(cmd, err);
+      if (!calib_file::save_imu_tk_calib(path, model, err)) fail(cmd, err);
       std::printf("wrote %s\n", path.c_str());
     }
   }

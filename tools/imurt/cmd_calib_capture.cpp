@@ -12,15 +12,15 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "imurt/calib/calib_file.hpp"
-#include "imurt/calib/guided_capture.hpp"
-#include "imurt/calib/methods/calibration_file.hpp"
-#include "imurt/calib/methods/multi_pose.hpp"
-#include "imurt/calib/methods/six_position.hpp"
-#include "imurt/io/capture.hpp"
-#include "imurt/io/replay.hpp"
-#include "imurt/io/session.hpp"
-#include "imurt/io/transport.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/guided_capture/guided_capture.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
+#include "imurt/methods/multi_pose.hpp"
+#include "imurt/methods/six_face.hpp"
+#include "imurt/capture/capture.hpp"
+#include "imurt/transport/replay.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 
 namespace imurt::cli {
@@ -53,10 +53,10 @@ std::string num(double v) {
 }
 
 // Samples kept for the final fit, filled on the (only) thread that polls the session.
-struct KeepSink final : io::SampleSink {
+struct KeepSink final : session::SampleSink {
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> acc, gyr;
-  calib::GuidedCapture* guide = nullptr;
+  guided_capture::GuidedCapture* guide = nullptr;
   bool changed = false;
   Nanoseconds t0 = -1;
   bool on_sample(const ImuSample& s) noexcept override {
@@ -74,9 +74,9 @@ struct KeepSink final : io::SampleSink {
   }
 };
 
-void print_progress(const calib::GuidedStatus& st, bool tty) {
+void print_progress(const guided_capture::GuidedStatus& st, bool tty) {
   if (!tty) return;
-  const char* state = st.phase == calib::GuidedPhase::kInitialRest ? "rest" : st.is_static ? "still" : "moving";
+  const char* state = st.phase == guided_capture::GuidedPhase::kInitialRest ? "rest" : st.is_static ? "still" : "moving";
   const double frac = st.needed_s > 0 ? std::min(1.0, st.still_s / st.needed_s) : 0.0;
   char bar[21];
   const int filled = static_cast<int>(frac * 20);
@@ -90,9 +90,9 @@ void print_progress(const calib::GuidedStatus& st, bool tty) {
 void run_capture(const CaptureOptions& o) {
   const bool six = o.method == "six-face";
   if (!six && o.method != "multi-pose") fail("--method: expected six-face or multi-pose, got '" + o.method + "'");
-  if (!io::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
-  calib::GuidedCaptureOptions g;
-  g.method = six ? calib::GuidedMethod::kSixFace : calib::GuidedMethod::kMultiPose;
+  if (!transport::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  guided_capture::GuidedCaptureOptions g;
+  g.method = six ? guided_capture::GuidedMethod::kSixFace : guided_capture::GuidedMethod::kMultiPose;
   g.init_static_s = o.init_static >= 0 ? o.init_static : (six ? 5.0 : 50.0);
   g.hold_s = o.hold >= 0 ? o.hold : (six ? 5.0 : 3.0);
   g.poses = o.poses;
@@ -102,37 +102,35 @@ void run_capture(const CaptureOptions& o) {
   if (g.hold_s * o.rate < g.window)
     fail("--hold " + std::to_string(g.hold_s) + " s is shorter than the detector window (" + std::to_string(g.window) +
          " samples at " + std::to_string(o.rate) + " Hz)");
-  calib::GuidedCapture guide(g);
+  guided_capture::GuidedCapture guide(g);
 
   const std::string cap_path = o.prefix + ".cap", yaml_path = o.prefix + ".yaml";
   std::string err;
-  io::CaptureWriter writer;
-  if (!writer.open(cap_path, io::CaptureInfo{}, err)) fail(err);
-  io::SessionConfig cfg;
+  capture::CaptureWriter writer;
+  if (!writer.open(cap_path, capture::CaptureInfo{}, err)) fail(err);
+  session::SessionConfig cfg;
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
   cfg.reconnect = false;  // a calibration capture must be one continuous recording
-  auto inner = io::make_serial_transport(o.port, o.baud);
-  io::RecordingTransport rec(*inner, writer);
+  auto inner = transport::make_serial_transport(o.port, o.baud);
+  transport::RecordingTransport rec(*inner, writer);
   KeepSink sink;
   sink.guide = &guide;
   const std::size_t expect = static_cast<std::size_t>(o.rate * 60.0 * std::min(o.max_minutes, 60.0));
   sink.t_s.reserve(expect);
   sink.acc.reserve(expect);
   sink.gyr.reserve(expect);
-  io::Session session(rec, cfg, sink);
-  session.on_streaming = [&](const io::DeviceInfo& dev, const lpbus::DataFormat& fmt) {
-    io::CaptureInfo info;
+  session::Session session(rec, cfg, sink);
+  session.on_streaming = [&](const DeviceIdentity& dev, const lpbus::DataFormat& fmt) {
+    capture::CaptureInfo info;
     info.format = fmt;
     info.stream_rate_hz = o.rate;
-    info.model = dev.model;
-    info.firmware = dev.firmware;
-    info.serial = dev.serial;
+    info.device = dev;
     if (!writer.update_info(info)) std::fprintf(stderr, "imurt calib capture: error: %s\n", writer.error().c_str());
     rec.set_recording(true);
   };
   pipeline::install_stop_signals();
-  const io::SessionResult c = session.connect();
+  const session::SessionResult c = session.connect();
   if (!c.ok) {
     writer.close();
     std::remove(cap_path.c_str());
@@ -177,7 +175,7 @@ void run_capture(const CaptureOptions& o) {
   if (tty) std::fputc('\n', stderr);
   for (const auto& e : guide.take_events()) std::fprintf(stderr, "   %s\n", e.c_str());
   if (!device_lost) session.request_stop();
-  const io::DeviceInfo dev = session.device();
+  const DeviceIdentity dev = session.device();
   const bool write_failed = rec.write_failed();
   if (!writer.close() || write_failed)
     fail(writer.error().empty() ? "writing " + cap_path + " failed" : writer.error());
@@ -196,18 +194,18 @@ void run_capture(const CaptureOptions& o) {
     return;
   }
 
-  calib::methods::FileContext ctx;
-  ctx.device = {dev.model, dev.serial, dev.firmware};
+  methods::FileContext ctx;
+  ctx.device = dev;
   ctx.settings = {{"source", cap_path}, {"hold_s", num(g.hold_s)}, {"stream_rate_hz", std::to_string(o.rate)}};
-  calib::CalibrationFile file;
+  calib_file::CalibrationFile file;
   if (six) {
-    calib::methods::SixFaceOptions so;
+    methods::SixFaceOptions so;
     so.gravity = o.gravity;
     so.window = g.window;
-    const auto r = calib::methods::calibrate_six_face(sink.acc, so);
+    const auto r = methods::calibrate_six_face(sink.acc, so);
     if (!r.ok) fail("six-face calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
     ctx.settings.emplace_back("init_static_s", num(g.init_static_s));
-    file = calib::methods::to_calibration_file(&r, so, nullptr, {}, ctx);
+    file = methods::to_calibration_file(&r, so, nullptr, {}, ctx);
     std::printf("six-face accelerometer calibration (a = T K (raw - b), raw and output m/s^2):\n");
     for (int i = 0; i < 3; ++i)
       std::printf("  T[%d] = [% .6f % .6f % .6f]   K[%d] = %.6f +- %.1e   b[%d] = % .5f +- %.1e m/s^2\n", i,
@@ -217,16 +215,16 @@ void run_capture(const CaptureOptions& o) {
                 static_cast<unsigned long long>(r.residuals.count), r.condition_number);
     for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
   } else {
-    calib::methods::MultiPoseOptions mo;
+    methods::MultiPoseOptions mo;
     mo.gravity = o.gravity;
     mo.init_static_s = g.init_static_s;
     mo.window = g.window;
-    const auto r = calib::methods::calibrate_multi_pose(sink.t_s, sink.acc, sink.gyr, mo);
-    std::printf("%s", calib::methods::format_report(r, mo).c_str());
+    const auto r = methods::calibrate_multi_pose(sink.t_s, sink.acc, sink.gyr, mo);
+    std::printf("%s", methods::format_report(r, mo).c_str());
     if (!r.ok) fail("multi-pose calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
-    file = calib::methods::to_calibration_file(r, mo, sink.t_s, ctx);
+    file = methods::to_calibration_file(r, mo, sink.t_s, ctx);
   }
-  if (!calib::save_calibration(yaml_path, file, err)) fail(err);
+  if (!calib_file::save_calibration(yaml_path, file, err)) fail(err);
   std::fprintf(stderr, "imurt calib capture: calibration -> %s\n", yaml_path.c_str());
 }
 

@@ -4,16 +4,16 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "imurt/io/transport.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::cli {
 
 void register_ports(CLI::App& app) {
   CLI::App* c = app.add_subcommand("ports", "List serial ports (USB VID:PID, description, manufacturer, serial)");
   c->callback([] {
-    std::vector<io::PortInfo> ports;
+    std::vector<transport::PortInfo> ports;
     std::string err;
-    if (!io::list_serial_ports(ports, err)) {
+    if (!transport::list_serial_ports(ports, err)) {
       std::fprintf(stderr, "imurt ports: error: %s\n", err.c_str());
       throw CLI::RuntimeError(1);
     }

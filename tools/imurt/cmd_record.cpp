@@ -6,10 +6,10 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "imurt/io/capture.hpp"
-#include "imurt/io/replay.hpp"
-#include "imurt/io/session.hpp"
-#include "imurt/io/transport.hpp"
+#include "imurt/capture/capture.hpp"
+#include "imurt/transport/replay.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 
@@ -31,7 +31,7 @@ struct RecordOptions {
   throw CLI::RuntimeError(1);
 }
 
-struct CountingSink final : io::SampleSink {
+struct CountingSink final : session::SampleSink {
   bool on_sample(const ImuSample&) noexcept override { return true; }
 };
 
@@ -39,32 +39,30 @@ void run_record(const RecordOptions& o) {
   std::string err;
   const auto mask = pipeline::parse_mask(o.mask, err);
   if (!mask) fail(err);
-  if (!io::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
-  io::SessionConfig cfg;
+  if (!transport::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  session::SessionConfig cfg;
   cfg.format.mask = *mask;
   cfg.format.precision32 = o.precision == 32;
   cfg.format.radians = true;
   cfg.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
-  io::CaptureWriter writer;
-  if (!writer.open(o.output, io::CaptureInfo{}, err)) fail(err);
-  auto inner = io::make_serial_transport(o.port, o.baud);
-  io::RecordingTransport rec(*inner, writer);
+  capture::CaptureWriter writer;
+  if (!writer.open(o.output, capture::CaptureInfo{}, err)) fail(err);
+  auto inner = transport::make_serial_transport(o.port, o.baud);
+  transport::RecordingTransport rec(*inner, writer);
   CountingSink sink;
-  io::Session session(rec, cfg, sink);
-  session.on_streaming = [&](const io::DeviceInfo& dev, const lpbus::DataFormat& fmt) {
-    io::CaptureInfo info;
+  session::Session session(rec, cfg, sink);
+  session.on_streaming = [&](const DeviceIdentity& dev, const lpbus::DataFormat& fmt) {
+    capture::CaptureInfo info;
     info.format = fmt;
     info.stream_rate_hz = o.rate;
-    info.model = dev.model;
-    info.firmware = dev.firmware;
-    info.serial = dev.serial;
+    info.device = dev;
     if (!writer.update_info(info)) std::fprintf(stderr, "imurt record: error: %s\n", writer.error().c_str());
     rec.set_recording(true);
   };
   pipeline::install_stop_signals();
-  const io::SessionResult c = session.connect();
+  const session::SessionResult c = session.connect();
   if (!c.ok) {
     writer.close();
     std::remove(o.output.c_str());
@@ -74,7 +72,7 @@ void run_record(const RecordOptions& o) {
                session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
                o.output.c_str());
   const Nanoseconds end = o.duration > 0 ? monotonic_now() + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  io::SessionResult r;
+  session::SessionResult r;
   std::atomic<bool> done{false};
   std::thread driver([&] {
     r = session.stream(end);
@@ -88,7 +86,7 @@ void run_record(const RecordOptions& o) {
   const bool write_failed = rec.write_failed();
   if (!writer.close() || write_failed)
     fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
-  const io::SessionStats st = session.stats();
+  const session::SessionStats st = session.stats();
   std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
                static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),
                o.output.c_str());

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "imurt/calib/calib_file.hpp"
-#include "imurt/io/replay.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/transport/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 #include "input_file.hpp"
@@ -32,11 +32,11 @@ void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   std::string err;
   if (const std::string e = input_file_problem(o.capture); !e.empty()) fail(e);
-  io::ReplayTransport probe(o.capture);
-  const io::OpenResult opened = probe.open();
+  transport::ReplayTransport probe(o.capture);
+  const transport::OpenResult opened = probe.open();
   if (!opened.ok) fail(opened.message);
   const bool raw = probe.is_raw_dump();
-  const io::CaptureInfo info = probe.info();
+  const capture::CaptureInfo info = probe.info();
   probe.close();
 
   PipelineConfig cfg;
@@ -61,7 +61,7 @@ void run_replay(const ReplayOptions& o) {
   cfg.session.gyro = *gyro;
   cfg.session.stream_rate_hz = o.rate != 0 ? o.rate : info.stream_rate_hz;  // 0: the step is learned
   if (!o.calib.empty()) {
-    auto cal = calib::load_calibration(o.calib, err);
+    auto cal = calib_file::load_calibration(o.calib, err);
     if (!cal) fail(err);
     cfg.calibration = *cal;
   }
@@ -72,24 +72,24 @@ void run_replay(const ReplayOptions& o) {
   }
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   install_stop_signals();
-  io::ReplayTransport t(o.capture, io::ReplayTransport::Options{o.pace, 921600});
+  transport::ReplayTransport t(o.capture, transport::ReplayTransport::Options{o.pace, 921600});
   char line[256];
   InlinePipeline p(t, cfg, [&](const ImuSample& s) {
     const std::size_t n = format_euroc_line(s, line, sizeof line);
     std::fwrite(line, 1, n, out);
     if (stop_signal_received()) p.request_stop();
   });
-  const io::SessionResult r = p.run();
+  const session::SessionResult r = p.run();
   if (out != stdout)
     std::fclose(out);
   else
     std::fflush(out);
-  const io::SessionStats st = p.session().stats();
+  const session::SessionStats st = p.session().stats();
   if (o.stats) {
     std::fprintf(stderr, "imurt replay: %s: %s, mask 0x%X, %d-bit, %s, %u Hz%s%s\n", o.capture.c_str(),
                  raw ? "raw dump" : "capture", cfg.session.format.mask, cfg.session.format.precision32 ? 32 : 16,
                  cfg.session.format.radians ? "radians" : "degrees", cfg.session.stream_rate_hz,
-                 info.model.empty() ? "" : ", model ", info.model.c_str());
+                 info.device.model.empty() ? "" : ", model ", info.device.model.c_str());
     std::fputs(summary(st, nullptr, "imurt replay:   ").c_str(), stderr);
   }
   if (!r.ok) fail(r.error);

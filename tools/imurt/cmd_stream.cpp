@@ -12,10 +12,10 @@
 
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
-#include "imurt/allan/online.hpp"
-#include "imurt/calib/calib_file.hpp"
-#include "imurt/calib/fixed_corrector.hpp"
-#include "imurt/io/transport.hpp"
+#include "imurt/pipeline/online_allan.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/corrector/fixed_corrector.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
@@ -100,7 +100,7 @@ void run_stream(const StreamOptions& o) {
   if (!mask) fail(err);
   const auto gyro = parse_gyro(o.gyro, err);
   if (!gyro) fail(err);
-  if (!io::is_supported_baud(o.baud))
+  if (!transport::is_supported_baud(o.baud))
     fail("--baud " + std::to_string(o.baud) +
          ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
   if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
@@ -118,7 +118,7 @@ void run_stream(const StreamOptions& o) {
   cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
   if (o.corrector == "fixed") {
     if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
-    cfg.corrector = calib::CorrectorKind::kFixed;
+    cfg.corrector = corrector::CorrectorKind::kFixed;
   } else if (o.corrector != "float") {
     fail("--corrector " + o.corrector + ": expected float or fixed");
   }
@@ -131,7 +131,7 @@ void run_stream(const StreamOptions& o) {
   } else {
     if (!check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session), err))
       fail("--corrector " + o.corrector + ": " + err);
-    initial.loaded_at = calib::utc_now_iso8601();
+    initial.loaded_at = calib_file::utc_now_iso8601();
   }
   cfg.calibration = initial.cal;
   CalibrationReloader reloader(std::move(initial), cfg.corrector, wire_scales(cfg.session));
@@ -147,28 +147,28 @@ void run_stream(const StreamOptions& o) {
     if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
     if (!watch.open(o.calib, err)) fail(err);
   }
-  auto transport = io::make_serial_transport(o.port, o.baud);
+  auto transport = transport::make_serial_transport(o.port, o.baud);
   Pipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
   const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  const io::SessionResult r = p.start(end);
+  const session::SessionResult r = p.start(end);
   if (!r.ok) {
     if (out != stdout) std::fclose(out);
     fail(r.error);
   }
   if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
-  const io::DeviceInfo& dev = p.session().device();
+  const DeviceIdentity& dev = p.session().device();
   std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
                dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   // Live Allan statistics: this (normal-priority) consumer thread forwards every corrected sample into the
   // accumulator's own ring; the accumulator runs on its own background thread (calib/allan/online.hpp).
-  std::unique_ptr<SpscRing<ImuSample>> allan_ring;
-  Doorbell allan_bell;
-  std::unique_ptr<allan::OnlineAllanThread> allan;
+  std::unique_ptr<imurt::ring::SpscRing<ImuSample>> allan_ring;
+  imurt::ring::Doorbell allan_bell;
+  std::unique_ptr<pipeline::OnlineAllanThread> allan;
   if (o.allan_every > 0) {
-    allan_ring = std::make_unique<SpscRing<ImuSample>>(16384);
-    allan = std::make_unique<allan::OnlineAllanThread>(*allan_ring, allan_bell);
+    allan_ring = std::make_unique<imurt::ring::SpscRing<ImuSample>>(16384);
+    allan = std::make_unique<pipeline::OnlineAllanThread>(*allan_ring, allan_bell);
     allan->start();
   }
   Nanoseconds last_allan = t0;

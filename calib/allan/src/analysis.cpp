@@ -89,7 +89,7 @@ AllanResult analyze_sums(const AllanSums& sums, double dt, const AnalysisConfig&
   return r;
 }
 
-bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
+bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
                   AllanResult& out, std::string& error, const Progress& progress) {
   AllanAccumulator acc(cfg.grid);
   AxisArray y{};
@@ -98,9 +98,9 @@ bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, c
   Nanoseconds dt_nominal = 0;
   std::array<Nanoseconds, 33> first_dts{};
   bool any_gyr = false, any_acc = false, cancelled = false;
-  const bool ok = calib::for_each_sample(
+  const bool ok = readers::for_each_sample(
       in,
-      [&](const calib::TimedSample& s) {
+      [&](const readers::TimedSample& s) {
         // A triad missing from one sample holds its previous value (sample-and-hold keeps the index grid).
         if (s.has_gyr) {
           any_gyr = true;
@@ -168,7 +168,7 @@ bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, c
   out.has_gyr = any_gyr;
   out.has_acc = any_acc;
   out.accumulator_bytes = acc.memory_bytes();
-  if (in.format == calib::InputFormat::kImuTk) out.gyr_unit = out.acc_unit = "counts";
+  if (in.format == readers::InputFormat::kImuTk) out.gyr_unit = out.acc_unit = "counts";
   return true;
 }
 

@@ -1,6 +1,6 @@
 // Multi-pose calibration (see the header). The Ceres problems are formulated in scaled parameters
 // p = p0 + s .* x, so that the covariance is computed on a well-conditioned Jacobian whatever the raw units.
-#include "imurt/calib/methods/multi_pose.hpp"
+#include "imurt/methods/multi_pose.hpp"
 
 #include <ceres/ceres.h>
 
@@ -17,7 +17,7 @@
 #include <numeric>
 #include <time.h>
 
-namespace imurt::calib::methods {
+namespace imurt::methods {
 
 using Vec9 = Eigen::Matrix<double, 9, 1>;
 using Mat9 = Eigen::Matrix<double, 9, 9>;
@@ -50,25 +50,25 @@ std::string fmt(const char* f, double a = 0, double b = 0, double c = 0, double 
   return buf;
 }
 
-Vec9 acc_params(const TriadModel& m) {
+Vec9 acc_params(const corrector::TriadModel& m) {
   Vec9 p;
   p << -m.T(0, 1), m.T(0, 2), -m.T(1, 2), m.K, m.b;
   return p;
 }
-TriadModel acc_model(const Vec9& p) {
-  TriadModel m;
+corrector::TriadModel acc_model(const Vec9& p) {
+  corrector::TriadModel m;
   m.T = acc_T(p(0), p(1), p(2));
   m.K = p.segment<3>(3);
   m.b = p.segment<3>(6);
   return m;
 }
-Vec9 gyr_params(const TriadModel& m) {
+Vec9 gyr_params(const corrector::TriadModel& m) {
   Vec9 p;
   p << -m.T(0, 1), m.T(0, 2), -m.T(1, 2), m.T(1, 0), -m.T(2, 0), m.T(2, 1), m.K;
   return p;
 }
-TriadModel gyr_model(const Vec9& p, const Eigen::Vector3d& b) {
-  TriadModel m;
+corrector::TriadModel gyr_model(const Vec9& p, const Eigen::Vector3d& b) {
+  corrector::TriadModel m;
   m.T = gyr_T(p(0), p(1), p(2), p(3), p(4), p(5));
   m.K = p.segment<3>(6);
   m.b = b;
@@ -852,7 +852,7 @@ Eigen::Vector3d AccBiasDrift::drift_at(double t_s, const Eigen::Vector3d& b) con
   return Drift{knot_t_s, d}.at(t_s);
 }
 
-std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
+std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
                                                   std::string& why) {
   if (means.size() < 10) {
     why = "the ellipsoid fit needs at least 10 static poses, got " + std::to_string(means.size());
@@ -901,7 +901,7 @@ std::optional<TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vecto
     return std::nullopt;
   }
   const Eigen::Matrix3d U = llt.matrixU();  // Qm = U^T U, U upper triangular: U = T K
-  TriadModel m;
+  corrector::TriadModel m;
   m.K = U.diagonal();
   m.T = U * m.K.cwiseInverse().asDiagonal();
   m.b = c0 + s0 * xb;
@@ -1432,7 +1432,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     std::vector<Eigen::Vector3d> pose_mean(n_poses);
     for (std::size_t s = 0; s < n_poses; ++s) pose_mean[s] = interval_mean(acc, best_ivs[s]);
     auto directions = [&](const Vec9& pa, const Drift& dr) {
-      const TriadModel ma = acc_model(pa);
+      const corrector::TriadModel ma = acc_model(pa);
       std::vector<Eigen::Vector3d> uu(n_poses);
       for (std::size_t s = 0; s < n_poses; ++s) uu[s] = ma.apply(pose_mean[s] - dr.at(t_pose[s])).normalized();
       Eigen::VectorXd r(nr);
@@ -1527,4 +1527,4 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   return finish();
 }
 
-}  // namespace imurt::calib::methods
+}  // namespace imurt::methods

@@ -3,9 +3,9 @@
 #include <cstdio>
 #include <string>
 
-#include "imurt/calib/methods/multi_pose.hpp"
+#include "imurt/methods/multi_pose.hpp"
 
-namespace imurt::calib::methods {
+namespace imurt::methods {
 namespace {
 
 template <typename... A>
@@ -91,4 +91,4 @@ std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt)
   return o;
 }
 
-}  // namespace imurt::calib::methods
+}  // namespace imurt::methods

@@ -1,10 +1,10 @@
-#include "imurt/calib/methods/static_detector.hpp"
+#include "imurt/methods/static_detector.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace imurt::calib::methods {
+namespace imurt::methods {
 
 Eigen::Vector3d interval_mean(const std::vector<Eigen::Vector3d>& v, const Interval& iv) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -84,4 +84,4 @@ double statistic_floor(const std::vector<double>& statistic, double quantile) {
   return finite[k];
 }
 
-}  // namespace imurt::calib::methods
+}  // namespace imurt::methods

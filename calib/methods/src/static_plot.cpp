@@ -1,4 +1,4 @@
-#include "imurt/calib/methods/static_plot.hpp"
+#include "imurt/methods/static_plot.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -9,7 +9,7 @@
 #include <limits>
 #include <sstream>
 
-namespace imurt::calib::methods {
+namespace imurt::methods {
 namespace {
 
 std::string num(double v) {
@@ -171,4 +171,4 @@ bool write_static_detection_svg(const std::string& path, const StaticPlotInput& 
   return true;
 }
 
-}  // namespace imurt::calib::methods
+}  // namespace imurt::methods

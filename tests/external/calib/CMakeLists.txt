@@ -1,2 +1,2 @@
-imurt_add_test(NAME external_calib SOURCES xsens_multi_pose_test.cpp LIBS imurt::calib_methods imurt::calib_io
+imurt_add_test(NAME external_calib SOURCES xsens_multi_pose_test.cpp LIBS imurt::methods imurt::readers
                LABELS external)

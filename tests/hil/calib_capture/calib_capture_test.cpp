@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "imurt/calib/calib_file.hpp"
-#include "imurt/calib/readers.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/readers/readers.hpp"
 #include "sim_process.hpp"
 
 using namespace imurt;
@@ -57,17 +57,17 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   EXPECT_NE(out.find("face -Z up captured (6 of 6"), std::string::npos) << out;
   EXPECT_NE(out.find("Done: all 6 faces captured"), std::string::npos) << out;
   // The capture reads back.
-  calib::ReadOptions ro;
-  ro.format = calib::InputFormat::kCapture;
+  readers::ReadOptions ro;
+  ro.format = readers::InputFormat::kCapture;
   ro.acc_path = prefix + ".cap";
   std::string err;
-  calib::ReadStats st;
-  const auto rec = calib::read_recording(ro, err, &st);
+  readers::ReadStats st;
+  const auto rec = readers::read_recording(ro, err, &st);
   ASSERT_TRUE(rec.has_value()) << err;
   EXPECT_GT(rec->t_ns.size(), 1500u);
   EXPECT_EQ(st.frames_bad, 0u);
   // The calibration is close to the simulator's truth (short holds: loose bounds).
-  const auto file = calib::load_calibration_file(prefix + ".yaml", err);
+  const auto file = calib_file::load_calibration_file(prefix + ".yaml", err);
   ASSERT_TRUE(file.has_value()) << err;
   EXPECT_EQ(file->method, "six-face");
   EXPECT_EQ(file->device.model, "LPMS-IG1-SIM");
@@ -78,7 +78,7 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
     EXPECT_NEAR(file->acc->model.K(i), K(i), 2e-3) << i;
     EXPECT_NEAR(file->acc->model.b(i), b(i), 0.05) << i;
   }
-  const auto cal = calib::load_calibration(prefix + ".yaml", err);
+  const auto cal = calib_file::load_calibration(prefix + ".yaml", err);
   EXPECT_TRUE(cal.has_value()) << err;
 }
 
@@ -109,10 +109,10 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   std::ifstream f(prefix + ".cap", std::ios::binary);
   EXPECT_TRUE(f.good());
   std::string err;
-  calib::ReadOptions ro;
-  ro.format = calib::InputFormat::kCapture;
+  readers::ReadOptions ro;
+  ro.format = readers::InputFormat::kCapture;
   ro.acc_path = prefix + ".cap";
-  const auto rec = calib::read_recording(ro, err);
+  const auto rec = readers::read_recording(ro, err);
   ASSERT_TRUE(rec.has_value()) << err;
   EXPECT_GT(rec->t_ns.size(), 1000u);
   EXPECT_FALSE(rec->gyr.empty());

@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "imurt/io/transport.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "sim_process.hpp"
 #include "wire_truth.hpp"
@@ -76,10 +76,10 @@ struct RunResult {
 RunResult run_pipeline(SimProcess& sim, pipeline::PipelineConfig cfg) {
   RunResult out;
   EXPECT_TRUE(std::filesystem::exists(sim.link)) << "simulator did not create " << sim.link;
-  auto transport = io::make_serial_transport(sim.link, 921600);
+  auto transport = transport::make_serial_transport(sim.link, 921600);
   cfg.session.give_up_after_ns = 0;
   pipeline::Pipeline p(*transport, cfg);
-  const io::SessionResult r = p.start();
+  const session::SessionResult r = p.start();
   EXPECT_TRUE(r.ok) << r.error;
   if (!r.ok) return out;
   out.samples.reserve(10000);

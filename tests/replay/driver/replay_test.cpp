@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "imurt/io/capture.hpp"
-#include "imurt/io/replay.hpp"
+#include "imurt/capture/capture.hpp"
+#include "imurt/transport/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 
 using namespace imurt;
@@ -30,13 +30,13 @@ std::string read_text(const std::string& path) {
 struct Decoded {
   std::string csv;
   std::vector<ImuSample> samples;
-  io::SessionStats stats;
+  session::SessionStats stats;
   bool ok = false;
 };
 
 Decoded decode(const std::string& path, bool paced = false, const pipeline::PipelineConfig* override_cfg = nullptr) {
   Decoded d;
-  io::ReplayTransport probe(path);
+  transport::ReplayTransport probe(path);
   EXPECT_TRUE(probe.open().ok);
   pipeline::PipelineConfig cfg;
   if (override_cfg) {
@@ -48,14 +48,14 @@ Decoded decode(const std::string& path, bool paced = false, const pipeline::Pipe
   }
   cfg.session.configure = false;
   cfg.session.reconnect = false;
-  io::ReplayTransport t(path, io::ReplayTransport::Options{paced, 921600});
+  transport::ReplayTransport t(path, transport::ReplayTransport::Options{paced, 921600});
   d.csv = std::string(pipeline::kEurocCsvHeader) + "\n";
   char line[256];
   pipeline::InlinePipeline p(t, cfg, [&](const ImuSample& s) {
     d.csv.append(line, pipeline::format_euroc_line(s, line, sizeof line));
     d.samples.push_back(s);
   });
-  const io::SessionResult r = p.run();
+  const session::SessionResult r = p.run();
   d.ok = r.ok && t.error().empty();
   d.stats = p.session().stats();
   return d;
@@ -91,7 +91,7 @@ TEST_P(ReplayFixture, DecodesToTheCommittedSamplesEveryTime) {
 INSTANTIATE_TEST_SUITE_P(Fixtures, ReplayFixture, ::testing::Values("static32", "static16", "faults32"));
 
 TEST(ReplayFixtures, HeadersDescribeTheRecordedFormat) {
-  io::CaptureReader r;
+  capture::CaptureReader r;
   std::string err;
   ASSERT_TRUE(r.open(kDir + "static16.cap", err)) << err;
   ASSERT_TRUE(r.info().format.has_value());
@@ -99,7 +99,7 @@ TEST(ReplayFixtures, HeadersDescribeTheRecordedFormat) {
   EXPECT_TRUE(r.info().format->radians);
   EXPECT_EQ(r.info().format->mask, 0x10005u);
   EXPECT_EQ(r.info().stream_rate_hz, 100u);
-  EXPECT_FALSE(r.info().model.empty());
+  EXPECT_FALSE(r.info().device.model.empty());
   ASSERT_TRUE(r.open(kDir + "static32.cap", err)) << err;
   EXPECT_TRUE(r.info().format->precision32);
 }
@@ -135,7 +135,7 @@ TEST(ReplayFixtures, FaultFixtureCountsResyncsAndGaps) {
 
 TEST(ReplayFixtures, RawDumpOfTheSameBytesGivesTheSameValues) {
   // Strip the capture to its bytes: a raw dump (no header, no times) decodes to the same values given the format.
-  io::CaptureReader r;
+  capture::CaptureReader r;
   std::string err;
   ASSERT_TRUE(r.open(kDir + "static32.cap", err));
   const lpbus::DataFormat fmt = *r.info().format;
@@ -195,7 +195,7 @@ TEST(ReplayCli, ImurtReplayWritesTheSameCsvAndFailsClearlyOnARawDumpWithoutForma
 
 TEST(ReplayFixtures, FixedPointCorrectorAgreesWithTheFloatPathOnSixteenBitData) {
   // The same capture through the float and the fixed-point corrector stage, with a non-trivial calibration.
-  io::ReplayTransport probe(kDir + "static16.cap");
+  transport::ReplayTransport probe(kDir + "static16.cap");
   ASSERT_TRUE(probe.open().ok);
   ASSERT_TRUE(probe.info().format.has_value());
   pipeline::PipelineConfig cfg;
@@ -208,7 +208,7 @@ TEST(ReplayFixtures, FixedPointCorrectorAgreesWithTheFloatPathOnSixteenBitData) 
   cfg.calibration.gyr.K << 0.98, 1.03, 1.0;
   cfg.calibration.gyr.b << 0.01, -0.02, 0.003;
   const Decoded flt = decode(kDir + "static16.cap", false, &cfg);
-  cfg.corrector = calib::CorrectorKind::kFixed;
+  cfg.corrector = corrector::CorrectorKind::kFixed;
   const Decoded fix = decode(kDir + "static16.cap", false, &cfg);
   ASSERT_TRUE(flt.ok && fix.ok);
   ASSERT_EQ(flt.samples.size(), fix.samples.size());

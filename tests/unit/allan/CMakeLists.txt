@@ -1,2 +1,1 @@
 imurt_add_test(NAME unit_allan SOURCES allan_test.cpp LIBS imurt::allan yaml-cpp LABELS unit)
-imurt_add_test(NAME unit_allan_online SOURCES online_test.cpp LIBS imurt::allan LABELS unit threaded)

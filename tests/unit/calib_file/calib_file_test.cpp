@@ -8,11 +8,13 @@
 #include <limits>
 #include <sstream>
 
-#include "imurt/calib/calib_file.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/corrector/model.hpp"
 
 namespace fs = std::filesystem;
 using namespace imurt;
-using namespace imurt::calib;
+using namespace imurt::corrector;
+using namespace imurt::calib_file;
 
 namespace {
 
@@ -37,7 +39,7 @@ CalibrationFile sample_file() {
   CalibrationFile f;
   f.method = "multi-pose";
   f.settings = {{"g", "9.81744"}, {"init_static_s", "50"}, {"reference_mode", "false"}};
-  f.device = {"LPMS-IG1", "SN123", "2.5.1"};
+  f.device = {"LPMS-IG1", "2.5.1", "SN123", ""};
   f.date = "2026-12-13T19:20:00Z";
   f.warnings = {"pose 7 rejected as an outlier"};
   TriadCalibration a;

@@ -4,13 +4,13 @@
 #include <cstring>
 #include <random>
 
-#include "imurt/calib/model.hpp"
-#include "imurt/types.hpp"
+#include "imurt/corrector/model.hpp"
+#include "imurt/core/types.hpp"
 
 namespace {
 
-using imurt::calib::FloatCorrector;
-using imurt::calib::ImuCalibration;
+using imurt::corrector::FloatCorrector;
+using imurt::corrector::ImuCalibration;
 
 TEST(Core, MonotonicClockAdvances) {
   const auto a = imurt::monotonic_now();

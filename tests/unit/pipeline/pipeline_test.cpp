@@ -11,9 +11,9 @@
 #include <vector>
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
-#include "../io/fake_device.hpp"
+#include "fake_device.hpp"
 #include "alloc_counter.hpp"
-#include "imurt/io/transport.hpp"
+#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 
 using namespace imurt;
@@ -26,8 +26,8 @@ std::string link_path(const char* name) {
   return ::testing::TempDir() + "imurt_pipeline_" + name;
 }
 
-calib::ImuCalibration acc_scale(double k) {
-  calib::ImuCalibration cal;
+corrector::ImuCalibration acc_scale(double k) {
+  corrector::ImuCalibration cal;
   cal.acc.K = Eigen::Vector3d::Constant(k);
   return cal;
 }
@@ -71,11 +71,11 @@ double applied_scale(const ImuSample& x) {
 TEST(PipelineOneThread, CorrectsEverySampleOnTheDriverThreadAndTakesUpAPublishedCalibration) {
   FakeDevice dev(link_path("one_thread"));
   dev.start();
-  auto transport = io::make_serial_transport(dev.link(), 921600);
+  auto transport = transport::make_serial_transport(dev.link(), 921600);
   pipeline::PipelineConfig cfg = one_thread_config();
   cfg.calibration = acc_scale(2.0);
   pipeline::Pipeline p(*transport, cfg);
-  const io::SessionResult r = p.start();
+  const session::SessionResult r = p.start();
   ASSERT_TRUE(r.ok) << r.error;
   std::vector<ImuSample> got;
   pop_until(p, got, 50);
@@ -128,7 +128,7 @@ void disarm(void*) {
 }  // namespace
 
 // The driver thread is armed from the first instruction of its streaming loop to the last (the hooks of cfg.rt run
-// on it in this mode): reads, parsing, clock mapping, the corrector, the output pushes and Doorbell rings, hot swaps.
+// on it in this mode): reads, parsing, clock mapping, the corrector, the output pushes and imurt::ring::Doorbell rings, hot swaps.
 // Both read modes: a wake-up per frame, and periodic reads (SessionConfig::read_period_ns, absolute sleeps).
 class PipelineOneThreadAlloc : public ::testing::TestWithParam<Nanoseconds> {};
 INSTANTIATE_TEST_SUITE_P(ReadPeriod, PipelineOneThreadAlloc, ::testing::Values(0, 10'000'000),
@@ -140,7 +140,7 @@ TEST_P(PipelineOneThreadAlloc, DriverThreadAllocatesNothingWhileItStreams) {
   ASSERT_TRUE(alloc::hooks_installed()) << "sanitizer malloc hooks could not be installed";
   FakeDevice dev(link_path(GetParam() == 0 ? "one_thread_alloc" : "one_thread_alloc_periodic"));
   dev.start();
-  auto transport = io::make_serial_transport(dev.link(), 921600);
+  auto transport = transport::make_serial_transport(dev.link(), 921600);
   pipeline::PipelineConfig cfg = one_thread_config();
   cfg.session.read_period_ns = GetParam();
   cfg.rt.on_loop_enter = arm;

@@ -8,13 +8,13 @@
 #include <fstream>
 #include <vector>
 
-#include "imurt/calib/readers.hpp"
-#include "imurt/io/capture.hpp"
+#include "imurt/readers/readers.hpp"
+#include "imurt/capture/capture.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 
 namespace fs = std::filesystem;
 using namespace imurt;
-using namespace imurt::calib;
+using namespace imurt::readers;
 
 namespace {
 
@@ -197,14 +197,14 @@ std::string write_capture_ticks(const std::string& name, bool precision32, const
   fmt.precision32 = precision32;
   fmt.radians = false;
   const std::string p = tmp_path(name);
-  io::CaptureWriter w;
+  capture::CaptureWriter w;
   std::FILE* raw = nullptr;
   std::string err;
   if (raw_dump) {
     raw = std::fopen(p.c_str(), "wb");
     EXPECT_NE(raw, nullptr);
   } else {
-    io::CaptureInfo info;
+    capture::CaptureInfo info;
     info.format = fmt;
     info.stream_rate_hz = 500;
     EXPECT_TRUE(w.open(p, info, err)) << err;

@@ -1,4 +1,4 @@
-// Two-thread stress of imurt::SpscRing and imurt::Doorbell (run under TSan: label 'threaded').
+// Two-thread stress of SpscRing and Doorbell (run under TSan: label 'threaded').
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "imurt/ring/spsc_ring.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
-using imurt::Doorbell;
+using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::SpscRing;
+using imurt::ring::SpscRing;
 
 namespace {
 

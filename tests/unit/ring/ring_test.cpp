@@ -1,4 +1,4 @@
-// Single-threaded semantics of imurt::SpscRing and imurt::Doorbell.
+// Single-threaded semantics of SpscRing and Doorbell.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -6,11 +6,11 @@
 #include <stdexcept>
 
 #include "imurt/ring/spsc_ring.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
-using imurt::Doorbell;
+using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::SpscRing;
+using imurt::ring::SpscRing;
 
 TEST(SpscRing, CapacityRoundsUpToPowerOfTwo) {
   EXPECT_EQ(SpscRing<int>(1).capacity(), 1u);
@@ -33,8 +33,8 @@ TEST(SpscRing, RejectsZeroAndHugeCapacity) {
 }
 
 TEST(SpscRing, LayoutKeepsIndicesApart) {
-  EXPECT_EQ(alignof(SpscRing<ImuSample>) % imurt::kCacheLine, 0u);
-  EXPECT_GE(sizeof(SpscRing<ImuSample>), 3 * imurt::kCacheLine);
+  EXPECT_EQ(alignof(SpscRing<ImuSample>) % imurt::ring::kCacheLine, 0u);
+  EXPECT_GE(sizeof(SpscRing<ImuSample>), 3 * imurt::ring::kCacheLine);
 }
 
 TEST(SpscRing, FifoOrderAndWrapAround) {
@@ -96,7 +96,7 @@ TEST(SpscRing, CapacityOneWorks) {
 }
 
 TEST(SpscRing, MemoryIsAllocatedOnceAndOptionallyLocked) {
-  SpscRing<ImuSample> r(1000, imurt::RingMemory::kPrefaultAndLock);
+  SpscRing<ImuSample> r(1000, imurt::ring::RingMemory::kPrefaultAndLock);
   EXPECT_EQ(r.memory_bytes(), 1024u * sizeof(ImuSample));
   // mlock may be refused by RLIMIT_MEMLOCK in a container; both outcomes are legal, the ring works either way.
   ImuSample s;

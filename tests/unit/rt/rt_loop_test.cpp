@@ -14,19 +14,19 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/calib/model.hpp"
+#include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/realtime.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace {
 
-using imurt::Doorbell;
+using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::SpscRing;
-using imurt::calib::FloatCorrector;
-using imurt::calib::ImuCalibration;
+using imurt::ring::SpscRing;
+using imurt::corrector::FloatCorrector;
+using imurt::corrector::ImuCalibration;
 using imurt::rt::RtLoop;
 using imurt::rt::RtLoopConfig;
 using namespace std::chrono_literals;
@@ -56,7 +56,7 @@ ImuSample raw_sample(std::uint32_t i) {
 }
 
 // Pops everything from `ring` until `n` samples arrived (sleeping on `bell`); records them.
-void consume(SpscRing<ImuSample>& ring, Doorbell& bell, std::uint32_t n, std::vector<ImuSample>& out) {
+void consume(imurt::ring::SpscRing<ImuSample>& ring, imurt::ring::Doorbell& bell, std::uint32_t n, std::vector<ImuSample>& out) {
   out.reserve(n);
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
@@ -70,7 +70,7 @@ void consume(SpscRing<ImuSample>& ring, Doorbell& bell, std::uint32_t n, std::ve
   }
 }
 
-void produce(SpscRing<ImuSample>& ring, Doorbell& bell, std::uint32_t n) {
+void produce(imurt::ring::SpscRing<ImuSample>& ring, imurt::ring::Doorbell& bell, std::uint32_t n) {
   for (std::uint32_t i = 0; i < n; ++i) {
     while (!ring.try_push(raw_sample(i))) std::this_thread::yield();
     bell.ring();
@@ -86,8 +86,8 @@ TEST(RtLoop, CorrectsAndFansOutToTwoConsumersInOrder) {
   cal.gyr.b << 0.001, -0.002, 0.003;
   const FloatCorrector corrector(cal);
 
-  SpscRing<ImuSample> input(512), out_a(kSamples), out_b(kSamples);
-  Doorbell in_bell, bell_a, bell_b;
+  imurt::ring::SpscRing<ImuSample> input(512), out_a(kSamples), out_b(kSamples);
+  imurt::ring::Doorbell in_bell, bell_a, bell_b;
   RtLoop<FloatCorrector> loop(input, in_bell, corrector, test_config());
   EXPECT_EQ(loop.add_consumer(out_a, &bell_a), 0u);
   EXPECT_EQ(loop.add_consumer(out_b, &bell_b), 1u);
@@ -137,8 +137,8 @@ TEST(RtLoop, CorrectsAndFansOutToTwoConsumersInOrder) {
 
 TEST(RtLoop, SlowConsumerDropsAreCountedAndDoNotDisturbTheOthers) {
   constexpr std::uint32_t n = 5000;
-  SpscRing<ImuSample> input(n), fast(n), stuck(8);
-  Doorbell in_bell, fast_bell;
+  imurt::ring::SpscRing<ImuSample> input(n), fast(n), stuck(8);
+  imurt::ring::Doorbell in_bell, fast_bell;
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, test_config());
   loop.add_consumer(stuck);  // nobody drains it
   loop.add_consumer(fast, &fast_bell);
@@ -175,8 +175,8 @@ struct GenerationStage {
 };
 
 TEST(RtLoop, HotSwapUnderLoadIsNeverTornAndTakesEffect) {
-  SpscRing<ImuSample> input(256), out(1024);
-  Doorbell in_bell, out_bell;
+  imurt::ring::SpscRing<ImuSample> input(256), out(1024);
+  imurt::ring::Doorbell in_bell, out_bell;
   RtLoop<GenerationStage> loop(input, in_bell, GenerationStage(0), test_config());
   loop.add_consumer(out, &out_bell);
   (void)loop.start();
@@ -264,8 +264,8 @@ TEST(RtLoop, StageCopiesAreMadeOnceAndAllDestroyed) {
   const int a0 = CountedStage::assigned.load();
   const std::uint64_t calls0 = CountedStage::calls.load();
   {
-    SpscRing<ImuSample> input(64), out(8192);
-    Doorbell in_bell;
+    imurt::ring::SpscRing<ImuSample> input(64), out(8192);
+    imurt::ring::Doorbell in_bell;
     RtLoop<CountedStage> loop(input, in_bell, proto, test_config());
     loop.add_consumer(out);
     EXPECT_EQ(CountedStage::constructed.load() - c0, 3);
@@ -290,8 +290,8 @@ TEST(RtLoop, StageCopiesAreMadeOnceAndAllDestroyed) {
 }
 
 TEST(RtLoop, StopDeliversWhatWasAlreadyQueued) {
-  SpscRing<ImuSample> input(256), out(256);
-  Doorbell in_bell;
+  imurt::ring::SpscRing<ImuSample> input(256), out(256);
+  imurt::ring::Doorbell in_bell;
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, test_config());
   loop.add_consumer(out);
   for (std::uint32_t i = 0; i < 200; ++i) ASSERT_TRUE(input.try_push(raw_sample(i)));
@@ -302,8 +302,8 @@ TEST(RtLoop, StopDeliversWhatWasAlreadyQueued) {
 }
 
 TEST(RtLoop, IdleLoopTimesOutAndStopsPromptly) {
-  SpscRing<ImuSample> input(16), out(16);
-  Doorbell in_bell;
+  imurt::ring::SpscRing<ImuSample> input(16), out(16);
+  imurt::ring::Doorbell in_bell;
   auto cfg = test_config();
   cfg.idle_timeout = 2ms;
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, cfg);
@@ -318,8 +318,8 @@ TEST(RtLoop, IdleLoopTimesOutAndStopsPromptly) {
 }
 
 TEST(RtLoop, ThreadCpuClockReadsTheLoopThreadOnly) {
-  SpscRing<ImuSample> input(1024), out(1024);
-  Doorbell in_bell;
+  imurt::ring::SpscRing<ImuSample> input(1024), out(1024);
+  imurt::ring::Doorbell in_bell;
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, test_config());
   loop.add_consumer(out);
   EXPECT_EQ(loop.thread_cpu_ns(), -1);  // not started
@@ -332,7 +332,7 @@ TEST(RtLoop, ThreadCpuClockReadsTheLoopThreadOnly) {
   while (imurt::rt::thread_cpu_ns(pthread_self()) - mine0 < 50'000'000) x = x * 1.0000001;
   const std::int64_t c1 = loop.thread_cpu_ns();
   EXPECT_GE(c1, c0);
-  EXPECT_LT(c1 - c0, 40'000'000);  // an idle loop (Doorbell sleeps) used far less than the 50 ms burnt here
+  EXPECT_LT(c1 - c0, 40'000'000);  // an idle loop (imurt::ring::Doorbell sleeps) used far less than the 50 ms burnt here
   // Work for the loop makes its clock advance.
   ImuSample s;
   for (int i = 0; i < 1000; ++i) {
@@ -346,15 +346,15 @@ TEST(RtLoop, ThreadCpuClockReadsTheLoopThreadOnly) {
 }
 
 TEST(RtLoop, ConsumerTableErrors) {
-  SpscRing<ImuSample> input(16);
-  std::vector<std::unique_ptr<SpscRing<ImuSample>>> outs;
-  Doorbell in_bell;
+  imurt::ring::SpscRing<ImuSample> input(16);
+  std::vector<std::unique_ptr<imurt::ring::SpscRing<ImuSample>>> outs;
+  imurt::ring::Doorbell in_bell;
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, test_config());
   for (std::size_t k = 0; k < imurt::rt::kMaxConsumers; ++k) {
-    outs.push_back(std::make_unique<SpscRing<ImuSample>>(16));
+    outs.push_back(std::make_unique<imurt::ring::SpscRing<ImuSample>>(16));
     loop.add_consumer(*outs.back());
   }
-  SpscRing<ImuSample> extra(16);
+  imurt::ring::SpscRing<ImuSample> extra(16);
   EXPECT_THROW(loop.add_consumer(extra), std::logic_error);
   (void)loop.start();
   EXPECT_THROW((void)loop.start(), std::logic_error);

@@ -19,18 +19,18 @@
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "alloc_counter.hpp"
-#include "imurt/calib/model.hpp"
+#include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace {
 
-using imurt::Doorbell;
+using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::SpscRing;
-using imurt::calib::FloatCorrector;
-using imurt::calib::ImuCalibration;
+using imurt::ring::SpscRing;
+using imurt::corrector::FloatCorrector;
+using imurt::corrector::ImuCalibration;
 using imurt::rt::RtLoop;
 using imurt::rt::RtLoopConfig;
 namespace alloc = imurt::test::alloc;
@@ -116,8 +116,8 @@ TEST(NoAllocation, CounterSeesArmedAllocationsOnAnotherThread) {
 }
 
 TEST(NoAllocation, CounterSeesAnAllocatingStageInTheLoop) {
-  SpscRing<ImuSample> input(64), out(64);
-  Doorbell bell;
+  imurt::ring::SpscRing<ImuSample> input(64), out(64);
+  imurt::ring::Doorbell bell;
   RtLoop<AllocatingStage> loop(input, bell, AllocatingStage{}, armed_config());
   loop.add_consumer(out);
   const int entered_before = g_loop_entered.load();
@@ -140,8 +140,8 @@ TEST(NoAllocation, CounterSeesAnAllocatingStageInTheLoop) {
 // The real check: thousands of samples through RtLoop<FloatCorrector> with two consumers (one overflowing), wake-ups,
 // idle timeouts and hot swaps of the calibration under load. Zero allocations and frees on the RT thread.
 TEST(NoAllocation, RtLoopAllocatesNothingAfterStartUp) {
-  SpscRing<ImuSample> input(1024), fast(4096), slow(16);
-  Doorbell in_bell, fast_bell;
+  imurt::ring::SpscRing<ImuSample> input(1024), fast(4096), slow(16);
+  imurt::ring::Doorbell in_bell, fast_bell;
   const Counts at_start = snapshot();
   RtLoop<FloatCorrector> loop(input, in_bell, FloatCorrector{}, armed_config());
   loop.add_consumer(fast, &fast_bell);

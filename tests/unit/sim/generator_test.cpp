@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "imurt/calib/model.hpp"
+#include "imurt/corrector/model.hpp"
 #include "imurt/sim/generator.hpp"
 
 using namespace imurt::sim;
@@ -19,8 +19,8 @@ SimConfig noiseless(ProfileType type) {
   return c;
 }
 
-imurt::calib::TriadModel model_of(const TriadConfig& t) {
-  imurt::calib::TriadModel m;
+imurt::corrector::TriadModel model_of(const TriadConfig& t) {
+  imurt::corrector::TriadModel m;
   m.T = t.T;
   m.K = t.K;
   m.b = t.b;

@@ -15,7 +15,7 @@
 #include "imurt/allan/accumulator.hpp"
 #include "imurt/allan/curve.hpp"
 #include "imurt/allan/fit.hpp"
-#include "imurt/calib/readers.hpp"
+#include "imurt/readers/readers.hpp"
 
 namespace imurt::allan {
 
@@ -48,7 +48,7 @@ using Progress = std::function<bool(std::uint64_t samples)>;
 
 /// Reads a recording in one pass (readers.hpp) and analyses it. rate_hz overrides the rate from the timestamps.
 /// Returns false with an error naming the file and what was wrong.
-bool analyze_file(const calib::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
+bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
                   AllanResult& out, std::string& error, const Progress& progress = {});
 
 // Writers. Each returns false with an error naming the file. Formats in docs/allan.md.

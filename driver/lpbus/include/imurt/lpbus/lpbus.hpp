@@ -17,7 +17,7 @@
 #include <span>
 #include <string_view>
 
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace imurt::lpbus {
 

@@ -16,7 +16,7 @@
 #include <cstdint>
 #include <ctime>
 
-namespace imurt {
+namespace imurt::ring {
 
 class Doorbell {
  public:
@@ -86,4 +86,4 @@ class Doorbell {
                 "futex needs a plain 32-bit word");
 };
 
-}  // namespace imurt
+}  // namespace imurt::ring

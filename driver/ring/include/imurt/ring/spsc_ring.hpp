@@ -26,7 +26,7 @@
 
 #include "imurt/ring/doorbell.hpp"
 
-namespace imurt {
+namespace imurt::ring {
 
 /// Cache-line size used to keep the producer's and the consumer's indices apart. A constant rather than
 /// std::hardware_destructive_interference_size, whose value may change with compiler flags (ABI).
@@ -174,4 +174,4 @@ class SpscRing {
   char pad_[kCacheLine - 2 * sizeof(std::uint64_t)] = {};   ///< keeps neighbours of the ring off this line
 };
 
-}  // namespace imurt
+}  // namespace imurt::ring

@@ -1,12 +1,12 @@
-// imurt::rt::RtLoop<Stage, T>: the real-time loop. One thread pops raw samples from an input SpscRing, applies a
-// stage (a callable `void(T&) noexcept`, e.g. imurt::calib::FloatCorrector computing a = T K (raw - b)), and pushes
+// imurt::rt::RtLoop<Stage, T>: the real-time loop. One thread pops raw samples from an input ring::SpscRing, applies a
+// stage (a callable `void(T&) noexcept`, e.g. imurt::corrector::FloatCorrector computing a = T K (raw - b)), and pushes
 // the result to every consumer ring (each consumer its own ring: a slow consumer loses samples, counted by its ring,
 // and never blocks the loop or the other consumers).
 //
 // Threads: the producer (device session) pushes into `input` and rings `input_bell`; the RT thread (owned here) is
 // the input's only consumer and every consumer ring's only producer; any other thread may call publish_stage() (hot
 // swap), stats() and stop(). Per sample the RT thread does no allocation, lock, exception, log or syscall; it sleeps
-// on the input Doorbell (futex, with a timeout so it sees stop()) only when the input is empty.
+// on the input ring::Doorbell (futex, with a timeout so it sees stop()) only when the input is empty.
 // Hot swap: a triple buffer of Stage objects. publish_stage() copies into the spare buffer and exchanges it with the
 // "latest" slot (one atomic exchange); the RT thread picks it up between two samples with one atomic load and, when
 // new, one exchange. The RT thread never waits for the publisher and never sees a half-written stage.
@@ -31,7 +31,7 @@
 
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/realtime.hpp"
-#include "imurt/types.hpp"
+#include "imurt/core/types.hpp"
 
 namespace imurt::rt {
 
@@ -43,7 +43,7 @@ struct RtLoopConfig {
   int priority = 0;  ///< SCHED_FIFO priority 1..99; 0 = normal scheduling
   int cpu = -1;      ///< CPU to pin the RT thread to; -1 = no pinning
   RealtimeOptions realtime{};
-  /// Longest sleep on the input Doorbell before re-checking the stop flag (bounds stop() latency).
+  /// Longest sleep on the input ring::Doorbell before re-checking the stop flag (bounds stop() latency).
   std::chrono::nanoseconds idle_timeout = std::chrono::milliseconds(50);
   /// Samples processed before consumer Doorbells are rung (bounds consumer latency under load).
   std::size_t max_batch = 32;
@@ -57,8 +57,8 @@ struct RtLoopConfig {
 /// Snapshot of the loop's counters (copied out without allocation; readable from any thread).
 struct RtLoopStats {
   std::uint64_t processed = 0;       ///< samples popped, staged and offered to every consumer
-  std::uint64_t wakeups = 0;         ///< Doorbell waits that ended because the input was rung
-  std::uint64_t idle_timeouts = 0;   ///< Doorbell waits that ended by idle_timeout
+  std::uint64_t wakeups = 0;         ///< ring::Doorbell waits that ended because the input was rung
+  std::uint64_t idle_timeouts = 0;   ///< ring::Doorbell waits that ended by idle_timeout
   std::uint64_t stage_swaps = 0;     ///< published stages picked up by the RT thread
   std::uint64_t max_service_ns = 0;  ///< longest time from pop to the last consumer push of one sample
   std::size_t consumers = 0;
@@ -88,7 +88,7 @@ class RtLoop {
 
  public:
   /// input/input_bell must outlive the loop. The initial stage is copied into all three hot-swap buffers.
-  RtLoop(SpscRing<T>& input, Doorbell& input_bell, const Stage& initial, RtLoopConfig config = {})
+  RtLoop(ring::SpscRing<T>& input, ring::Doorbell& input_bell, const Stage& initial, RtLoopConfig config = {})
       : input_(input), input_bell_(input_bell), config_(config), stages_{initial, initial, initial} {
     if (config_.max_batch == 0) config_.max_batch = 1;
   }
@@ -98,7 +98,7 @@ class RtLoop {
 
   /// Before start() only. `ring` (and `bell`, rung after each batch when not null) must outlive the loop.
   /// Returns the consumer's index in RtLoopStats::consumer_dropped. Throws std::logic_error when started or full.
-  std::size_t add_consumer(SpscRing<T>& ring, Doorbell* bell = nullptr) {
+  std::size_t add_consumer(ring::SpscRing<T>& ring, ring::Doorbell* bell = nullptr) {
     if (thread_.joinable()) throw std::logic_error("RtLoop::add_consumer after start()");
     if (n_consumers_ == kMaxConsumers) throw std::logic_error("RtLoop::add_consumer: more than kMaxConsumers");
     consumers_[n_consumers_] = Consumer{&ring, bell};
@@ -133,7 +133,7 @@ class RtLoop {
   /// producer, for the loop's whole life; it must not be mixed with start()). Processes one sample exactly as the
   /// loop's own thread does (picks up a published stage, applies it, offers the result to every consumer ring,
   /// counts it in stats()) and rings the consumers' Doorbells. No allocation, lock or syscall beyond the futex wake
-  /// of a consumer that sleeps. The input ring and its Doorbell are not used.
+  /// of a consumer that sleeps. The input ring and its ring::Doorbell are not used.
   void process_inline(const T& raw) noexcept {
     T sample = raw;
     (void)process_one(sample, monotonic_now());
@@ -176,8 +176,8 @@ class RtLoop {
 
  private:
   struct Consumer {
-    SpscRing<T>* ring = nullptr;
-    Doorbell* bell = nullptr;
+    ring::SpscRing<T>* ring = nullptr;
+    ring::Doorbell* bell = nullptr;
   };
   static constexpr std::uint8_t kFresh = 0x4;
   static constexpr std::uint8_t kIndexMask = 0x3;
@@ -258,8 +258,8 @@ class RtLoop {
     if (config_.on_loop_exit != nullptr) config_.on_loop_exit(config_.hook_ctx);
   }
 
-  SpscRing<T>& input_;
-  Doorbell& input_bell_;
+  ring::SpscRing<T>& input_;
+  ring::Doorbell& input_bell_;
   RtLoopConfig config_;
   std::array<Consumer, kMaxConsumers> consumers_{};
   std::size_t n_consumers_ = 0;
@@ -268,12 +268,12 @@ class RtLoop {
   std::array<Stage, 3> stages_;
   std::uint8_t front_ = 0;
   std::uint8_t back_ = 1;
-  alignas(kCacheLine) std::atomic<std::uint8_t> latest_{2};
+  alignas(ring::kCacheLine) std::atomic<std::uint8_t> latest_{2};
   std::mutex publish_mutex_;
   std::atomic<std::uint64_t> published_{0};
 
   // RT-thread counters, on their own lines away from the publisher's fields.
-  alignas(kCacheLine) std::atomic<std::uint64_t> processed_{0};
+  alignas(ring::kCacheLine) std::atomic<std::uint64_t> processed_{0};
   std::atomic<std::uint64_t> wakeups_{0};
   std::atomic<std::uint64_t> idle_timeouts_{0};
   std::atomic<std::uint64_t> swaps_{0};

@@ -1,0 +1,103 @@
+// The calibration file (YAML) and imu_tk's .calib text format. Format: docs/formats.md.
+// Convention everywhere: a = T K (raw - b); T unit diagonal, K diagonal (output units per raw unit), b in raw units.
+// Not real-time code: loading and saving allocate; call them from a control thread, never per sample.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "imurt/core/identity.hpp"
+#include "imurt/corrector/model.hpp"
+
+namespace imurt::calib_file {
+
+/// Units a triad's raw input may be in. kCount: sensor counts of an unknown scale (e.g. imu_tk recordings): such a
+/// triad cannot feed the driver's corrector (whose input is SI), only tools that read the same counts.
+enum class RawUnit { kCount, kMetersPerSecond2, kG, kRadPerSecond, kDegPerSecond };
+/// Output units: SI only (the corrector writes m/s^2 and rad/s).
+enum class OutputUnit { kMetersPerSecond2, kRadPerSecond };
+
+/// "count", "m/s^2", "g", "rad/s", "deg/s"; parse returns nullopt for anything else.
+const char* to_string(RawUnit u) noexcept;
+const char* to_string(OutputUnit u) noexcept;
+std::optional<RawUnit> parse_raw_unit(const std::string& s) noexcept;
+std::optional<OutputUnit> parse_output_unit(const std::string& s) noexcept;
+
+/// Standard deviations of the estimated parameters (from the solver's covariance), same units as the parameters.
+/// T_std holds zeros where T is fixed (diagonal, and the lower triangle of an upper-triangular accelerometer T).
+struct TriadStd {
+  Eigen::Matrix3d T = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d K = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+};
+
+/// Residuals of the fit, in `unit` (e.g. m/s^2 for |g| residuals, or "1" for unit-vector residuals).
+struct ResidualStats {
+  std::string unit;
+  std::uint64_t count = 0;  ///< number of scalar residuals
+  double rms = 0;
+  double max_abs = 0;
+  double final_cost = 0;             ///< 0.5 sum r^2 as the solver reports it
+  std::vector<double> per_pose_rms;  ///< one per static pose / face, in file order (may be empty)
+};
+
+/// One calibrated triad as stored in the file.
+struct TriadCalibration {
+  corrector::TriadModel model;  ///< a = T K (raw - b)
+  RawUnit raw_unit = RawUnit::kMetersPerSecond2;
+  OutputUnit output_unit = OutputUnit::kMetersPerSecond2;
+  std::optional<TriadStd> std;  ///< absent when the method gives no covariance
+  std::optional<ResidualStats> residuals;
+  std::optional<double> condition_number;  ///< of the solver's Jacobian (observability), when known
+};
+
+
+/// Everything a calibration file holds. At least one triad must be present; a missing one means identity.
+struct CalibrationFile {
+  int version = 1;
+  std::optional<TriadCalibration> acc;
+  std::optional<TriadCalibration> gyr;
+  std::string method;                                         ///< "multi-pose", "six-face", "imu_tk-import", ...
+  std::vector<std::pair<std::string, std::string>> settings;  ///< method settings, free form, in order
+  DeviceIdentity device;  ///< the device the calibration belongs to (filter_version not stored)
+  std::string date;                   ///< ISO 8601 UTC, e.g. 2026-12-13T19:20:00Z
+  std::vector<std::string> warnings;  ///< e.g. poor excitation, rejected poses
+};
+
+/// Current UTC time as ISO 8601 ("2026-12-13T19:20:00Z"), for CalibrationFile::date.
+std::string utc_now_iso8601();
+
+/// Checks one triad: finite values, T unit diagonal, K nonzero, T K well conditioned (cond < 1e8), units consistent
+/// with `is_gyro`. On failure returns false and names `field` (e.g. "accelerometer.T") and what was expected.
+bool validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field, std::string& error);
+
+/// Writes the YAML file (full precision, round-trips exactly). Validates first; false with a message on failure.
+bool save_calibration(const std::string& path, const CalibrationFile& file, std::string& error);
+
+/// Loads and validates the YAML file; the error names the file, field, line/column and what was expected.
+/// Never throws.
+std::optional<CalibrationFile> load_calibration_file(const std::string& path, std::string& error);
+
+/// Converts a file to the corrector's model, whose input is SI as decoded from the wire (m/s^2, rad/s): raw units
+/// g and deg/s are converted (b scaled, K divided); kCount is rejected (unknown count scale). Identity for a missing
+/// triad. Never throws.
+std::optional<corrector::ImuCalibration> to_imu_calibration(const CalibrationFile& file, std::string& error);
+
+/// Loads and validates a calibration YAML file for the driver's corrector (load_calibration_file + to_imu_calibration).
+/// On failure returns nullopt and an error naming the file and the field and what was expected (wrong sizes,
+/// singular T K, NaN, unknown units...). Never throws.
+std::optional<corrector::ImuCalibration> load_calibration(const std::string& path, std::string& error);
+
+// ---- imu_tk .calib text: 3x3 misalignment T, blank line, 3x3 scale matrix (diagonal K), blank line, 3x1 bias b,
+// whitespace separated, row major; a = T K (raw - b) in imu_tk's units (raw counts in, whatever the scale maps to).
+
+/// Writes one triad in imu_tk's layout (17 significant digits, so imu_tk reads back the same doubles).
+bool save_imu_tk_calib(const std::string& path, const corrector::TriadModel& model, std::string& error);
+/// Reads one imu_tk .calib file: exactly 21 numbers; scale matrix must be diagonal, T diagonal 1, all finite.
+std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, std::string& error);
+
+}  // namespace imurt::calib_file

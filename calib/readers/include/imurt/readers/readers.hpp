@@ -1,0 +1,72 @@
+// Readers of IMU recordings, streamed sample by sample so that memory stays bounded whatever the record length.
+// Formats (docs/formats.md):
+//   imu_tk : ASCII "t x y z" per line, one file per triad (acc file, gyro file), raw units (counts), t in seconds;
+//   euroc  : the EuRoC IMU CSV this project writes (ns, rad/s, m/s^2);
+//   capture: an LPBUS byte stream, raw dump or the project's capture format (driver/io), decoded with the codec.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/types.hpp"
+
+namespace imurt::readers {
+
+enum class InputFormat { kImuTk, kEuroc, kCapture };
+
+/// Parses "imu_tk", "euroc", "capture"; nullopt otherwise.
+std::optional<InputFormat> parse_input_format(const std::string& name);
+/// Guesses from the file name and first bytes; nullopt when unsure.
+std::optional<InputFormat> guess_input_format(const std::string& path);
+
+/// One sample of a recording. Units as in the file: imu_tk raw counts; euroc and capture SI (m/s^2, rad/s).
+struct TimedSample {
+  Nanoseconds t_ns = 0;  ///< sample time (file time for imu_tk/euroc; sensor time for captures)
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyr = Eigen::Vector3d::Zero();
+  bool has_acc = false;
+  bool has_gyr = false;
+};
+
+struct ReadOptions {
+  InputFormat format = InputFormat::kCapture;
+  std::string acc_path;  ///< the file (euroc, capture) or the accelerometer file (imu_tk)
+  std::string gyr_path;  ///< imu_tk gyroscope file; may be empty (acc only) for imu_tk
+  /// For raw LPBUS dumps without the capture header: how the device was configured.
+  std::optional<lpbus::DataFormat> data_format;
+  lpbus::GyroSource gyro_source = lpbus::GyroSource::kAuto;
+};
+
+/// Statistics of a read, for reports.
+struct ReadStats {
+  std::uint64_t samples = 0;
+  std::uint64_t lines_skipped = 0;       ///< comment/header lines
+  std::uint64_t frames_bad = 0;          ///< capture: frames dropped by the parser (bad checksum, ...)
+  std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
+  std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
+};
+
+/// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
+/// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
+/// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
+/// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
+/// Returns false with a message naming the file, line or byte and what was expected, when the input is malformed.
+/// on_sample may return false to stop early (not an error).
+bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
+                     std::string& error, ReadStats* stats = nullptr);
+
+/// Convenience for calibration (records of minutes): reads everything into memory. acc and gyr are parallel to
+/// t_ns; a triad the recording never holds (imu_tk without a gyro file, a capture without gyro output) is empty.
+struct Recording {
+  std::vector<Nanoseconds> t_ns;
+  std::vector<Eigen::Vector3d> acc;
+  std::vector<Eigen::Vector3d> gyr;
+};
+std::optional<Recording> read_recording(const ReadOptions& opt, std::string& error, ReadStats* stats = nullptr);
+
+}  // namespace imurt::readers

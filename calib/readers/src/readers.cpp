@@ -1,0 +1,517 @@
+// Streaming readers of recordings. Text is read in 1 MiB blocks and parsed in place with std::from_chars (no
+// per-line allocation), so memory stays bounded and throughput is disk-bound (see docs/formats.md for figures).
+#include "imurt/readers/readers.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <string_view>
+
+#include "imurt/capture/capture.hpp"
+
+namespace imurt::readers {
+namespace {
+
+// ---- buffered line reader ---------------------------------------------------------------------------------------
+
+class LineReader {
+ public:
+  ~LineReader() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool open(const std::string& path, std::string& error) {
+    path_ = path;
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) {
+      error = path + ": cannot open file (" + std::strerror(errno) + ")";
+      return false;
+    }
+#ifdef POSIX_FADV_SEQUENTIAL
+    ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+#endif
+    buf_.resize(kBlock);
+    return true;
+  }
+  /// Next line without its terminator ("\n" or "\r\n"). False at end of file or on error (then error is set).
+  bool next(std::string_view& line, std::string& error) {
+    for (;;) {
+      if (const void* nl = std::memchr(buf_.data() + begin_, '\n', end_ - begin_)) {
+        const std::size_t pos = static_cast<std::size_t>(static_cast<const char*>(nl) - buf_.data());
+        line = std::string_view(buf_.data() + begin_, pos - begin_);
+        begin_ = pos + 1;
+        ++line_no_;
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        return true;
+      }
+      if (eof_) {
+        if (begin_ == end_) return false;
+        line = std::string_view(buf_.data() + begin_, end_ - begin_);  // last line without newline
+        begin_ = end_;
+        ++line_no_;
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        return true;
+      }
+      // Keep the partial line, refill behind it.
+      if (begin_ > 0) {
+        std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
+        end_ -= begin_;
+        begin_ = 0;
+      }
+      if (end_ == buf_.size()) {
+        if (buf_.size() >= kMaxLine) {
+          error = path_ + ": line " + std::to_string(line_no_ + 1) + ": longer than " + std::to_string(kMaxLine) +
+                  " bytes (not a text recording?)";
+          return false;
+        }
+        buf_.resize(buf_.size() * 2);
+      }
+      const ssize_t n = ::read(fd_, buf_.data() + end_, buf_.size() - end_);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        error = path_ + ": read error (" + std::strerror(errno) + ")";
+        return false;
+      }
+      if (n == 0) eof_ = true;
+      end_ += static_cast<std::size_t>(n);
+    }
+  }
+  [[nodiscard]] std::uint64_t line_no() const noexcept {
+    return line_no_;
+  }
+  [[nodiscard]] const std::string& path() const noexcept {
+    return path_;
+  }
+
+ private:
+  static constexpr std::size_t kBlock = 1u << 20;
+  static constexpr std::size_t kMaxLine = 16u << 20;
+  std::string path_;
+  int fd_ = -1;
+  std::vector<char> buf_;
+  std::size_t begin_ = 0, end_ = 0;
+  bool eof_ = false;
+  std::uint64_t line_no_ = 0;
+};
+
+inline bool is_blank(char c) noexcept {
+  return c == ' ' || c == '\t';
+}
+
+std::string_view trim(std::string_view s) noexcept {
+  while (!s.empty() && (is_blank(s.front()) || s.front() == '\r')) s.remove_prefix(1);
+  while (!s.empty() && (is_blank(s.back()) || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+/// Parses a double at p (after optional blanks). Returns the end pointer or nullptr.
+inline const char* parse_double(const char* p, const char* end, double& out) noexcept {
+  while (p < end && is_blank(*p)) ++p;
+  if (p < end && *p == '+') ++p;  // from_chars rejects '+'
+  const auto r = std::from_chars(p, end, out);
+  if (r.ec != std::errc{} || r.ptr == p) return nullptr;
+  return r.ptr;
+}
+
+std::string token_at(const char* p, const char* end) {
+  while (p < end && is_blank(*p)) ++p;
+  const char* q = p;
+  while (q < end && !is_blank(*q) && *q != ',') ++q;
+  if (q == p) return p == end ? "end of line" : std::string(1, *p);
+  return std::string(p, q);
+}
+
+// ---- imu_tk ASCII -----------------------------------------------------------------------------------------------
+
+struct ImuTkRow {
+  double t, x, y, z;
+};
+
+/// Reads the next data row of an imu_tk file; skips blank lines and comments (# or %).
+/// Returns 1 on a row, 0 at end of file, -1 on error.
+int next_imu_tk_row(LineReader& r, ImuTkRow& row, std::string& error, ReadStats& st) {
+  std::string_view line;
+  while (r.next(line, error)) {
+    const std::string_view t = trim(line);
+    if (t.empty() || t.front() == '#' || t.front() == '%') {
+      ++st.lines_skipped;
+      continue;
+    }
+    const char* p = line.data();
+    const char* end = line.data() + line.size();
+    double v[4];
+    for (int i = 0; i < 4; ++i) {
+      const char* q = parse_double(p, end, v[i]);
+      if (!q || (q < end && !is_blank(*q))) {
+        static const char* kCol[4] = {"t", "x", "y", "z"};
+        error = r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) + " (" +
+                kCol[i] + "): expected a number, got '" + token_at(p, end) + "' (imu_tk format: 't x y z' per line)";
+        return -1;
+      }
+      if (!std::isfinite(v[i])) {
+        error = r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) +
+                ": expected a finite number";
+        return -1;
+      }
+      p = q;
+    }
+    while (p < end && is_blank(*p)) ++p;
+    if (p != end) {
+      error = r.path() + ": line " + std::to_string(r.line_no()) + ": unexpected 5th column '" + token_at(p, end) +
+              "' (imu_tk format: exactly 't x y z' per line)";
+      return -1;
+    }
+    row = {v[0], v[1], v[2], v[3]};
+    return 1;
+  }
+  return error.empty() ? 0 : -1;
+}
+
+Nanoseconds seconds_to_ns(double s) noexcept {
+  return static_cast<Nanoseconds>(std::llround(s * 1e9));
+}
+
+bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                 ReadStats& st) {
+  LineReader ra, rg;
+  if (!ra.open(opt.acc_path, error)) return false;
+  const bool with_gyr = !opt.gyr_path.empty();
+  if (with_gyr && !rg.open(opt.gyr_path, error)) return false;
+  TimedSample s;
+  ImuTkRow a{}, g{};
+  double prev_t = -std::numeric_limits<double>::infinity();
+  for (;;) {
+    const int ka = next_imu_tk_row(ra, a, error, st);
+    if (ka < 0) return false;
+    int kg = 0;
+    if (with_gyr) {
+      kg = next_imu_tk_row(rg, g, error, st);
+      if (kg < 0) return false;
+      if (ka != kg) {
+        const LineReader& ended = ka == 0 ? ra : rg;
+        const LineReader& more = ka == 0 ? rg : ra;
+        error = ended.path() + ": ends after line " + std::to_string(ended.line_no()) + " while " + more.path() +
+                " continues at line " + std::to_string(more.line_no()) +
+                " (the accelerometer and gyroscope files must have the same rows)";
+        return false;
+      }
+    }
+    if (ka == 0) return true;
+    if (with_gyr && std::abs(a.t - g.t) > 1e-6) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "timestamps differ: %.9g s (line %llu) vs %.9g s in ", a.t,
+                    static_cast<unsigned long long>(ra.line_no()), g.t);
+      error = opt.acc_path + ": " + buf + opt.gyr_path + " line " + std::to_string(rg.line_no()) +
+              " (the accelerometer and gyroscope files must have identical timestamps)";
+      return false;
+    }
+    if (a.t < prev_t) {
+      error = opt.acc_path + ": line " + std::to_string(ra.line_no()) + ": time goes backwards (" +
+              std::to_string(a.t) + " s after " + std::to_string(prev_t) + " s)";
+      return false;
+    }
+    prev_t = a.t;
+    s.t_ns = seconds_to_ns(a.t);
+    s.acc = {a.x, a.y, a.z};
+    s.has_acc = true;
+    if (with_gyr) {
+      s.gyr = {g.x, g.y, g.z};
+      s.has_gyr = true;
+    }
+    ++st.samples;
+    if (!on_sample(s)) return true;
+  }
+}
+
+// ---- EuRoC CSV --------------------------------------------------------------------------------------------------
+
+// Column roles; the standard order is timestamp, w x y z, a x y z.
+enum Col { kT = 0, kWx, kWy, kWz, kAx, kAy, kAz, kNumCols };
+
+bool map_euroc_header(std::string_view header, const std::string& path, std::array<int, kNumCols>& idx, int& ncols,
+                      std::string& error) {
+  static const char* kNames[kNumCols] = {"timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z",
+                                         "a_RS_S_x",  "a_RS_S_y", "a_RS_S_z"};
+  idx.fill(-1);
+  header.remove_prefix(1);  // '#'
+  int col = 0;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = header.find(',', start);
+    const std::string_view name =
+        trim(header.substr(start, comma == std::string_view::npos ? header.npos : comma - start));
+    for (int k = 0; k < kNumCols; ++k)
+      if (name.substr(0, std::strlen(kNames[k])) == kNames[k]) idx[static_cast<std::size_t>(k)] = col;
+    ++col;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  ncols = col;
+  for (int k = 0; k < kNumCols; ++k)
+    if (idx[static_cast<std::size_t>(k)] < 0) {
+      error = path + ": line 1: header lacks column '" + kNames[k] +
+              "' (expected the EuRoC header: #timestamp [ns],w_RS_S_x [rad s^-1],...,a_RS_S_z [m s^-2])";
+      return false;
+    }
+  return true;
+}
+
+bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                ReadStats& st) {
+  LineReader r;
+  if (!r.open(opt.acc_path, error)) return false;
+  std::array<int, kNumCols> idx{0, 1, 2, 3, 4, 5, 6};
+  int ncols = kNumCols;
+  bool first = true;
+  Nanoseconds prev_t = std::numeric_limits<Nanoseconds>::min();
+  std::string_view line;
+  TimedSample s;
+  s.has_acc = s.has_gyr = true;
+  std::array<double, 16> v{};
+  while (r.next(line, error)) {
+    const std::string_view t = trim(line);
+    if (first && t.size() >= 3 && static_cast<unsigned char>(t[0]) == 0xEF) {
+      error = opt.acc_path + ": starts with a UTF-8 byte order mark; expected plain ASCII CSV";
+      return false;
+    }
+    if (t.empty()) {
+      ++st.lines_skipped;
+      continue;
+    }
+    if (t.front() == '#') {
+      ++st.lines_skipped;
+      if (first && !map_euroc_header(t, opt.acc_path, idx, ncols, error)) return false;
+      first = false;
+      continue;
+    }
+    first = false;
+    if (ncols > static_cast<int>(v.size())) {
+      error = opt.acc_path + ": header has " + std::to_string(ncols) + " columns, at most 16 supported";
+      return false;
+    }
+    const char* p = line.data();
+    const char* end = p + line.size();
+    Nanoseconds ts = 0;
+    for (int c = 0; c < ncols; ++c) {
+      while (p < end && is_blank(*p)) ++p;
+      const char* q = nullptr;
+      if (c == idx[kT]) {
+        const auto res = std::from_chars(p, end, ts);
+        q = (res.ec == std::errc{} && res.ptr != p) ? res.ptr : nullptr;
+        if (q && q < end && (*q == '.' || *q == 'e' || *q == 'E')) q = nullptr;  // "1.5e9": not integer ns
+      } else {
+        q = parse_double(p, end, v[static_cast<std::size_t>(c)]);
+        if (q && !std::isfinite(v[static_cast<std::size_t>(c)])) q = nullptr;
+      }
+      const std::string where = opt.acc_path + ": line " + std::to_string(r.line_no()) + ", column ";
+      if (!q) {
+        error =
+            where + std::to_string(c + 1) + ": " +
+            (p >= end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                      : std::string(c == idx[kT] ? "expected an integer timestamp in ns" : "expected a finite number") +
+                            ", got '" + token_at(p, end) + "'");
+        return false;
+      }
+      while (q < end && is_blank(*q)) ++q;
+      if (c == ncols - 1 && q != end) {
+        error = where + std::to_string(c + 1) + ": unexpected text after the last value: '" + token_at(q, end) +
+                "' (expected " + std::to_string(ncols) + " columns)";
+        return false;
+      }
+      if (c < ncols - 1 && (q == end || *q != ',')) {
+        error = where + std::to_string(c + 2) + ": " +
+                (q == end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                          : "expected ',' after column " + std::to_string(c + 1) + ", got '" + token_at(q, end) + "'");
+        return false;
+      }
+      p = q + (c == ncols - 1 ? 0 : 1);
+    }
+    if (ts < prev_t) {
+      error = opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" + std::to_string(ts) +
+              " ns after " + std::to_string(prev_t) + " ns)";
+      return false;
+    }
+    prev_t = ts;
+    s.t_ns = ts;
+    const auto at = [&](Col k) { return v[static_cast<std::size_t>(idx[k])]; };
+    s.gyr = {at(kWx), at(kWy), at(kWz)};
+    s.acc = {at(kAx), at(kAy), at(kAz)};
+    ++st.samples;
+    if (!on_sample(s)) return true;
+  }
+  return error.empty();
+}
+
+// ---- LPBUS captures ---------------------------------------------------------------------------------------------
+
+bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
+                  ReadStats& st) {
+  capture::CaptureReader cr;
+  if (!cr.open(opt.acc_path, error)) return false;
+  std::optional<lpbus::DataFormat> fmt = cr.info().format;
+  if (!fmt) fmt = opt.data_format;
+  if (!fmt) {
+    error = opt.acc_path +
+            ": raw LPBUS dump without a capture header: the device's data format (transmit mask, precision, "
+            "angle unit) must be given";
+    return false;
+  }
+  const std::size_t want = lpbus::data_payload_size(*fmt);
+  lpbus::Parser parser;
+  lpbus::ImuData data;
+  ImuSample smp;
+  TimedSample s;
+  // Sensor ticks (2 ms) unwrapped into 64 bits (wrap after ~99 days). A sensor reset (a jump back of 1 s or more, or
+  // forward of more than 1 h) advances time by the last sample step, so time stays monotonic and dt the sample period;
+  // a smaller step back repeats the previous time (out of order).
+  lpbus::TickUnwrapper unwrap(500, 1'800'000, lpbus::TickUnwrapper::ResetStep::kLastStep);
+  std::uint64_t size_mismatch = 0, other_frames = 0;
+  std::size_t last_bad_size = 0;
+  bool stop = false;
+  Nanoseconds host_t = 0;
+  std::span<const std::uint8_t> bytes;
+  while (!stop && cr.next(host_t, bytes)) {
+    parser.feed(bytes, host_t, [&](const lpbus::Frame& f) {
+      if (stop) return;
+      if (f.command != static_cast<std::uint16_t>(lpbus::Command::kGetImuData)) {
+        ++other_frames;
+        return;
+      }
+      if (f.payload.size() != want || !lpbus::decode_data(f.payload, *fmt, data)) {
+        ++size_mismatch;
+        last_bad_size = f.payload.size();
+        return;
+      }
+      smp = ImuSample{};
+      lpbus::to_sample(data, *fmt, opt.gyro_source, smp);
+      const lpbus::TickUnwrapper::Result u = unwrap.update(smp.sensor_ticks);
+      if (u.reset) ++st.sensor_resets;
+      if (u.out_of_order) ++st.ticks_out_of_order;
+      s.t_ns = u.ticks * lpbus::kTickNs;
+      s.has_acc = (smp.flags & kFlagAcc) != 0;
+      s.has_gyr = (smp.flags & kFlagGyr) != 0;
+      s.acc = {smp.acc[0], smp.acc[1], smp.acc[2]};
+      s.gyr = {smp.gyr[0], smp.gyr[1], smp.gyr[2]};
+      ++st.samples;
+      if (!on_sample(s)) stop = true;
+    });
+  }
+  const auto& ps = parser.stats();
+  st.frames_bad += ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch;
+  if (!cr.error().empty()) {
+    error = cr.error();
+    return false;
+  }
+  if (st.samples == 0 && size_mismatch > 0) {
+    error = opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +
+            std::to_string(last_bad_size) + " payload bytes, none of the " + std::to_string(want) +
+            " bytes the data format (mask 0x" +
+            [&] {
+              char b[16];
+              std::snprintf(b, sizeof b, "%X", fmt->mask);
+              return std::string(b);
+            }() +
+            (fmt->precision32 ? ", 32-bit" : ", 16-bit") + ") implies";
+    return false;
+  }
+  (void)other_frames;
+  return true;
+}
+
+}  // namespace
+
+std::optional<InputFormat> parse_input_format(const std::string& name) {
+  if (name == "imu_tk") return InputFormat::kImuTk;
+  if (name == "euroc") return InputFormat::kEuroc;
+  if (name == "capture") return InputFormat::kCapture;
+  return std::nullopt;
+}
+
+std::optional<InputFormat> guess_input_format(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return std::nullopt;
+  char buf[4096];
+  const ssize_t n = ::read(fd, buf, sizeof buf);
+  ::close(fd);
+  if (n <= 0) return std::nullopt;
+  const std::string_view head(buf, static_cast<std::size_t>(n));
+  // Binary bytes: an LPBUS stream or a capture.
+  for (unsigned char c : head)
+    if (c == 0 || (c < 0x20 && c != '\n' && c != '\r' && c != '\t') || c >= 0x80) return InputFormat::kCapture;
+  // First non-comment line decides: commas -> EuRoC, whitespace-separated numbers -> imu_tk.
+  std::size_t pos = 0;
+  while (pos < head.size()) {
+    std::size_t e = head.find('\n', pos);
+    if (e == std::string_view::npos) e = head.size();
+    const std::string_view line = trim(head.substr(pos, e - pos));
+    pos = e + 1;
+    if (line.empty()) continue;
+    if (line.front() == '#') {
+      if (line.find("timestamp") != std::string_view::npos && line.find(',') != std::string_view::npos)
+        return InputFormat::kEuroc;
+      continue;
+    }
+    if (line.front() == '%') continue;
+    if (line.find(',') != std::string_view::npos) return InputFormat::kEuroc;
+    double v;
+    const char* p = line.data();
+    const char* end = p + line.size();
+    int cols = 0;
+    while (p && p < end) {
+      p = parse_double(p, end, v);
+      if (p) ++cols;
+      while (p && p < end && is_blank(*p)) ++p;
+    }
+    if (cols == 4) return InputFormat::kImuTk;
+    return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
+                     std::string& error, ReadStats* stats) {
+  ReadStats local;
+  ReadStats& st = stats ? *stats : local;
+  st = ReadStats{};
+  error.clear();
+  if (opt.acc_path.empty()) {
+    error = "no input file given";
+    return false;
+  }
+  switch (opt.format) {
+    case InputFormat::kImuTk:
+      return read_imu_tk(opt, on_sample, error, st);
+    case InputFormat::kEuroc:
+      return read_euroc(opt, on_sample, error, st);
+    case InputFormat::kCapture:
+      return read_capture(opt, on_sample, error, st);
+  }
+  error = "unknown input format";
+  return false;
+}
+
+std::optional<Recording> read_recording(const ReadOptions& opt, std::string& error, ReadStats* stats) {
+  Recording rec;
+  bool any_acc = false, any_gyr = false;
+  const bool ok = for_each_sample(
+      opt,
+      [&](const TimedSample& s) {
+        rec.t_ns.push_back(s.t_ns);
+        rec.acc.push_back(s.has_acc ? s.acc : Eigen::Vector3d::Zero());
+        rec.gyr.push_back(s.has_gyr ? s.gyr : Eigen::Vector3d::Zero());
+        any_acc |= s.has_acc;
+        any_gyr |= s.has_gyr;
+        return true;
+      },
+      error, stats);
+  if (!ok) return std::nullopt;
+  if (!any_acc) rec.acc.clear();
+  if (!any_gyr) rec.gyr.clear();
+  return rec;
+}
+
+}  // namespace imurt::readers

@@ -1,0 +1,81 @@
+// Captures: the bytes a device sent, with host receive times, so any live session can be replayed as a test.
+// Two kinds of file are read alike (format: docs/driver.md, "Capture format"):
+//   - raw byte dump: any file not starting with the capture magic; no host times, no device configuration;
+//   - capture: magic, a header with the device configuration (transmit mask, precision, units, rate, model/serial),
+//     then records of (host time ns, chunk of bytes).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/identity.hpp"
+#include "imurt/core/types.hpp"
+
+namespace imurt::capture {
+
+/// Capture file layout (little endian): 104-byte header, then records of i64 host ns + u32 length + bytes.
+inline constexpr char kCaptureMagic[8] = {'I', 'M', 'U', 'R', 'T', 'C', 'A', 'P'};
+inline constexpr std::uint16_t kCaptureVersion = 1;
+inline constexpr std::size_t kCaptureHeaderSize = 104;
+inline constexpr std::uint32_t kCaptureMaxRecord = 1u << 20;  ///< a longer record length means corruption
+
+/// What a capture header records about the device.
+struct CaptureInfo {
+  std::optional<lpbus::DataFormat> format;  ///< known for captures, unknown for raw dumps
+  std::uint32_t stream_rate_hz = 0;         ///< 0 when unknown
+  DeviceIdentity device;                   ///< model, firmware, serial; empty when unknown
+};
+
+/// Reads a capture or raw dump chunk by chunk.
+class CaptureReader {
+ public:
+  /// Opens path. On failure returns false and an error naming the file and what was wrong.
+  bool open(const std::string& path, std::string& error);
+  [[nodiscard]] bool is_raw_dump() const noexcept { return raw_; }
+  [[nodiscard]] const CaptureInfo& info() const noexcept { return info_; }
+  /// Next chunk: its host receive time (0 for raw dumps) and bytes (valid until the next call).
+  /// Returns false at end of file, or on a truncated/corrupt record (then error() is set).
+  bool next(Nanoseconds& host_time_ns, std::span<const std::uint8_t>& bytes);
+  [[nodiscard]] const std::string& error() const noexcept { return error_; }
+
+ private:
+  std::string path_;
+  std::uint64_t offset_ = 0;  // byte offset of the next record
+  bool raw_ = true;
+  CaptureInfo info_;
+  std::string error_;
+  std::vector<std::uint8_t> chunk_;
+  void* file_ = nullptr;  // FILE*
+ public:
+  CaptureReader() = default;
+  CaptureReader(const CaptureReader&) = delete;
+  CaptureReader& operator=(const CaptureReader&) = delete;
+  ~CaptureReader();
+};
+
+/// Writes a capture. The header has a fixed size, so update_info() can rewrite it once the device configuration
+/// is known (after the handshake). Errors name the file.
+class CaptureWriter {
+ public:
+  bool open(const std::string& path, const CaptureInfo& info, std::string& error);
+  bool write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes);
+  bool update_info(const CaptureInfo& info);
+  bool close();
+  [[nodiscard]] bool is_open() const noexcept { return file_ != nullptr; }
+  [[nodiscard]] const std::string& error() const noexcept { return error_; }
+  CaptureWriter() = default;
+  CaptureWriter(const CaptureWriter&) = delete;
+  CaptureWriter& operator=(const CaptureWriter&) = delete;
+  ~CaptureWriter();
+
+ private:
+  void* file_ = nullptr;  // FILE*
+  std::string path_, error_;
+};
+
+}  // namespace imurt::capture

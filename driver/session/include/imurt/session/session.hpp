@@ -1,0 +1,168 @@
+// The device session: connect handshake, streaming, stall detection and reconnect with backoff (docs/driver.md).
+// State machine (PX4 style): connecting -> configuring -> streaming -> (hang-up / stall) -> reconnecting -> ...
+// Every decoded data frame becomes an ImuSample: lpbus::to_sample (SI units), host receive time, sensor time mapped
+// onto CLOCK_MONOTONIC (ClockMapper), a sequence number that advances by 1 + missing samples; then SampleSink.
+// Thread context: run()/connect()/poll() on ONE thread (the driver thread); stats() and request_stop() from any
+// thread. After connect, no allocation, lock, exception or log per sample.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+
+#include "imurt/clock/clock_map.hpp"
+#include "imurt/session/read_schedule.hpp"
+#include "imurt/transport/transport.hpp"
+#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/identity.hpp"
+#include "imurt/core/types.hpp"
+
+namespace imurt::session {
+
+/// Default transmit mask: acc raw + gyro I raw + temperature.
+inline constexpr std::uint32_t kDefaultMask =
+    (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw) | (1u << lpbus::kTemperature);
+
+struct SessionConfig {
+  std::uint16_t sensor_id = 1;  ///< id written into host frames (the sensor's default id)
+  bool configure = true;        ///< false: no handshake, the device (or capture) already sends `format`
+  lpbus::DataFormat format{kDefaultMask, true, true, 100.f};  ///< what to configure: radians always (SI downstream)
+  std::uint32_t stream_rate_hz = 100;  ///< SET_STREAM_FREQ; also the expected step for gap detection
+  lpbus::GyroSource gyro = lpbus::GyroSource::kAuto;
+  std::uint32_t baud = 921600;                     ///< for messages only (the transport owns the line settings)
+  Nanoseconds ack_timeout_ns = 150'000'000;        ///< wait for ACK / GET reply
+  int retries = 3;                                 ///< extra tries per request after a timeout
+  Nanoseconds stall_timeout_ns = 250'000'000;      ///< no data frame for this long: one stall counted
+  Nanoseconds reconnect_after_ns = 2'000'000'000;  ///< no data frame for this long: reconnect
+  Nanoseconds backoff_initial_ns = 50'000'000;     ///< first wait before reopening after a hang-up
+  Nanoseconds backoff_max_ns = 2'000'000'000;      ///< backoff doubles up to this
+  Nanoseconds give_up_after_ns = 0;                ///< stop reconnecting after this long disconnected; 0: never
+  bool reconnect = true;                           ///< false: a hang-up / end of data ends run()
+  /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
+  /// transport wait for each frame with a single blocking read() (transport.cpp).
+  Nanoseconds poll_interval_ns = 100'000'000;
+  /// 0 (default): wait for every frame (lowest latency, one wake-up per frame). > 0: periodic reads: the driver
+  /// thread sleeps until its next wake-up (this period on average, each moved by up to +-25 %, io/read_schedule.hpp)
+  /// and then reads everything that arrived: one wake-up per period, samples wait up to one period longer. While no
+  /// data comes (a stall) it waits for the next byte as in the default mode. At most poll_interval_ns.
+  Nanoseconds read_period_ns = 0;
+  clock::ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
+};
+
+
+enum class SessionState : std::uint8_t {
+  kIdle,
+  kConnecting,
+  kConfiguring,
+  kStreaming,
+  kReconnecting,
+  kStopped,
+  kFailed
+};
+const char* to_string(SessionState s) noexcept;
+
+/// Counters; a snapshot is consistent per field, not across fields.
+struct SessionStats {
+  lpbus::ParserStats parser{};        ///< frames ok, bad checksum/terminator, oversize, bytes skipped (resyncs)
+  std::uint64_t samples = 0;          ///< samples handed to the sink (accepted or not)
+  std::uint64_t other_frames = 0;     ///< non-data frames while streaming (late replies)
+  std::uint64_t decode_errors = 0;    ///< data frames whose payload size does not fit the configured format
+  std::uint64_t gaps = 0;             ///< gap events (kFlagGapBefore)
+  std::uint64_t samples_missing = 0;  ///< samples missing in those gaps (from sensor time)
+  std::uint64_t sensor_resets = 0;    ///< kFlagSensorReset events
+  std::uint64_t stalls = 0;           ///< data-idle periods longer than stall_timeout
+  std::uint64_t reconnects = 0;       ///< successful re-handshakes after a hang-up or long stall
+  std::uint64_t hangups = 0;          ///< EOF / hang-up seen
+  std::uint64_t open_failures = 0;    ///< reopen attempts that failed (port absent)
+  std::uint64_t ack_timeouts = 0;     ///< request timeouts (each one retried unless out of tries)
+  std::uint64_t retries = 0;          ///< requests sent again
+  std::uint64_t nacks = 0;            ///< NACK replies
+  std::uint64_t ring_overflows = 0;   ///< samples the sink refused (raw ring full)
+  std::uint64_t bytes_read = 0;
+  std::uint64_t io_errors = 0;  ///< reads/writes failing with kError
+  SessionState state = SessionState::kIdle;
+};
+
+/// Receives every sample, on the driver thread. Must not block; returns false when it had to drop (ring full).
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual bool on_sample(const ImuSample& s) noexcept = 0;
+};
+
+/// Result of connect() / run(): empty error on success.
+struct SessionResult {
+  bool ok = false;
+  std::string error;  ///< e.g. "no LPBUS reply on /dev/ttyUSB0 at 921600 baud: wrong port or baud?"
+};
+
+class Session {
+ public:
+  /// transport and sink must outlive the session.
+  Session(transport::Transport& transport, const SessionConfig& cfg, SampleSink& sink);
+
+  /// Opens the transport and runs the handshake once (with per-request retries). Driver thread.
+  SessionResult connect();
+  /// Reads and processes until deadline_ns or the first chunk; handles stalls. Returns false on hang-up/end of
+  /// data (the transport is then closed). Driver thread; no allocation.
+  bool poll(Nanoseconds deadline_ns) noexcept;
+  /// connect() then stream until request_stop(), the optional end time (monotonic ns, 0: none) or a fatal error;
+  /// reconnects with backoff as configured. A failure of the first connect is returned as an error.
+  SessionResult run(Nanoseconds end_time_ns = 0);
+  /// The streaming part of run(), after a successful connect() (so a caller can report the first connect's error
+  /// before starting a driver thread).
+  SessionResult stream(Nanoseconds end_time_ns = 0);
+  /// Any thread (async-signal-safe: one atomic store).
+  void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
+  [[nodiscard]] bool stop_requested() const noexcept { return stop_.load(std::memory_order_relaxed); }
+
+  /// Any thread.
+  [[nodiscard]] SessionStats stats() const noexcept;
+  /// Driver thread (or after run() returned).
+  [[nodiscard]] const DeviceIdentity& device() const noexcept { return device_; }
+  [[nodiscard]] const lpbus::DataFormat& format() const noexcept { return cfg_.format; }
+  [[nodiscard]] const SessionConfig& config() const noexcept { return cfg_; }
+  [[nodiscard]] const clock::ClockMapper& clock() const noexcept { return clock_; }
+
+  /// Called on the driver thread each time the device enters stream mode in the configured format (after every
+  /// successful handshake, or at once when configure == false). The record command turns recording on here.
+  std::function<void(const DeviceIdentity&, const lpbus::DataFormat&)> on_streaming;
+  /// Called on the driver thread for every chunk read while streaming, after it was processed (may be empty).
+  std::function<void(const transport::IoResult&)> on_chunk;
+
+ private:
+  enum class Reply : std::uint8_t { kAck, kNack, kValue, kTimeout, kHangup, kIoError };
+  Reply request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply, std::size_t& reply_len);
+  SessionResult handshake();
+  void process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept;
+  void publish() noexcept;
+  void set_state(SessionState s) noexcept;
+  bool reconnect_loop(Nanoseconds end_time_ns);
+
+  transport::Transport& transport_;
+  SessionConfig cfg_;
+  SampleSink& sink_;
+  lpbus::Parser parser_;
+  clock::ClockMapper clock_;
+  DeviceIdentity device_;
+  std::atomic<bool> stop_{false};
+  std::uint32_t sequence_ = 0;
+  bool first_sample_ = true;
+  Nanoseconds last_data_mono_ = 0;
+  bool in_stall_ = false;
+  ReadSchedule schedule_;
+  bool read_full_ = false;  // the last read filled rx_: more is waiting, read again before sleeping
+  std::array<std::uint8_t, 4096> rx_{};
+  SessionStats local_{};  // driver thread's own counters (parser stats copied in publish())
+
+  struct Published {
+    std::atomic<std::uint64_t> v[24];
+    std::atomic<std::uint8_t> state{0};
+  };
+  Published pub_{};
+};
+
+}  // namespace imurt::session

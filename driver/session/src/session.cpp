@@ -1,0 +1,432 @@
+// Device session: handshake, streaming loop, stalls, reconnects (session.hpp, docs/driver.md).
+#include "imurt/session/session.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace imurt::session {
+
+const char* to_string(SessionState s) noexcept {
+  switch (s) {
+    case SessionState::kIdle:
+      return "idle";
+    case SessionState::kConnecting:
+      return "connecting";
+    case SessionState::kConfiguring:
+      return "configuring";
+    case SessionState::kStreaming:
+      return "streaming";
+    case SessionState::kReconnecting:
+      return "reconnecting";
+    case SessionState::kStopped:
+      return "stopped";
+    case SessionState::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+namespace {
+
+void sleep_ns(Nanoseconds ns) noexcept {
+  if (ns <= 0) return;
+  timespec ts{static_cast<time_t>(ns / 1'000'000'000LL), static_cast<long>(ns % 1'000'000'000LL)};
+  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+  }
+}
+
+// Absolute CLOCK_MONOTONIC sleep; a signal ends it early (the caller re-checks its stop flag).
+void sleep_until(Nanoseconds t) noexcept {
+  const timespec ts{static_cast<time_t>(t / 1'000'000'000LL), static_cast<long>(t % 1'000'000'000LL)};
+  (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+}
+
+std::string cmd_name(lpbus::Command c) {
+  const char* n = lpbus::command_name(static_cast<std::uint16_t>(c));
+  return n ? n : std::to_string(static_cast<unsigned>(c));
+}
+
+}  // namespace
+
+Session::Session(transport::Transport& transport, const SessionConfig& cfg, SampleSink& sink)
+    : transport_(transport),
+      cfg_(cfg),
+      sink_(sink),
+      clock_([&] {
+        clock::ClockMapperConfig c = cfg.clock;
+        c.stream_rate_hz = cfg.stream_rate_hz;
+        return c;
+      }()),
+      schedule_(std::clamp<Nanoseconds>(cfg.read_period_ns, 1, cfg.poll_interval_ns)) {
+  for (auto& a : pub_.v) a.store(0, std::memory_order_relaxed);
+}
+
+void Session::set_state(SessionState s) noexcept {
+  local_.state = s;
+  pub_.state.store(static_cast<std::uint8_t>(s), std::memory_order_relaxed);
+}
+
+void Session::publish() noexcept {
+  // Single writer (the driver thread): plain relaxed stores, readers see each field whole.
+  const lpbus::ParserStats& p = parser_.stats();
+  const std::uint64_t vals[] = {p.frames_ok,           p.bad_checksum,       p.bad_terminator,  p.oversize_length,
+                                p.bytes_skipped,       p.bytes_total,        p.bytes_in_frames, local_.samples,
+                                local_.other_frames,   local_.decode_errors, local_.gaps,       local_.samples_missing,
+                                local_.sensor_resets,  local_.stalls,        local_.reconnects, local_.hangups,
+                                local_.open_failures,  local_.ack_timeouts,  local_.retries,    local_.nacks,
+                                local_.ring_overflows, local_.bytes_read,    local_.io_errors};
+  static_assert(sizeof(vals) / sizeof(vals[0]) <= sizeof(Published::v) / sizeof(Published::v[0]));
+  for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) pub_.v[i].store(vals[i], std::memory_order_relaxed);
+}
+
+SessionStats Session::stats() const noexcept {
+  SessionStats s;
+  std::uint64_t* dst[] = {&s.parser.frames_ok,
+                          &s.parser.bad_checksum,
+                          &s.parser.bad_terminator,
+                          &s.parser.oversize_length,
+                          &s.parser.bytes_skipped,
+                          &s.parser.bytes_total,
+                          &s.parser.bytes_in_frames,
+                          &s.samples,
+                          &s.other_frames,
+                          &s.decode_errors,
+                          &s.gaps,
+                          &s.samples_missing,
+                          &s.sensor_resets,
+                          &s.stalls,
+                          &s.reconnects,
+                          &s.hangups,
+                          &s.open_failures,
+                          &s.ack_timeouts,
+                          &s.retries,
+                          &s.nacks,
+                          &s.ring_overflows,
+                          &s.bytes_read,
+                          &s.io_errors};
+  for (std::size_t i = 0; i < sizeof(dst) / sizeof(dst[0]); ++i) *dst[i] = pub_.v[i].load(std::memory_order_relaxed);
+  s.state = static_cast<SessionState>(pub_.state.load(std::memory_order_relaxed));
+  return s;
+}
+
+// ---- handshake --------------------------------------------------------------------------------------------------
+
+Session::Reply Session::request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply,
+                                std::size_t& reply_len) {
+  std::array<std::uint8_t, lpbus::frame_size(8)> out{};
+  const std::size_t n = value ? lpbus::encode_command_u32(cfg_.sensor_id, cmd, *value, out)
+                              : lpbus::encode_command(cfg_.sensor_id, cmd, out);
+  const bool is_get = !value && cmd != lpbus::Command::kGotoCommandMode && cmd != lpbus::Command::kGotoStreamMode;
+  for (int attempt = 0; attempt <= cfg_.retries; ++attempt) {
+    if (attempt > 0) ++local_.retries;
+    const Nanoseconds deadline = monotonic_now() + cfg_.ack_timeout_ns;
+    const transport::IoResult w = transport_.write(std::span<const std::uint8_t>(out.data(), n), deadline);
+    if (w.status == transport::IoStatus::kEof) return Reply::kHangup;
+    if (w.status == transport::IoStatus::kError) {
+      ++local_.io_errors;
+      return Reply::kIoError;
+    }
+    Reply got = Reply::kTimeout;
+    bool done = false;
+    while (!done) {
+      const transport::IoResult r = transport_.read(rx_, deadline);
+      if (r.status == transport::IoStatus::kTimeout) break;
+      if (r.status == transport::IoStatus::kEof) return Reply::kHangup;
+      if (r.status == transport::IoStatus::kError) {
+        ++local_.io_errors;
+        return Reply::kIoError;
+      }
+      local_.bytes_read += r.bytes;
+      parser_.feed(std::span<const std::uint8_t>(rx_.data(), r.bytes), r.host_time_ns, [&](const lpbus::Frame& f) {
+        if (done) return;
+        if (f.command == static_cast<std::uint16_t>(lpbus::Command::kAck) && !is_get) {
+          got = Reply::kAck;
+          done = true;
+        } else if (f.command == static_cast<std::uint16_t>(lpbus::Command::kNack)) {
+          got = Reply::kNack;
+          done = true;
+        } else if (is_get && f.command == static_cast<std::uint16_t>(cmd)) {
+          reply_len = std::min<std::size_t>(f.payload.size(), reply_len);
+          std::memcpy(reply, f.payload.data(), reply_len);
+          got = Reply::kValue;
+          done = true;
+        }
+        // anything else (data frames still in flight, stale replies) is ignored
+      });
+    }
+    if (done) {
+      if (got == Reply::kNack) ++local_.nacks;
+      return got;
+    }
+    ++local_.ack_timeouts;
+  }
+  return Reply::kTimeout;
+}
+
+SessionResult Session::handshake() {
+  SessionResult res;
+  const std::string where = std::string(transport_.name()) + " at " + std::to_string(cfg_.baud) + " baud";
+  std::uint8_t buf[64];
+  std::size_t len = 0;
+  auto fail_io = [&](Reply r, lpbus::Command c) {
+    res.error = r == Reply::kHangup ? "device on " + std::string(transport_.name()) + " hung up during " + cmd_name(c)
+                                    : "I/O error on " + std::string(transport_.name()) + " during " + cmd_name(c);
+    return res;
+  };
+  set_state(SessionState::kConfiguring);
+  const std::uint64_t frames_before = parser_.stats().frames_ok;
+  const std::uint64_t bytes_before = local_.bytes_read;
+  Reply r = request(lpbus::Command::kGotoCommandMode, nullptr, buf, len);
+  if (r == Reply::kTimeout) {
+    const std::uint64_t frames = parser_.stats().frames_ok - frames_before;
+    const std::uint64_t bytes = local_.bytes_read - bytes_before;
+    if (frames == 0) {
+      res.error = "no LPBUS reply on " + where + ": wrong port or baud?";
+      if (bytes > 0) res.error += " (" + std::to_string(bytes) + " bytes received, none formed an LPBUS frame)";
+    } else {
+      res.error = "the device on " + where + " sends LPBUS frames but did not acknowledge GOTO_COMMAND_MODE (" +
+                  std::to_string(cfg_.retries + 1) + " tries)";
+    }
+    return res;
+  }
+  if (r == Reply::kNack) {
+    res.error = "device on " + where + " refused GOTO_COMMAND_MODE (NACK)";
+    return res;
+  }
+  if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoCommandMode);
+
+  struct Get {
+    lpbus::Command cmd;
+    std::string* out;
+  } gets[] = {{lpbus::Command::kGetSensorModel, &device_.model},
+              {lpbus::Command::kGetFirmwareInfo, &device_.firmware},
+              {lpbus::Command::kGetSerialNumber, &device_.serial},
+              {lpbus::Command::kGetFilterVersion, &device_.filter_version}};
+  for (auto& g : gets) {
+    len = sizeof buf;
+    r = request(g.cmd, nullptr, buf, len);
+    if (r == Reply::kValue) {
+      *g.out = std::string(lpbus::decode_string24(std::span<const std::uint8_t>(buf, len)));
+    } else if (r == Reply::kHangup || r == Reply::kIoError) {
+      return fail_io(r, g.cmd);
+    } else {
+      g.out->clear();  // identification is informative only: a device without it can still stream
+    }
+  }
+
+  const std::uint32_t mask = cfg_.format.mask;
+  const std::uint32_t rate = cfg_.stream_rate_hz;
+  const std::uint32_t precision = cfg_.format.precision32 ? 1u : 0u;
+  const std::uint32_t radians = cfg_.format.radians ? 1u : 0u;
+  struct Set {
+    lpbus::Command cmd;
+    std::uint32_t value;
+  } sets[] = {{lpbus::Command::kSetImuTransmitData, mask},
+              {lpbus::Command::kSetStreamFreq, rate},
+              {lpbus::Command::kSetLpbusDataPrecision, precision},
+              {lpbus::Command::kSetDegradOutput, radians}};
+  for (auto& s : sets) {
+    if (s.cmd == lpbus::Command::kSetStreamFreq) {
+      // A device already running at the wanted rate is left alone: the simulator (and some firmware) streams at
+      // rates outside the settable set (e.g. 400 Hz), which SET_STREAM_FREQ would refuse.
+      len = sizeof buf;
+      r = request(lpbus::Command::kGetStreamFreq, nullptr, buf, len);
+      if (r == Reply::kHangup || r == Reply::kIoError) return fail_io(r, lpbus::Command::kGetStreamFreq);
+      if (r == Reply::kValue) {
+        const auto current = lpbus::decode_u32(std::span<const std::uint8_t>(buf, len));
+        if (current && *current == s.value) continue;
+      }
+    }
+    len = 0;
+    r = request(s.cmd, &s.value, buf, len);
+    if (r == Reply::kAck) continue;
+    if (r == Reply::kNack) {
+      char v[32];
+      std::snprintf(v, sizeof v, s.cmd == lpbus::Command::kSetImuTransmitData ? "0x%X" : "%u", s.value);
+      res.error = "device on " + where + " refused " + cmd_name(s.cmd) + " " + v + " (NACK)";
+      return res;
+    }
+    if (r == Reply::kTimeout) {
+      res.error =
+          "no ACK for " + cmd_name(s.cmd) + " from " + where + " after " + std::to_string(cfg_.retries + 1) + " tries";
+      return res;
+    }
+    return fail_io(r, s.cmd);
+  }
+  len = 0;
+  r = request(lpbus::Command::kGotoStreamMode, nullptr, buf, len);
+  if (r == Reply::kTimeout || r == Reply::kNack) {
+    res.error = std::string(r == Reply::kNack ? "device refused" : "no ACK for") + " GOTO_STREAM_MODE on " + where;
+    return res;
+  }
+  if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoStreamMode);
+  res.ok = true;
+  return res;
+}
+
+SessionResult Session::connect() {
+  SessionResult res;
+  set_state(SessionState::kConnecting);
+  transport_.close();
+  const transport::OpenResult o = transport_.open();
+  if (!o.ok) {
+    ++local_.open_failures;
+    res.error = o.message;
+    publish();
+    set_state(SessionState::kFailed);
+    return res;
+  }
+  parser_.reset();
+  if (cfg_.configure) {
+    res = handshake();
+    publish();
+    if (!res.ok) {
+      transport_.close();
+      set_state(SessionState::kFailed);
+      return res;
+    }
+  }
+  res.ok = true;
+  last_data_mono_ = monotonic_now();
+  in_stall_ = false;
+  set_state(SessionState::kStreaming);
+  if (on_streaming) on_streaming(device_, cfg_.format);
+  return res;
+}
+
+// ---- streaming --------------------------------------------------------------------------------------------------
+
+void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept {
+  parser_.feed(bytes, host_time_ns, [&](const lpbus::Frame& f) {
+    if (f.command != static_cast<std::uint16_t>(lpbus::Command::kGetImuData)) {
+      ++local_.other_frames;
+      return;
+    }
+    lpbus::ImuData data;
+    if (!lpbus::decode_data(f.payload, cfg_.format, data)) {
+      ++local_.decode_errors;
+      return;
+    }
+    ImuSample s{};
+    lpbus::to_sample(data, cfg_.format, cfg_.gyro, s);
+    s.host_time_ns = f.host_time_ns;
+    const clock::MappedTime m = clock_.map(data.timestamp_ticks, f.host_time_ns);
+    s.sensor_time_ns = m.sensor_time_ns;
+    if (m.gap) {
+      s.flags |= kFlagGapBefore;
+      ++local_.gaps;
+      local_.samples_missing += m.missing;
+    }
+    if (m.reset) {
+      s.flags |= kFlagSensorReset;
+      ++local_.sensor_resets;
+    }
+    // The sequence counts sensor samples: missing ones leave a hole a consumer can see.
+    sequence_ += first_sample_ ? 0u : 1u + m.missing;
+    first_sample_ = false;
+    s.sequence = sequence_;
+    ++local_.samples;
+    if (!sink_.on_sample(s)) ++local_.ring_overflows;
+    last_data_mono_ = monotonic_now();
+    in_stall_ = false;
+  });
+}
+
+bool Session::poll(Nanoseconds deadline_ns) noexcept {
+  Nanoseconds now = monotonic_now();
+  if (cfg_.read_period_ns > 0 && !in_stall_ && !read_full_) {
+    // Periodic reads: sleep to the next wake-up, then take everything that arrived meanwhile.
+    sleep_until(std::min(schedule_.next(now), deadline_ns));
+    now = monotonic_now();
+  }
+  const Nanoseconds until = std::min(deadline_ns, now + cfg_.poll_interval_ns);
+  const transport::IoResult r = transport_.read(rx_, until);
+  read_full_ = r.ok() && r.bytes == rx_.size();
+  bool alive = true;
+  if (r.ok()) {
+    local_.bytes_read += r.bytes;
+    process(std::span<const std::uint8_t>(rx_.data(), r.bytes), r.host_time_ns);
+    if (on_chunk) on_chunk(r);
+  } else if (r.status == transport::IoStatus::kEof || r.status == transport::IoStatus::kError) {
+    if (r.status == transport::IoStatus::kEof)
+      ++local_.hangups;
+    else
+      ++local_.io_errors;
+    transport_.close();
+    alive = false;
+  }
+  if (alive && cfg_.configure) {
+    const Nanoseconds idle = monotonic_now() - last_data_mono_;
+    if (idle > cfg_.stall_timeout_ns && !in_stall_) {
+      in_stall_ = true;
+      ++local_.stalls;
+    }
+    if (idle > cfg_.reconnect_after_ns) {
+      transport_.close();  // silent but not hung up (e.g. the device reset into command mode): start over
+      alive = false;
+    }
+  }
+  publish();
+  return alive;
+}
+
+bool Session::reconnect_loop(Nanoseconds end_time_ns) {
+  set_state(SessionState::kReconnecting);
+  publish();
+  const Nanoseconds started = monotonic_now();
+  Nanoseconds backoff = cfg_.backoff_initial_ns;
+  while (!stop_requested()) {
+    // Wait in short slices so a stop request is honoured quickly.
+    const Nanoseconds wake = monotonic_now() + backoff;
+    while (!stop_requested() && monotonic_now() < wake)
+      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
+    if (stop_requested()) break;
+    if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
+    const SessionResult r = connect();
+    if (r.ok) {
+      ++local_.reconnects;
+      publish();
+      return true;
+    }
+    set_state(SessionState::kReconnecting);
+    if (cfg_.give_up_after_ns > 0 && monotonic_now() - started > cfg_.give_up_after_ns) break;
+    backoff = std::min(backoff * 2, cfg_.backoff_max_ns);
+  }
+  return false;
+}
+
+SessionResult Session::run(Nanoseconds end_time_ns) {
+  SessionResult res = connect();
+  if (!res.ok) return res;
+  return stream(end_time_ns);
+}
+
+SessionResult Session::stream(Nanoseconds end_time_ns) {
+  SessionResult res;
+  for (;;) {
+    if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
+    if (poll(end_time_ns > 0 ? end_time_ns : monotonic_now() + cfg_.poll_interval_ns)) continue;
+    if (!cfg_.reconnect) break;
+    if (!reconnect_loop(end_time_ns)) {
+      if (!stop_requested() && !(end_time_ns > 0 && monotonic_now() >= end_time_ns)) {
+        res.ok = false;
+        res.error = "gave up reconnecting to " + std::string(transport_.name());
+        set_state(SessionState::kFailed);
+        publish();
+        return res;
+      }
+      break;
+    }
+  }
+  transport_.close();
+  set_state(SessionState::kStopped);
+  publish();
+  res.ok = true;
+  return res;
+}
+
+}  // namespace imurt::session

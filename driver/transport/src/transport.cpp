@@ -1,0 +1,507 @@
+// termios/poll and libserialport transports, and the selection between them.
+#include "imurt/transport/transport.hpp"
+
+#include <fcntl.h>
+#include <libserialport.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace imurt::transport {
+
+const char* to_string(IoStatus s) noexcept {
+  switch (s) {
+    case IoStatus::kOk:
+      return "ok";
+    case IoStatus::kTimeout:
+      return "timeout";
+    case IoStatus::kEof:
+      return "hang-up";
+    case IoStatus::kError:
+      return "error";
+  }
+  return "?";
+}
+
+bool is_supported_baud(std::uint32_t baud) noexcept {
+  switch (baud) {
+    case 9600:
+    case 19200:
+    case 38400:
+    case 57600:
+    case 115200:
+    case 230400:
+    case 256000:
+    case 460800:
+    case 921600:
+      return true;
+    default:
+      return false;
+  }
+}
+
+namespace {
+
+// Errors that mean the device went away (unplugged USB adapter, closed pty master) rather than a failed call.
+bool is_hangup_errno(int e) noexcept {
+  return e == EIO || e == ENXIO || e == ENODEV || e == EPIPE || e == EBADF;
+}
+
+int poll_timeout_ms(Nanoseconds deadline_ns) noexcept {
+  const Nanoseconds left = deadline_ns - monotonic_now();
+  if (left <= 0) return 0;
+  const Nanoseconds ms = (left + 999'999) / 1'000'000;
+  return ms > INT_MAX ? INT_MAX : static_cast<int>(ms);
+}
+
+// A read() that returned n > 0 bytes into a buffer of `size`: the result, stamped now; `drained` tells whether the
+// kernel buffer was emptied (the read returned less than it could take).
+IoResult got_bytes(std::size_t n, std::size_t size, bool& drained) noexcept {
+  IoResult r;
+  r.status = IoStatus::kOk;
+  r.bytes = n;
+  r.host_time_ns = monotonic_now();
+  drained = n < size;
+  return r;
+}
+
+// Reads from a non-blocking fd, waiting with poll until data, hang-up or the deadline.
+// `drained` (in/out): the previous read left the kernel buffer empty (it returned less than its buffer), so this
+// one polls first instead of trying a read() that would only say EAGAIN: one syscall less per frame when frames
+// arrive one at a time (400 Hz). A full read leaves it false: more bytes may wait, read at once.
+IoResult fd_read(int fd, std::span<std::uint8_t> buf, Nanoseconds deadline_ns, bool& drained) noexcept {
+  IoResult r;
+  if (fd < 0) {
+    r.status = IoStatus::kError;
+    r.error_code = EBADF;
+    return r;
+  }
+  bool wait_first = drained;
+  for (;;) {
+    if (!wait_first) {
+      const ssize_t n = ::read(fd, buf.data(), buf.size());
+      if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained);
+      if (n == 0) {  // a tty returns 0 after hang-up
+        r.status = IoStatus::kEof;
+        return r;
+      }
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        r.error_code = errno;
+        r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
+        return r;
+      }
+    }
+    wait_first = false;
+    pollfd p{fd, POLLIN, 0};
+    const int pr = ::poll(&p, 1, poll_timeout_ms(deadline_ns));
+    if (pr < 0) {
+      if (errno == EINTR) continue;
+      r.status = IoStatus::kError;
+      r.error_code = errno;
+      return r;
+    }
+    if (pr == 0) {
+      r.status = IoStatus::kTimeout;
+      return r;
+    }
+    if ((p.revents & POLLIN) == 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
+      r.status = IoStatus::kEof;
+      r.error_code = (p.revents & POLLNVAL) ? EBADF : EIO;
+      return r;
+    }
+    // readable (possibly with POLLHUP: drain the remaining bytes first)
+  }
+}
+
+IoResult fd_write(int fd, std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
+  IoResult r;
+  if (fd < 0) {
+    r.status = IoStatus::kError;
+    r.error_code = EBADF;
+    return r;
+  }
+  while (r.bytes < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + r.bytes, bytes.size() - r.bytes);
+    if (n > 0) {
+      r.bytes += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+      r.error_code = errno;
+      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
+      return r;
+    }
+    pollfd p{fd, POLLOUT, 0};
+    const int pr = ::poll(&p, 1, poll_timeout_ms(deadline_ns));
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr < 0) {
+      r.status = IoStatus::kError;
+      r.error_code = errno;
+      return r;
+    }
+    if (pr == 0) {
+      r.status = IoStatus::kTimeout;
+      return r;
+    }
+    if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) {
+      r.status = IoStatus::kEof;
+      r.error_code = EIO;
+      return r;
+    }
+  }
+  r.status = IoStatus::kOk;
+  return r;
+}
+
+speed_t to_speed(std::uint32_t baud) noexcept {
+  switch (baud) {
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 921600:
+      return B921600;
+    default:
+      return 0;  // 256000 has no termios constant (needs termios2/BOTHER); see open()
+  }
+}
+
+std::string errno_text(int e) {
+  return std::string(std::strerror(e));
+}
+
+}  // namespace
+
+// ---- termios ----------------------------------------------------------------------------------------------------
+
+TermiosTransport::TermiosTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+TermiosTransport::~TermiosTransport() {
+  close();
+}
+
+OpenResult TermiosTransport::open() {
+  close();
+  OpenResult res;
+  const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    res.not_found = (e == ENOENT || e == ENXIO || e == ENODEV);
+    res.message = "cannot open " + path_ + ": " + errno_text(e);
+    return res;
+  }
+  termios tio{};
+  if (::tcgetattr(fd, &tio) != 0) {
+    const int e = errno;
+    ::close(fd);
+    res.message = path_ + " is not a terminal device (tcgetattr: " + errno_text(e) + ")";
+    return res;
+  }
+  ::cfmakeraw(&tio);
+  tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);  // the real capture lost 0x11/0x13 to XON/XOFF
+  tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE | CRTSCTS);
+  tio.c_cflag |= CS8 | CLOCAL | CREAD;
+  // VMIN=0, VTIME=1: a blocking read (rfd_) returns as soon as one byte is there, or 0 after 100 ms. On the
+  // non-blocking descriptor (fd_) an empty line still reads EAGAIN (VTIME > 0), so there read() == 0 is a hang-up.
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = static_cast<cc_t>(kVtimeNs / 100'000'000);
+  const speed_t sp = to_speed(baud_);
+  if (sp == 0) {
+    ::close(fd);
+    res.message = "unsupported baud " + std::to_string(baud_) + " for " + path_ +
+                  " (termios supports 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)";
+    return res;
+  }
+  ::cfsetispeed(&tio, sp);
+  ::cfsetospeed(&tio, sp);
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
+    const int e = errno;
+    ::close(fd);
+    res.message = "cannot configure " + path_ + " (tcsetattr: " + errno_text(e) + ")";
+    return res;
+  }
+  // A second, blocking descriptor of the same tty for reads that may wait a whole VTIME (see read()). CLOCAL is set,
+  // so opening it does not wait for a carrier.
+  const int rfd = ::open(path_.c_str(), O_RDONLY | O_NOCTTY | O_CLOEXEC);
+  if (rfd < 0) {
+    const int e = errno;
+    ::close(fd);
+    res.message = "cannot open " + path_ + " for blocking reads: " + errno_text(e);
+    return res;
+  }
+  ::tcflush(fd, TCIFLUSH);  // stale bytes from before we opened are not this session's
+  fd_ = fd;
+  rfd_ = rfd;
+  drained_ = true;
+  res.ok = true;
+  return res;
+}
+
+// Two ways to wait for bytes:
+//  - a wait of about one VTIME or more (>= 90 ms; the session's poll interval is 100 ms) with the line drained:
+//    ONE blocking read() on rfd_, which returns as soon as a byte arrives (VMIN = 0, VTIME = 1) or after 100 ms
+//    with 0. That is one syscall per frame at 400 Hz instead of poll() + read(). A 0 is a timeout unless poll()
+//    then reports a hang-up (a hung-up tty also reads 0);
+//  - a shorter wait (ACK deadlines, the end of a run): poll() until the deadline, then read what is there.
+IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
+  if (fd_ < 0 || rfd_ < 0) return fd_read(fd_, buf, deadline_ns, drained_);
+  const Nanoseconds left = deadline_ns - monotonic_now();
+  if (!drained_ || left < kVtimeNs - kVtimeNs / 10) {  // a wait of >= 90 ms may end up to 10 ms late
+    bool wait_first = true;  // the read descriptor blocks: never read before poll() says there is something
+    const IoResult r = fd_read(rfd_, buf, deadline_ns, wait_first);
+    if (r.ok()) drained_ = wait_first;
+    return r;
+  }
+  IoResult r;
+  bool retried = false;
+  for (;;) {
+    const ssize_t n = ::read(rfd_, buf.data(), buf.size());
+    if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained_);
+    if (n < 0 && errno == EINTR) {
+      // A signal (stop request): report a timeout so the caller re-checks its flags.
+      r.status = IoStatus::kTimeout;
+      return r;
+    }
+    if (n < 0) {
+      r.error_code = errno;
+      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
+      return r;
+    }
+    // n == 0: VTIME passed without a byte, or the tty hung up (a hung-up tty polls POLLIN | POLLHUP and reads 0).
+    pollfd p{rfd_, POLLIN, 0};
+    const int pr = ::poll(&p, 1, 0);
+    if (pr > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
+      r.status = IoStatus::kEof;
+      r.error_code = (p.revents & POLLNVAL) ? EBADF : EIO;
+      return r;
+    }
+    if (pr > 0 && (p.revents & POLLIN) != 0 && !retried) {  // a byte arrived just after the timeout
+      retried = true;
+      continue;
+    }
+    r.status = IoStatus::kTimeout;
+    return r;
+  }
+}
+
+IoResult TermiosTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
+  return fd_write(fd_, bytes, deadline_ns);
+}
+
+void TermiosTransport::close() noexcept {
+  if (rfd_ >= 0) {
+    ::close(rfd_);
+    rfd_ = -1;
+  }
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+// ---- libserialport ----------------------------------------------------------------------------------------------
+
+SerialPortTransport::SerialPortTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+SerialPortTransport::~SerialPortTransport() {
+  close();
+}
+
+namespace {
+std::string sp_error_text() {
+  char* msg = sp_last_error_message();
+  std::string s = msg ? msg : "unknown error";
+  if (msg) sp_free_error_message(msg);
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s;
+}
+}  // namespace
+
+OpenResult SerialPortTransport::open() {
+  close();
+  OpenResult res;
+  sp_port* port = nullptr;
+  if (sp_get_port_by_name(path_.c_str(), &port) != SP_OK || port == nullptr) {
+    struct stat st {};
+    res.not_found = ::stat(path_.c_str(), &st) != 0;
+    res.message = res.not_found ? "serial port " + path_ + " does not exist"
+                                : "libserialport cannot use " + path_ + ": " + sp_error_text() +
+                                      " (a pty? use the termios transport)";
+    return res;
+  }
+  auto fail = [&](const char* what) {
+    res.message = std::string("cannot ") + what + " on " + path_ + ": " + sp_error_text();
+    sp_close(port);
+    sp_free_port(port);
+    return res;
+  };
+  if (sp_open(port, SP_MODE_READ_WRITE) != SP_OK) {
+    res.message = "cannot open " + path_ + ": " + sp_error_text();
+    res.not_found = (errno == ENOENT || errno == ENODEV || errno == ENXIO);
+    sp_free_port(port);
+    return res;
+  }
+  if (sp_set_baudrate(port, static_cast<int>(baud_)) != SP_OK) return fail("set the baud rate");
+  if (sp_set_bits(port, 8) != SP_OK) return fail("set 8 data bits");
+  if (sp_set_parity(port, SP_PARITY_NONE) != SP_OK) return fail("set no parity");
+  if (sp_set_stopbits(port, 1) != SP_OK) return fail("set 1 stop bit");
+  if (sp_set_flowcontrol(port, SP_FLOWCONTROL_NONE) != SP_OK) return fail("disable flow control");
+  if (sp_set_xon_xoff(port, SP_XONXOFF_DISABLED) != SP_OK) return fail("disable XON/XOFF");
+  int fd = -1;
+  if (sp_get_port_handle(port, &fd) != SP_OK || fd < 0) return fail("get the file descriptor");
+  termios tio{};  // libserialport leaves VMIN=0: make read() == 0 mean hang-up only, as in TermiosTransport
+  if (::tcgetattr(fd, &tio) != 0) return fail("read the line settings");
+  tio.c_cc[VMIN] = 1;
+  tio.c_cc[VTIME] = 0;
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return fail("set VMIN");
+  const int fl = ::fcntl(fd, F_GETFL);
+  if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) return fail("make the port non-blocking");
+  sp_flush(port, SP_BUF_INPUT);
+  port_ = port;
+  fd_ = fd;
+  res.ok = true;
+  return res;
+}
+
+IoResult SerialPortTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
+  return fd_read(fd_, buf, deadline_ns, drained_);
+}
+
+IoResult SerialPortTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
+  return fd_write(fd_, bytes, deadline_ns);
+}
+
+void SerialPortTransport::close() noexcept {
+  if (port_ != nullptr) {
+    auto* p = static_cast<sp_port*>(port_);
+    sp_close(p);
+    sp_free_port(p);
+    port_ = nullptr;
+    fd_ = -1;
+  }
+}
+
+// ---- port listing -----------------------------------------------------------------------------------------------
+
+bool list_serial_ports(std::vector<PortInfo>& out, std::string& error) {
+  out.clear();
+  sp_port** ports = nullptr;
+  if (sp_list_ports(&ports) != SP_OK) {
+    error = "cannot list serial ports: " + sp_error_text();
+    return false;
+  }
+  auto str = [](const char* c) { return c ? std::string(c) : std::string(); };
+  for (sp_port** p = ports; p && *p; ++p) {
+    PortInfo info;
+    info.name = str(sp_get_port_name(*p));
+    info.description = str(sp_get_port_description(*p));
+    switch (sp_get_port_transport(*p)) {
+      case SP_TRANSPORT_USB:
+        info.transport = "usb";
+        break;
+      case SP_TRANSPORT_BLUETOOTH:
+        info.transport = "bluetooth";
+        break;
+      default:
+        info.transport = "native";
+        break;
+    }
+    if (sp_get_port_transport(*p) == SP_TRANSPORT_USB) {
+      int vid = -1, pid = -1;
+      if (sp_get_port_usb_vid_pid(*p, &vid, &pid) == SP_OK) {
+        info.usb_vid = vid;
+        info.usb_pid = pid;
+      }
+      info.manufacturer = str(sp_get_port_usb_manufacturer(*p));
+      info.product = str(sp_get_port_usb_product(*p));
+      info.serial = str(sp_get_port_usb_serial(*p));
+    }
+    out.push_back(std::move(info));
+  }
+  sp_free_port_list(ports);
+  return true;
+}
+
+// ---- selection --------------------------------------------------------------------------------------------------
+
+TransportKind resolve_transport_kind(const std::string& path, TransportKind requested) {
+  if (requested != TransportKind::kAuto) return requested;
+  std::string target = path;
+  if (char* real = ::realpath(path.c_str(), nullptr)) {  // follows a stable symlink to the current pty
+    target = real;
+    std::free(real);
+  }
+  if (target.rfind("/dev/pts/", 0) == 0) return TransportKind::kTermios;
+  return TransportKind::kSerialPort;
+}
+
+namespace {
+// kAuto decides at every open(): a simulator's stable symlink may not exist yet, or point to a new pty after a
+// reconnect.
+class AutoSerialTransport final : public Transport {
+ public:
+  AutoSerialTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+  OpenResult open() override {
+    const TransportKind k = resolve_transport_kind(path_, TransportKind::kAuto);
+    if (!impl_ || k != kind_) {
+      impl_.reset();
+      if (k == TransportKind::kTermios)
+        impl_ = std::make_unique<TermiosTransport>(path_, baud_);
+      else
+        impl_ = std::make_unique<SerialPortTransport>(path_, baud_);
+      kind_ = k;
+    }
+    return impl_->open();
+  }
+  IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept override {
+    if (!impl_) return IoResult{IoStatus::kError, 0, 0, EBADF};
+    return impl_->read(buf, deadline_ns);
+  }
+  IoResult write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept override {
+    if (!impl_) return IoResult{IoStatus::kError, 0, 0, EBADF};
+    return impl_->write(bytes, deadline_ns);
+  }
+  void close() noexcept override {
+    if (impl_) impl_->close();
+  }
+  bool is_open() const noexcept override { return impl_ && impl_->is_open(); }
+  std::string_view name() const noexcept override { return path_; }
+
+ private:
+  std::string path_;
+  std::uint32_t baud_;
+  TransportKind kind_ = TransportKind::kAuto;
+  std::unique_ptr<Transport> impl_;
+};
+}  // namespace
+
+std::unique_ptr<Transport> make_serial_transport(const std::string& path, std::uint32_t baud, TransportKind kind) {
+  switch (kind) {
+    case TransportKind::kTermios:
+      return std::make_unique<TermiosTransport>(path, baud);
+    case TransportKind::kSerialPort:
+      return std::make_unique<SerialPortTransport>(path, baud);
+    case TransportKind::kAuto:
+      break;
+  }
+  return std::make_unique<AutoSerialTransport>(path, baud);
+}
+
+}  // namespace imurt::transport

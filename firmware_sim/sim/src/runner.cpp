@@ -1,0 +1,406 @@
+#include "imurt/sim/runner.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <vector>
+
+#include "imurt/sim/generator.hpp"
+#include "imurt/core/types.hpp"
+
+namespace imurt::sim {
+
+namespace {
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void on_stop_signal(int) {
+  g_stop.store(true, std::memory_order_relaxed);
+}
+
+timespec to_timespec(Nanoseconds ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000LL);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000LL);
+  return ts;
+}
+
+std::string errno_text() {
+  return std::strerror(errno);
+}
+}  // namespace
+
+void request_stop() noexcept {
+  g_stop.store(true, std::memory_order_relaxed);
+}
+
+void install_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: sleeps and polls return EINTR so the loop sees the flag at once
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+// ---- Pty ------------------------------------------------------------------------------------------------------
+
+bool Pty::open(std::string& err) {
+  close();
+  const int fd = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) {
+    err = std::string("posix_openpt: ") + errno_text();
+    return false;
+  }
+  if (grantpt(fd) != 0 || unlockpt(fd) != 0) {
+    err = std::string("grantpt/unlockpt: ") + errno_text();
+    ::close(fd);
+    return false;
+  }
+  char name[128];
+  if (ptsname_r(fd, name, sizeof name) != 0) {
+    err = std::string("ptsname_r: ") + errno_text();
+    ::close(fd);
+    return false;
+  }
+  // Raw mode on the pair: no CR/LF translation, no echo, no XON/XOFF (the termios of the master is the slave's).
+  termios tio{};
+  if (tcgetattr(fd, &tio) == 0) {
+    cfmakeraw(&tio);
+    tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
+    cfsetispeed(&tio, B921600);
+    cfsetospeed(&tio, B921600);
+    tcsetattr(fd, TCSANOW, &tio);
+  }
+  fd_ = fd;
+  slave_ = name;
+  return true;
+}
+
+void Pty::close() noexcept {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+bool update_symlink(const std::string& link, const std::string& target, std::string& err) {
+  struct stat st {};
+  if (lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
+    err = link + ": exists and is not a symlink; refusing to replace it";
+    return false;
+  }
+  const std::string tmp = link + ".tmp." + std::to_string(getpid());
+  ::unlink(tmp.c_str());
+  if (::symlink(target.c_str(), tmp.c_str()) != 0) {
+    err = tmp + ": symlink: " + errno_text();
+    return false;
+  }
+  if (::rename(tmp.c_str(), link.c_str()) != 0) {
+    err = link + ": rename: " + errno_text();
+    ::unlink(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+// ---- Truth writer -----------------------------------------------------------------------------------------------
+
+WireTruthWriter::~WireTruthWriter() {
+  if (f_) std::fclose(f_);
+}
+
+bool WireTruthWriter::open(const std::string& path, std::string& err) {
+  f_ = std::fopen(path.c_str(), "w");
+  if (!f_) {
+    err = path + ": cannot open for writing: " + errno_text();
+    return false;
+  }
+  path_ = path;
+  std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+  std::fputs("frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable\n", f_);
+  return true;
+}
+
+void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable) {
+  if (!f_) return;
+  const ImuSample& s = t.sample;
+  const int sent = fate == FrameFate::kIntact || fate == FrameFate::kCorrupted ? 1 : 0;
+  std::fprintf(f_, "%llu,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%llu,%d\n", static_cast<unsigned long long>(t.frame),
+               t.ticks, static_cast<double>(s.acc[0]), static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]),
+               static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]), static_cast<double>(s.gyr[2]), sent,
+               fate == FrameFate::kIntact ? 1 : 0, static_cast<unsigned long long>(power_cycle),
+               fate == FrameFate::kCorrupted && undetectable ? 1 : 0);
+}
+
+bool WireTruthWriter::close(std::string& err) {
+  if (!f_) return true;
+  const bool bad = std::ferror(f_) != 0;
+  const int rc = std::fclose(f_);
+  f_ = nullptr;
+  if (bad || rc != 0) {
+    err = path_ + ": write failed";
+    return false;
+  }
+  return true;
+}
+
+// ---- Run loop ---------------------------------------------------------------------------------------------------
+
+namespace {
+
+struct Outputs {
+  WireTruthWriter truth;
+  MotionCsvWriter motion;
+  bool want_truth = false, want_motion = false;
+};
+
+bool open_outputs(const RunOptions& opt, Outputs& o, std::string& err) {
+  if (!opt.truth_path.empty()) {
+    if (!o.truth.open(opt.truth_path, err)) return false;
+    o.want_truth = true;
+  }
+  if (!opt.motion_path.empty()) {
+    if (!o.motion.open(opt.motion_path, err)) return false;
+    o.want_motion = true;
+  }
+  return true;
+}
+
+bool finish(const SimConfig& cfg, const RunOptions& opt, Outputs& o, RunResult& res, std::string& err) {
+  bool ok = o.truth.close(err);
+  ok = o.motion.close(err) && ok;
+  if (!opt.fault_log_path.empty()) {
+    std::FILE* f = std::fopen(opt.fault_log_path.c_str(), "w");
+    if (!f) {
+      err = opt.fault_log_path + ": cannot open for writing: " + errno_text();
+      return false;
+    }
+    const std::string y = fault_log_yaml(res.faults, cfg.faults);
+    const bool wrote = std::fwrite(y.data(), 1, y.size(), f) == y.size();
+    if (std::fclose(f) != 0 || !wrote) {
+      err = opt.fault_log_path + ": write failed";
+      return false;
+    }
+  }
+  return ok;
+}
+
+// Writes as much of buf as the non-blocking pty takes; returns bytes written (a full pty drops the rest, as a
+// UART with nobody reading would).
+std::size_t write_some(int fd, const std::uint8_t* p, std::size_t n) {
+  std::size_t done = 0;
+  while (done < n) {
+    const ssize_t w = ::write(fd, p + done, n - done);
+    if (w > 0) {
+      done += static_cast<std::size_t>(w);
+      continue;
+    }
+    if (w < 0 && errno == EINTR) continue;
+    break;  // EAGAIN (full), EIO (no slave open): the rest is lost
+  }
+  return done;
+}
+
+}  // namespace
+
+bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res, std::string& err) {
+  g_stop.store(false);
+  res = RunResult{};
+  const auto wall0 = monotonic_now();
+  Generator gen(cfg, /*with_gyro2=*/true);
+  Device dev(cfg);
+  FaultInjector inj(cfg.faults, derive_seed(cfg.seed, 4));
+  Outputs outs;
+  if (!open_outputs(opt, outs, err)) return false;
+  const double drift = 1.0 + cfg.faults.clock_drift_ppm * 1e-6;  // sensor seconds per real second
+  const FaultConfig& fc = cfg.faults;
+  const bool disconnects = fc.disconnect_after_s > 0;
+
+  std::vector<std::uint8_t> frame(lpbus::kMaxEncodedFrame), out, replies, inbuf(4096);
+  out.reserve(1 << 16);
+  TrueSample ts;
+  RawSample rs;
+  WireTruth wt;
+  bool connected = true;
+  double next_disconnect = fc.disconnect_after_s, reappear_at = 0;
+
+  // Emits one sample (data frame if streaming) into out; returns the fate for the truth file.
+  auto produce = [&](double real_t, std::vector<std::uint8_t>& sink, FrameFate& fate) -> bool {
+    const std::size_t n = dev.on_sample(ts, rs, frame, outs.want_truth ? &wt : nullptr);
+    if (n == 0) return false;
+    fate = inj.process(std::span<const std::uint8_t>(frame.data(), n), real_t, true, sink);
+    return true;
+  };
+
+  if (!opt.pty) {
+    // ---- File: as fast as possible; time is the sensor's own (no host input).
+    if (gen.total_samples() == 0) {
+      err = "--duration 0 (endless) needs --pty; give a duration for --out";
+      return false;
+    }
+    std::FILE* f = std::fopen(opt.out_path.c_str(), "wb");
+    if (!f) {
+      err = opt.out_path + ": cannot open for writing: " + errno_text();
+      return false;
+    }
+    std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
+    while (!g_stop.load(std::memory_order_relaxed) && gen.next(ts, rs)) {
+      ++res.samples;
+      const double real_t = ts.t / drift;
+      if (outs.want_motion) outs.motion.write(ts);
+      if (disconnects) {
+        if (connected && real_t + 1e-9 >= next_disconnect) {
+          connected = false;
+          reappear_at = real_t + fc.reappear_after_s;
+          ++inj.counters().disconnects;
+        }
+        if (!connected && real_t + 1e-9 >= reappear_at) {
+          connected = true;
+          next_disconnect = real_t + fc.disconnect_after_s;
+          dev.power_cycle(ts.t);
+          ++inj.counters().reappears;
+        }
+        if (!connected) continue;
+      }
+      FrameFate fate{};
+      out.clear();
+      if (produce(real_t, out, fate)) {
+        if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
+        if (!out.empty() && std::fwrite(out.data(), 1, out.size(), f) != out.size()) {
+          err = opt.out_path + ": write failed: " + errno_text();
+          std::fclose(f);
+          return false;
+        }
+        res.bytes_written += out.size();
+      }
+    }
+    if (std::fclose(f) != 0) {
+      err = opt.out_path + ": write failed: " + errno_text();
+      return false;
+    }
+    res.faults = inj.counters();
+    res.device = dev.counters();
+    res.elapsed_s = static_cast<double>(monotonic_now() - wall0) * 1e-9;
+    return finish(cfg, opt, outs, res, err);
+  }
+
+  // ---- Pty: real-time pacing at the stream rate.
+  Pty pty;
+  auto bring_up = [&]() -> bool {
+    if (!pty.open(err)) return false;
+    if (!opt.link_path.empty() && !update_symlink(opt.link_path, pty.slave_path(), err)) return false;
+    if (opt.info) {
+      std::fprintf(opt.info, "pty: %s\n", pty.slave_path().c_str());
+      std::fflush(opt.info);
+    }
+    return true;
+  };
+  auto take_down = [&]() {
+    pty.close();
+    if (!opt.link_path.empty()) ::unlink(opt.link_path.c_str());
+  };
+  if (!bring_up()) return false;
+
+  const Nanoseconds t_start = monotonic_now();
+  bool ok = true;
+  auto service_input = [&](double real_t) {
+    // Reads whatever the host sent and answers it.
+    for (;;) {
+      const ssize_t r = ::read(pty.fd(), inbuf.data(), inbuf.size());
+      if (r <= 0) break;
+      replies.clear();
+      dev.receive(std::span<const std::uint8_t>(inbuf.data(), static_cast<std::size_t>(r)), replies);
+      if (replies.empty()) continue;
+      out.clear();
+      // Each reply frame goes through the injector separately so replies are counted per frame.
+      std::size_t pos = 0;
+      while (pos + lpbus::kHeaderSize <= replies.size()) {
+        const std::size_t len = replies[pos + 5] | (static_cast<std::size_t>(replies[pos + 6]) << 8);
+        const std::size_t n = lpbus::frame_size(len);
+        inj.process(std::span<const std::uint8_t>(replies.data() + pos, n), real_t, false, out);
+        pos += n;
+      }
+      res.bytes_written += write_some(pty.fd(), out.data(), out.size());
+      if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
+    }
+  };
+
+  while (ok && !g_stop.load(std::memory_order_relaxed)) {
+    // Wait for the next sample's deadline, answering host commands meanwhile.
+    for (;;) {
+      if (g_stop.load(std::memory_order_relaxed)) break;
+      const double t_next = gen.next_time();
+      const Nanoseconds deadline = t_start + static_cast<Nanoseconds>(std::llround(t_next / drift * 1e9));
+      const Nanoseconds now = monotonic_now();
+      if (now >= deadline) break;
+      if (!connected) {
+        const timespec ts_abs = to_timespec(deadline);
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts_abs, nullptr);
+        continue;
+      }
+      pollfd pfd{pty.fd(), POLLIN, 0};
+      const timespec rel = to_timespec(deadline - now);
+      const int pr = ppoll(&pfd, 1, &rel, nullptr);
+      if (pr > 0 && (pfd.revents & POLLIN)) {
+        service_input(static_cast<double>(monotonic_now() - t_start) * 1e-9);
+      } else if (pr > 0) {
+        // POLLHUP: no slave open. Nothing to read until the next sample; sleep to the deadline.
+        const timespec ts_abs = to_timespec(deadline);
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts_abs, nullptr);
+      }
+    }
+    if (g_stop.load(std::memory_order_relaxed)) break;
+    const double real_t = static_cast<double>(monotonic_now() - t_start) * 1e-9;
+    if (disconnects) {
+      if (connected && real_t + 1e-9 >= next_disconnect) {
+        take_down();
+        connected = false;
+        reappear_at = real_t + fc.reappear_after_s;
+        ++inj.counters().disconnects;
+      }
+      if (!connected && real_t + 1e-9 >= reappear_at) {
+        if (!bring_up()) {
+          ok = false;
+          break;
+        }
+        connected = true;
+        next_disconnect = real_t + fc.disconnect_after_s;
+        dev.power_cycle(gen.next_time());
+        if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
+        ++inj.counters().reappears;
+      }
+    }
+    if (!gen.next(ts, rs)) break;
+    ++res.samples;
+    if (outs.want_motion) outs.motion.write(ts);
+    if (!connected) continue;
+    FrameFate fate{};
+    out.clear();
+    if (produce(real_t, out, fate)) {
+      const std::size_t w = write_some(pty.fd(), out.data(), out.size());
+      res.bytes_written += w;
+      if (w < out.size() && (fate == FrameFate::kIntact || fate == FrameFate::kCorrupted)) {
+        inj.mark_unsent(fate);
+        fate = FrameFate::kUnsent;
+      }
+      if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
+    }
+  }
+  take_down();
+  res.faults = inj.counters();
+  res.device = dev.counters();
+  res.elapsed_s = static_cast<double>(monotonic_now() - wall0) * 1e-9;
+  const bool fin = finish(cfg, opt, outs, res, err);
+  return ok && fin;
+}
+
+}  // namespace imurt::sim

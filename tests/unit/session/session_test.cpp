@@ -1,0 +1,368 @@
+// Device session against an in-process fake device on a pty pair: handshake, values, retries, no-answer error,
+// NACK error, stalls, gaps, hang-up and reconnect, stop from another thread.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "fake_device.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
+
+using namespace imurt;
+using namespace imurt::transport;
+using namespace imurt::session;
+using imurt::testing::FakeDevice;
+
+namespace {
+
+struct VecSink final : SampleSink {
+  std::vector<ImuSample> v;
+  bool on_sample(const ImuSample& s) noexcept override {
+    if (v.size() == v.capacity()) return false;
+    v.push_back(s);
+    return true;
+  }
+  VecSink() { v.reserve(100000); }
+};
+
+std::string link_path(const char* name) {
+  return ::testing::TempDir() + "imurt_fake_" + name;
+}
+
+SessionConfig fast_config(std::uint32_t rate = 100) {
+  SessionConfig c;
+  c.stream_rate_hz = rate;
+  c.ack_timeout_ns = 80'000'000;
+  c.retries = 3;
+  c.backoff_initial_ns = 20'000'000;
+  c.backoff_max_ns = 200'000'000;
+  c.stall_timeout_ns = 150'000'000;
+  c.reconnect_after_ns = 1'000'000'000;
+  return c;
+}
+
+void stream_for(Session& s, Nanoseconds ns) {
+  const Nanoseconds end = monotonic_now() + ns;
+  while (monotonic_now() < end) {
+    if (!s.poll(end)) break;
+  }
+}
+
+}  // namespace
+
+TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
+  FakeDevice dev(link_path("hs"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config(250);
+  Session s(*t, cfg, sink);
+  int streaming_calls = 0;
+  s.on_streaming = [&](const DeviceIdentity& info, const lpbus::DataFormat& f) {
+    ++streaming_calls;
+    EXPECT_EQ(info.model, "LPMS-IG1-FAKE");
+    EXPECT_EQ(f.mask, kDefaultMask);
+  };
+  const SessionResult r = s.connect();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(streaming_calls, 1);
+  EXPECT_EQ(s.device().model, "LPMS-IG1-FAKE");
+  EXPECT_EQ(s.device().firmware, "2.9.9");
+  EXPECT_EQ(s.device().serial, "SN0042");
+  EXPECT_EQ(s.device().filter_version, "F1");
+  EXPECT_EQ(s.stats().state, SessionState::kStreaming);
+  stream_for(s, 400'000'000);
+  ASSERT_GT(sink.v.size(), 40u);
+  const SessionStats st = s.stats();
+  EXPECT_EQ(st.decode_errors, 0u);
+  EXPECT_EQ(st.gaps, 0u);
+  EXPECT_EQ(st.retries, 0u);
+  EXPECT_EQ(st.samples, sink.v.size());
+  // values: the fake's sample index follows from its tick count (1000 + 2 k at 250 Hz)
+  for (std::size_t i = 0; i < sink.v.size(); ++i) {
+    const ImuSample& x = sink.v[i];
+    const std::uint32_t k = (x.sensor_ticks - 1000) / 2;
+    float acc[3], gyr[3];
+    imurt::testing::fake_values(k, true, acc, gyr);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(x.acc[a], acc[a] * kStandardGravity, 1e-4);
+      EXPECT_NEAR(x.gyr[a], gyr[a], 1e-5);  // radians configured: no conversion
+    }
+    EXPECT_TRUE(x.flags & kFlagAcc);
+    EXPECT_TRUE(x.flags & kFlagGyr);
+    EXPECT_LE(x.sensor_time_ns, x.host_time_ns + 1000);  // +1 ns steps keep a burst strictly increasing
+    if (i > 0) {
+      EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
+      EXPECT_EQ(x.sensor_ticks, sink.v[i - 1].sensor_ticks + 2);
+      EXPECT_GT(x.sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+    }
+  }
+  dev.stop();
+}
+
+TEST(Session, SixteenBitModeDecodesWithinQuantisation) {
+  FakeDevice dev(link_path("p16"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config(100);
+  cfg.format.precision32 = false;
+  Session s(*t, cfg, sink);
+  ASSERT_TRUE(s.connect().ok);
+  stream_for(s, 300'000'000);
+  ASSERT_GT(sink.v.size(), 10u);
+  for (const ImuSample& x : sink.v) {
+    const std::uint32_t k = (x.sensor_ticks - 1000) / 5;
+    float acc[3], gyr[3];
+    imurt::testing::fake_values(k, true, acc, gyr);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(x.acc[a], acc[a] * kStandardGravity, 0.51e-3 * kStandardGravity);  // 1/1000 g steps
+      EXPECT_NEAR(x.gyr[a], gyr[a], 0.51e-2);                                        // 1/100 rad/s steps
+    }
+    EXPECT_TRUE(x.flags & kFlagRawCounts);
+  }
+  dev.stop();
+}
+
+TEST(Session, RetriesUnansweredRequestsAndCountsThem) {
+  FakeDevice dev(link_path("retry"));
+  dev.ignore_requests = 2;
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(), sink);
+  const SessionResult r = s.connect();
+  ASSERT_TRUE(r.ok) << r.error;
+  const SessionStats st = s.stats();
+  EXPECT_EQ(st.retries, 2u);
+  EXPECT_EQ(st.ack_timeouts, 2u);
+  dev.stop();
+}
+
+TEST(Session, NoAnswerAtAllIsAClearError) {
+  FakeDevice dev(link_path("silent"));
+  dev.answer = false;
+  dev.paused = true;  // not even data frames: wrong baud looks like this
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config();
+  cfg.ack_timeout_ns = 40'000'000;
+  cfg.retries = 2;
+  Session s(*t, cfg, sink);
+  const SessionResult r = s.connect();
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error, "no LPBUS reply on " + dev.link() + " at 921600 baud: wrong port or baud?");
+  EXPECT_EQ(dev.requests_seen.load(), 3);
+  EXPECT_EQ(s.stats().retries, 2u);
+  EXPECT_EQ(s.stats().state, SessionState::kFailed);
+  dev.stop();
+}
+
+TEST(Session, StreamingButDeafDeviceIsNamedAsSuch) {
+  FakeDevice dev(link_path("deaf"));
+  dev.answer = false;  // streams (in its power-up format) but ignores commands
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config();
+  cfg.ack_timeout_ns = 60'000'000;
+  cfg.retries = 1;
+  Session s(*t, cfg, sink);
+  const SessionResult r = s.connect();
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("did not acknowledge GOTO_COMMAND_MODE"), std::string::npos) << r.error;
+  dev.stop();
+}
+
+TEST(Session, RefusedSettingIsAClearError) {
+  FakeDevice dev(link_path("nack"));
+  dev.nack_rate_above = 100;
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(250), sink);
+  const SessionResult r = s.connect();
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("refused SET_STREAM_FREQ 250 (NACK)"), std::string::npos) << r.error;
+  EXPECT_EQ(s.stats().nacks, 1u);
+  dev.stop();
+}
+
+TEST(Session, DeviceAlreadyAtTheRateIsNotAskedToSetIt) {
+  // The device streams at 100 Hz and would refuse SET_STREAM_FREQ 100: the session reads the rate first and skips it.
+  FakeDevice dev(link_path("samerate"));
+  dev.nack_rate_above = 50;
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(100), sink);
+  const SessionResult r = s.connect();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(s.stats().nacks, 0u);
+  dev.stop();
+}
+
+TEST(Session, MissingPortIsAClearError) {
+  auto t = make_serial_transport("/dev/imurt-missing-port", 921600);
+  VecSink sink;
+  Session s(*t, fast_config(), sink);
+  const SessionResult r = s.run();
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("/dev/imurt-missing-port"), std::string::npos) << r.error;
+}
+
+TEST(Session, GapsAndStallsAreCounted) {
+  FakeDevice dev(link_path("gaps"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(100), sink);
+  ASSERT_TRUE(s.connect().ok);
+  dev.skip_every = 10;  // every 10th sample never sent
+  stream_for(s, 500'000'000);
+  dev.skip_every = 0;
+  dev.paused = true;  // stall: 300 ms of silence
+  stream_for(s, 300'000'000);
+  dev.paused = false;
+  stream_for(s, 200'000'000);
+  const SessionStats st = s.stats();
+  EXPECT_GE(st.gaps, 3u);
+  EXPECT_EQ(st.stalls, 1u);
+  EXPECT_EQ(st.reconnects, 0u);
+  // every hole in the sequence is a flagged gap of the same size
+  std::uint64_t missing = 0;
+  for (std::size_t i = 1; i < sink.v.size(); ++i) {
+    const std::uint32_t d = sink.v[i].sequence - sink.v[i - 1].sequence;
+    EXPECT_EQ(d > 1, (sink.v[i].flags & kFlagGapBefore) != 0) << i;
+    missing += d - 1;
+  }
+  EXPECT_EQ(missing, st.samples_missing);
+  dev.stop();
+}
+
+TEST(Session, SurvivesUnplugAndReappearWithTheGapCounted) {
+  FakeDevice dev(link_path("replug"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(100), sink);
+  std::thread driver([&] {
+    const SessionResult r = s.run(monotonic_now() + 2'500'000'000LL);
+    EXPECT_TRUE(r.ok) << r.error;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  dev.hangup();
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  dev.reappear();
+  driver.join();
+  const SessionStats st = s.stats();
+  EXPECT_GE(st.hangups, 1u);
+  EXPECT_EQ(st.reconnects, 1u);
+  EXPECT_GE(st.open_failures, 1u);  // the link was gone for a while
+  EXPECT_GE(dev.handshakes.load(), 2);
+  EXPECT_GE(st.gaps, 1u);
+  EXPECT_GE(st.samples_missing, 20u);  // ~40 samples at 100 Hz while unplugged
+  EXPECT_LE(st.samples_missing, 100u);
+  EXPECT_EQ(st.state, SessionState::kStopped);
+  ASSERT_GT(sink.v.size(), 100u);
+  for (std::size_t i = 1; i < sink.v.size(); ++i) {
+    EXPECT_GT(sink.v[i].sequence, sink.v[i - 1].sequence);
+    EXPECT_GT(sink.v[i].sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+  }
+  dev.stop();
+}
+
+TEST(Session, StopRequestFromAnotherThreadEndsRun) {
+  FakeDevice dev(link_path("stop"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  Session s(*t, fast_config(), sink);
+  std::thread driver([&] { EXPECT_TRUE(s.run().ok); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const Nanoseconds t0 = monotonic_now();
+  s.request_stop();
+  driver.join();
+  // The driver sees the request within one poll interval (100 ms); a generous bound, so a loaded machine cannot
+  // fail it, while a lost request (run() never returning on its own here) would.
+  EXPECT_LT(monotonic_now() - t0, 5'000'000'000);
+  EXPECT_GT(s.stats().samples, 5u);
+  EXPECT_EQ(s.stats().state, SessionState::kStopped);
+  dev.stop();
+}
+
+TEST(Session, ReplayWithoutHandshakeEndsAtEndOfData) {
+  // configure == false over a transport that ends: run() returns ok once the data is exhausted.
+  FakeDevice dev(link_path("nohs"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config();
+  cfg.configure = false;
+  cfg.reconnect = false;
+  cfg.format = lpbus::DataFormat{(1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw), true, false, 100.f};
+  Session s(*t, cfg, sink);
+  std::thread driver([&] { EXPECT_TRUE(s.run().ok); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  dev.hangup();
+  driver.join();
+  EXPECT_GT(sink.v.size(), 10u);
+  EXPECT_EQ(s.stats().decode_errors, 0u);
+  // power-up format is degrees: converted to rad/s
+  const ImuSample& x = sink.v.back();
+  float acc[3], gyr[3];
+  imurt::testing::fake_values((x.sensor_ticks - 1000) / 5, false, acc, gyr);
+  EXPECT_NEAR(x.gyr[0], gyr[0] * kDegToRad, 1e-5);
+  dev.stop();
+}
+
+// Periodic reads (read_period_ns): one read per ~20 ms instead of one per frame at 250 Hz, every sample still
+// arrives once, in order, with its values; a stall is still seen and counted, and streaming resumes after it.
+TEST(Session, PeriodicReadsTakeSeveralFramesPerWakeUpAndLoseNothing) {
+  FakeDevice dev(link_path("periodic"));
+  dev.start();
+  auto t = make_serial_transport(dev.link(), 921600);
+  VecSink sink;
+  SessionConfig cfg = fast_config(250);
+  cfg.read_period_ns = 20'000'000;
+  Session s(*t, cfg, sink);
+  std::uint64_t chunks = 0;
+  s.on_chunk = [&](const IoResult& r) { chunks += r.bytes > 0 ? 1 : 0; };
+  ASSERT_TRUE(s.connect().ok);
+  const Nanoseconds t0 = monotonic_now();
+  stream_for(s, 1'000'000'000);
+  dev.paused = true;  // a 0.5 s stall: the session must notice it although it sleeps between reads
+  stream_for(s, 500'000'000);
+  dev.paused = false;
+  stream_for(s, 500'000'000);
+  const double seconds = static_cast<double>(monotonic_now() - t0) / 1e9;
+  const SessionStats st = s.stats();
+  std::printf("%zu samples in %llu reads over %.2f s\n", sink.v.size(), static_cast<unsigned long long>(chunks),
+              seconds);
+  ASSERT_GT(sink.v.size(), 300u);  // ~1.5 s of streaming at 250 Hz
+  // ~50 reads per second of streaming (each 20 ms +-5 ms) instead of 250; the stall adds a few wake-ups.
+  EXPECT_LT(static_cast<double>(chunks), 0.5 * static_cast<double>(sink.v.size()));
+  EXPECT_EQ(st.stalls, 1u);
+  EXPECT_EQ(st.decode_errors, 0u);
+  EXPECT_EQ(st.samples, sink.v.size());
+  for (std::size_t i = 0; i < sink.v.size(); ++i) {
+    const ImuSample& x = sink.v[i];
+    float acc[3], gyr[3];
+    imurt::testing::fake_values((x.sensor_ticks - 1000) / 2, true, acc, gyr);
+    EXPECT_NEAR(x.acc[0], acc[0] * kStandardGravity, 1e-4);
+    if (i > 0) {
+      // +1, except across the stall (the fake's clock ran on: one gap, its samples counted as missing)
+      if (x.flags & kFlagGapBefore) {
+        EXPECT_GT(x.sequence, sink.v[i - 1].sequence + 1);
+      } else {
+        EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
+      }
+      EXPECT_GT(x.sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+    }
+  }
+  EXPECT_EQ(st.gaps, 1u);
+  dev.stop();
+}

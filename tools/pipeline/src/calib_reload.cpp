@@ -1,0 +1,74 @@
+// The daemon's calibration and its reloads (calib_reload.hpp).
+#include "imurt/pipeline/calib_reload.hpp"
+
+#include <utility>
+
+#include "imurt/calib_file/calib_file.hpp"
+
+namespace imurt::pipeline {
+
+bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind, const corrector::WireScales& scales,
+                         std::string& error) {
+  if (kind != corrector::CorrectorKind::kFixed) return true;
+  std::string e;
+  if (corrector::FixedCorrector::check(cal, scales, e)) return true;
+  error = "outside the fixed-point corrector's bounds: " + e;
+  return false;
+}
+
+std::optional<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
+                                                      const corrector::WireScales& scales, std::string& error) {
+  const auto file = calib_file::load_calibration_file(path, error);  // the error names the file already
+  if (!file) return std::nullopt;
+  std::string e;
+  auto cal = calib_file::to_imu_calibration(*file, e);
+  if (!cal) {
+    error = path + ": " + e;
+    return std::nullopt;
+  }
+  if (!check_for_corrector(*cal, kind, scales, e)) {
+    error = path + ": " + e;
+    return std::nullopt;
+  }
+  LoadedCalibration out;
+  out.cal = *cal;
+  out.path = path;
+  out.method = file->method;
+  out.date = file->date;
+  out.loaded_at = calib_file::utc_now_iso8601();
+  return out;
+}
+
+CalibrationReloader::CalibrationReloader(LoadedCalibration initial, corrector::CorrectorKind kind,
+                                         const corrector::WireScales& scales)
+    : current_(std::move(initial)), kind_(kind), scales_(scales) {}
+
+ReloadResult CalibrationReloader::reload() {
+  ReloadResult r;
+  const std::string path = current_.path;  // a copy: current_ is replaced below
+  if (path.empty()) {
+    r.status = ReloadStatus::kNoFile;
+    r.message = "no calibration file was given at start-up: nothing to reload; the identity calibration stays";
+    return r;
+  }
+  std::string err;
+  auto next = load_calibration_for(path, kind_, scales_, err);
+  if (!next) {
+    ++rejected_;
+    r.status = ReloadStatus::kRejected;
+    // The loader's messages start with the file name; say it once.
+    const bool named = err.rfind(path + ":", 0) == 0;
+    r.message = (named ? "reload rejected: " : "reload of " + path + " rejected: ") + err +
+                "; keeping the calibration loaded at " + current_.loaded_at + " from " + current_.path + " (method " +
+                current_.method + ", date " + current_.date + ")";
+    return r;
+  }
+  current_ = std::move(*next);
+  ++ok_;
+  r.status = ReloadStatus::kReloaded;
+  r.message = "calibration reloaded from " + path + " (method " + current_.method + ", date " + current_.date +
+              "; reload " + std::to_string(ok_) + ")";
+  return r;
+}
+
+}  // namespace imurt::pipeline
