@@ -7,7 +7,6 @@
 namespace imurt::clock {
 
 namespace {
-constexpr Nanoseconds kTick = 2'000'000;  // one sensor count (lpbus::kTickNs)
 // A forward sensor jump this much larger than the host time that passed is a re-set clock, not a gap.
 constexpr Nanoseconds kJumpSlack = 2'000'000'000;
 }  // namespace
@@ -15,6 +14,7 @@ constexpr Nanoseconds kJumpSlack = 2'000'000'000;
 ClockMapper::ClockMapper(const ClockMapperConfig& cfg) noexcept : cfg_(cfg) {
   cfg_.buckets = std::clamp(cfg_.buckets, 2, kMaxBuckets);
   if (cfg_.bucket_ns <= 0) cfg_.bucket_ns = 1'000'000'000;
+  if (cfg_.tick_ns <= 0) cfg_.tick_ns = 2'000'000;
 }
 
 void ClockMapper::set_stream_rate(std::uint32_t hz) noexcept {
@@ -30,7 +30,6 @@ void ClockMapper::reset_mapping_keep_clock() noexcept {
 }
 
 void ClockMapper::reset() noexcept {
-  unwrap_.clear();
   reset_mapping_keep_clock();
   have_ = false;
   last_out_ = last_host_ = 0;
@@ -38,6 +37,7 @@ void ClockMapper::reset() noexcept {
 
 std::uint32_t ClockMapper::detect_missing(std::int64_t dticks) noexcept {
   if (dticks <= 0) return 0;
+  const Nanoseconds kTick = cfg_.tick_ns;
   const Nanoseconds d = dticks * kTick;
   if (cfg_.stream_rate_hz == 0) {
     // Unknown rate: the smallest step seen is the sample period.
@@ -79,11 +79,11 @@ void ClockMapper::refit() noexcept {
   icpt_ = mo - slope_ * mt;
 }
 
-MappedTime ClockMapper::map(std::uint32_t sensor_ticks, Nanoseconds host_time_ns) noexcept {
+MappedTime ClockMapper::map(std::int64_t sensor_ticks, bool sensor_reset, Nanoseconds host_time_ns) noexcept {
   MappedTime out;
-  const lpbus::TickUnwrapper::Result u = unwrap_.update(sensor_ticks);
-  const std::int64_t ticks = u.ticks;  // after a reset the count continues at +1: the offset line restarts below
-  bool reset = u.reset;
+  const Nanoseconds kTick = cfg_.tick_ns;
+  const std::int64_t ticks = sensor_ticks;  // after a reset the count continues at +1: the offset line restarts below
+  bool reset = sensor_reset;
   const bool host = host_time_ns > 0;
   if (have_ && !reset && host) {
     const Nanoseconds host_dt = host_time_ns - last_host_;

@@ -314,7 +314,8 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
     ImuSample s{};
     lpbus::to_sample(data, cfg_.format, cfg_.gyro, s);
     s.host_time_ns = f.host_time_ns;
-    const clock::MappedTime m = clock_.map(data.timestamp_ticks, f.host_time_ns);
+    const lpbus::TickUnwrapper::Result ticks = unwrap_.update(data.timestamp_ticks);
+    const clock::MappedTime m = clock_.map(ticks.ticks, ticks.reset, f.host_time_ns);
     s.sensor_time_ns = m.sensor_time_ns;
     if (m.gap) {
       s.flags |= kFlagGapBefore;

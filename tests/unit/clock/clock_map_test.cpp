@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "imurt/clock/clock_map.hpp"
+#include "imurt/lpbus/lpbus.hpp"
 #include "imurt/session/read_schedule.hpp"
 
 using namespace imurt;
@@ -16,6 +17,21 @@ using namespace imurt::session;
 using namespace imurt::clock;
 
 namespace {
+
+// The mapper as the LPBUS session drives it: 32-bit wire counts of 2 ms, unwrapped first.
+class LpbusClock {
+ public:
+  explicit LpbusClock(const ClockMapperConfig& cfg) : mapper_(cfg) {}
+  MappedTime map(std::uint32_t wire_ticks, Nanoseconds host_ns) {
+    const lpbus::TickUnwrapper::Result u = unwrap_.update(wire_ticks);
+    return mapper_.map(u.ticks, u.reset, host_ns);
+  }
+  const ClockMapper* operator->() const { return &mapper_; }
+
+ private:
+  lpbus::TickUnwrapper unwrap_;
+  ClockMapper mapper_;
+};
 
 struct Sim {
   double drift = 0;          // sensor clock rate error: sensor runs (1 + drift) fast
@@ -46,7 +62,7 @@ struct ErrStats {
   double max_abs = 0, mean = 0, p99 = 0;
 };
 
-ErrStats run(Sim& sim, int seconds, ClockMapper& m, int warmup_s = 5) {
+ErrStats run(Sim& sim, int seconds, LpbusClock& m, int warmup_s = 5) {
   std::vector<double> errs;
   const std::int64_t n = static_cast<std::int64_t>(seconds) * sim.rate;
   for (std::int64_t k = 0; k < n; ++k) {
@@ -77,17 +93,17 @@ TEST(ClockMapper, JitterAndDriftStayWithinTheErrorBound) {
   for (double drift : {0.0, 100e-6, -100e-6}) {
     Sim sim;
     sim.drift = drift;
-    ClockMapper m(ClockMapperConfig{sim.rate});
+    LpbusClock m(ClockMapperConfig{sim.rate});
     const ErrStats s = run(sim, 60, m);
     std::printf(
         "drift %+5.0f ppm: mapped-time error mean %.1f us, p99 %.1f us, max %.1f us; estimated drift %+.1f ppm\n",
-        drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3, -m.drift_ppm());
+        drift * 1e6, s.mean / 1e3, s.p99 / 1e3, s.max_abs / 1e3, -m->drift_ppm());
     // Receipt times jitter by 0.5 ms mean with 30 ms spikes; after 5 s (the fit has a few buckets) the mapped time
     // must stay within 100 us of the truth.
     EXPECT_LT(s.max_abs, 100'000.0) << "drift " << drift;
     EXPECT_LT(s.p99, 50'000.0) << "drift " << drift;
     // offset slope (host - sensor) per sensor ns is -drift / (1 + drift)
-    EXPECT_NEAR(m.drift_ppm(), -drift * 1e6, 5.0);
+    EXPECT_NEAR(m->drift_ppm(), -drift * 1e6, 5.0);
   }
 }
 
@@ -95,7 +111,7 @@ TEST(ClockMapper, MappedTimeIsBetterThanTheReceiptTime) {
   Sim sim;
   sim.drift = 50e-6;
   sim.rate = 250;
-  ClockMapper m(ClockMapperConfig{sim.rate});
+  LpbusClock m(ClockMapperConfig{sim.rate});
   double naive = 0, mapped = 0;
   const int n = 250 * 20;
   for (int k = 0; k < n; ++k) {
@@ -112,7 +128,7 @@ TEST(ClockMapper, MappedTimeIsBetterThanTheReceiptTime) {
 
 TEST(ClockMapper, OutputIsStrictlyIncreasing) {
   Sim sim;
-  ClockMapper m(ClockMapperConfig{sim.rate});
+  LpbusClock m(ClockMapperConfig{sim.rate});
   Nanoseconds last = 0;
   for (int k = 0; k < 3000; ++k) {
     const MappedTime mt = m.map(sim.ticks(k), sim.truth(k) + sim.delay());
@@ -123,7 +139,7 @@ TEST(ClockMapper, OutputIsStrictlyIncreasing) {
 
 TEST(ClockMapper, GapsAreCountedFromSensorTime) {
   Sim sim;
-  ClockMapper m(ClockMapperConfig{sim.rate});
+  LpbusClock m(ClockMapperConfig{sim.rate});
   std::uint64_t missing = 0, gaps = 0;
   for (int k = 0; k < 1000; ++k) {
     if (k == 100 || (k >= 500 && k < 507) || k == 999) continue;  // 1 + 7 + (last one never seen)
@@ -139,13 +155,13 @@ TEST(ClockMapper, GapsAreCountedFromSensorTime) {
   }
   EXPECT_EQ(gaps, 2u);
   EXPECT_EQ(missing, 8u);
-  EXPECT_EQ(m.samples_missing(), 8u);
-  EXPECT_EQ(m.gaps(), 2u);
+  EXPECT_EQ(m->samples_missing(), 8u);
+  EXPECT_EQ(m->gaps(), 2u);
 }
 
 TEST(ClockMapper, FourHundredHertzHasNoFalseGaps) {
   // 2.5 ms period on a 2 ms counter: steps of 1 and 2 counts alternate. None of them is a gap.
-  ClockMapper m(ClockMapperConfig{400});
+  LpbusClock m(ClockMapperConfig{400});
   for (int k = 0; k < 4000; ++k) {
     const auto ticks = static_cast<std::uint32_t>((static_cast<std::int64_t>(k) * 2'500'000) / 2'000'000);
     const MappedTime mt = m.map(ticks, 1'000'000'000 + k * 2'500'000LL + 100'000);
@@ -162,7 +178,7 @@ TEST(ClockMapper, FourHundredHertzHasNoFalseGaps) {
 TEST(ClockMapper, SurvivesTheThirtyTwoBitWrap) {
   Sim sim;
   sim.tick0 = 0xFFFFFFFFu - 200;  // wraps after 40 samples at 100 Hz
-  ClockMapper m(ClockMapperConfig{sim.rate});
+  LpbusClock m(ClockMapperConfig{sim.rate});
   Nanoseconds last = 0;
   for (int k = 0; k < 600; ++k) {
     const Nanoseconds t = sim.truth(k);
@@ -177,7 +193,7 @@ TEST(ClockMapper, SurvivesTheThirtyTwoBitWrap) {
 
 TEST(ClockMapper, SensorResetRestartsTheMappingAndCountsTheGap) {
   Sim sim;
-  ClockMapper m(ClockMapperConfig{sim.rate});
+  LpbusClock m(ClockMapperConfig{sim.rate});
   for (int k = 0; k < 500; ++k) (void)m.map(sim.ticks(k), sim.truth(k) + sim.delay());
   // the sensor restarts its counter at 0; samples 500..529 went missing meanwhile (the host clock says so)
   Sim after = sim;
@@ -186,7 +202,7 @@ TEST(ClockMapper, SensorResetRestartsTheMappingAndCountsTheGap) {
   const MappedTime first = m.map(after.ticks(0), after.truth(0) + sim.base_latency);
   EXPECT_TRUE(first.reset);
   EXPECT_EQ(first.missing, 30u);  // samples 500..529
-  EXPECT_EQ(m.resets(), 1u);
+  EXPECT_EQ(m->resets(), 1u);
   ErrStats s;
   double worst = 0;
   for (int k = 1; k < 1000; ++k) {
@@ -200,7 +216,7 @@ TEST(ClockMapper, SensorResetRestartsTheMappingAndCountsTheGap) {
 }
 
 TEST(ClockMapper, WithoutHostTimesTheSensorClockIsUsed) {
-  ClockMapper m(ClockMapperConfig{100});
+  LpbusClock m(ClockMapperConfig{100});
   for (std::uint32_t k = 0; k < 100; ++k) {
     if (k == 50) continue;
     const MappedTime mt = m.map(10 + 5 * k, 0);
@@ -210,7 +226,7 @@ TEST(ClockMapper, WithoutHostTimesTheSensorClockIsUsed) {
 }
 
 TEST(ClockMapper, LearnsTheStepWhenTheRateIsUnknown) {
-  ClockMapper m(ClockMapperConfig{0});
+  LpbusClock m(ClockMapperConfig{0});
   std::uint64_t gaps = 0;
   for (std::uint32_t k = 0; k < 200; ++k) {
     if (k == 77 || k == 78) continue;
@@ -226,7 +242,7 @@ TEST(ClockMapper, LearnsTheStepWhenTheRateIsUnknown) {
 namespace {
 // Periodic reads (SessionConfig::read_period_ns): frames wait in the kernel until the driver thread's next wake-up
 // (session::ReadSchedule), and every frame of one read gets that read's receipt time.
-ErrStats run_periodic(Sim& sim, int seconds, ClockMapper& m, ReadSchedule sched) {
+ErrStats run_periodic(Sim& sim, int seconds, LpbusClock& m, ReadSchedule sched) {
   std::vector<double> errs;
   const std::int64_t n = static_cast<std::int64_t>(seconds) * sim.rate;
   std::vector<Nanoseconds> arrival(static_cast<std::size_t>(n));
@@ -270,17 +286,17 @@ TEST(ClockMapper, PeriodicDitheredReadsKeepTheMappedTimeAccurate) {
       Sim sim;
       sim.rate = 250;
       sim.drift = drift;
-      ClockMapper m(ClockMapperConfig{sim.rate});
+      LpbusClock m(ClockMapperConfig{sim.rate});
       const ErrStats s = run_periodic(sim, 60, m, ReadSchedule(period));
       Sim fixed_sim;
       fixed_sim.rate = 250;
       fixed_sim.drift = drift;
-      ClockMapper fixed_m(ClockMapperConfig{fixed_sim.rate});
+      LpbusClock fixed_m(ClockMapperConfig{fixed_sim.rate});
       const ErrStats f = run_periodic(fixed_sim, 60, fixed_m, ReadSchedule(period, 0.0));
       Sim each_sim;  // the same arrivals read as they come (a read every 0.1 ms: the default mode)
       each_sim.rate = 250;
       each_sim.drift = drift;
-      ClockMapper each_m(ClockMapperConfig{each_sim.rate});
+      LpbusClock each_m(ClockMapperConfig{each_sim.rate});
       const ErrStats e = run_periodic(each_sim, 60, each_m, ReadSchedule(100'000, 0.0));
       std::printf(
           "read every %2lld ms, drift %+4.0f ppm: mapped-time error mean %6.1f us, p99 %6.1f us, max %6.1f us;"
@@ -290,7 +306,7 @@ TEST(ClockMapper, PeriodicDitheredReadsKeepTheMappedTimeAccurate) {
       // The price of periodic reads: ~0.2 ms of mapped-time error instead of ~0.02 ms (docs/realtime.md).
       EXPECT_LT(s.max_abs, 1'000'000.0) << "period " << period << ", drift " << drift;
       EXPECT_LT(std::abs(s.mean), 400'000.0) << "period " << period << ", drift " << drift;
-      EXPECT_NEAR(m.drift_ppm(), -drift * 1e6, 20.0);
+      EXPECT_NEAR(m->drift_ppm(), -drift * 1e6, 20.0);
       // Why the dither: a fixed period locks onto the frames' phase (without drift, for good).
       if (drift == 0.0) {
         EXPECT_LT(3 * std::abs(s.mean), std::abs(f.mean));

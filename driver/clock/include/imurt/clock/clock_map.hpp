@@ -1,5 +1,7 @@
 // Sensor-to-host clock mapping and gap detection (docs/driver.md, "Clock mapping").
-// Sensor time: 32-bit counts of 2 ms, unwrapped by lpbus::TickUnwrapper (which also flags resets). Host time:
+// Sensor time: unwrapped counts of tick_ns (the source unwraps its wire counter, e.g. LPBUS's 32-bit counts of 2 ms
+// with lpbus::TickUnwrapper, and flags resets; a source without a sensor clock, such as CAN, passes the sample index
+// with tick_ns = the sample period). Host time:
 // CLOCK_MONOTONIC ns at receipt. Model: host = sensor + offset(sensor) + delay, with delay >= 0 (transport latency and
 // jitter) and offset(t) linear over a sliding window (drift up to a few hundred ppm). Estimate: the lower envelope of
 // (sensor, host - sensor): the minimum of each bucket of bucket_ns of sensor time, a least-squares line through the
@@ -11,7 +13,6 @@
 #include <array>
 #include <cstdint>
 
-#include "imurt/lpbus/lpbus.hpp"
 #include "imurt/core/types.hpp"
 
 namespace imurt::clock {
@@ -20,6 +21,7 @@ struct ClockMapperConfig {
   std::uint32_t stream_rate_hz = 0;       ///< expected sample rate; 0: learn the step from the data
   Nanoseconds bucket_ns = 1'000'000'000;  ///< lower-envelope bucket length (sensor time)
   int buckets = 16;                       ///< window = buckets * bucket_ns
+  Nanoseconds tick_ns = 2'000'000;        ///< one sensor count (LPBUS: 2 ms; a sample-index source: the period)
 };
 
 /// Per-sample result of the mapping.
@@ -35,9 +37,10 @@ class ClockMapper {
   static constexpr int kMaxBuckets = 64;
   explicit ClockMapper(const ClockMapperConfig& cfg = {}) noexcept;
 
-  /// Maps one sample. host_time_ns <= 0 means no host clock (raw dump replay): the result is the unwrapped sensor
-  /// time itself (ticks * 2 ms). Gaps are still detected.
-  MappedTime map(std::uint32_t sensor_ticks, Nanoseconds host_time_ns) noexcept;
+  /// Maps one sample: sensor_ticks are the source's unwrapped, non-decreasing counts; sensor_reset says the source
+  /// saw its clock jump (the mapping restarts). host_time_ns <= 0 means no host clock (raw dump replay): the result
+  /// is the sensor time itself (ticks * tick_ns). Gaps are still detected.
+  MappedTime map(std::int64_t sensor_ticks, bool sensor_reset, Nanoseconds host_time_ns) noexcept;
 
   void reset() noexcept;  ///< forget everything (new device)
   void set_stream_rate(std::uint32_t hz) noexcept;
@@ -60,7 +63,6 @@ class ClockMapper {
   std::uint32_t detect_missing(std::int64_t dticks) noexcept;
 
   ClockMapperConfig cfg_;
-  lpbus::TickUnwrapper unwrap_;
   std::array<Bucket, kMaxBuckets> ring_{};
   int count_ = 0;  // buckets in use
   int head_ = 0;   // index of the newest bucket

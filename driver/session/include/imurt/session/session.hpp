@@ -146,6 +146,7 @@ class Session {
   SessionConfig cfg_;
   SampleSink& sink_;
   lpbus::Parser parser_;
+  lpbus::TickUnwrapper unwrap_;  // the wire's 32-bit counts of 2 ms -> monotonic ticks for the clock mapper
   clock::ClockMapper clock_;
   DeviceIdentity device_;
   std::atomic<bool> stop_{false};
