@@ -1,4 +1,4 @@
-// Two-thread stress of ring::SpscRing and ring::Doorbell (run under TSan: label 'threaded').
+// Two-thread stress of SpscRing and Doorbell (run under TSan: label 'threaded').
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -51,7 +51,7 @@ bool intact(const ImuSample& s) {
 // Producer retries when full (no loss): every item arrives once, in order, intact; the ring counts exactly the
 // failed attempts as drops.
 TEST(SpscRingStress, NoLossInOrderWhenProducerRetries) {
-  ring::SpscRing<ImuSample> ring(256);
+  SpscRing<ImuSample> ring(256);
   std::uint64_t failed_attempts = 0;
   std::thread producer([&] {
     for (std::uint32_t i = 0; i < kItems; ++i) {
@@ -86,7 +86,7 @@ TEST(SpscRingStress, NoLossInOrderWhenProducerRetries) {
 // Producer never retries and the consumer is slowed down: the ring overflows. Exactly the items whose push
 // succeeded arrive, in order, and dropped() equals the failed pushes.
 TEST(SpscRingStress, ExactDropAccountingWhenOverflowing) {
-  ring::SpscRing<ImuSample> ring(64);
+  SpscRing<ImuSample> ring(64);
   const std::uint32_t n = kItems / 4;
   std::vector<std::uint8_t> accepted(n, 0);
   std::atomic<bool> done{false};
@@ -137,11 +137,11 @@ TEST(SpscRingStress, ExactDropAccountingWhenOverflowing) {
   EXPECT_EQ(k, received.size());
 }
 
-// Consumer sleeps on the ring::Doorbell; the producer pushes bursts with pauses. No wake-up may be lost: a wait that
+// Consumer sleeps on the Doorbell; the producer pushes bursts with pauses. No wake-up may be lost: a wait that
 // times out while the producer is still running means a lost ring().
 TEST(SpscRingStress, DoorbellNeverLosesAWakeup) {
-  ring::SpscRing<ImuSample> ring(1024);
-  ring::Doorbell bell;
+  SpscRing<ImuSample> ring(1024);
+  Doorbell bell;
 #if defined(__SANITIZE_THREAD__)
   const std::uint32_t n = 20'000;
 #else

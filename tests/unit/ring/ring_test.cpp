@@ -1,4 +1,4 @@
-// Single-threaded semantics of ring::SpscRing and ring::Doorbell.
+// Single-threaded semantics of SpscRing and Doorbell.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -12,33 +12,33 @@ using imurt::ring::Doorbell;
 using imurt::ImuSample;
 using imurt::ring::SpscRing;
 
-TEST(ring::SpscRing, CapacityRoundsUpToPowerOfTwo) {
-  EXPECT_EQ(ring::SpscRing<int>(1).capacity(), 1u);
-  EXPECT_EQ(ring::SpscRing<int>(2).capacity(), 2u);
-  EXPECT_EQ(ring::SpscRing<int>(3).capacity(), 4u);
-  EXPECT_EQ(ring::SpscRing<int>(1000).capacity(), 1024u);
-  EXPECT_EQ(ring::SpscRing<int>(1024).capacity(), 1024u);
-  EXPECT_EQ(ring::SpscRing<int>::round_up_capacity(1025), 2048u);
+TEST(SpscRing, CapacityRoundsUpToPowerOfTwo) {
+  EXPECT_EQ(SpscRing<int>(1).capacity(), 1u);
+  EXPECT_EQ(SpscRing<int>(2).capacity(), 2u);
+  EXPECT_EQ(SpscRing<int>(3).capacity(), 4u);
+  EXPECT_EQ(SpscRing<int>(1000).capacity(), 1024u);
+  EXPECT_EQ(SpscRing<int>(1024).capacity(), 1024u);
+  EXPECT_EQ(SpscRing<int>::round_up_capacity(1025), 2048u);
 }
 
-TEST(ring::SpscRing, RejectsZeroAndHugeCapacity) {
-  EXPECT_THROW(ring::SpscRing<int>(0), std::invalid_argument);
-  EXPECT_THROW(ring::SpscRing<int>(ring::SpscRing<int>::kMaxCapacity + 1), std::invalid_argument);
+TEST(SpscRing, RejectsZeroAndHugeCapacity) {
+  EXPECT_THROW(SpscRing<int>(0), std::invalid_argument);
+  EXPECT_THROW(SpscRing<int>(SpscRing<int>::kMaxCapacity + 1), std::invalid_argument);
   try {
-    ring::SpscRing<int> r(0);
+    SpscRing<int> r(0);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("capacity 0"), std::string::npos) << e.what();
   }
 }
 
-TEST(ring::SpscRing, LayoutKeepsIndicesApart) {
-  EXPECT_EQ(alignof(ring::SpscRing<ImuSample>) % imurt::ring::kCacheLine, 0u);
-  EXPECT_GE(sizeof(ring::SpscRing<ImuSample>), 3 * imurt::ring::kCacheLine);
+TEST(SpscRing, LayoutKeepsIndicesApart) {
+  EXPECT_EQ(alignof(SpscRing<ImuSample>) % imurt::ring::kCacheLine, 0u);
+  EXPECT_GE(sizeof(SpscRing<ImuSample>), 3 * imurt::ring::kCacheLine);
 }
 
-TEST(ring::SpscRing, FifoOrderAndWrapAround) {
-  ring::SpscRing<std::uint64_t> r(4);
+TEST(SpscRing, FifoOrderAndWrapAround) {
+  SpscRing<std::uint64_t> r(4);
   std::uint64_t next_in = 0, next_out = 0;
   for (int round = 0; round < 100; ++round) {
     const int n = 1 + round % 4;
@@ -59,8 +59,8 @@ TEST(ring::SpscRing, FifoOrderAndWrapAround) {
   EXPECT_EQ(r.dropped(), 0u);
 }
 
-TEST(ring::SpscRing, FullRingDropsAndCountsWithoutLosingOldData) {
-  ring::SpscRing<ImuSample> r(8);
+TEST(SpscRing, FullRingDropsAndCountsWithoutLosingOldData) {
+  SpscRing<ImuSample> r(8);
   for (std::uint32_t i = 0; i < 8; ++i) {
     ImuSample s;
     s.sequence = i;
@@ -84,8 +84,8 @@ TEST(ring::SpscRing, FullRingDropsAndCountsWithoutLosingOldData) {
   EXPECT_EQ(r.dropped(), 5u);
 }
 
-TEST(ring::SpscRing, CapacityOneWorks) {
-  ring::SpscRing<int> r(1);
+TEST(SpscRing, CapacityOneWorks) {
+  SpscRing<int> r(1);
   EXPECT_TRUE(r.try_push(7));
   EXPECT_FALSE(r.try_push(8));
   int v = 0;
@@ -95,8 +95,8 @@ TEST(ring::SpscRing, CapacityOneWorks) {
   EXPECT_EQ(r.dropped(), 1u);
 }
 
-TEST(ring::SpscRing, MemoryIsAllocatedOnceAndOptionallyLocked) {
-  ring::SpscRing<ImuSample> r(1000, imurt::ring::RingMemory::kPrefaultAndLock);
+TEST(SpscRing, MemoryIsAllocatedOnceAndOptionallyLocked) {
+  SpscRing<ImuSample> r(1000, imurt::ring::RingMemory::kPrefaultAndLock);
   EXPECT_EQ(r.memory_bytes(), 1024u * sizeof(ImuSample));
   // mlock may be refused by RLIMIT_MEMLOCK in a container; both outcomes are legal, the ring works either way.
   ImuSample s;
@@ -105,8 +105,8 @@ TEST(ring::SpscRing, MemoryIsAllocatedOnceAndOptionallyLocked) {
   SUCCEED() << "memory_locked=" << r.memory_locked();
 }
 
-TEST(ring::Doorbell, TimesOutWhenNotRung) {
-  ring::Doorbell bell;
+TEST(Doorbell, TimesOutWhenNotRung) {
+  Doorbell bell;
   const auto seen = bell.epoch();
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(bell.wait_for(seen, std::chrono::milliseconds(20)));
@@ -114,8 +114,8 @@ TEST(ring::Doorbell, TimesOutWhenNotRung) {
   EXPECT_EQ(bell.sleeps(), 1u);
 }
 
-TEST(ring::Doorbell, RingBeforeWaitIsNotLost) {
-  ring::Doorbell bell;
+TEST(Doorbell, RingBeforeWaitIsNotLost) {
+  Doorbell bell;
   const auto seen = bell.epoch();
   bell.ring();  // rung between the epoch read and the wait: wait must return at once, without sleeping
   const auto t0 = std::chrono::steady_clock::now();
@@ -124,9 +124,9 @@ TEST(ring::Doorbell, RingBeforeWaitIsNotLost) {
   EXPECT_EQ(bell.sleeps(), 0u);
 }
 
-TEST(ring::Doorbell, WaitUntilChecksPredicate) {
-  ring::Doorbell bell;
-  ring::SpscRing<int> r(4);
+TEST(Doorbell, WaitUntilChecksPredicate) {
+  Doorbell bell;
+  SpscRing<int> r(4);
   EXPECT_FALSE(bell.wait_until([&] { return !r.empty(); }, std::chrono::milliseconds(1)));
   ASSERT_TRUE(r.try_push(1));
   bell.ring();
