@@ -1,5 +1,5 @@
 imurt_add_test(NAME unit_methods SOURCES methods_test.cpp LIBS imurt::methods LABELS unit)
-# Accuracy on B's simulator (IG1 noise): fast default-run version; the 50-seed honesty run is label 'slow'.
+# Accuracy on the simulator (IG1 noise): fast default-run version; the 50-seed honesty run is label 'slow'.
 imurt_add_test(NAME unit_methods_sim SOURCES sim_accuracy_test.cpp LIBS imurt::methods imurt::sim
                LABELS unit)
 imurt_add_test(NAME slow_methods_honesty SOURCES sim_honesty_slow_test.cpp LIBS imurt::methods imurt::sim

@@ -1,4 +1,4 @@
-// Accuracy of the calibration methods on B's simulator (imurt::sim in process) with the IG1 noise figures
+// Accuracy of the calibration methods on the simulator (imurt::sim in process) with the IG1 noise figures
 // (gyro N 2.35e-4 rad/s/sqrt(Hz), K 9.5e-6; acc N 9.1e-3 m/s^2/sqrt(Hz), K 1.98e-4) and known T, K, b.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Recordings from B's simulator (imurt::sim, in process) with the truth the calibration should recover.
+// Recordings from the simulator (imurt::sim, in process) with the truth the calibration should recover.
 #pragma once
 
 #include <vector>

@@ -1,5 +1,5 @@
 // Accelerometer accuracy of the multi-pose fit on the high-accuracy protocol (docs/calibration.md, "Accuracy"):
-// B's simulator with the IG1 noise INCLUDING the bias random walk (acc K 1.98e-4 m/s^2/sqrt(s)) over a long record,
+// the simulator with the IG1 noise INCLUDING the bias random walk (acc K 1.98e-4 m/s^2/sqrt(s)) over a long record,
 // with the drifting-bias model (the automatic default for such a record) against the constant-bias fit (control).
 // 100 Hz: the white-noise limit depends on the still time, not on the sample count.
 #include <gtest/gtest.h>

@@ -1,11 +1,9 @@
 // LPBUS framing, commands and IMU data decoding (docs/protocol.md; facts in ../shared/docs/ig1-protocol.md).
 // Pure code: no clock, no transport, no allocation, no exceptions in the parser, the encoders or the decoders.
 // Thread context: none of it is shared; one Parser per byte stream, used by one thread.
-//
-// API changes against the lead's first draft (names and meanings kept):
-// - Frame::payload is valid only during the on_frame call (it may point into the INPUT chunk: zero-copy fast path).
-// - ParserStats gained bytes_in_frames (accounting: bytes_total == bytes_in_frames + bytes_skipped + pending()).
-// - Parser gained a second, defaulted constructor argument: the checksum convention it validates.
+// Frame::payload is valid only during the on_frame call (it may point into the INPUT chunk: zero-copy fast path).
+// Accounting: ParserStats::bytes_total == bytes_in_frames + bytes_skipped + pending(). The Parser's second
+// constructor argument is the checksum convention it validates.
 #pragma once
 
 #include <algorithm>

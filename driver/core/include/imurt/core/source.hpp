@@ -1,0 +1,40 @@
+// The seam between a device and the pipeline: a source of timestamped raw samples. The LPBUS device session over a
+// byte transport (session::Session) is one; a CAN source (frames, no sensor clock) is another. The pipeline
+// (tools/pipeline) drives any of them the same way: connect() on the control thread, so a wrong port or baud is
+// reported before any thread starts, then stream() on its driver thread, which hands every sample to the sink and
+// reconnects by itself after a hang-up or a stall, until request_stop() or the end time.
+// Thread context: connect() and stream() on one thread at a time; request_stop(), stop_requested() from any thread
+// (request_stop() is async-signal-safe). Per sample, stream() neither allocates, locks, throws nor logs.
+#pragma once
+
+#include "imurt/core/expected.hpp"
+#include "imurt/core/identity.hpp"
+#include "imurt/core/types.hpp"
+
+namespace imurt {
+
+/// Receives every sample, on the source's thread. Must not block; returns false when it had to drop (ring full):
+/// the source counts that as an overflow.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual bool on_sample(const ImuSample& s) noexcept = 0;
+};
+
+class SampleSource {
+ public:
+  virtual ~SampleSource() = default;
+
+  /// Opens the device and configures it once (with the source's own retries). The error names the device and what
+  /// did not answer, e.g. "no LPBUS reply on /dev/ttyUSB0 at 921600 baud: wrong port or baud?".
+  virtual Status connect() = 0;
+  /// After a successful connect(): streams into sink until request_stop(), end_time_ns (CLOCK_MONOTONIC, 0: none),
+  /// or a failure it cannot recover from (then the error says which).
+  virtual Status stream(SampleSink& sink, Nanoseconds end_time_ns) = 0;
+  virtual void request_stop() noexcept = 0;
+  [[nodiscard]] virtual bool stop_requested() const noexcept = 0;
+  /// The device as the last connect() identified it (empty fields when it does not say).
+  [[nodiscard]] virtual const DeviceIdentity& identity() const noexcept = 0;
+};
+
+}  // namespace imurt
