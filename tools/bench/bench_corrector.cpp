@@ -122,15 +122,12 @@ void run_reader(benchmark::State& state, const ReadOptions& opt) {
   if (!opt.gyr_path.empty()) bytes += std::filesystem::file_size(opt.gyr_path);
   for (auto _ : state) {
     double sum = 0;
-    std::string err;
-    if (!for_each_sample(
-            opt,
-            [&](const TimedSample& s) {
-              sum += s.acc(0);
-              return true;
-            },
-            err)) {
-      state.SkipWithError(err.c_str());
+    const imurt::Status read = for_each_sample(opt, [&](const TimedSample& s) {
+      sum += s.acc(0);
+      return true;
+    });
+    if (!read) {
+      state.SkipWithError(read.error().message.c_str());
       break;
     }
     benchmark::DoNotOptimize(sum);

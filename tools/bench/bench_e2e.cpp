@@ -13,9 +13,10 @@
 // the RT thread and the consumer to CPU N and the simulator (the "device") to another CPU. --threads 2 runs the
 // corrector on its own RT thread (the default pipeline), 1 on the driver thread (CorrectorThread::kDriver); both
 // (the default) alternates the two, run by run, so that they see the same machine, and prints the medians of each.
-// --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its imurt::ring::Doorbell, so the
-// pipeline never has to wake it (latency then includes up to MS ms of waiting in the ring). --read-period-ms MS: the
-// driver reads periodically (SessionConfig::read_period_ns) instead of waking for every frame.
+// --consumer-poll-ms MS: the consumer drains the output ring every MS ms instead of sleeping on its
+// imurt::ring::Doorbell, so the pipeline never has to wake it (latency then includes up to MS ms of waiting in the
+// ring). --read-period-ms MS: the driver reads periodically (SessionConfig::read_period_ns) instead of waking for every
+// frame.
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -34,14 +35,14 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/transport/transport.hpp"
+#include "imurt/core/types.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/rt/realtime.hpp"
 #include "imurt/sim/device.hpp"
 #include "imurt/sim/generator.hpp"
 #include "imurt/sim/runner.hpp"
-#include "imurt/core/types.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace {
 
@@ -219,8 +220,8 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   const Nanoseconds warmup_ns = 2'000'000'000;
   const Nanoseconds t_start = imurt::monotonic_now();
   const auto res = pipe.start(t_start + warmup_ns + static_cast<Nanoseconds>(seconds * 1e9));
-  if (!res.ok) {
-    std::fprintf(stderr, "bench_e2e: connect failed: %s\n", res.error.c_str());
+  if (!res) {
+    std::fprintf(stderr, "bench_e2e: connect failed: %s\n", res.error().message.c_str());
     sim.stop();
     return out;
   }

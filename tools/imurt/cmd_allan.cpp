@@ -30,9 +30,9 @@ struct AllanArgs {
 }
 
 void run(const AllanArgs& a) {
-  if (const std::string e = input_file_problem(a.input); !e.empty()) fail(e);
+  if (const Status in_ok = check_input_file(a.input); !in_ok) fail(in_ok.error().message);
   if (!a.gyr_input.empty())
-    if (const std::string e = input_file_problem(a.gyr_input, "--gyr"); !e.empty()) fail(e);
+    if (const Status in_ok = check_input_file(a.gyr_input, "--gyr"); !in_ok) fail(in_ok.error().message);
   readers::ReadOptions in;
   in.acc_path = a.input;
   in.gyr_path = a.gyr_input;
@@ -75,12 +75,12 @@ void run(const AllanArgs& a) {
       return true;
     };
   }
-  allan::AllanResult r;
-  std::string err;
   const std::optional<double> rate = a.rate > 0 ? std::optional<double>(a.rate) : std::nullopt;
-  const bool ok = allan::analyze_file(in, rate, cfg, r, err, progress);
+  auto analysed = allan::analyze_file(in, rate, cfg, progress);
   if (tty) std::fprintf(stderr, "\r\033[K");
-  if (!ok) fail(err);
+  if (!analysed) fail(analysed.error().message);
+  const allan::AllanResult& r = *analysed;
+  std::string err;
 
   std::string result = a.result, csv = a.csv, plot = a.plot, kalibr = a.kalibr, imu_utils = a.imu_utils;
   if (!a.out_dir.empty()) {

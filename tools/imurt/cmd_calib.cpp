@@ -10,10 +10,10 @@
 
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
 #include "imurt/methods/six_face.hpp"
 #include "imurt/methods/static_plot.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/readers/readers.hpp"
 #include "input_file.hpp"
 
@@ -29,7 +29,7 @@ namespace cm = imurt::methods;
 
 // Checks that the file can be read (naming it and why not), then the format: given, or guessed from the content.
 readers::InputFormat format_of(const char* cmd, const std::string& name, const std::string& path) {
-  if (const std::string e = input_file_problem(path); !e.empty()) fail(cmd, e);
+  if (const Status in_ok = check_input_file(path); !in_ok) fail(cmd, in_ok.error().message);
   if (!name.empty()) {
     const auto f = readers::parse_input_format(name);
     if (!f) fail(cmd, "--format '" + name + "': expected imu_tk, euroc or capture");
@@ -41,9 +41,8 @@ readers::InputFormat format_of(const char* cmd, const std::string& name, const s
 }
 
 readers::Recording read(const char* cmd, readers::ReadOptions ro) {
-  std::string err;
-  auto rec = readers::read_recording(ro, err);
-  if (!rec) fail(cmd, err);
+  auto rec = readers::read_recording(ro);
+  if (!rec) fail(cmd, rec.error().message);
   if (rec->t_ns.empty()) fail(cmd, ro.acc_path + ": no samples");
   return std::move(*rec);
 }
@@ -166,7 +165,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
   ro.acc_path = a.acc;
   if (ro.format == readers::InputFormat::kImuTk) {
     if (a.gyro.empty()) fail(cmd, "imu_tk input needs --gyro FILE (one file per triad)");
-    if (const std::string e = input_file_problem(a.gyro, "--gyro"); !e.empty()) fail(cmd, e);
+    if (const Status in_ok = check_input_file(a.gyro, "--gyro"); !in_ok) fail(cmd, in_ok.error().message);
     ro.gyr_path = a.gyro;
   } else if (!a.gyro.empty() && a.gyro != a.acc) {
     fail(cmd, "--gyro is for imu_tk input only: euroc and capture files hold both triads");
@@ -209,8 +208,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
     p.title = "static-interval detection: " + std::to_string(r.intervals.size()) +
               " intervals, k = " + std::to_string(r.chosen_k) + " (" +
               std::filesystem::path(a.acc).filename().string() + ")";
-    std::string err;
-    if (!cm::write_static_detection_svg(a.plot, p, err)) fail(cmd, err);
+    if (const Status w = cm::write_static_detection_svg(a.plot, p); !w) fail(cmd, w.error().message);
     std::printf("wrote %s\n", a.plot.c_str());
   }
   if (!r.ok) fail(cmd, r.error);

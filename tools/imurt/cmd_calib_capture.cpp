@@ -13,15 +13,15 @@
 
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/capture/capture.hpp"
 #include "imurt/guided_capture/guided_capture.hpp"
-#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
 #include "imurt/methods/six_face.hpp"
-#include "imurt/capture/capture.hpp"
-#include "imurt/transport/replay.hpp"
-#include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/replay.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::cli {
 
@@ -76,7 +76,9 @@ struct KeepSink final : session::SampleSink {
 
 void print_progress(const guided_capture::GuidedStatus& st, bool tty) {
   if (!tty) return;
-  const char* state = st.phase == guided_capture::GuidedPhase::kInitialRest ? "rest" : st.is_static ? "still" : "moving";
+  const char* state = st.phase == guided_capture::GuidedPhase::kInitialRest ? "rest"
+                      : st.is_static                                        ? "still"
+                                                                            : "moving";
   const double frac = st.needed_s > 0 ? std::min(1.0, st.still_s / st.needed_s) : 0.0;
   char bar[21];
   const int filled = static_cast<int>(frac * 20);
@@ -107,7 +109,7 @@ void run_capture(const CaptureOptions& o) {
   const std::string cap_path = o.prefix + ".cap", yaml_path = o.prefix + ".yaml";
   std::string err;
   capture::CaptureWriter writer;
-  if (!writer.open(cap_path, capture::CaptureInfo{}, err)) fail(err);
+  if (const Status opened = writer.open(cap_path, capture::CaptureInfo{}); !opened) fail(opened.error().message);
   session::SessionConfig cfg;
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
@@ -126,15 +128,15 @@ void run_capture(const CaptureOptions& o) {
     info.format = fmt;
     info.stream_rate_hz = o.rate;
     info.device = dev;
-    if (!writer.update_info(info)) std::fprintf(stderr, "imurt calib capture: error: %s\n", writer.error().c_str());
+    if (const Status s = writer.update_info(info); !s)
+      std::fprintf(stderr, "imurt calib capture: error: %s\n", s.error().message.c_str());
     rec.set_recording(true);
   };
   pipeline::install_stop_signals();
-  const session::SessionResult c = session.connect();
-  if (!c.ok) {
-    writer.close();
+  if (const Status c = session.connect(); !c) {
+    (void)writer.close();  // the capture is removed: its close result does not matter
     std::remove(cap_path.c_str());
-    fail(c.error);
+    fail(c.error().message);
   }
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
   std::fprintf(stderr, "imurt calib capture: %s: %s, firmware %s, serial %s; capture -> %s\n", o.port.c_str(),
@@ -176,9 +178,9 @@ void run_capture(const CaptureOptions& o) {
   for (const auto& e : guide.take_events()) std::fprintf(stderr, "   %s\n", e.c_str());
   if (!device_lost) session.request_stop();
   const DeviceIdentity dev = session.device();
-  const bool write_failed = rec.write_failed();
-  if (!writer.close() || write_failed)
-    fail(writer.error().empty() ? "writing " + cap_path + " failed" : writer.error());
+  const Status closed = writer.close();
+  if (!rec.write_status()) fail(rec.write_status().error().message);  // the first failure, not a later close's
+  if (!closed) fail(closed.error().message);
   std::fprintf(stderr, "imurt calib capture: %zu samples (%.1f s), %llu bytes -> %s\n", sink.t_s.size(),
                sink.t_s.empty() ? 0.0 : sink.t_s.back(), static_cast<unsigned long long>(rec.bytes_recorded()),
                cap_path.c_str());

@@ -11,12 +11,12 @@ namespace imurt::cli {
 void register_ports(CLI::App& app) {
   CLI::App* c = app.add_subcommand("ports", "List serial ports (USB VID:PID, description, manufacturer, serial)");
   c->callback([] {
-    std::vector<transport::PortInfo> ports;
-    std::string err;
-    if (!transport::list_serial_ports(ports, err)) {
-      std::fprintf(stderr, "imurt ports: error: %s\n", err.c_str());
+    const auto listed = transport::list_serial_ports();
+    if (!listed) {
+      std::fprintf(stderr, "imurt ports: error: %s\n", listed.error().message.c_str());
       throw CLI::RuntimeError(1);
     }
+    const std::vector<transport::PortInfo>& ports = *listed;
     if (ports.empty()) {
       std::printf("no serial ports found (a simulator's pty is not listed: pass its path to --port)\n");
       return;

@@ -7,11 +7,12 @@
 
 #include "commands.hpp"
 #include "imurt/capture/capture.hpp"
-#include "imurt/transport/replay.hpp"
-#include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/replay.hpp"
+#include "imurt/transport/transport.hpp"
+#include "options.hpp"
 
 namespace imurt::cli {
 
@@ -36,9 +37,8 @@ struct CountingSink final : session::SampleSink {
 };
 
 void run_record(const RecordOptions& o) {
-  std::string err;
-  const auto mask = pipeline::parse_mask(o.mask, err);
-  if (!mask) fail(err);
+  const auto mask = parse_mask(o.mask);
+  if (!mask) fail(mask.error().message);
   if (!transport::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
   session::SessionConfig cfg;
   cfg.format.mask = *mask;
@@ -48,7 +48,7 @@ void run_record(const RecordOptions& o) {
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
   capture::CaptureWriter writer;
-  if (!writer.open(o.output, capture::CaptureInfo{}, err)) fail(err);
+  if (const Status opened = writer.open(o.output, capture::CaptureInfo{}); !opened) fail(opened.error().message);
   auto inner = transport::make_serial_transport(o.port, o.baud);
   transport::RecordingTransport rec(*inner, writer);
   CountingSink sink;
@@ -58,21 +58,21 @@ void run_record(const RecordOptions& o) {
     info.format = fmt;
     info.stream_rate_hz = o.rate;
     info.device = dev;
-    if (!writer.update_info(info)) std::fprintf(stderr, "imurt record: error: %s\n", writer.error().c_str());
+    if (const Status s = writer.update_info(info); !s)
+      std::fprintf(stderr, "imurt record: error: %s\n", s.error().message.c_str());
     rec.set_recording(true);
   };
   pipeline::install_stop_signals();
-  const session::SessionResult c = session.connect();
-  if (!c.ok) {
-    writer.close();
+  if (const Status c = session.connect(); !c) {
+    (void)writer.close();  // the capture is removed: its close result does not matter
     std::remove(o.output.c_str());
-    fail(c.error);
+    fail(c.error().message);
   }
   std::fprintf(stderr, "imurt record: %s: %s, firmware %s, serial %s -> %s\n", o.port.c_str(),
                session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
                o.output.c_str());
   const Nanoseconds end = o.duration > 0 ? monotonic_now() + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  session::SessionResult r;
+  Status r;
   std::atomic<bool> done{false};
   std::thread driver([&] {
     r = session.stream(end);
@@ -83,15 +83,15 @@ void run_record(const RecordOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   driver.join();
-  const bool write_failed = rec.write_failed();
-  if (!writer.close() || write_failed)
-    fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
+  const Status closed = writer.close();
+  if (!rec.write_status()) fail(rec.write_status().error().message);  // the first failure, not a later close's
+  if (!closed) fail(closed.error().message);
   const session::SessionStats st = session.stats();
   std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
                static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),
                o.output.c_str());
   std::fputs(pipeline::summary(st, nullptr, "imurt record:   ").c_str(), stderr);
-  if (!r.ok) fail(r.error);
+  if (!r) fail(r.error().message);
 }
 }  // namespace
 

@@ -7,10 +7,11 @@
 
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/transport/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/transport/replay.hpp"
 #include "input_file.hpp"
+#include "options.hpp"
 
 namespace imurt::cli {
 
@@ -31,10 +32,9 @@ struct ReplayOptions {
 void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   std::string err;
-  if (const std::string e = input_file_problem(o.capture); !e.empty()) fail(e);
+  if (const Status in_ok = check_input_file(o.capture); !in_ok) fail(in_ok.error().message);
   transport::ReplayTransport probe(o.capture);
-  const transport::OpenResult opened = probe.open();
-  if (!opened.ok) fail(opened.message);
+  if (const Status opened = probe.open(); !opened) fail(opened.error().message);
   const bool raw = probe.is_raw_dump();
   const capture::CaptureInfo info = probe.info();
   probe.close();
@@ -46,8 +46,8 @@ void run_replay(const ReplayOptions& o) {
   if (raw && (o.mask.empty() || o.precision == 0))
     fail(o.capture + " is a raw byte dump (no capture header): --mask and --precision are required");
   if (!o.mask.empty()) {
-    const auto m = parse_mask(o.mask, err);
-    if (!m) fail(err);
+    const auto m = parse_mask(o.mask);
+    if (!m) fail(m.error().message);
     cfg.session.format.mask = *m;
   }
   if (o.precision != 0) cfg.session.format.precision32 = o.precision == 32;
@@ -56,8 +56,8 @@ void run_replay(const ReplayOptions& o) {
   else if (raw)
     cfg.session.format.radians = false;  // the device's power-up unit
   if (o.gyr_scale16 > 0) cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
-  const auto gyro = parse_gyro(o.gyro, err);
-  if (!gyro) fail(err);
+  const auto gyro = parse_gyro(o.gyro);
+  if (!gyro) fail(gyro.error().message);
   cfg.session.gyro = *gyro;
   cfg.session.stream_rate_hz = o.rate != 0 ? o.rate : info.stream_rate_hz;  // 0: the step is learned
   if (!o.calib.empty()) {
@@ -79,7 +79,7 @@ void run_replay(const ReplayOptions& o) {
     std::fwrite(line, 1, n, out);
     if (stop_signal_received()) p.request_stop();
   });
-  const session::SessionResult r = p.run();
+  const Status r = p.run();
   if (out != stdout)
     std::fclose(out);
   else
@@ -92,7 +92,7 @@ void run_replay(const ReplayOptions& o) {
                  info.device.model.empty() ? "" : ", model ", info.device.model.c_str());
     std::fputs(summary(st, nullptr, "imurt replay:   ").c_str(), stderr);
   }
-  if (!r.ok) fail(r.error);
+  if (!r) fail(r.error().message);
   if (!t.error().empty()) fail(t.error());
   if (st.decode_errors > 0 && st.samples == 0)
     fail(o.capture + ": no data frame matches mask 0x" +

@@ -12,13 +12,14 @@
 
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
-#include "imurt/pipeline/online_allan.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/corrector/fixed_corrector.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/online_allan.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/transport/transport.hpp"
+#include "options.hpp"
 
 namespace imurt::cli {
 
@@ -96,10 +97,10 @@ void run_stream(const StreamOptions& o) {
   using namespace imurt::pipeline;
   std::string err;
   PipelineConfig cfg;
-  const auto mask = parse_mask(o.mask, err);
-  if (!mask) fail(err);
-  const auto gyro = parse_gyro(o.gyro, err);
-  if (!gyro) fail(err);
+  const auto mask = parse_mask(o.mask);
+  if (!mask) fail(mask.error().message);
+  const auto gyro = parse_gyro(o.gyro);
+  if (!gyro) fail(gyro.error().message);
   if (!transport::is_supported_baud(o.baud))
     fail("--baud " + std::to_string(o.baud) +
          ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
@@ -125,12 +126,12 @@ void run_stream(const StreamOptions& o) {
   // The start-up file passes the same checks as every reload (SIGHUP) later.
   LoadedCalibration initial;
   if (!o.calib.empty()) {
-    auto loaded = load_calibration_for(o.calib, cfg.corrector, wire_scales(cfg.session), err);
-    if (!loaded) fail(err);
+    auto loaded = load_calibration_for(o.calib, cfg.corrector, wire_scales(cfg.session));
+    if (!loaded) fail(loaded.error().message);
     initial = std::move(*loaded);
   } else {
-    if (!check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session), err))
-      fail("--corrector " + o.corrector + ": " + err);
+    if (const Status fits = check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session)); !fits)
+      fail("--corrector " + o.corrector + ": " + fits.error().message);
     initial.loaded_at = calib_file::utc_now_iso8601();
   }
   cfg.calibration = initial.cal;
@@ -151,10 +152,9 @@ void run_stream(const StreamOptions& o) {
   Pipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
   const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  const session::SessionResult r = p.start(end);
-  if (!r.ok) {
+  if (const Status r = p.start(end); !r) {
     if (out != stdout) std::fclose(out);
-    fail(r.error);
+    fail(r.error().message);
   }
   if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
   const DeviceIdentity& dev = p.session().device();

@@ -10,19 +10,25 @@
 #include <cstring>
 #include <string>
 
+#include "imurt/core/expected.hpp"
+
 namespace imurt::cli {
 
-/// Empty when `path` can be opened for reading and is not a directory; otherwise "PATH: cannot open: REASON" or
-/// "PATH: cannot read: Is a directory". `what` (e.g. "--gyro") prefixes the message when given.
-inline std::string input_file_problem(const std::string& path, const std::string& what = {}) {
+/// Succeeds when `path` can be opened for reading and is not a directory; otherwise fails with "PATH: cannot open:
+/// REASON" or "PATH: cannot read: Is a directory" (code: the errno). `what` (e.g. "--gyro") prefixes the message when
+/// given.
+[[nodiscard]] inline Status check_input_file(const std::string& path, const std::string& what = {}) {
   const std::string name = (what.empty() ? std::string() : what + " ") + (path.empty() ? "''" : path);
   // O_NONBLOCK: a FIFO without a writer must not hang the check (regular files ignore it).
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) return name + ": cannot open: " + std::strerror(errno);
+  if (fd < 0) {
+    const int e = errno;
+    return fail(name + ": cannot open: " + std::strerror(e), e);
+  }
   struct stat st {};
   const bool is_dir = ::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode);
   ::close(fd);
-  if (is_dir) return name + ": cannot read: " + std::strerror(EISDIR);
+  if (is_dir) return fail(name + ": cannot read: " + std::strerror(EISDIR), EISDIR);
   return {};
 }
 

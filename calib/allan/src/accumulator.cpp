@@ -2,23 +2,40 @@
 
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cmath>
-#include <stdexcept>
 #include <string>
 
 namespace imurt::allan {
 
-AllanAccumulator::AllanAccumulator(const GridConfig& cfg) : cfg_(cfg) {
-  if (cfg.points_per_decade < 1 || cfg.points_per_decade > 1000) {
-    throw std::invalid_argument("allan: points_per_decade " + std::to_string(cfg.points_per_decade) +
-                                " out of range, expected 1..1000");
-  }
-  if (cfg.m0 < 4 || cfg.m0 > (1 << 20)) {
-    throw std::invalid_argument("allan: m0 " + std::to_string(cfg.m0) + " out of range, expected 4..2^20");
-  }
-  if (cfg.max_levels < 1 || cfg.max_levels > 40) {
-    throw std::invalid_argument("allan: max_levels " + std::to_string(cfg.max_levels) + " out of range, 1..40");
-  }
+namespace {
+constexpr int kMinPointsPerDecade = 1, kMaxPointsPerDecade = 1000;
+constexpr int kMinM0 = 4, kMaxM0 = 1 << 20;
+constexpr int kMinLevels = 1, kMaxLevels = 40;
+
+GridConfig clamped(const GridConfig& cfg) noexcept {
+  GridConfig c = cfg;
+  c.points_per_decade = std::clamp(c.points_per_decade, kMinPointsPerDecade, kMaxPointsPerDecade);
+  c.m0 = std::clamp(c.m0, kMinM0, kMaxM0);
+  c.max_levels = std::clamp(c.max_levels, kMinLevels, kMaxLevels);
+  return c;
+}
+}  // namespace
+
+Status check_grid(const GridConfig& cfg) {
+  if (cfg.points_per_decade < kMinPointsPerDecade || cfg.points_per_decade > kMaxPointsPerDecade)
+    return fail("allan: points_per_decade " + std::to_string(cfg.points_per_decade) +
+                " out of range, expected 1..1000");
+  if (cfg.m0 < kMinM0 || cfg.m0 > kMaxM0)
+    return fail("allan: m0 " + std::to_string(cfg.m0) + " out of range, expected 4..2^20");
+  if (cfg.max_levels < kMinLevels || cfg.max_levels > kMaxLevels)
+    return fail("allan: max_levels " + std::to_string(cfg.max_levels) + " out of range, expected 1..40");
+  return {};
+}
+
+AllanAccumulator::AllanAccumulator(const GridConfig& requested) : cfg_(clamped(requested)) {
+  assert(check_grid(requested) && "AllanAccumulator: the grid must pass check_grid()");
+  const GridConfig& cfg = cfg_;
   const auto m0 = static_cast<std::uint64_t>(cfg.m0);
   const std::uint64_t m_limit = m0 << (cfg.max_levels - 1);
   // Grid in samples, then each M mapped to its level and rounded to a multiple of 2^L (deduplicated).

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 #include <sstream>
+#include <utility>
 
 #include "imurt/allan/analysis.hpp"
 
@@ -89,8 +90,9 @@ AllanResult analyze_sums(const AllanSums& sums, double dt, const AnalysisConfig&
   return r;
 }
 
-bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
-                  AllanResult& out, std::string& error, const Progress& progress) {
+Expected<AllanResult> analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz,
+                                   const AnalysisConfig& cfg, const Progress& progress) {
+  if (Status grid = check_grid(cfg.grid); !grid) return fail(std::move(grid).error());
   AllanAccumulator acc(cfg.grid);
   AxisArray y{};
   Nanoseconds t_first = 0, t_last = 0, t_prev = 0;
@@ -98,78 +100,64 @@ bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz,
   Nanoseconds dt_nominal = 0;
   std::array<Nanoseconds, 33> first_dts{};
   bool any_gyr = false, any_acc = false, cancelled = false;
-  const bool ok = readers::for_each_sample(
-      in,
-      [&](const readers::TimedSample& s) {
-        // A triad missing from one sample holds its previous value (sample-and-hold keeps the index grid).
-        if (s.has_gyr) {
-          any_gyr = true;
-          for (int k = 0; k < 3; ++k) y[k] = s.gyr[k];
+  Status read = readers::for_each_sample(in, [&](const readers::TimedSample& s) {
+    // A triad missing from one sample holds its previous value (sample-and-hold keeps the index grid).
+    if (s.has_gyr) {
+      any_gyr = true;
+      for (int k = 0; k < 3; ++k) y[k] = s.gyr[k];
+    }
+    if (s.has_acc) {
+      any_acc = true;
+      for (int k = 0; k < 3; ++k) y[3 + k] = s.acc[k];
+    }
+    acc.add(y);
+    if (n == 0) t_first = s.t_ns;
+    if (n > 0) {
+      const Nanoseconds d = s.t_ns - t_prev;
+      if (d <= 0) ++backwards;
+      if (dt_count < first_dts.size()) {
+        first_dts[dt_count++] = d;
+        if (dt_count == first_dts.size()) {
+          // Mean, not median: sensor times come in 2 ms ticks (400 Hz alternates 2 and 4 ms steps).
+          Nanoseconds sum = 0;
+          for (const Nanoseconds v : first_dts) sum += v;
+          dt_nominal = sum / static_cast<Nanoseconds>(first_dts.size());
         }
-        if (s.has_acc) {
-          any_acc = true;
-          for (int k = 0; k < 3; ++k) y[3 + k] = s.acc[k];
-        }
-        acc.add(y);
-        if (n == 0) t_first = s.t_ns;
-        if (n > 0) {
-          const Nanoseconds d = s.t_ns - t_prev;
-          if (d <= 0) ++backwards;
-          if (dt_count < first_dts.size()) {
-            first_dts[dt_count++] = d;
-            if (dt_count == first_dts.size()) {
-              // Mean, not median: sensor times come in 2 ms ticks (400 Hz alternates 2 and 4 ms steps).
-              Nanoseconds sum = 0;
-              for (const Nanoseconds v : first_dts) sum += v;
-              dt_nominal = sum / static_cast<Nanoseconds>(first_dts.size());
-            }
-          } else if (dt_nominal > 0 && 2 * d > 3 * dt_nominal && d > dt_nominal + 2'000'000) {
-            ++gaps;
-          }
-        }
-        t_prev = t_last = s.t_ns;
-        ++n;
-        if (progress && (n & 0x3ffff) == 0 && !progress(n)) {
-          cancelled = true;
-          return false;
-        }
-        return true;
-      },
-      error);
-  if (!ok) return false;
-  if (cancelled) {
-    error = in.acc_path + ": cancelled";
-    return false;
-  }
-  if (n < 16) {
-    error = in.acc_path + ": " + std::to_string(n) + " samples, expected at least 16 for an Allan curve";
-    return false;
-  }
-  double dt = 0;
-  if (rate_hz) {
-    if (!(*rate_hz > 0)) {
-      error = "--rate: expected a positive rate in Hz";
+      } else if (dt_nominal > 0 && 2 * d > 3 * dt_nominal && d > dt_nominal + 2'000'000) {
+        ++gaps;
+      }
+    }
+    t_prev = t_last = s.t_ns;
+    ++n;
+    if (progress && (n & 0x3ffff) == 0 && !progress(n)) {
+      cancelled = true;
       return false;
     }
+    return true;
+  });
+  if (!read) return fail(std::move(read).error());
+  if (cancelled) return fail(in.acc_path + ": cancelled");
+  if (n < 16) return fail(in.acc_path + ": " + std::to_string(n) + " samples, expected at least 16 for an Allan curve");
+  double dt = 0;
+  if (rate_hz) {
+    if (!(*rate_hz > 0)) return fail("--rate: expected a positive rate in Hz");
     dt = 1.0 / *rate_hz;
   } else {
     dt = static_cast<double>(t_last - t_first) * 1e-9 / static_cast<double>(n - 1);
-    if (!(dt > 0) || backwards > n / 100) {
-      error = in.acc_path + ": timestamps do not increase (" + std::to_string(backwards) +
-              " non-increasing steps); give the sample rate with --rate HZ";
-      return false;
-    }
+    if (!(dt > 0) || backwards > n / 100)
+      return fail(in.acc_path + ": timestamps do not increase (" + std::to_string(backwards) +
+                  " non-increasing steps); give the sample rate with --rate HZ");
   }
   AllanSums sums;
   acc.copy_sums(sums);
-  out = analyze_sums(sums, dt, cfg);
+  AllanResult out = analyze_sums(sums, dt, cfg);
   out.source = in.acc_path + (in.gyr_path.empty() ? "" : " + " + in.gyr_path);
   out.gaps = gaps;
   out.has_gyr = any_gyr;
   out.has_acc = any_acc;
   out.accumulator_bytes = acc.memory_bytes();
   if (in.format == readers::InputFormat::kImuTk) out.gyr_unit = out.acc_unit = "counts";
-  return true;
+  return out;
 }
 
 bool write_result_yaml(const std::string& path, const AllanResult& r, std::string& error) {

@@ -20,10 +20,14 @@ std::string num(double v) {
 std::string esc(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -125,8 +129,10 @@ std::string static_detection_svg(const StaticPlotInput& in, int width, int heigh
   // Axes: time ticks, y labels.
   const double span = t1 - t0;
   double step = std::pow(10.0, std::floor(std::log10(span / 5)));
-  if (span / step > 12) step *= 5;
-  else if (span / step > 6) step *= 2;
+  if (span / step > 12)
+    step *= 5;
+  else if (span / step > 6)
+    step *= 2;
   for (double tt = std::ceil(t0 / step) * step; tt <= t1 + 1e-9; tt += step) {
     const double x = xmap(tt);
     for (double top : {top1, top2})
@@ -156,19 +162,16 @@ std::string static_detection_svg(const StaticPlotInput& in, int width, int heigh
   return o.str();
 }
 
-bool write_static_detection_svg(const std::string& path, const StaticPlotInput& in, std::string& error) {
+Status write_static_detection_svg(const std::string& path, const StaticPlotInput& in) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   if (!f) {
-    error = path + ": cannot open for writing: " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail(path + ": cannot open for writing: " + std::strerror(e), e);
   }
   f << static_detection_svg(in);
   f.close();
-  if (!f) {
-    error = path + ": write failed";
-    return false;
-  }
-  return true;
+  if (!f) return fail(path + ": write failed");  // an ofstream does not say why; errno may be stale
+  return {};
 }
 
 }  // namespace imurt::methods

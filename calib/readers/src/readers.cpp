@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <string_view>
+#include <utility>
 
 #include "imurt/capture/capture.hpp"
 
@@ -24,21 +25,22 @@ class LineReader {
   ~LineReader() {
     if (fd_ >= 0) ::close(fd_);
   }
-  bool open(const std::string& path, std::string& error) {
+  Status open(const std::string& path) {
     path_ = path;
     fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0) {
-      error = path + ": cannot open file (" + std::strerror(errno) + ")";
-      return false;
+      const int e = errno;
+      return fail(path + ": cannot open file (" + std::strerror(e) + ")", e);
     }
 #ifdef POSIX_FADV_SEQUENTIAL
     ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
 #endif
     buf_.resize(kBlock);
-    return true;
+    return {};
   }
-  /// Next line without its terminator ("\n" or "\r\n"). False at end of file or on error (then error is set).
-  bool next(std::string_view& line, std::string& error) {
+  /// Next line without its terminator ("\n" or "\r\n"). False at end of file or on error (then error() is set). A
+  /// bool per line, not a Status: the text readers call it for every sample.
+  bool next(std::string_view& line) {
     for (;;) {
       if (const void* nl = std::memchr(buf_.data() + begin_, '\n', end_ - begin_)) {
         const std::size_t pos = static_cast<std::size_t>(static_cast<const char*>(nl) - buf_.data());
@@ -64,8 +66,8 @@ class LineReader {
       }
       if (end_ == buf_.size()) {
         if (buf_.size() >= kMaxLine) {
-          error = path_ + ": line " + std::to_string(line_no_ + 1) + ": longer than " + std::to_string(kMaxLine) +
-                  " bytes (not a text recording?)";
+          error_.message = path_ + ": line " + std::to_string(line_no_ + 1) + ": longer than " +
+                           std::to_string(kMaxLine) + " bytes (not a text recording?)";
           return false;
         }
         buf_.resize(buf_.size() * 2);
@@ -73,7 +75,8 @@ class LineReader {
       const ssize_t n = ::read(fd_, buf_.data() + end_, buf_.size() - end_);
       if (n < 0) {
         if (errno == EINTR) continue;
-        error = path_ + ": read error (" + std::strerror(errno) + ")";
+        const int e = errno;
+        error_ = Error{path_ + ": read error (" + std::strerror(e) + ")", e};
         return false;
       }
       if (n == 0) eof_ = true;
@@ -86,11 +89,19 @@ class LineReader {
   [[nodiscard]] const std::string& path() const noexcept {
     return path_;
   }
+  /// Why next() returned false before the end of the file; empty message at a clean end.
+  [[nodiscard]] const Error& error() const noexcept {
+    return error_;
+  }
+  [[nodiscard]] bool failed() const noexcept {
+    return !error_.message.empty();
+  }
 
  private:
   static constexpr std::size_t kBlock = 1u << 20;
   static constexpr std::size_t kMaxLine = 16u << 20;
   std::string path_;
+  Error error_;
   int fd_ = -1;
   std::vector<char> buf_;
   std::size_t begin_ = 0, end_ = 0;
@@ -132,10 +143,10 @@ struct ImuTkRow {
 };
 
 /// Reads the next data row of an imu_tk file; skips blank lines and comments (# or %).
-/// Returns 1 on a row, 0 at end of file, -1 on error.
-int next_imu_tk_row(LineReader& r, ImuTkRow& row, std::string& error, ReadStats& st) {
+/// true on a row, false at end of file.
+Expected<bool> next_imu_tk_row(LineReader& r, ImuTkRow& row, ReadStats& st) {
   std::string_view line;
-  while (r.next(line, error)) {
+  while (r.next(line)) {
     const std::string_view t = trim(line);
     if (t.empty() || t.front() == '#' || t.front() == '%') {
       ++st.lines_skipped;
@@ -148,72 +159,65 @@ int next_imu_tk_row(LineReader& r, ImuTkRow& row, std::string& error, ReadStats&
       const char* q = parse_double(p, end, v[i]);
       if (!q || (q < end && !is_blank(*q))) {
         static const char* kCol[4] = {"t", "x", "y", "z"};
-        error = r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) + " (" +
-                kCol[i] + "): expected a number, got '" + token_at(p, end) + "' (imu_tk format: 't x y z' per line)";
-        return -1;
+        return fail(r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) + " (" +
+                    kCol[i] + "): expected a number, got '" + token_at(p, end) +
+                    "' (imu_tk format: 't x y z' per line)");
       }
-      if (!std::isfinite(v[i])) {
-        error = r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) +
-                ": expected a finite number";
-        return -1;
-      }
+      if (!std::isfinite(v[i]))
+        return fail(r.path() + ": line " + std::to_string(r.line_no()) + ", column " + std::to_string(i + 1) +
+                    ": expected a finite number");
       p = q;
     }
     while (p < end && is_blank(*p)) ++p;
-    if (p != end) {
-      error = r.path() + ": line " + std::to_string(r.line_no()) + ": unexpected 5th column '" + token_at(p, end) +
-              "' (imu_tk format: exactly 't x y z' per line)";
-      return -1;
-    }
+    if (p != end)
+      return fail(r.path() + ": line " + std::to_string(r.line_no()) + ": unexpected 5th column '" + token_at(p, end) +
+                  "' (imu_tk format: exactly 't x y z' per line)");
     row = {v[0], v[1], v[2], v[3]};
-    return 1;
+    return true;
   }
-  return error.empty() ? 0 : -1;
+  if (r.failed()) return fail(r.error());
+  return false;
 }
 
 Nanoseconds seconds_to_ns(double s) noexcept {
   return static_cast<Nanoseconds>(std::llround(s * 1e9));
 }
 
-bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
-                 ReadStats& st) {
+Status read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, ReadStats& st) {
   LineReader ra, rg;
-  if (!ra.open(opt.acc_path, error)) return false;
+  if (Status opened = ra.open(opt.acc_path); !opened) return opened;
   const bool with_gyr = !opt.gyr_path.empty();
-  if (with_gyr && !rg.open(opt.gyr_path, error)) return false;
+  if (with_gyr) {
+    if (Status opened = rg.open(opt.gyr_path); !opened) return opened;
+  }
   TimedSample s;
   ImuTkRow a{}, g{};
   double prev_t = -std::numeric_limits<double>::infinity();
   for (;;) {
-    const int ka = next_imu_tk_row(ra, a, error, st);
-    if (ka < 0) return false;
-    int kg = 0;
+    const Expected<bool> ka = next_imu_tk_row(ra, a, st);
+    if (!ka) return fail(ka.error());
     if (with_gyr) {
-      kg = next_imu_tk_row(rg, g, error, st);
-      if (kg < 0) return false;
-      if (ka != kg) {
-        const LineReader& ended = ka == 0 ? ra : rg;
-        const LineReader& more = ka == 0 ? rg : ra;
-        error = ended.path() + ": ends after line " + std::to_string(ended.line_no()) + " while " + more.path() +
-                " continues at line " + std::to_string(more.line_no()) +
-                " (the accelerometer and gyroscope files must have the same rows)";
-        return false;
+      const Expected<bool> kg = next_imu_tk_row(rg, g, st);
+      if (!kg) return fail(kg.error());
+      if (*ka != *kg) {
+        const LineReader& ended = *ka ? rg : ra;
+        const LineReader& more = *ka ? ra : rg;
+        return fail(ended.path() + ": ends after line " + std::to_string(ended.line_no()) + " while " + more.path() +
+                    " continues at line " + std::to_string(more.line_no()) +
+                    " (the accelerometer and gyroscope files must have the same rows)");
       }
     }
-    if (ka == 0) return true;
+    if (!*ka) return {};
     if (with_gyr && std::abs(a.t - g.t) > 1e-6) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "timestamps differ: %.9g s (line %llu) vs %.9g s in ", a.t,
                     static_cast<unsigned long long>(ra.line_no()), g.t);
-      error = opt.acc_path + ": " + buf + opt.gyr_path + " line " + std::to_string(rg.line_no()) +
-              " (the accelerometer and gyroscope files must have identical timestamps)";
-      return false;
+      return fail(opt.acc_path + ": " + buf + opt.gyr_path + " line " + std::to_string(rg.line_no()) +
+                  " (the accelerometer and gyroscope files must have identical timestamps)");
     }
-    if (a.t < prev_t) {
-      error = opt.acc_path + ": line " + std::to_string(ra.line_no()) + ": time goes backwards (" +
-              std::to_string(a.t) + " s after " + std::to_string(prev_t) + " s)";
-      return false;
-    }
+    if (a.t < prev_t)
+      return fail(opt.acc_path + ": line " + std::to_string(ra.line_no()) + ": time goes backwards (" +
+                  std::to_string(a.t) + " s after " + std::to_string(prev_t) + " s)");
     prev_t = a.t;
     s.t_ns = seconds_to_ns(a.t);
     s.acc = {a.x, a.y, a.z};
@@ -223,7 +227,7 @@ bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSam
       s.has_gyr = true;
     }
     ++st.samples;
-    if (!on_sample(s)) return true;
+    if (!on_sample(s)) return {};
   }
 }
 
@@ -232,8 +236,7 @@ bool read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedSam
 // Column roles; the standard order is timestamp, w x y z, a x y z.
 enum Col { kT = 0, kWx, kWy, kWz, kAx, kAy, kAz, kNumCols };
 
-bool map_euroc_header(std::string_view header, const std::string& path, std::array<int, kNumCols>& idx, int& ncols,
-                      std::string& error) {
+Status map_euroc_header(std::string_view header, const std::string& path, std::array<int, kNumCols>& idx, int& ncols) {
   static const char* kNames[kNumCols] = {"timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z",
                                          "a_RS_S_x",  "a_RS_S_y", "a_RS_S_z"};
   idx.fill(-1);
@@ -252,18 +255,15 @@ bool map_euroc_header(std::string_view header, const std::string& path, std::arr
   }
   ncols = col;
   for (int k = 0; k < kNumCols; ++k)
-    if (idx[static_cast<std::size_t>(k)] < 0) {
-      error = path + ": line 1: header lacks column '" + kNames[k] +
-              "' (expected the EuRoC header: #timestamp [ns],w_RS_S_x [rad s^-1],...,a_RS_S_z [m s^-2])";
-      return false;
-    }
-  return true;
+    if (idx[static_cast<std::size_t>(k)] < 0)
+      return fail(path + ": line 1: header lacks column '" + kNames[k] +
+                  "' (expected the EuRoC header: #timestamp [ns],w_RS_S_x [rad s^-1],...,a_RS_S_z [m s^-2])");
+  return {};
 }
 
-bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
-                ReadStats& st) {
+Status read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, ReadStats& st) {
   LineReader r;
-  if (!r.open(opt.acc_path, error)) return false;
+  if (Status opened = r.open(opt.acc_path); !opened) return opened;
   std::array<int, kNumCols> idx{0, 1, 2, 3, 4, 5, 6};
   int ncols = kNumCols;
   bool first = true;
@@ -272,27 +272,25 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
   TimedSample s;
   s.has_acc = s.has_gyr = true;
   std::array<double, 16> v{};
-  while (r.next(line, error)) {
+  while (r.next(line)) {
     const std::string_view t = trim(line);
-    if (first && t.size() >= 3 && static_cast<unsigned char>(t[0]) == 0xEF) {
-      error = opt.acc_path + ": starts with a UTF-8 byte order mark; expected plain ASCII CSV";
-      return false;
-    }
+    if (first && t.size() >= 3 && static_cast<unsigned char>(t[0]) == 0xEF)
+      return fail(opt.acc_path + ": starts with a UTF-8 byte order mark; expected plain ASCII CSV");
     if (t.empty()) {
       ++st.lines_skipped;
       continue;
     }
     if (t.front() == '#') {
       ++st.lines_skipped;
-      if (first && !map_euroc_header(t, opt.acc_path, idx, ncols, error)) return false;
+      if (first) {
+        if (Status mapped = map_euroc_header(t, opt.acc_path, idx, ncols); !mapped) return mapped;
+      }
       first = false;
       continue;
     }
     first = false;
-    if (ncols > static_cast<int>(v.size())) {
-      error = opt.acc_path + ": header has " + std::to_string(ncols) + " columns, at most 16 supported";
-      return false;
-    }
+    if (ncols > static_cast<int>(v.size()))
+      return fail(opt.acc_path + ": header has " + std::to_string(ncols) + " columns, at most 16 supported");
     const char* p = line.data();
     const char* end = p + line.size();
     Nanoseconds ts = 0;
@@ -308,58 +306,49 @@ bool read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSamp
         if (q && !std::isfinite(v[static_cast<std::size_t>(c)])) q = nullptr;
       }
       const std::string where = opt.acc_path + ": line " + std::to_string(r.line_no()) + ", column ";
-      if (!q) {
-        error =
+      if (!q)
+        return fail(
             where + std::to_string(c + 1) + ": " +
             (p >= end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
                       : std::string(c == idx[kT] ? "expected an integer timestamp in ns" : "expected a finite number") +
-                            ", got '" + token_at(p, end) + "'");
-        return false;
-      }
+                            ", got '" + token_at(p, end) + "'"));
       while (q < end && is_blank(*q)) ++q;
-      if (c == ncols - 1 && q != end) {
-        error = where + std::to_string(c + 1) + ": unexpected text after the last value: '" + token_at(q, end) +
-                "' (expected " + std::to_string(ncols) + " columns)";
-        return false;
-      }
-      if (c < ncols - 1 && (q == end || *q != ',')) {
-        error = where + std::to_string(c + 2) + ": " +
-                (q == end ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
-                          : "expected ',' after column " + std::to_string(c + 1) + ", got '" + token_at(q, end) + "'");
-        return false;
-      }
+      if (c == ncols - 1 && q != end)
+        return fail(where + std::to_string(c + 1) + ": unexpected text after the last value: '" + token_at(q, end) +
+                    "' (expected " + std::to_string(ncols) + " columns)");
+      if (c < ncols - 1 && (q == end || *q != ','))
+        return fail(where + std::to_string(c + 2) + ": " +
+                    (q == end
+                         ? "missing value (expected " + std::to_string(ncols) + " comma-separated columns)"
+                         : "expected ',' after column " + std::to_string(c + 1) + ", got '" + token_at(q, end) + "'"));
       p = q + (c == ncols - 1 ? 0 : 1);
     }
-    if (ts < prev_t) {
-      error = opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" + std::to_string(ts) +
-              " ns after " + std::to_string(prev_t) + " ns)";
-      return false;
-    }
+    if (ts < prev_t)
+      return fail(opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" +
+                  std::to_string(ts) + " ns after " + std::to_string(prev_t) + " ns)");
     prev_t = ts;
     s.t_ns = ts;
     const auto at = [&](Col k) { return v[static_cast<std::size_t>(idx[k])]; };
     s.gyr = {at(kWx), at(kWy), at(kWz)};
     s.acc = {at(kAx), at(kAy), at(kAz)};
     ++st.samples;
-    if (!on_sample(s)) return true;
+    if (!on_sample(s)) return {};
   }
-  return error.empty();
+  if (r.failed()) return fail(r.error());
+  return {};
 }
 
 // ---- LPBUS captures ---------------------------------------------------------------------------------------------
 
-bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, std::string& error,
-                  ReadStats& st) {
+Status read_capture(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample, ReadStats& st) {
   capture::CaptureReader cr;
-  if (!cr.open(opt.acc_path, error)) return false;
+  if (Status opened = cr.open(opt.acc_path); !opened) return opened;
   std::optional<lpbus::DataFormat> fmt = cr.info().format;
   if (!fmt) fmt = opt.data_format;
-  if (!fmt) {
-    error = opt.acc_path +
-            ": raw LPBUS dump without a capture header: the device's data format (transmit mask, precision, "
-            "angle unit) must be given";
-    return false;
-  }
+  if (!fmt)
+    return fail(opt.acc_path +
+                ": raw LPBUS dump without a capture header: the device's data format (transmit mask, precision, "
+                "angle unit) must be given");
   const std::size_t want = lpbus::data_payload_size(*fmt);
   lpbus::Parser parser;
   lpbus::ImuData data;
@@ -402,24 +391,20 @@ bool read_capture(const ReadOptions& opt, const std::function<bool(const TimedSa
   }
   const auto& ps = parser.stats();
   st.frames_bad += ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch;
-  if (!cr.error().empty()) {
-    error = cr.error();
-    return false;
-  }
+  if (!cr.error().empty()) return fail(cr.error());
   if (st.samples == 0 && size_mismatch > 0) {
-    error = opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +
-            std::to_string(last_bad_size) + " payload bytes, none of the " + std::to_string(want) +
-            " bytes the data format (mask 0x" +
-            [&] {
-              char b[16];
-              std::snprintf(b, sizeof b, "%X", fmt->mask);
-              return std::string(b);
-            }() +
-            (fmt->precision32 ? ", 32-bit" : ", 16-bit") + ") implies";
-    return false;
+    return fail(opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +
+                std::to_string(last_bad_size) + " payload bytes, none of the " + std::to_string(want) +
+                " bytes the data format (mask 0x" +
+                [&] {
+                  char b[16];
+                  std::snprintf(b, sizeof b, "%X", fmt->mask);
+                  return std::string(b);
+                }() +
+                (fmt->precision32 ? ", 32-bit" : ", 16-bit") + ") implies");
   }
   (void)other_frames;
-  return true;
+  return {};
 }
 
 }  // namespace
@@ -472,32 +457,27 @@ std::optional<InputFormat> guess_input_format(const std::string& path) {
   return std::nullopt;
 }
 
-bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
-                     std::string& error, ReadStats* stats) {
+Status for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
+                       ReadStats* stats) {
   ReadStats local;
   ReadStats& st = stats ? *stats : local;
   st = ReadStats{};
-  error.clear();
-  if (opt.acc_path.empty()) {
-    error = "no input file given";
-    return false;
-  }
+  if (opt.acc_path.empty()) return fail("no input file given");
   switch (opt.format) {
     case InputFormat::kImuTk:
-      return read_imu_tk(opt, on_sample, error, st);
+      return read_imu_tk(opt, on_sample, st);
     case InputFormat::kEuroc:
-      return read_euroc(opt, on_sample, error, st);
+      return read_euroc(opt, on_sample, st);
     case InputFormat::kCapture:
-      return read_capture(opt, on_sample, error, st);
+      return read_capture(opt, on_sample, st);
   }
-  error = "unknown input format";
-  return false;
+  return fail("unknown input format");
 }
 
-std::optional<Recording> read_recording(const ReadOptions& opt, std::string& error, ReadStats* stats) {
+Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats) {
   Recording rec;
   bool any_acc = false, any_gyr = false;
-  const bool ok = for_each_sample(
+  Status read = for_each_sample(
       opt,
       [&](const TimedSample& s) {
         rec.t_ns.push_back(s.t_ns);
@@ -507,8 +487,8 @@ std::optional<Recording> read_recording(const ReadOptions& opt, std::string& err
         any_gyr |= s.has_gyr;
         return true;
       },
-      error, stats);
-  if (!ok) return std::nullopt;
+      stats);
+  if (!read) return fail(std::move(read).error());
   if (!any_acc) rec.acc.clear();
   if (!any_gyr) rec.gyr.clear();
   return rec;

@@ -78,7 +78,7 @@ CaptureReader::~CaptureReader() {
   if (file_) std::fclose(static_cast<FILE*>(file_));
 }
 
-bool CaptureReader::open(const std::string& path, std::string& error) {
+Status CaptureReader::open(const std::string& path) {
   if (file_) {
     std::fclose(static_cast<FILE*>(file_));
     file_ = nullptr;
@@ -90,8 +90,9 @@ bool CaptureReader::open(const std::string& path, std::string& error) {
   offset_ = 0;
   FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) {
-    error = error_ = "cannot open capture " + path + ": " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    error_ = "cannot open capture " + path + ": " + std::strerror(e);
+    return fail(error_, e);
   }
   file_ = f;
   std::uint8_t h[kCaptureHeaderSize];
@@ -99,55 +100,54 @@ bool CaptureReader::open(const std::string& path, std::string& error) {
   if (got >= 8 && std::memcmp(h, kCaptureMagic, 8) == 0) {
     raw_ = false;
     if (got < 12) {
-      error = error_ = path + ": truncated capture header at byte " + std::to_string(got) + " (expected " +
-                       std::to_string(kCaptureHeaderSize) + " header bytes)";
-      return false;
+      error_ = path + ": truncated capture header at byte " + std::to_string(got) + " (expected " +
+               std::to_string(kCaptureHeaderSize) + " header bytes)";
+      return fail(error_);
     }
     const std::uint16_t version = get_u16(h + 8);
     const std::uint16_t hsize = get_u16(h + 10);
     if (version != kCaptureVersion) {
-      error = error_ = path + ": capture version " + std::to_string(version) + " at byte 8, expected " +
-                       std::to_string(kCaptureVersion);
-      return false;
+      error_ = path + ": capture version " + std::to_string(version) + " at byte 8, expected " +
+               std::to_string(kCaptureVersion);
+      return fail(error_);
     }
     if (hsize != kCaptureHeaderSize) {
-      error = error_ = path + ": capture header size " + std::to_string(hsize) + " at byte 10, expected " +
-                       std::to_string(kCaptureHeaderSize);
-      return false;
+      error_ = path + ": capture header size " + std::to_string(hsize) + " at byte 10, expected " +
+               std::to_string(kCaptureHeaderSize);
+      return fail(error_);
     }
     if (got < kCaptureHeaderSize) {
-      error = error_ = path + ": truncated capture header: file ends at byte " + std::to_string(got) + ", expected " +
-                       std::to_string(kCaptureHeaderSize) + " header bytes";
-      return false;
+      error_ = path + ": truncated capture header: file ends at byte " + std::to_string(got) + ", expected " +
+               std::to_string(kCaptureHeaderSize) + " header bytes";
+      return fail(error_);
     }
     const std::uint32_t flags = get_u32(h + 12);
     if (flags & 1u) {
       lpbus::DataFormat fmt;
       fmt.mask = get_u32(h + 16);
       if (h[20] != 16 && h[20] != 32) {
-        error = error_ =
-            path + ": capture header byte 20 (precision) is " + std::to_string(h[20]) + ", expected 16 or 32";
-        return false;
+        error_ = path + ": capture header byte 20 (precision) is " + std::to_string(h[20]) + ", expected 16 or 32";
+        return fail(error_);
       }
       if (h[21] > 1) {
-        error = error_ = path + ": capture header byte 21 (radians) is " + std::to_string(h[21]) + ", expected 0 or 1";
-        return false;
+        error_ = path + ": capture header byte 21 (radians) is " + std::to_string(h[21]) + ", expected 0 or 1";
+        return fail(error_);
       }
       if (fmt.mask == 0 || fmt.mask >= (1u << lpbus::kOutputCount)) {
-        error = error_ = path + ": capture header transmit mask 0x" + [&] {
+        error_ = path + ": capture header transmit mask 0x" + [&] {
           char b[16];
           std::snprintf(b, sizeof b, "%X", fmt.mask);
           return std::string(b);
         }() + " at byte 16 is not a valid IG1 mask (expected bits 0-16, not empty)";
-        return false;
+        return fail(error_);
       }
       fmt.precision32 = h[20] == 32;
       fmt.radians = h[21] == 1;
       const std::uint32_t scale_bits = get_u32(h + 24);
       std::memcpy(&fmt.gyr_i_rad_scale16, &scale_bits, 4);
       if (!(fmt.gyr_i_rad_scale16 > 0.f)) {
-        error = error_ = path + ": capture header gyro-I 16-bit scale at byte 24 is not positive";
-        return false;
+        error_ = path + ": capture header gyro-I 16-bit scale at byte 24 is not positive";
+        return fail(error_);
       }
       info_.format = fmt;
     }
@@ -159,7 +159,7 @@ bool CaptureReader::open(const std::string& path, std::string& error) {
   } else {
     std::rewind(f);  // a raw dump: every byte is data
   }
-  return true;
+  return {};
 }
 
 bool CaptureReader::next(Nanoseconds& host_time_ns, std::span<const std::uint8_t>& bytes) {
@@ -216,46 +216,41 @@ bool CaptureReader::next(Nanoseconds& host_time_ns, std::span<const std::uint8_t
 // ---- writer -----------------------------------------------------------------------------------------------------
 
 CaptureWriter::~CaptureWriter() {
-  close();
+  (void)close();  // a caller that cares about the result closes first
 }
 
-bool CaptureWriter::open(const std::string& path, const CaptureInfo& info, std::string& error) {
-  close();
+Status CaptureWriter::open(const std::string& path, const CaptureInfo& info) {
+  (void)close();  // the previous capture's result belonged to its own close()
   path_ = path;
-  error_.clear();
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) {
-    error = error_ = "cannot create capture " + path + ": " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail("cannot create capture " + path + ": " + std::strerror(e), e);
   }
   file_ = f;
-  if (!update_info(info)) {
-    error = error_;
-    return false;
-  }
-  return true;
+  return update_info(info);
 }
 
-bool CaptureWriter::update_info(const CaptureInfo& info) {
-  if (!file_) return false;
+Status CaptureWriter::update_info(const CaptureInfo& info) {
+  if (!file_) return fail("cannot write the header of " + path_ + ": " + std::strerror(EBADF), EBADF);
   FILE* f = static_cast<FILE*>(file_);
   std::uint8_t h[kCaptureHeaderSize];
   encode_header(info, h);
   const long pos = std::ftell(f);
   if (std::fseek(f, 0, SEEK_SET) != 0 || std::fwrite(h, 1, sizeof h, f) != sizeof h) {
-    error_ = "cannot write the header of " + path_ + ": " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail("cannot write the header of " + path_ + ": " + std::strerror(e), e);
   }
   if (pos > static_cast<long>(kCaptureHeaderSize) && std::fseek(f, pos, SEEK_SET) != 0) {
-    error_ = "cannot seek in " + path_ + ": " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail("cannot seek in " + path_ + ": " + std::strerror(e), e);
   }
-  return true;
+  return {};
 }
 
-bool CaptureWriter::write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes) {
-  if (!file_) return false;
-  if (bytes.empty()) return true;  // a record is never empty (the reader treats length 0 as corruption)
+Status CaptureWriter::write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes) {
+  if (!file_) return fail("cannot write to " + path_ + ": " + std::strerror(EBADF), EBADF);
+  if (bytes.empty()) return {};  // a record is never empty (the reader treats length 0 as corruption)
   FILE* f = static_cast<FILE*>(file_);
   std::size_t done = 0;
   while (done < bytes.size()) {  // split oversize chunks so every record stays within kCaptureMaxRecord
@@ -264,23 +259,23 @@ bool CaptureWriter::write(Nanoseconds host_time_ns, std::span<const std::uint8_t
     put_u64(rh, static_cast<std::uint64_t>(host_time_ns));
     put_u32(rh + 8, static_cast<std::uint32_t>(n));
     if (std::fwrite(rh, 1, sizeof rh, f) != sizeof rh || std::fwrite(bytes.data() + done, 1, n, f) != n) {
-      error_ = "cannot write to " + path_ + ": " + std::strerror(errno);
-      return false;
+      const int e = errno;
+      return fail("cannot write to " + path_ + ": " + std::strerror(e), e);
     }
     done += n;
   }
-  return true;
+  return {};
 }
 
-bool CaptureWriter::close() {
-  if (!file_) return true;
+Status CaptureWriter::close() {
+  if (!file_) return {};
   FILE* f = static_cast<FILE*>(file_);
   file_ = nullptr;
   if (std::fclose(f) != 0) {
-    error_ = "cannot finish " + path_ + ": " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail("cannot finish " + path_ + ": " + std::strerror(e), e);
   }
-  return true;
+  return {};
 }
 
 }  // namespace imurt::capture

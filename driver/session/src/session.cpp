@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <utility>
 
 namespace imurt::session {
 
@@ -167,15 +168,13 @@ Session::Reply Session::request(lpbus::Command cmd, const std::uint32_t* value, 
   return Reply::kTimeout;
 }
 
-SessionResult Session::handshake() {
-  SessionResult res;
+Status Session::handshake() {
   const std::string where = std::string(transport_.name()) + " at " + std::to_string(cfg_.baud) + " baud";
   std::uint8_t buf[64];
   std::size_t len = 0;
-  auto fail_io = [&](Reply r, lpbus::Command c) {
-    res.error = r == Reply::kHangup ? "device on " + std::string(transport_.name()) + " hung up during " + cmd_name(c)
-                                    : "I/O error on " + std::string(transport_.name()) + " during " + cmd_name(c);
-    return res;
+  auto fail_io = [&](Reply r, lpbus::Command c) -> Status {
+    return fail(r == Reply::kHangup ? "device on " + std::string(transport_.name()) + " hung up during " + cmd_name(c)
+                                    : "I/O error on " + std::string(transport_.name()) + " during " + cmd_name(c));
   };
   set_state(SessionState::kConfiguring);
   const std::uint64_t frames_before = parser_.stats().frames_ok;
@@ -185,18 +184,14 @@ SessionResult Session::handshake() {
     const std::uint64_t frames = parser_.stats().frames_ok - frames_before;
     const std::uint64_t bytes = local_.bytes_read - bytes_before;
     if (frames == 0) {
-      res.error = "no LPBUS reply on " + where + ": wrong port or baud?";
-      if (bytes > 0) res.error += " (" + std::to_string(bytes) + " bytes received, none formed an LPBUS frame)";
-    } else {
-      res.error = "the device on " + where + " sends LPBUS frames but did not acknowledge GOTO_COMMAND_MODE (" +
-                  std::to_string(cfg_.retries + 1) + " tries)";
+      std::string e = "no LPBUS reply on " + where + ": wrong port or baud?";
+      if (bytes > 0) e += " (" + std::to_string(bytes) + " bytes received, none formed an LPBUS frame)";
+      return fail(std::move(e));
     }
-    return res;
+    return fail("the device on " + where + " sends LPBUS frames but did not acknowledge GOTO_COMMAND_MODE (" +
+                std::to_string(cfg_.retries + 1) + " tries)");
   }
-  if (r == Reply::kNack) {
-    res.error = "device on " + where + " refused GOTO_COMMAND_MODE (NACK)";
-    return res;
-  }
+  if (r == Reply::kNack) return fail("device on " + where + " refused GOTO_COMMAND_MODE (NACK)");
   if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoCommandMode);
 
   struct Get {
@@ -247,55 +242,46 @@ SessionResult Session::handshake() {
     if (r == Reply::kNack) {
       char v[32];
       std::snprintf(v, sizeof v, s.cmd == lpbus::Command::kSetImuTransmitData ? "0x%X" : "%u", s.value);
-      res.error = "device on " + where + " refused " + cmd_name(s.cmd) + " " + v + " (NACK)";
-      return res;
+      return fail("device on " + where + " refused " + cmd_name(s.cmd) + " " + v + " (NACK)");
     }
-    if (r == Reply::kTimeout) {
-      res.error =
-          "no ACK for " + cmd_name(s.cmd) + " from " + where + " after " + std::to_string(cfg_.retries + 1) + " tries";
-      return res;
-    }
+    if (r == Reply::kTimeout)
+      return fail("no ACK for " + cmd_name(s.cmd) + " from " + where + " after " + std::to_string(cfg_.retries + 1) +
+                  " tries");
     return fail_io(r, s.cmd);
   }
   len = 0;
   r = request(lpbus::Command::kGotoStreamMode, nullptr, buf, len);
-  if (r == Reply::kTimeout || r == Reply::kNack) {
-    res.error = std::string(r == Reply::kNack ? "device refused" : "no ACK for") + " GOTO_STREAM_MODE on " + where;
-    return res;
-  }
+  if (r == Reply::kTimeout || r == Reply::kNack)
+    return fail(std::string(r == Reply::kNack ? "device refused" : "no ACK for") + " GOTO_STREAM_MODE on " + where);
   if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoStreamMode);
-  res.ok = true;
-  return res;
+  return {};
 }
 
-SessionResult Session::connect() {
-  SessionResult res;
+Status Session::connect() {
   set_state(SessionState::kConnecting);
   transport_.close();
-  const transport::OpenResult o = transport_.open();
-  if (!o.ok) {
+  Status opened = transport_.open();
+  if (!opened) {
     ++local_.open_failures;
-    res.error = o.message;
     publish();
     set_state(SessionState::kFailed);
-    return res;
+    return opened;
   }
   parser_.reset();
   if (cfg_.configure) {
-    res = handshake();
+    Status configured = handshake();
     publish();
-    if (!res.ok) {
+    if (!configured) {
       transport_.close();
       set_state(SessionState::kFailed);
-      return res;
+      return configured;
     }
   }
-  res.ok = true;
   last_data_mono_ = monotonic_now();
   in_stall_ = false;
   set_state(SessionState::kStreaming);
   if (on_streaming) on_streaming(device_, cfg_.format);
-  return res;
+  return {};
 }
 
 // ---- streaming --------------------------------------------------------------------------------------------------
@@ -386,8 +372,7 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
       sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
     if (stop_requested()) break;
     if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
-    const SessionResult r = connect();
-    if (r.ok) {
+    if (connect()) {
       ++local_.reconnects;
       publish();
       return true;
@@ -399,25 +384,21 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
   return false;
 }
 
-SessionResult Session::run(Nanoseconds end_time_ns) {
-  SessionResult res = connect();
-  if (!res.ok) return res;
+Status Session::run(Nanoseconds end_time_ns) {
+  if (Status connected = connect(); !connected) return connected;
   return stream(end_time_ns);
 }
 
-SessionResult Session::stream(Nanoseconds end_time_ns) {
-  SessionResult res;
+Status Session::stream(Nanoseconds end_time_ns) {
   for (;;) {
     if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
     if (poll(end_time_ns > 0 ? end_time_ns : monotonic_now() + cfg_.poll_interval_ns)) continue;
     if (!cfg_.reconnect) break;
     if (!reconnect_loop(end_time_ns)) {
       if (!stop_requested() && !(end_time_ns > 0 && monotonic_now() >= end_time_ns)) {
-        res.ok = false;
-        res.error = "gave up reconnecting to " + std::string(transport_.name());
         set_state(SessionState::kFailed);
         publish();
-        return res;
+        return fail("gave up reconnecting to " + std::string(transport_.name()));
       }
       break;
     }
@@ -425,8 +406,7 @@ SessionResult Session::stream(Nanoseconds end_time_ns) {
   transport_.close();
   set_state(SessionState::kStopped);
   publish();
-  res.ok = true;
-  return res;
+  return {};
 }
 
 }  // namespace imurt::session

@@ -12,22 +12,15 @@ namespace imurt::transport {
 ReplayTransport::ReplayTransport(std::string path, Options options)
     : path_(std::move(path)), name_("replay:" + path_), options_(options) {}
 
-OpenResult ReplayTransport::open() {
-  OpenResult res;
-  std::string err;
+Status ReplayTransport::open() {
   pending_ = {};
   first_time_ = -1;
   start_mono_ = 0;
   bytes_released_ = 0;
   open_ = false;
-  if (!reader_.open(path_, err)) {
-    res.message = err;
-    res.not_found = (errno == ENOENT);
-    return res;
-  }
-  open_ = true;
-  res.ok = true;
-  return res;
+  Status s = reader_.open(path_);
+  open_ = s.has_value();
+  return s;
 }
 
 namespace {
@@ -102,11 +95,9 @@ void ReplayTransport::close() noexcept {
 
 IoResult RecordingTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
   IoResult r = inner_.read(buf, deadline_ns);
-  if (recording_ && r.ok() && r.bytes > 0 && !write_failed_) {
-    if (writer_.write(r.host_time_ns, std::span<const std::uint8_t>(buf.data(), r.bytes)))
-      bytes_recorded_ += r.bytes;
-    else
-      write_failed_ = true;  // reported by the owner (writer_.error()); the live session goes on
+  if (recording_ && r.ok() && r.bytes > 0 && write_status_) {
+    write_status_ = writer_.write(r.host_time_ns, std::span<const std::uint8_t>(buf.data(), r.bytes));
+    if (write_status_) bytes_recorded_ += r.bytes;
   }
   return r;
 }

@@ -30,6 +30,10 @@ const char* to_string(IoStatus s) noexcept {
   return "?";
 }
 
+bool is_absent(const Error& e) noexcept {
+  return e.code == ENOENT || e.code == ENXIO || e.code == ENODEV;
+}
+
 bool is_supported_baud(std::uint32_t baud) noexcept {
   switch (baud) {
     case 9600:
@@ -198,22 +202,18 @@ TermiosTransport::~TermiosTransport() {
   close();
 }
 
-OpenResult TermiosTransport::open() {
+Status TermiosTransport::open() {
   close();
-  OpenResult res;
   const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     const int e = errno;
-    res.not_found = (e == ENOENT || e == ENXIO || e == ENODEV);
-    res.message = "cannot open " + path_ + ": " + errno_text(e);
-    return res;
+    return fail("cannot open " + path_ + ": " + errno_text(e), e);
   }
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
     const int e = errno;
     ::close(fd);
-    res.message = path_ + " is not a terminal device (tcgetattr: " + errno_text(e) + ")";
-    return res;
+    return fail(path_ + " is not a terminal device (tcgetattr: " + errno_text(e) + ")", e);
   }
   ::cfmakeraw(&tio);
   tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);  // the real capture lost 0x11/0x13 to XON/XOFF
@@ -226,17 +226,15 @@ OpenResult TermiosTransport::open() {
   const speed_t sp = to_speed(baud_);
   if (sp == 0) {
     ::close(fd);
-    res.message = "unsupported baud " + std::to_string(baud_) + " for " + path_ +
-                  " (termios supports 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)";
-    return res;
+    return fail("unsupported baud " + std::to_string(baud_) + " for " + path_ +
+                " (termios supports 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)");
   }
   ::cfsetispeed(&tio, sp);
   ::cfsetospeed(&tio, sp);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
     const int e = errno;
     ::close(fd);
-    res.message = "cannot configure " + path_ + " (tcsetattr: " + errno_text(e) + ")";
-    return res;
+    return fail("cannot configure " + path_ + " (tcsetattr: " + errno_text(e) + ")", e);
   }
   // A second, blocking descriptor of the same tty for reads that may wait a whole VTIME (see read()). CLOCAL is set,
   // so opening it does not wait for a carrier.
@@ -244,15 +242,13 @@ OpenResult TermiosTransport::open() {
   if (rfd < 0) {
     const int e = errno;
     ::close(fd);
-    res.message = "cannot open " + path_ + " for blocking reads: " + errno_text(e);
-    return res;
+    return fail("cannot open " + path_ + " for blocking reads: " + errno_text(e), e);
   }
   ::tcflush(fd, TCIFLUSH);  // stale bytes from before we opened are not this session's
   fd_ = fd;
   rfd_ = rfd;
   drained_ = true;
-  res.ok = true;
-  return res;
+  return {};
 }
 
 // Two ways to wait for bytes:
@@ -334,50 +330,47 @@ std::string sp_error_text() {
 }
 }  // namespace
 
-OpenResult SerialPortTransport::open() {
+Status SerialPortTransport::open() {
   close();
-  OpenResult res;
   sp_port* port = nullptr;
   if (sp_get_port_by_name(path_.c_str(), &port) != SP_OK || port == nullptr) {
     struct stat st {};
-    res.not_found = ::stat(path_.c_str(), &st) != 0;
-    res.message = res.not_found ? "serial port " + path_ + " does not exist"
-                                : "libserialport cannot use " + path_ + ": " + sp_error_text() +
-                                      " (a pty? use the termios transport)";
-    return res;
+    if (::stat(path_.c_str(), &st) != 0) return fail("serial port " + path_ + " does not exist", ENOENT);
+    return fail("libserialport cannot use " + path_ + ": " + sp_error_text() + " (a pty? use the termios transport)");
   }
-  auto fail = [&](const char* what) {
-    res.message = std::string("cannot ") + what + " on " + path_ + ": " + sp_error_text();
+  // libserialport reports the OS error of a failed call through sp_last_error_code() (errno on Linux).
+  auto port_fail = [&](const char* what) -> Status {
+    const int e = sp_last_error_code();
+    Status s = fail(std::string("cannot ") + what + " on " + path_ + ": " + sp_error_text(), e);
     sp_close(port);
     sp_free_port(port);
-    return res;
+    return s;
   };
   if (sp_open(port, SP_MODE_READ_WRITE) != SP_OK) {
-    res.message = "cannot open " + path_ + ": " + sp_error_text();
-    res.not_found = (errno == ENOENT || errno == ENODEV || errno == ENXIO);
+    const int e = errno;
+    Status s = fail("cannot open " + path_ + ": " + sp_error_text(), e);
     sp_free_port(port);
-    return res;
+    return s;
   }
-  if (sp_set_baudrate(port, static_cast<int>(baud_)) != SP_OK) return fail("set the baud rate");
-  if (sp_set_bits(port, 8) != SP_OK) return fail("set 8 data bits");
-  if (sp_set_parity(port, SP_PARITY_NONE) != SP_OK) return fail("set no parity");
-  if (sp_set_stopbits(port, 1) != SP_OK) return fail("set 1 stop bit");
-  if (sp_set_flowcontrol(port, SP_FLOWCONTROL_NONE) != SP_OK) return fail("disable flow control");
-  if (sp_set_xon_xoff(port, SP_XONXOFF_DISABLED) != SP_OK) return fail("disable XON/XOFF");
+  if (sp_set_baudrate(port, static_cast<int>(baud_)) != SP_OK) return port_fail("set the baud rate");
+  if (sp_set_bits(port, 8) != SP_OK) return port_fail("set 8 data bits");
+  if (sp_set_parity(port, SP_PARITY_NONE) != SP_OK) return port_fail("set no parity");
+  if (sp_set_stopbits(port, 1) != SP_OK) return port_fail("set 1 stop bit");
+  if (sp_set_flowcontrol(port, SP_FLOWCONTROL_NONE) != SP_OK) return port_fail("disable flow control");
+  if (sp_set_xon_xoff(port, SP_XONXOFF_DISABLED) != SP_OK) return port_fail("disable XON/XOFF");
   int fd = -1;
-  if (sp_get_port_handle(port, &fd) != SP_OK || fd < 0) return fail("get the file descriptor");
+  if (sp_get_port_handle(port, &fd) != SP_OK || fd < 0) return port_fail("get the file descriptor");
   termios tio{};  // libserialport leaves VMIN=0: make read() == 0 mean hang-up only, as in TermiosTransport
-  if (::tcgetattr(fd, &tio) != 0) return fail("read the line settings");
+  if (::tcgetattr(fd, &tio) != 0) return port_fail("read the line settings");
   tio.c_cc[VMIN] = 1;
   tio.c_cc[VTIME] = 0;
-  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return fail("set VMIN");
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return port_fail("set VMIN");
   const int fl = ::fcntl(fd, F_GETFL);
-  if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) return fail("make the port non-blocking");
+  if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) return port_fail("make the port non-blocking");
   sp_flush(port, SP_BUF_INPUT);
   port_ = port;
   fd_ = fd;
-  res.ok = true;
-  return res;
+  return {};
 }
 
 IoResult SerialPortTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
@@ -400,13 +393,10 @@ void SerialPortTransport::close() noexcept {
 
 // ---- port listing -----------------------------------------------------------------------------------------------
 
-bool list_serial_ports(std::vector<PortInfo>& out, std::string& error) {
-  out.clear();
+Expected<std::vector<PortInfo>> list_serial_ports() {
+  std::vector<PortInfo> out;
   sp_port** ports = nullptr;
-  if (sp_list_ports(&ports) != SP_OK) {
-    error = "cannot list serial ports: " + sp_error_text();
-    return false;
-  }
+  if (sp_list_ports(&ports) != SP_OK) return fail("cannot list serial ports: " + sp_error_text(), sp_last_error_code());
   auto str = [](const char* c) { return c ? std::string(c) : std::string(); };
   for (sp_port** p = ports; p && *p; ++p) {
     PortInfo info;
@@ -436,7 +426,7 @@ bool list_serial_ports(std::vector<PortInfo>& out, std::string& error) {
     out.push_back(std::move(info));
   }
   sp_free_port_list(ports);
-  return true;
+  return out;
 }
 
 // ---- selection --------------------------------------------------------------------------------------------------
@@ -458,7 +448,7 @@ namespace {
 class AutoSerialTransport final : public Transport {
  public:
   AutoSerialTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
-  OpenResult open() override {
+  Status open() override {
     const TransportKind k = resolve_transport_kind(path_, TransportKind::kAuto);
     if (!impl_ || k != kind_) {
       impl_.reset();

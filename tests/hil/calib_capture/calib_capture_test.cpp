@@ -62,8 +62,8 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   ro.acc_path = prefix + ".cap";
   std::string err;
   readers::ReadStats st;
-  const auto rec = readers::read_recording(ro, err, &st);
-  ASSERT_TRUE(rec.has_value()) << err;
+  const auto rec = readers::read_recording(ro, &st);
+  ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_GT(rec->t_ns.size(), 1500u);
   EXPECT_EQ(st.frames_bad, 0u);
   // The calibration is close to the simulator's truth (short holds: loose bounds).
@@ -108,12 +108,11 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   EXPECT_NE(out.find("capture only"), std::string::npos) << out;
   std::ifstream f(prefix + ".cap", std::ios::binary);
   EXPECT_TRUE(f.good());
-  std::string err;
   readers::ReadOptions ro;
   ro.format = readers::InputFormat::kCapture;
   ro.acc_path = prefix + ".cap";
-  const auto rec = readers::read_recording(ro, err);
-  ASSERT_TRUE(rec.has_value()) << err;
+  const auto rec = readers::read_recording(ro);
+  ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_GT(rec->t_ns.size(), 1000u);
   EXPECT_FALSE(rec->gyr.empty());
 }

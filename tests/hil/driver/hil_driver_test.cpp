@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/transport/transport.hpp"
 #include "sim_process.hpp"
 #include "wire_truth.hpp"
 
@@ -79,9 +79,9 @@ RunResult run_pipeline(SimProcess& sim, pipeline::PipelineConfig cfg) {
   auto transport = transport::make_serial_transport(sim.link, 921600);
   cfg.session.give_up_after_ns = 0;
   pipeline::Pipeline p(*transport, cfg);
-  const session::SessionResult r = p.start();
-  EXPECT_TRUE(r.ok) << r.error;
-  if (!r.ok) return out;
+  const Status r = p.start();
+  EXPECT_TRUE(r) << r.error().message;
+  if (!r) return out;
   out.samples.reserve(10000);
   bool sim_done = false;
   Nanoseconds done_at = 0;

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "imurt/capture/capture.hpp"
-#include "imurt/transport/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/transport/replay.hpp"
 
 using namespace imurt;
 
@@ -37,7 +37,7 @@ struct Decoded {
 Decoded decode(const std::string& path, bool paced = false, const pipeline::PipelineConfig* override_cfg = nullptr) {
   Decoded d;
   transport::ReplayTransport probe(path);
-  EXPECT_TRUE(probe.open().ok);
+  EXPECT_TRUE(probe.open());
   pipeline::PipelineConfig cfg;
   if (override_cfg) {
     cfg = *override_cfg;
@@ -55,8 +55,8 @@ Decoded decode(const std::string& path, bool paced = false, const pipeline::Pipe
     d.csv.append(line, pipeline::format_euroc_line(s, line, sizeof line));
     d.samples.push_back(s);
   });
-  const session::SessionResult r = p.run();
-  d.ok = r.ok && t.error().empty();
+  const Status r = p.run();
+  d.ok = r && t.error().empty();
   d.stats = p.session().stats();
   return d;
 }
@@ -92,15 +92,14 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, ReplayFixture, ::testing::Values("static32", 
 
 TEST(ReplayFixtures, HeadersDescribeTheRecordedFormat) {
   capture::CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(kDir + "static16.cap", err)) << err;
+  ASSERT_TRUE(r.open(kDir + "static16.cap")) << r.error();
   ASSERT_TRUE(r.info().format.has_value());
   EXPECT_FALSE(r.info().format->precision32);
   EXPECT_TRUE(r.info().format->radians);
   EXPECT_EQ(r.info().format->mask, 0x10005u);
   EXPECT_EQ(r.info().stream_rate_hz, 100u);
   EXPECT_FALSE(r.info().device.model.empty());
-  ASSERT_TRUE(r.open(kDir + "static32.cap", err)) << err;
+  ASSERT_TRUE(r.open(kDir + "static32.cap")) << r.error();
   EXPECT_TRUE(r.info().format->precision32);
 }
 
@@ -136,8 +135,7 @@ TEST(ReplayFixtures, FaultFixtureCountsResyncsAndGaps) {
 TEST(ReplayFixtures, RawDumpOfTheSameBytesGivesTheSameValues) {
   // Strip the capture to its bytes: a raw dump (no header, no times) decodes to the same values given the format.
   capture::CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(kDir + "static32.cap", err));
+  ASSERT_TRUE(r.open(kDir + "static32.cap"));
   const lpbus::DataFormat fmt = *r.info().format;
   const std::string raw = ::testing::TempDir() + "imurt_static32.raw";
   {
@@ -196,7 +194,7 @@ TEST(ReplayCli, ImurtReplayWritesTheSameCsvAndFailsClearlyOnARawDumpWithoutForma
 TEST(ReplayFixtures, FixedPointCorrectorAgreesWithTheFloatPathOnSixteenBitData) {
   // The same capture through the float and the fixed-point corrector stage, with a non-trivial calibration.
   transport::ReplayTransport probe(kDir + "static16.cap");
-  ASSERT_TRUE(probe.open().ok);
+  ASSERT_TRUE(probe.open());
   ASSERT_TRUE(probe.info().format.has_value());
   pipeline::PipelineConfig cfg;
   cfg.session.format = *probe.info().format;

@@ -68,7 +68,36 @@ TEST(AllanAccumulator, GridIsLogSpacedAndBounded) {
   }
   // State does not depend on the record length: ~34 levels x 129 x 6 doubles.
   EXPECT_LT(acc.memory_bytes(), 1u << 20);
-  EXPECT_THROW(AllanAccumulator(GridConfig{0, 64, 34}), std::invalid_argument);
+}
+
+TEST(AllanAccumulator, GridOutsideItsRangesIsRefusedByName) {
+  EXPECT_TRUE(check_grid(GridConfig{}));
+  EXPECT_TRUE(check_grid(GridConfig{1000, 1 << 20, 40}));
+  const Status ppd = check_grid(GridConfig{0, 64, 34});
+  ASSERT_FALSE(ppd);
+  EXPECT_EQ(ppd.error().message, "allan: points_per_decade 0 out of range, expected 1..1000");
+  const Status m0 = check_grid(GridConfig{10, 3, 34});
+  ASSERT_FALSE(m0);
+  EXPECT_NE(m0.error().message.find("m0 3"), std::string::npos) << m0.error().message;
+  const Status levels = check_grid(GridConfig{10, 64, 41});
+  ASSERT_FALSE(levels);
+  EXPECT_NE(levels.error().message.find("max_levels 41"), std::string::npos) << levels.error().message;
+  // analyze_file takes its grid from a caller: refused before anything is read.
+  AnalysisConfig bad;
+  bad.grid.points_per_decade = 0;
+  readers::ReadOptions in;
+  in.acc_path = "/nonexistent/imurt-allan-input";
+  const auto analysed = analyze_file(in, std::nullopt, bad);
+  ASSERT_FALSE(analysed);
+  EXPECT_NE(analysed.error().message.find("points_per_decade 0"), std::string::npos) << analysed.error().message;
+  // A bad grid is a programming error: asserted in debug builds, clamped into range in release builds.
+  EXPECT_DEBUG_DEATH(
+      {
+        const AllanAccumulator acc(GridConfig{0, 64, 34});
+        EXPECT_EQ(acc.config().points_per_decade, 1);
+        EXPECT_GT(acc.grid_size(), 0u);
+      },
+      "check_grid");
 }
 
 TEST(AllanAccumulator, BoundedMemoryWithinExactConfidenceInterval) {

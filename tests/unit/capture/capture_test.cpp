@@ -1,7 +1,9 @@
 // Capture files (round trip, raw dumps, corruption errors), replay at pace vs fast, recording decorator.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -52,8 +54,8 @@ struct Rec {
 std::string write_capture(const std::string& name, const std::vector<Rec>& recs) {
   const std::string path = tmp(name);
   CaptureWriter w;
-  std::string err;
-  EXPECT_TRUE(w.open(path, sample_info(), err)) << err;
+  const Status opened = w.open(path, sample_info());
+  EXPECT_TRUE(opened) << opened.error().message;
   for (const auto& r : recs) EXPECT_TRUE(w.write(r.t, r.b));
   EXPECT_TRUE(w.close());
   return path;
@@ -65,8 +67,8 @@ TEST(Capture, RoundTripKeepsHeaderAndRecords) {
   const std::vector<Rec> recs = {{1000, {0x3A, 1, 2}}, {2'000'000, {0x0D, 0x0A}}, {5'000'000'000LL, {9}}};
   const std::string path = write_capture("rt", recs);
   CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(path, err)) << err;
+  const Status opened = r.open(path);
+  ASSERT_TRUE(opened) << opened.error().message;
   EXPECT_FALSE(r.is_raw_dump());
   ASSERT_TRUE(r.info().format.has_value());
   EXPECT_EQ(r.info().format->mask, 0x10005u);
@@ -96,14 +98,13 @@ TEST(Capture, RoundTripKeepsHeaderAndRecords) {
 TEST(Capture, UpdateInfoRewritesTheHeaderInPlace) {
   const std::string path = tmp("upd");
   CaptureWriter w;
-  std::string err;
-  ASSERT_TRUE(w.open(path, CaptureInfo{}, err)) << err;
+  ASSERT_TRUE(w.open(path, CaptureInfo{}));
   ASSERT_TRUE(w.write(7, std::vector<std::uint8_t>{1, 2, 3}));
   ASSERT_TRUE(w.update_info(sample_info()));
   ASSERT_TRUE(w.write(8, std::vector<std::uint8_t>{4}));
   ASSERT_TRUE(w.close());
   CaptureReader r;
-  ASSERT_TRUE(r.open(path, err)) << err;
+  ASSERT_TRUE(r.open(path));
   ASSERT_TRUE(r.info().format.has_value());
   EXPECT_EQ(r.info().device.model, "LPMS-IG1-RS232");
   Nanoseconds t;
@@ -123,8 +124,7 @@ TEST(Capture, AFileWithoutTheMagicIsARawDump) {
   for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(i * 7);
   write_all(path, bytes);
   CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(path, err)) << err;
+  ASSERT_TRUE(r.open(path));
   EXPECT_TRUE(r.is_raw_dump());
   EXPECT_FALSE(r.info().format.has_value());
   std::vector<std::uint8_t> got;
@@ -145,8 +145,7 @@ TEST(Capture, TruncatedRecordIsAnErrorNamingFileAndOffset) {
   bytes.resize(bytes.size() - 2);  // cut the second record's data
   write_all(path, bytes);
   CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(path, err));
+  ASSERT_TRUE(r.open(path));
   Nanoseconds t;
   std::span<const std::uint8_t> b;
   ASSERT_TRUE(r.next(t, b));
@@ -158,7 +157,7 @@ TEST(Capture, TruncatedRecordIsAnErrorNamingFileAndOffset) {
   // a record header cut short
   bytes.resize(kCaptureHeaderSize + 12 + 4 + 5);
   write_all(path, bytes);
-  ASSERT_TRUE(r.open(path, err));
+  ASSERT_TRUE(r.open(path));
   ASSERT_TRUE(r.next(t, b));
   EXPECT_FALSE(r.next(t, b));
   EXPECT_NE(r.error().find("truncated record header at byte " + second), std::string::npos) << r.error();
@@ -173,8 +172,7 @@ TEST(Capture, CorruptLengthAndHeaderAreErrors) {
   bad[kCaptureHeaderSize + 11] = 0x7F;
   write_all(path, bad);
   CaptureReader r;
-  std::string err;
-  ASSERT_TRUE(r.open(path, err));
+  ASSERT_TRUE(r.open(path));
   Nanoseconds t;
   std::span<const std::uint8_t> b;
   EXPECT_FALSE(r.next(t, b));
@@ -183,28 +181,53 @@ TEST(Capture, CorruptLengthAndHeaderAreErrors) {
   bad = bytes;
   bad[8] = 9;  // version
   write_all(path, bad);
-  EXPECT_FALSE(r.open(path, err));
-  EXPECT_NE(err.find("version 9 at byte 8"), std::string::npos) << err;
+  Status o = r.open(path);
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("version 9 at byte 8"), std::string::npos) << o.error().message;
   bad = bytes;
   bad[20] = 24;  // precision
   write_all(path, bad);
-  EXPECT_FALSE(r.open(path, err));
-  EXPECT_NE(err.find("byte 20"), std::string::npos) << err;
+  o = r.open(path);
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("byte 20"), std::string::npos) << o.error().message;
   bad = bytes;
   bad.resize(50);  // header cut
   write_all(path, bad);
-  EXPECT_FALSE(r.open(path, err));
-  EXPECT_NE(err.find("truncated capture header"), std::string::npos) << err;
-  EXPECT_FALSE(r.open(tmp("does-not-exist"), err));
-  EXPECT_NE(err.find("does-not-exist"), std::string::npos) << err;
+  o = r.open(path);
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("truncated capture header"), std::string::npos) << o.error().message;
+  EXPECT_EQ(r.error(), o.error().message);  // next() refuses to read on
+  o = r.open(tmp("does-not-exist"));
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("does-not-exist"), std::string::npos) << o.error().message;
+  EXPECT_EQ(o.error().code, ENOENT);
   std::filesystem::remove(path);
+}
+
+TEST(Capture, WriteErrorsNameTheFileAndTheErrnoText) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  CaptureWriter w;
+  ASSERT_TRUE(w.open("/dev/full", CaptureInfo{}));      // buffered: the header is not on the device yet
+  const std::vector<std::uint8_t> big(1u << 16, 0x3A);  // more than the stdio buffer: the write reaches the device
+  const Status s = w.write(1, big);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().code, ENOSPC);
+  EXPECT_EQ(s.error().message, std::string("cannot write to /dev/full: ") + std::strerror(ENOSPC));
+  const Status c = w.close();  // fails too if stdio still holds bytes for the device
+  if (!c) {
+    EXPECT_NE(c.error().message.find("/dev/full"), std::string::npos) << c.error().message;
+  }
+  EXPECT_TRUE(w.close());  // closed: nothing left to fail
+  const Status n = w.write(2, big);
+  ASSERT_FALSE(n);
+  EXPECT_NE(n.error().message.find("/dev/full"), std::string::npos) << n.error().message;
 }
 
 TEST(ReplayTransport, FastReplaysAtOnceWithRecordedTimes) {
   const std::vector<Rec> recs = {{1'000'000'000, {1, 2}}, {1'100'000'000, {3}}, {1'200'000'000, {4, 5, 6}}};
   const std::string path = write_capture("fast", recs);
   ReplayTransport t(path);
-  ASSERT_TRUE(t.open().ok);
+  ASSERT_TRUE(t.open());
   EXPECT_EQ(t.info().stream_rate_hz, 250u);
   std::uint8_t buf[2];  // smaller than a record: chunks are split, times kept
   std::vector<std::pair<Nanoseconds, std::uint8_t>> got;
@@ -230,7 +253,7 @@ TEST(ReplayTransport, PacedReleasesChunksAtRecordedPace) {
   const std::vector<Rec> recs = {{5'000'000'000, {1}}, {5'080'000'000, {2}}, {5'160'000'000, {3}}};
   const std::string path = write_capture("paced", recs);
   ReplayTransport t(path, ReplayTransport::Options{true, 921600});
-  ASSERT_TRUE(t.open().ok);
+  ASSERT_TRUE(t.open());
   std::uint8_t buf[8];
   std::vector<Nanoseconds> arrival;
   const Nanoseconds start = monotonic_now();
@@ -260,17 +283,41 @@ TEST(ReplayTransport, CorruptCaptureReportsAnError) {
   bytes.resize(bytes.size() - 1);
   write_all(path, bytes);
   ReplayTransport t(path);
-  ASSERT_TRUE(t.open().ok);
+  ASSERT_TRUE(t.open());
   std::uint8_t buf[16];
   EXPECT_EQ(t.read(buf, 0).status, IoStatus::kOk);
   const IoResult r = t.read(buf, 0);
   EXPECT_EQ(r.status, IoStatus::kError);
   EXPECT_NE(t.error().find("truncated record"), std::string::npos) << t.error();
   ReplayTransport missing(tmp("nope"));
-  const OpenResult o = missing.open();
-  EXPECT_FALSE(o.ok);
-  EXPECT_NE(o.message.find("nope"), std::string::npos);
+  const Status o = missing.open();
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().message.find("nope"), std::string::npos);
+  EXPECT_EQ(o.error().code, ENOENT);
+  EXPECT_FALSE(missing.is_open());
   std::filesystem::remove(path);
+}
+
+TEST(RecordingTransport, AFailedWriteStopsRecordingButNotTheSession) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const std::vector<std::uint8_t> big(1u << 16, 0x3A);
+  const std::string src = write_capture("rec_full_src", {{10, big}, {20, {1, 2}}});
+  ReplayTransport inner(src);
+  CaptureWriter w;
+  ASSERT_TRUE(w.open("/dev/full", CaptureInfo{}));
+  RecordingTransport rec(inner, w);
+  ASSERT_TRUE(rec.open());
+  rec.set_recording(true);
+  std::vector<std::uint8_t> buf(big.size());
+  std::size_t got = 0;
+  for (IoResult r = rec.read(buf, 0); r.status == IoStatus::kOk; r = rec.read(buf, 0)) got += r.bytes;
+  EXPECT_EQ(got, big.size() + 2);  // every byte still reached the session
+  ASSERT_FALSE(rec.write_status());
+  EXPECT_EQ(rec.write_status().error().code, ENOSPC);
+  EXPECT_NE(rec.write_status().error().message.find("/dev/full"), std::string::npos);
+  EXPECT_EQ(rec.bytes_recorded(), 0u);
+  (void)w.close();
+  std::filesystem::remove(src);
 }
 
 TEST(RecordingTransport, RecordsWhatWasReadOnlyWhileOn) {
@@ -279,20 +326,21 @@ TEST(RecordingTransport, RecordsWhatWasReadOnlyWhileOn) {
   const std::string dst = tmp("rec_dst");
   ReplayTransport inner(src);
   CaptureWriter w;
-  std::string err;
-  ASSERT_TRUE(w.open(dst, CaptureInfo{}, err));
+  ASSERT_TRUE(w.open(dst, CaptureInfo{}));
   RecordingTransport rec(inner, w);
-  ASSERT_TRUE(rec.open().ok);
+  ASSERT_TRUE(rec.open());
   std::uint8_t buf[16];
   ASSERT_EQ(rec.read(buf, 0).status, IoStatus::kOk);  // not recorded: recording is off
   rec.set_recording(true);
   while (rec.read(buf, 0).status == IoStatus::kOk) {
   }
   EXPECT_EQ(rec.bytes_recorded(), 3u);
+  EXPECT_TRUE(rec.write_status());
   ASSERT_TRUE(w.update_info(sample_info()));
   ASSERT_TRUE(w.close());
   CaptureReader r;
-  ASSERT_TRUE(r.open(dst, err)) << err;
+  const Status opened = r.open(dst);
+  ASSERT_TRUE(opened) << opened.error().message;
   Nanoseconds t;
   std::span<const std::uint8_t> b;
   ASSERT_TRUE(r.next(t, b));

@@ -73,6 +73,17 @@ TEST_F(CliInputs, Allan) {
   expect_named(run({"allan", existing(), "--format", "imu_tk", "--gyr", missing()}), missing(), kNoEnt);
 }
 
+// The Allan tau grid is the accumulator's precondition (allan::check_grid); its one user-facing field is refused at
+// the flag, naming it and the range, before any file is read.
+TEST_F(CliInputs, AllanPointsPerDecadeOutsideItsRange) {
+  for (const char* v : {"0", "1001"}) {
+    const CliRun r = run({"allan", existing(), "--format", "imu_tk", "--points-per-decade", v});
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("--points-per-decade"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("1 to 1000"), std::string::npos) << r.output;
+  }
+}
+
 TEST_F(CliInputs, Replay) {
   expect_named(run({"replay", missing()}), missing(), kNoEnt);
   expect_named(run({"replay", directory()}), directory(), kIsDir);

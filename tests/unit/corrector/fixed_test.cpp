@@ -82,8 +82,8 @@ TEST(FixedCorrector, WithinHalfLsbOfReferenceOnRandomInputs) {
   for (const WireScales& w : kScalesSets) {
     for (int k = 0; k < 20; ++k) {
       const ImuCalibration cal = random_calibration(rng, w);
-      std::string err;
-      ASSERT_TRUE(FixedCorrector::check(cal, w, err)) << err;
+      const Status fits = FixedCorrector::check(cal, w);
+      ASSERT_TRUE(fits) << fits.error().message;
       const FixedCorrector fc(cal, w);
       ASSERT_TRUE(fc.valid());
       long double worst = 0;
@@ -119,8 +119,8 @@ TEST(FixedCorrector, NoOverflowAtTheCoefficientBounds) {
     cal.acc.K.setConstant((FixedCorrector::kMaxCoeff - 1e-6) * kFixedAccLsb / q);
     const double bmax = (FixedCorrector::kMaxBiasCounts - 1e-6) * q;
     cal.acc.b << -sign * bmax, -sign * bmax, sign * bmax;
-    std::string err;
-    ASSERT_TRUE(FixedCorrector::check(cal, w, err)) << err;
+    const Status fits = FixedCorrector::check(cal, w);
+    ASSERT_TRUE(fits) << fits.error().message;
     const FixedCorrector fc(cal, w);
     ASSERT_TRUE(fc.valid());
     const auto& co = fc.acc_coefficients();
@@ -146,14 +146,15 @@ TEST(FixedCorrector, NoOverflowAtTheCoefficientBounds) {
   // One step beyond the bounds is refused, with a message naming the element.
   ImuCalibration big;
   big.gyr.K.setConstant(40000.0 * kFixedGyrLsb / w.gyr_si_per_count);
-  std::string err;
-  EXPECT_FALSE(FixedCorrector::check(big, w, err));
-  EXPECT_NE(err.find("gyroscope"), std::string::npos) << err;
-  EXPECT_NE(err.find("(T K)[0][0]"), std::string::npos) << err;
+  const Status too_big = FixedCorrector::check(big, w);
+  ASSERT_FALSE(too_big);
+  EXPECT_NE(too_big.error().message.find("gyroscope"), std::string::npos) << too_big.error().message;
+  EXPECT_NE(too_big.error().message.find("(T K)[0][0]"), std::string::npos) << too_big.error().message;
   ImuCalibration far;
   far.acc.b(1) = 70000.0 * q;
-  EXPECT_FALSE(FixedCorrector::check(far, w, err));
-  EXPECT_NE(err.find("accelerometer: b[1]"), std::string::npos) << err;
+  const Status too_far = FixedCorrector::check(far, w);
+  ASSERT_FALSE(too_far);
+  EXPECT_NE(too_far.error().message.find("accelerometer: b[1]"), std::string::npos) << too_far.error().message;
   EXPECT_FALSE(FixedCorrector(far, w).valid());
 }
 

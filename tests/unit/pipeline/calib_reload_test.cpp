@@ -45,9 +45,8 @@ bool same(const corrector::ImuCalibration& a, const corrector::ImuCalibration& b
 }
 
 CalibrationReloader start_with(const std::string& path, corrector::CorrectorKind kind) {
-  std::string err;
-  auto initial = load_calibration_for(path, kind, kScales, err);
-  EXPECT_TRUE(initial.has_value()) << err;
+  auto initial = load_calibration_for(path, kind, kScales);
+  EXPECT_TRUE(initial.has_value()) << initial.error().message;
   return CalibrationReloader(initial ? *initial : LoadedCalibration{}, kind, kScales);
 }
 
@@ -139,8 +138,9 @@ TEST(CalibReload, TheFixedPointCorrectorAlsoChecksItsBounds) {
   EXPECT_EQ(flt.reload().status, ReloadStatus::kReloaded);
   EXPECT_DOUBLE_EQ(flt.current().cal.acc.K(0), 100.0);
   // The same check at start-up.
-  std::string err;
-  EXPECT_FALSE(load_calibration_for(p, corrector::CorrectorKind::kFixed, kScales, err).has_value());
+  const auto refused = load_calibration_for(p, corrector::CorrectorKind::kFixed, kScales);
+  ASSERT_FALSE(refused.has_value());
+  const std::string& err = refused.error().message;
   EXPECT_NE(err.find(p + ": outside the fixed-point corrector's bounds"), std::string::npos) << err;
   std::filesystem::remove(p);
 }

@@ -11,10 +11,10 @@
 #include <vector>
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
-#include "fake_device.hpp"
 #include "alloc_counter.hpp"
-#include "imurt/transport/transport.hpp"
+#include "fake_device.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/transport/transport.hpp"
 
 using namespace imurt;
 using imurt::testing::FakeDevice;
@@ -75,8 +75,8 @@ TEST(PipelineOneThread, CorrectsEverySampleOnTheDriverThreadAndTakesUpAPublished
   pipeline::PipelineConfig cfg = one_thread_config();
   cfg.calibration = acc_scale(2.0);
   pipeline::Pipeline p(*transport, cfg);
-  const session::SessionResult r = p.start();
-  ASSERT_TRUE(r.ok) << r.error;
+  const Status r = p.start();
+  ASSERT_TRUE(r) << r.error().message;
   std::vector<ImuSample> got;
   pop_until(p, got, 50);
   ASSERT_GE(got.size(), 50u);
@@ -128,8 +128,8 @@ void disarm(void*) {
 }  // namespace
 
 // The driver thread is armed from the first instruction of its streaming loop to the last (the hooks of cfg.rt run
-// on it in this mode): reads, parsing, clock mapping, the corrector, the output pushes and imurt::ring::Doorbell rings, hot swaps.
-// Both read modes: a wake-up per frame, and periodic reads (SessionConfig::read_period_ns, absolute sleeps).
+// on it in this mode): reads, parsing, clock mapping, the corrector, the output pushes and imurt::ring::Doorbell rings,
+// hot swaps. Both read modes: a wake-up per frame, and periodic reads (SessionConfig::read_period_ns, absolute sleeps).
 class PipelineOneThreadAlloc : public ::testing::TestWithParam<Nanoseconds> {};
 INSTANTIATE_TEST_SUITE_P(ReadPeriod, PipelineOneThreadAlloc, ::testing::Values(0, 10'000'000),
                          [](const ::testing::TestParamInfo<Nanoseconds>& i) {
@@ -148,7 +148,7 @@ TEST_P(PipelineOneThreadAlloc, DriverThreadAllocatesNothingWhileItStreams) {
   pipeline::Pipeline p(*transport, cfg);
   const int armed_before = g_armed_threads.load();
   const alloc::Counts before = alloc::snapshot();
-  ASSERT_TRUE(p.start().ok);
+  ASSERT_TRUE(p.start());
   std::vector<ImuSample> got;
   got.reserve(1000);
   pop_until(p, got, 150);

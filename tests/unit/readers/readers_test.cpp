@@ -8,9 +8,9 @@
 #include <fstream>
 #include <vector>
 
-#include "imurt/readers/readers.hpp"
 #include "imurt/capture/capture.hpp"
 #include "imurt/lpbus/lpbus.hpp"
+#include "imurt/readers/readers.hpp"
 
 namespace fs = std::filesystem;
 using namespace imurt;
@@ -28,15 +28,15 @@ void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
 }
 
-std::vector<TimedSample> read_all(const ReadOptions& o, bool& ok, std::string& err, ReadStats* st = nullptr) {
+std::vector<TimedSample> read_all(const ReadOptions& o, Status& status, ReadStats* st = nullptr) {
   std::vector<TimedSample> v;
-  ok = for_each_sample(
+  status = for_each_sample(
       o,
       [&](const TimedSample& s) {
         v.push_back(s);
         return true;
       },
-      err, st);
+      st);
   return v;
 }
 
@@ -49,10 +49,10 @@ ReadOptions imu_tk(const std::string& acc, const std::string& gyr) {
 }
 
 void expect_error(const ReadOptions& o, std::initializer_list<std::string> needles) {
-  bool ok = true;
-  std::string err;
-  read_all(o, ok, err);
-  EXPECT_FALSE(ok);
+  Status status;
+  read_all(o, status);
+  ASSERT_FALSE(status);
+  const std::string& err = status.error().message;
   for (const auto& n : needles) EXPECT_NE(err.find(n), std::string::npos) << "missing '" << n << "' in: " << err;
 }
 
@@ -68,11 +68,10 @@ TEST(ImuTkReader, ReadsBothFilesWithCommentsCrlfAndNoFinalNewline) {
              "% imu_tk acc\r\n   2.9840000e-02   3.3108000e+04   3.3329000e+04   3.6429000e+04\r\n\r\n"
              "0.04 +1 -2 3e2\r\n0.05\t4\t5\t6");
   write_text(g, "# gyro\n0.02984 10 20 30\n0.04 11 21 31\n0.05 12 22 32\n");
-  bool ok = false;
-  std::string err;
+  Status status;
   ReadStats st;
-  const auto v = read_all(imu_tk(a, g), ok, err, &st);
-  ASSERT_TRUE(ok) << err;
+  const auto v = read_all(imu_tk(a, g), status, &st);
+  ASSERT_TRUE(status) << status.error().message;
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(st.samples, 3u);
   EXPECT_EQ(st.lines_skipped, 3u);
@@ -89,9 +88,8 @@ TEST(ImuTkReader, ReadsBothFilesWithCommentsCrlfAndNoFinalNewline) {
 TEST(ImuTkReader, AccOnly) {
   const std::string a = tmp_path("acc_only.txt");
   write_text(a, "0 1 2 3\n0.01 4 5 6\n");
-  std::string err;
-  const auto rec = read_recording(imu_tk(a, ""), err);
-  ASSERT_TRUE(rec.has_value()) << err;
+  const auto rec = read_recording(imu_tk(a, ""));
+  ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_EQ(rec->t_ns.size(), 2u);
   EXPECT_EQ(rec->acc.size(), 2u);
   EXPECT_TRUE(rec->gyr.empty());
@@ -123,10 +121,8 @@ TEST(ImuTkReader, StopsEarlyWithoutError) {
   const std::string a = tmp_path("stop.txt");
   write_text(a, "0 1 2 3\n0.01 4 5 6\n0.02 7 8 9\n");
   int n = 0;
-  std::string err;
-  EXPECT_TRUE(for_each_sample(
-      imu_tk(a, ""), [&](const TimedSample&) { return ++n < 2; }, err))
-      << err;
+  const Status status = for_each_sample(imu_tk(a, ""), [&](const TimedSample&) { return ++n < 2; });
+  EXPECT_TRUE(status) << status.error().message;
   EXPECT_EQ(n, 2);
 }
 
@@ -139,10 +135,9 @@ TEST(EurocReader, ReadsHeaderCrlfAndColumnOrder) {
   ReadOptions o;
   o.format = InputFormat::kEuroc;
   o.acc_path = p;
-  bool ok = false;
-  std::string err;
-  const auto v = read_all(o, ok, err);
-  ASSERT_TRUE(ok) << err;
+  Status status;
+  const auto v = read_all(o, status);
+  ASSERT_TRUE(status) << status.error().message;
   ASSERT_EQ(v.size(), 2u);
   EXPECT_EQ(v[0].t_ns, 1403636579758555392LL);
   EXPECT_DOUBLE_EQ(v[0].gyr(0), -0.099134701513277898);
@@ -153,15 +148,15 @@ TEST(EurocReader, ReadsHeaderCrlfAndColumnOrder) {
   write_text(p,
              "#timestamp [ns],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2],w_RS_S_x [rad s^-1],"
              "w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n5,1,2,3,0.1,0.2,0.3\n");
-  const auto w = read_all(o, ok, err);
-  ASSERT_TRUE(ok) << err;
+  const auto w = read_all(o, status);
+  ASSERT_TRUE(status) << status.error().message;
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0].acc, Eigen::Vector3d(1, 2, 3));
   EXPECT_EQ(w[0].gyr, Eigen::Vector3d(0.1, 0.2, 0.3));
   // Without a header: the standard order.
   write_text(p, "7,0.1,0.2,0.3,1,2,3\n");
-  const auto x = read_all(o, ok, err);
-  ASSERT_TRUE(ok) << err;
+  const auto x = read_all(o, status);
+  ASSERT_TRUE(status) << status.error().message;
   ASSERT_EQ(x.size(), 1u);
   EXPECT_EQ(x[0].t_ns, 7);
   EXPECT_EQ(x[0].acc, Eigen::Vector3d(1, 2, 3));
@@ -199,7 +194,6 @@ std::string write_capture_ticks(const std::string& name, bool precision32, const
   const std::string p = tmp_path(name);
   capture::CaptureWriter w;
   std::FILE* raw = nullptr;
-  std::string err;
   if (raw_dump) {
     raw = std::fopen(p.c_str(), "wb");
     EXPECT_NE(raw, nullptr);
@@ -207,7 +201,8 @@ std::string write_capture_ticks(const std::string& name, bool precision32, const
     capture::CaptureInfo info;
     info.format = fmt;
     info.stream_rate_hz = 500;
-    EXPECT_TRUE(w.open(p, info, err)) << err;
+    const Status opened = w.open(p, info);
+    EXPECT_TRUE(opened) << opened.error().message;
   }
   std::vector<std::uint8_t> payload(512), frame(lpbus::kMaxFrameSize);
   for (int i = 0; i < n; ++i) {
@@ -246,11 +241,10 @@ std::vector<std::int64_t> capture_times(const std::vector<std::uint32_t>& ticks,
   ReadOptions o;
   o.format = InputFormat::kCapture;
   o.acc_path = write_capture_ticks("ticks.cap", true, ticks, false);
-  bool ok = false;
-  std::string err;
+  Status status;
   std::vector<std::int64_t> t;
-  for (const auto& s : read_all(o, ok, err, st)) t.push_back(s.t_ns / lpbus::kTickNs);
-  EXPECT_TRUE(ok) << err;
+  for (const auto& s : read_all(o, status, st)) t.push_back(s.t_ns / lpbus::kTickNs);
+  EXPECT_TRUE(status) << status.error().message;
   return t;
 }
 
@@ -296,11 +290,10 @@ TEST(CaptureReader, DecodesAndUnwrapsTicks) {
     ReadOptions o;
     o.format = InputFormat::kCapture;
     o.acc_path = p;
-    bool ok = false;
-    std::string err;
+    Status status;
     ReadStats st;
-    const auto v = read_all(o, ok, err, &st);
-    ASSERT_TRUE(ok) << err;
+    const auto v = read_all(o, status, &st);
+    ASSERT_TRUE(status) << status.error().message;
     ASSERT_EQ(v.size(), 40u);
     EXPECT_EQ(st.frames_bad, 0u);
     for (std::size_t i = 0; i < v.size(); ++i) {
@@ -323,10 +316,9 @@ TEST(CaptureReader, RawDumpNeedsTheDataFormat) {
   fmt.mask = (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw);
   fmt.precision32 = true;
   o.data_format = fmt;
-  bool ok = false;
-  std::string err;
-  const auto v = read_all(o, ok, err);
-  ASSERT_TRUE(ok) << err;
+  Status status;
+  const auto v = read_all(o, status);
+  ASSERT_TRUE(status) << status.error().message;
   EXPECT_EQ(v.size(), 10u);
   EXPECT_EQ(v[3].t_ns, 103 * lpbus::kTickNs);
   // The wrong format: every frame mismatches, which is an error naming both sizes.
@@ -352,13 +344,11 @@ TEST(FormatGuess, FromContent) {
 TEST(ExternalData, ImuTkXsensRecording) {
   const fs::path dir = fs::path(IMURT_EXTERNAL_DATA_DIR) / "imu_tk-xsens";
   if (!fs::exists(dir)) GTEST_SKIP() << "external data folder absent: " << dir;
-  std::string err;
   ReadStats st;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto rec =
-      read_recording(imu_tk((dir / "xsens_acc.mat").string(), (dir / "xsens_gyro.mat").string()), err, &st);
+  const auto rec = read_recording(imu_tk((dir / "xsens_acc.mat").string(), (dir / "xsens_gyro.mat").string()), &st);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_TRUE(rec.has_value()) << err;
+  ASSERT_TRUE(rec.has_value()) << rec.error().message;
   ASSERT_EQ(rec->t_ns.size(), 51175u);
   EXPECT_EQ(rec->t_ns[0], 29'840'000);
   EXPECT_EQ(rec->acc[0], Eigen::Vector3d(33108, 33329, 36429));
@@ -381,11 +371,10 @@ TEST(ExternalData, LpmsCu3RawDump) {
   fmt.precision32 = true;
   o.data_format = fmt;
   ASSERT_EQ(lpbus::data_payload_size(fmt), 120u);
-  bool ok = false;
-  std::string err;
+  Status status;
   ReadStats st;
-  const auto v = read_all(o, ok, err, &st);
-  ASSERT_TRUE(ok) << err;
+  const auto v = read_all(o, status, &st);
+  ASSERT_TRUE(status) << status.error().message;
   // 12,000 bytes of 131-byte frames, most damaged by lost XON/XOFF bytes: an independent scan (every 0x3A followed
   // by id, command 9, length 120, a matching LRC and CR LF) finds exactly 24 intact frames.
   EXPECT_EQ(v.size(), 24u);

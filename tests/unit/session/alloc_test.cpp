@@ -10,8 +10,8 @@
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "alloc_counter.hpp"
 #include "fake_device.hpp"
-#include "imurt/transport/replay.hpp"
 #include "imurt/session/session.hpp"
+#include "imurt/transport/replay.hpp"
 
 using namespace imurt;
 using namespace imurt::transport;
@@ -39,7 +39,7 @@ TEST(DriverAllocation, NoHeapAllocationPerSampleAfterConnect) {
   SessionConfig cfg;
   cfg.stream_rate_hz = 250;
   Session s(*t, cfg, sink);
-  ASSERT_TRUE(s.connect().ok);
+  ASSERT_TRUE(s.connect());
   // warm up: first samples, first clock buckets
   Nanoseconds end = monotonic_now() + 100'000'000;
   while (monotonic_now() < end) ASSERT_TRUE(s.poll(end));

@@ -65,8 +65,8 @@ TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
     EXPECT_EQ(info.model, "LPMS-IG1-FAKE");
     EXPECT_EQ(f.mask, kDefaultMask);
   };
-  const SessionResult r = s.connect();
-  ASSERT_TRUE(r.ok) << r.error;
+  const Status r = s.connect();
+  ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(streaming_calls, 1);
   EXPECT_EQ(s.device().model, "LPMS-IG1-FAKE");
   EXPECT_EQ(s.device().firmware, "2.9.9");
@@ -110,7 +110,7 @@ TEST(Session, SixteenBitModeDecodesWithinQuantisation) {
   SessionConfig cfg = fast_config(100);
   cfg.format.precision32 = false;
   Session s(*t, cfg, sink);
-  ASSERT_TRUE(s.connect().ok);
+  ASSERT_TRUE(s.connect());
   stream_for(s, 300'000'000);
   ASSERT_GT(sink.v.size(), 10u);
   for (const ImuSample& x : sink.v) {
@@ -133,8 +133,8 @@ TEST(Session, RetriesUnansweredRequestsAndCountsThem) {
   auto t = make_serial_transport(dev.link(), 921600);
   VecSink sink;
   Session s(*t, fast_config(), sink);
-  const SessionResult r = s.connect();
-  ASSERT_TRUE(r.ok) << r.error;
+  const Status r = s.connect();
+  ASSERT_TRUE(r) << r.error().message;
   const SessionStats st = s.stats();
   EXPECT_EQ(st.retries, 2u);
   EXPECT_EQ(st.ack_timeouts, 2u);
@@ -152,9 +152,9 @@ TEST(Session, NoAnswerAtAllIsAClearError) {
   cfg.ack_timeout_ns = 40'000'000;
   cfg.retries = 2;
   Session s(*t, cfg, sink);
-  const SessionResult r = s.connect();
-  EXPECT_FALSE(r.ok);
-  EXPECT_EQ(r.error, "no LPBUS reply on " + dev.link() + " at 921600 baud: wrong port or baud?");
+  const Status r = s.connect();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().message, "no LPBUS reply on " + dev.link() + " at 921600 baud: wrong port or baud?");
   EXPECT_EQ(dev.requests_seen.load(), 3);
   EXPECT_EQ(s.stats().retries, 2u);
   EXPECT_EQ(s.stats().state, SessionState::kFailed);
@@ -171,9 +171,9 @@ TEST(Session, StreamingButDeafDeviceIsNamedAsSuch) {
   cfg.ack_timeout_ns = 60'000'000;
   cfg.retries = 1;
   Session s(*t, cfg, sink);
-  const SessionResult r = s.connect();
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("did not acknowledge GOTO_COMMAND_MODE"), std::string::npos) << r.error;
+  const Status r = s.connect();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("did not acknowledge GOTO_COMMAND_MODE"), std::string::npos) << r.error().message;
   dev.stop();
 }
 
@@ -184,9 +184,9 @@ TEST(Session, RefusedSettingIsAClearError) {
   auto t = make_serial_transport(dev.link(), 921600);
   VecSink sink;
   Session s(*t, fast_config(250), sink);
-  const SessionResult r = s.connect();
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("refused SET_STREAM_FREQ 250 (NACK)"), std::string::npos) << r.error;
+  const Status r = s.connect();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("refused SET_STREAM_FREQ 250 (NACK)"), std::string::npos) << r.error().message;
   EXPECT_EQ(s.stats().nacks, 1u);
   dev.stop();
 }
@@ -199,8 +199,8 @@ TEST(Session, DeviceAlreadyAtTheRateIsNotAskedToSetIt) {
   auto t = make_serial_transport(dev.link(), 921600);
   VecSink sink;
   Session s(*t, fast_config(100), sink);
-  const SessionResult r = s.connect();
-  ASSERT_TRUE(r.ok) << r.error;
+  const Status r = s.connect();
+  ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(s.stats().nacks, 0u);
   dev.stop();
 }
@@ -209,9 +209,10 @@ TEST(Session, MissingPortIsAClearError) {
   auto t = make_serial_transport("/dev/imurt-missing-port", 921600);
   VecSink sink;
   Session s(*t, fast_config(), sink);
-  const SessionResult r = s.run();
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("/dev/imurt-missing-port"), std::string::npos) << r.error;
+  const Status r = s.run();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("/dev/imurt-missing-port"), std::string::npos) << r.error().message;
+  EXPECT_TRUE(is_absent(r.error()));  // the transport's error, code included
 }
 
 TEST(Session, GapsAndStallsAreCounted) {
@@ -220,7 +221,7 @@ TEST(Session, GapsAndStallsAreCounted) {
   auto t = make_serial_transport(dev.link(), 921600);
   VecSink sink;
   Session s(*t, fast_config(100), sink);
-  ASSERT_TRUE(s.connect().ok);
+  ASSERT_TRUE(s.connect());
   dev.skip_every = 10;  // every 10th sample never sent
   stream_for(s, 500'000'000);
   dev.skip_every = 0;
@@ -250,8 +251,8 @@ TEST(Session, SurvivesUnplugAndReappearWithTheGapCounted) {
   VecSink sink;
   Session s(*t, fast_config(100), sink);
   std::thread driver([&] {
-    const SessionResult r = s.run(monotonic_now() + 2'500'000'000LL);
-    EXPECT_TRUE(r.ok) << r.error;
+    const Status r = s.run(monotonic_now() + 2'500'000'000LL);
+    EXPECT_TRUE(r) << r.error().message;
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
   dev.hangup();
@@ -281,7 +282,7 @@ TEST(Session, StopRequestFromAnotherThreadEndsRun) {
   auto t = make_serial_transport(dev.link(), 921600);
   VecSink sink;
   Session s(*t, fast_config(), sink);
-  std::thread driver([&] { EXPECT_TRUE(s.run().ok); });
+  std::thread driver([&] { EXPECT_TRUE(s.run()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const Nanoseconds t0 = monotonic_now();
   s.request_stop();
@@ -305,7 +306,7 @@ TEST(Session, ReplayWithoutHandshakeEndsAtEndOfData) {
   cfg.reconnect = false;
   cfg.format = lpbus::DataFormat{(1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw), true, false, 100.f};
   Session s(*t, cfg, sink);
-  std::thread driver([&] { EXPECT_TRUE(s.run().ok); });
+  std::thread driver([&] { EXPECT_TRUE(s.run()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   dev.hangup();
   driver.join();
@@ -331,7 +332,7 @@ TEST(Session, PeriodicReadsTakeSeveralFramesPerWakeUpAndLoseNothing) {
   Session s(*t, cfg, sink);
   std::uint64_t chunks = 0;
   s.on_chunk = [&](const IoResult& r) { chunks += r.bytes > 0 ? 1 : 0; };
-  ASSERT_TRUE(s.connect().ok);
+  ASSERT_TRUE(s.connect());
   const Nanoseconds t0 = monotonic_now();
   stream_for(s, 1'000'000'000);
   dev.paused = true;  // a 0.5 s stall: the session must notice it although it sleeps between reads

@@ -5,6 +5,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -47,8 +48,8 @@ Nanoseconds ms(int n) {
 TEST(TermiosTransport, ReadsWhatTheOtherEndWritesRawAndUntranslated) {
   PtyPair pty;
   TermiosTransport t(pty.path, 921600);
-  const OpenResult o = t.open();
-  ASSERT_TRUE(o.ok) << o.message;
+  const Status o = t.open();
+  ASSERT_TRUE(o) << o.error().message;
   // XON/XOFF, CR/LF and 0x3A bytes must all arrive untouched (the real capture lost 0x11/0x13 to IXON).
   const std::uint8_t msg[] = {0x3A, 0x11, 0x13, 0x0D, 0x0A, 0x00, 0xFF, 0x03, 0x7F};
   ASSERT_EQ(::write(pty.master, msg, sizeof msg), static_cast<ssize_t>(sizeof msg));
@@ -80,7 +81,7 @@ TEST(TermiosTransport, ReadsWhatTheOtherEndWritesRawAndUntranslated) {
 TEST(TermiosTransport, ReadTimesOutAtTheDeadline) {
   PtyPair pty;
   TermiosTransport t(pty.path, 115200);
-  ASSERT_TRUE(t.open().ok);
+  ASSERT_TRUE(t.open());
   std::uint8_t buf[16];
   const Nanoseconds start = monotonic_now();
   const IoResult r = t.read(buf, start + ms(60));
@@ -98,7 +99,7 @@ TEST(TermiosTransport, ReadTimesOutAtTheDeadline) {
 TEST(TermiosTransport, DetectsHangUpWhenTheOtherEndCloses) {
   PtyPair pty;
   TermiosTransport t(pty.path, 921600);
-  ASSERT_TRUE(t.open().ok);
+  ASSERT_TRUE(t.open());
   const std::uint8_t b[] = {1, 2, 3};
   ASSERT_EQ(::write(pty.master, b, 3), 3);
   ::close(pty.slave);  // only the transport holds the slave now
@@ -117,10 +118,11 @@ TEST(TermiosTransport, DetectsHangUpWhenTheOtherEndCloses) {
 
 TEST(TermiosTransport, OpenErrorsNameThePort) {
   TermiosTransport missing("/dev/imurt-no-such-port", 921600);
-  const OpenResult o = missing.open();
-  EXPECT_FALSE(o.ok);
-  EXPECT_TRUE(o.not_found);
-  EXPECT_NE(o.message.find("/dev/imurt-no-such-port"), std::string::npos) << o.message;
+  const Status o = missing.open();
+  ASSERT_FALSE(o);
+  EXPECT_EQ(o.error().code, ENOENT);
+  EXPECT_TRUE(is_absent(o.error()));
+  EXPECT_NE(o.error().message.find("/dev/imurt-no-such-port"), std::string::npos) << o.error().message;
   // a regular file is not a terminal
   const std::string file = ::testing::TempDir() + "imurt_not_a_tty";
   {
@@ -129,16 +131,18 @@ TEST(TermiosTransport, OpenErrorsNameThePort) {
     std::fclose(f);
   }
   TermiosTransport not_tty(file, 921600);
-  const OpenResult o2 = not_tty.open();
-  EXPECT_FALSE(o2.ok);
-  EXPECT_NE(o2.message.find("not a terminal"), std::string::npos) << o2.message;
+  const Status o2 = not_tty.open();
+  ASSERT_FALSE(o2);
+  EXPECT_FALSE(is_absent(o2.error()));  // the file is there: retrying cannot help
+  EXPECT_NE(o2.error().message.find("not a terminal"), std::string::npos) << o2.error().message;
   std::filesystem::remove(file);
   // unsupported baud
   PtyPair pty;
   TermiosTransport bad_baud(pty.path, 12345);
-  const OpenResult o3 = bad_baud.open();
-  EXPECT_FALSE(o3.ok);
-  EXPECT_NE(o3.message.find("12345"), std::string::npos) << o3.message;
+  const Status o3 = bad_baud.open();
+  ASSERT_FALSE(o3);
+  EXPECT_FALSE(is_absent(o3.error()));
+  EXPECT_NE(o3.error().message.find("12345"), std::string::npos) << o3.error().message;
 }
 
 TEST(TermiosTransport, ReadOnClosedTransportIsAnError) {
@@ -150,21 +154,22 @@ TEST(TermiosTransport, ReadOnClosedTransportIsAnError) {
 
 TEST(SerialPortTransport, NonexistentPortGivesAClearError) {
   SerialPortTransport t("/dev/ttyUSB-imurt-missing", 921600);
-  const OpenResult o = t.open();
-  EXPECT_FALSE(o.ok);
-  EXPECT_TRUE(o.not_found);
-  EXPECT_NE(o.message.find("/dev/ttyUSB-imurt-missing"), std::string::npos) << o.message;
-  EXPECT_NE(o.message.find("does not exist"), std::string::npos) << o.message;
+  const Status o = t.open();
+  ASSERT_FALSE(o);
+  EXPECT_EQ(o.error().code, ENOENT);
+  EXPECT_TRUE(is_absent(o.error()));
+  EXPECT_NE(o.error().message.find("/dev/ttyUSB-imurt-missing"), std::string::npos) << o.error().message;
+  EXPECT_NE(o.error().message.find("does not exist"), std::string::npos) << o.error().message;
   EXPECT_FALSE(t.is_open());
 }
 
 TEST(SerialPortTransport, APtyIsRefusedWithAHint) {
   PtyPair pty;
   SerialPortTransport t(pty.path, 921600);
-  const OpenResult o = t.open();
-  if (o.ok) GTEST_SKIP() << "this libserialport opens ptys; nothing to check";
-  EXPECT_FALSE(o.not_found);
-  EXPECT_NE(o.message.find(pty.path), std::string::npos) << o.message;
+  const Status o = t.open();
+  if (o) GTEST_SKIP() << "this libserialport opens ptys; nothing to check";
+  EXPECT_FALSE(is_absent(o.error()));
+  EXPECT_NE(o.error().message.find(pty.path), std::string::npos) << o.error().message;
 }
 
 TEST(TransportSelection, PtysAndLinksToThemUseTermios) {
@@ -178,8 +183,8 @@ TEST(TransportSelection, PtysAndLinksToThemUseTermios) {
   EXPECT_EQ(resolve_transport_kind(pty.path, TransportKind::kSerialPort), TransportKind::kSerialPort);
   // the automatic transport opens the pty through the link
   auto t = make_serial_transport(link, 921600);
-  const OpenResult o = t->open();
-  EXPECT_TRUE(o.ok) << o.message;
+  const Status o = t->open();
+  EXPECT_TRUE(o) << o.error().message;
   EXPECT_EQ(t->name(), link);
   const std::uint8_t b[] = {0x42};
   ASSERT_EQ(::write(pty.master, b, 1), 1);

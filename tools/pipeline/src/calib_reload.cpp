@@ -7,29 +7,23 @@
 
 namespace imurt::pipeline {
 
-bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind, const corrector::WireScales& scales,
-                         std::string& error) {
-  if (kind != corrector::CorrectorKind::kFixed) return true;
-  std::string e;
-  if (corrector::FixedCorrector::check(cal, scales, e)) return true;
-  error = "outside the fixed-point corrector's bounds: " + e;
-  return false;
+Status check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind,
+                           const corrector::WireScales& scales) {
+  if (kind != corrector::CorrectorKind::kFixed) return {};
+  const Status fits = corrector::FixedCorrector::check(cal, scales);
+  if (fits) return {};
+  return fail("outside the fixed-point corrector's bounds: " + fits.error().message);
 }
 
-std::optional<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
-                                                      const corrector::WireScales& scales, std::string& error) {
-  const auto file = calib_file::load_calibration_file(path, error);  // the error names the file already
-  if (!file) return std::nullopt;
+Expected<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
+                                                 const corrector::WireScales& scales) {
   std::string e;
+  const auto file = calib_file::load_calibration_file(path, e);  // the error names the file already
+  if (!file) return fail(std::move(e));
   auto cal = calib_file::to_imu_calibration(*file, e);
-  if (!cal) {
-    error = path + ": " + e;
-    return std::nullopt;
-  }
-  if (!check_for_corrector(*cal, kind, scales, e)) {
-    error = path + ": " + e;
-    return std::nullopt;
-  }
+  if (!cal) return fail(path + ": " + e);
+  if (const Status fits = check_for_corrector(*cal, kind, scales); !fits)
+    return fail(path + ": " + fits.error().message);
   LoadedCalibration out;
   out.cal = *cal;
   out.path = path;
@@ -51,11 +45,11 @@ ReloadResult CalibrationReloader::reload() {
     r.message = "no calibration file was given at start-up: nothing to reload; the identity calibration stays";
     return r;
   }
-  std::string err;
-  auto next = load_calibration_for(path, kind_, scales_, err);
+  auto next = load_calibration_for(path, kind_, scales_);
   if (!next) {
     ++rejected_;
     r.status = ReloadStatus::kRejected;
+    const std::string& err = next.error().message;
     // The loader's messages start with the file name; say it once.
     const bool named = err.rfind(path + ":", 0) == 0;
     r.message = (named ? "reload rejected: " : "reload of " + path + " rejected: ") + err +

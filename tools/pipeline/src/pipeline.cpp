@@ -44,7 +44,7 @@ bool Pipeline::on_sample(const ImuSample& s) noexcept {
   return true;
 }
 
-session::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
+Status Pipeline::start(Nanoseconds end_time_ns) {
   const bool one_thread = cfg_.corrector_thread == CorrectorThread::kDriver;
   // The RT loop first: its set-up (mlockall, stack prefault) takes tens of ms, which must not sit between the
   // handshake and the first read (the samples would arrive in one late burst). One thread: the memory is locked
@@ -68,11 +68,10 @@ session::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
     }
   }
   started_ = true;
-  session::SessionResult r = session_.connect();
-  if (!r.ok) {
+  if (Status connected = session_.connect(); !connected) {
     loop_.stop();
     started_ = false;
-    return r;
+    return connected;
   }
   finished_.store(false, std::memory_order_relaxed);
   // A member, not a local: the driver thread may still be inside set_value() when start() has its result.
@@ -89,14 +88,14 @@ session::SessionResult Pipeline::start(Nanoseconds end_time_ns) {
       if (cfg_.driver_cpu >= 0) rt::pin_current_thread(cfg_.driver_cpu);  // refusal: reported by rt.cpu's pinning
       driver_setup_.set_value({});
     }
-    const session::SessionResult res = session_.stream(end_time_ns);
+    const Status streamed = session_.stream(end_time_ns);
     if (one_thread && cfg_.rt.on_loop_exit != nullptr) cfg_.rt.on_loop_exit(cfg_.rt.hook_ctx);
-    if (!res.ok) error_ = res.error;
+    if (!streamed) error_ = streamed.error().message;
     finished_.store(true, std::memory_order_release);
     output_bell_.ring();  // wake a consumer waiting for samples so it sees finished()
   });
   add_warning(rt_warning_, driver_status.get().warning);  // before start() returns, like the RT loop's
-  return r;
+  return {};
 }
 
 void Pipeline::stop() {
@@ -144,7 +143,7 @@ bool InlinePipeline::on_sample(const ImuSample& raw) noexcept {
 corrector::WireScales wire_scales(const session::SessionConfig& session) noexcept {
   const int gyr_bit = session.gyro == lpbus::GyroSource::kGyrII ? lpbus::kGyrIIRaw : lpbus::kGyrIRaw;
   return corrector::WireScales::lpbus(lpbus::scale16(lpbus::kAccRaw, session.format),
-                                  lpbus::scale16(gyr_bit, session.format), session.format.radians);
+                                      lpbus::scale16(gyr_bit, session.format), session.format.radians);
 }
 
 corrector::CorrectorStage make_stage(const PipelineConfig& cfg, const corrector::ImuCalibration& cal) noexcept {

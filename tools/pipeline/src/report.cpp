@@ -1,40 +1,9 @@
-// Option parsing and reports (report.hpp).
+// Reports (report.hpp).
 #include "imurt/pipeline/report.hpp"
 
-#include <cctype>
 #include <cstdio>
-#include <cstdlib>
 
 namespace imurt::pipeline {
-
-std::optional<std::uint32_t> parse_mask(const std::string& text, std::string& error) {
-  std::string t = text;
-  if (t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'X')) t = t.substr(2);
-  if (t.empty() || t.size() > 8) {
-    error = "transmit mask '" + text + "': expected a hexadecimal bitmask such as 0x10005";
-    return std::nullopt;
-  }
-  for (char c : t) {
-    if (!std::isxdigit(static_cast<unsigned char>(c))) {
-      error = "transmit mask '" + text + "': '" + std::string(1, c) + "' is not a hexadecimal digit";
-      return std::nullopt;
-    }
-  }
-  const auto v = static_cast<std::uint32_t>(std::strtoul(t.c_str(), nullptr, 16));
-  if (v == 0 || v >= (1u << lpbus::kOutputCount)) {
-    error = "transmit mask '" + text + "': expected a non-empty mask of bits 0-16 (0x1 .. 0x1FFFF)";
-    return std::nullopt;
-  }
-  return v;
-}
-
-std::optional<lpbus::GyroSource> parse_gyro(const std::string& text, std::string& error) {
-  if (text == "i" || text == "I") return lpbus::GyroSource::kGyrI;
-  if (text == "ii" || text == "II") return lpbus::GyroSource::kGyrII;
-  if (text == "auto") return lpbus::GyroSource::kAuto;
-  error = "--gyro '" + text + "': expected i, ii or auto";
-  return std::nullopt;
-}
 
 namespace {
 std::uint64_t resyncs(const lpbus::ParserStats& p) {

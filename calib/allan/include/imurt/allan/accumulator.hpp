@@ -18,6 +18,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "imurt/core/expected.hpp"
+
 namespace imurt::allan {
 
 inline constexpr int kAxes = 6;  ///< 0..2 gyro x,y,z; 3..5 acc x,y,z
@@ -29,6 +31,11 @@ struct GridConfig {
   int m0 = 64;                 ///< largest cluster served exactly at level 0; also the ring length scale per level
   int max_levels = 34;         ///< cascade depth: clusters up to m0 * 2^(max_levels-1) samples (years at 1 kHz)
 };
+
+/// The ranges AllanAccumulator supports: points_per_decade 1..1000, m0 4..2^20, max_levels 1..40. The error names
+/// the field, its value and the range. A grid built from user input is checked here (or at its flag) before it
+/// reaches the accumulator, whose constructor takes a valid grid as a precondition.
+[[nodiscard]] Status check_grid(const GridConfig& cfg);
 
 /// Raw sums for one cluster size: everything needed to form AVAR, its EDF and the cluster count.
 struct TauSums {
@@ -47,7 +54,8 @@ struct AllanSums {
 
 class AllanAccumulator {
  public:
-  /// Allocates the grid and rings (throws std::invalid_argument on a nonsensical config).
+  /// Allocates the grid and rings. cfg must pass check_grid() (asserted in debug builds; a release build clamps each
+  /// field into its range, so a bad grid never divides by zero or loops, and config() is the grid in use).
   explicit AllanAccumulator(const GridConfig& cfg = {});
 
   /// Adds one rate sample per axis. Real-time safe: no allocation, no locks, no exceptions; O(1) amortised.

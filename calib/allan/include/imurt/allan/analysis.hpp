@@ -15,6 +15,7 @@
 #include "imurt/allan/accumulator.hpp"
 #include "imurt/allan/curve.hpp"
 #include "imurt/allan/fit.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/readers/readers.hpp"
 
 namespace imurt::allan {
@@ -47,9 +48,9 @@ AllanResult analyze_sums(const AllanSums& sums, double dt, const AnalysisConfig&
 using Progress = std::function<bool(std::uint64_t samples)>;
 
 /// Reads a recording in one pass (readers.hpp) and analyses it. rate_hz overrides the rate from the timestamps.
-/// Returns false with an error naming the file and what was wrong.
-bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
-                  AllanResult& out, std::string& error, const Progress& progress = {});
+/// The error names the file and what was wrong (or the field of cfg.grid outside check_grid()'s ranges).
+[[nodiscard]] Expected<AllanResult> analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz,
+                                                 const AnalysisConfig& cfg, const Progress& progress = {});
 
 // Writers. Each returns false with an error naming the file. Formats in docs/allan.md.
 bool write_result_yaml(const std::string& path, const AllanResult& r, std::string& error);

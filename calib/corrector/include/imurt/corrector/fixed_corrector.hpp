@@ -27,8 +27,9 @@
 #include <limits>
 #include <string>
 
-#include "imurt/corrector/model.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/corrector/model.hpp"
 
 namespace imurt::corrector {
 
@@ -65,10 +66,11 @@ class FixedCorrector {
   /// cal is in the SI input units of the float path (m/s^2 and rad/s as decoded from the wire).
   FixedCorrector(const ImuCalibration& cal, const WireScales& scales) noexcept { load(cal, scales); }
 
-  /// Checks that cal fits the fixed-point bounds with these scales; false with a message naming triad and element.
-  static bool check(const ImuCalibration& cal, const WireScales& scales, std::string& error) {
-    return check_triad(cal.acc, scales.acc_si_per_count, kFixedAccLsb, "accelerometer", error) &&
-           check_triad(cal.gyr, scales.gyr_si_per_count, kFixedGyrLsb, "gyroscope", error);
+  /// Checks that cal fits the fixed-point bounds with these scales; the error names triad and element. Control path
+  /// (a calibration being loaded), never per sample: it allocates its message.
+  [[nodiscard]] static Status check(const ImuCalibration& cal, const WireScales& scales) {
+    if (Status s = check_triad(cal.acc, scales.acc_si_per_count, kFixedAccLsb, "accelerometer"); !s) return s;
+    return check_triad(cal.gyr, scales.gyr_si_per_count, kFixedGyrLsb, "gyroscope");
   }
 
   /// Loads a calibration. If it violates the bounds (see check()), valid() is false and every sample takes the
@@ -124,24 +126,20 @@ class FixedCorrector {
     if (!mq.allFinite() || !bc.allFinite()) return false;
     return mq.cwiseAbs().maxCoeff() <= kMaxCoeff && bc.cwiseAbs().maxCoeff() <= kMaxBiasCounts;
   }
-  static bool check_triad(const TriadModel& m, double q, double lsb, const char* name, std::string& error) {
+  static Status check_triad(const TriadModel& m, double q, double lsb, const char* name) {
     const Eigen::Matrix3d mq = m.T * m.K.asDiagonal() * (q / lsb);
     const Eigen::Vector3d bc = m.b / q;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c)
-        if (!(std::abs(mq(r, c)) <= kMaxCoeff)) {
-          error = std::string(name) + ": (T K)[" + std::to_string(r) + "][" + std::to_string(c) +
-                  "] = " + std::to_string(mq(r, c)) + " output LSB per count exceeds the fixed-point bound " +
-                  std::to_string(kMaxCoeff);
-          return false;
-        }
-      if (!(std::abs(bc(r)) <= kMaxBiasCounts)) {
-        error = std::string(name) + ": b[" + std::to_string(r) + "] = " + std::to_string(bc(r)) +
-                " counts exceeds the fixed-point bound " + std::to_string(kMaxBiasCounts);
-        return false;
-      }
+        if (!(std::abs(mq(r, c)) <= kMaxCoeff))
+          return fail(std::string(name) + ": (T K)[" + std::to_string(r) + "][" + std::to_string(c) +
+                      "] = " + std::to_string(mq(r, c)) + " output LSB per count exceeds the fixed-point bound " +
+                      std::to_string(kMaxCoeff));
+      if (!(std::abs(bc(r)) <= kMaxBiasCounts))
+        return fail(std::string(name) + ": b[" + std::to_string(r) + "] = " + std::to_string(bc(r)) +
+                    " counts exceeds the fixed-point bound " + std::to_string(kMaxBiasCounts));
     }
-    return true;
+    return {};
   }
   static void set(const TriadModel& m, double q, double lsb, Triad& t) noexcept {
     const Eigen::Matrix3d mq = m.T * m.K.asDiagonal() * (q / lsb);

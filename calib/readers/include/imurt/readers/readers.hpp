@@ -12,8 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/lpbus/lpbus.hpp"
 
 namespace imurt::readers {
 
@@ -55,10 +56,10 @@ struct ReadStats {
 /// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
 /// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
 /// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
-/// Returns false with a message naming the file, line or byte and what was expected, when the input is malformed.
+/// Fails with a message naming the file, line or byte and what was expected, when the input is malformed.
 /// on_sample may return false to stop early (not an error).
-bool for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
-                     std::string& error, ReadStats* stats = nullptr);
+[[nodiscard]] Status for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
+                                     ReadStats* stats = nullptr);
 
 /// Convenience for calibration (records of minutes): reads everything into memory. acc and gyr are parallel to
 /// t_ns; a triad the recording never holds (imu_tk without a gyro file, a capture without gyro output) is empty.
@@ -67,6 +68,7 @@ struct Recording {
   std::vector<Eigen::Vector3d> acc;
   std::vector<Eigen::Vector3d> gyr;
 };
-std::optional<Recording> read_recording(const ReadOptions& opt, std::string& error, ReadStats* stats = nullptr);
+/// Fails as for_each_sample does.
+[[nodiscard]] Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats = nullptr);
 
 }  // namespace imurt::readers

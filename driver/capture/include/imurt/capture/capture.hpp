@@ -12,9 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/core/identity.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/lpbus/lpbus.hpp"
 
 namespace imurt::capture {
 
@@ -28,19 +29,23 @@ inline constexpr std::uint32_t kCaptureMaxRecord = 1u << 20;  ///< a longer reco
 struct CaptureInfo {
   std::optional<lpbus::DataFormat> format;  ///< known for captures, unknown for raw dumps
   std::uint32_t stream_rate_hz = 0;         ///< 0 when unknown
-  DeviceIdentity device;                   ///< model, firmware, serial; empty when unknown
+  DeviceIdentity device;                    ///< model, firmware, serial; empty when unknown
 };
 
 /// Reads a capture or raw dump chunk by chunk.
 class CaptureReader {
  public:
-  /// Opens path. On failure returns false and an error naming the file and what was wrong.
-  bool open(const std::string& path, std::string& error);
+  /// Opens path. The error names the file and what was wrong (byte offset and field of a bad header); its code is
+  /// the errno when the file cannot be opened.
+  [[nodiscard]] Status open(const std::string& path);
   [[nodiscard]] bool is_raw_dump() const noexcept { return raw_; }
   [[nodiscard]] const CaptureInfo& info() const noexcept { return info_; }
   /// Next chunk: its host receive time (0 for raw dumps) and bytes (valid until the next call).
-  /// Returns false at end of file, or on a truncated/corrupt record (then error() is set).
-  bool next(Nanoseconds& host_time_ns, std::span<const std::uint8_t>& bytes);
+  /// Returns false at the end of the data: a clean end leaves error() empty, a truncated/corrupt record sets it. A
+  /// bool and not a Status because a replay calls it per chunk: the loop tests one flag, and the message is built
+  /// once, at the end.
+  [[nodiscard]] bool next(Nanoseconds& host_time_ns, std::span<const std::uint8_t>& bytes);
+  /// Why open() or next() failed, naming the file and byte offset; empty after a clean end.
   [[nodiscard]] const std::string& error() const noexcept { return error_; }
 
  private:
@@ -59,15 +64,17 @@ class CaptureReader {
 };
 
 /// Writes a capture. The header has a fixed size, so update_info() can rewrite it once the device configuration
-/// is known (after the handshake). Errors name the file.
+/// is known (after the handshake). Every error names the file and the errno text (code: the errno).
 class CaptureWriter {
  public:
-  bool open(const std::string& path, const CaptureInfo& info, std::string& error);
-  bool write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes);
-  bool update_info(const CaptureInfo& info);
-  bool close();
+  [[nodiscard]] Status open(const std::string& path, const CaptureInfo& info);
+  /// One record per chunk (split above kCaptureMaxRecord); an empty chunk writes nothing. Allocates only to report
+  /// a failure.
+  [[nodiscard]] Status write(Nanoseconds host_time_ns, std::span<const std::uint8_t> bytes);
+  [[nodiscard]] Status update_info(const CaptureInfo& info);
+  /// Flushes and closes; closing a writer that is not open succeeds.
+  [[nodiscard]] Status close();
   [[nodiscard]] bool is_open() const noexcept { return file_ != nullptr; }
-  [[nodiscard]] const std::string& error() const noexcept { return error_; }
   CaptureWriter() = default;
   CaptureWriter(const CaptureWriter&) = delete;
   CaptureWriter& operator=(const CaptureWriter&) = delete;
@@ -75,7 +82,7 @@ class CaptureWriter {
 
  private:
   void* file_ = nullptr;  // FILE*
-  std::string path_, error_;
+  std::string path_;
 };
 
 }  // namespace imurt::capture

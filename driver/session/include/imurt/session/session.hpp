@@ -14,11 +14,12 @@
 #include <string>
 
 #include "imurt/clock/clock_map.hpp"
-#include "imurt/session/read_schedule.hpp"
-#include "imurt/transport/transport.hpp"
-#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/core/identity.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/session/read_schedule.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::session {
 
@@ -51,7 +52,6 @@ struct SessionConfig {
   Nanoseconds read_period_ns = 0;
   clock::ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
 };
-
 
 enum class SessionState : std::uint8_t {
   kIdle,
@@ -93,28 +93,25 @@ class SampleSink {
   virtual bool on_sample(const ImuSample& s) noexcept = 0;
 };
 
-/// Result of connect() / run(): empty error on success.
-struct SessionResult {
-  bool ok = false;
-  std::string error;  ///< e.g. "no LPBUS reply on /dev/ttyUSB0 at 921600 baud: wrong port or baud?"
-};
-
 class Session {
  public:
   /// transport and sink must outlive the session.
   Session(transport::Transport& transport, const SessionConfig& cfg, SampleSink& sink);
 
-  /// Opens the transport and runs the handshake once (with per-request retries). Driver thread.
-  SessionResult connect();
+  /// Opens the transport and runs the handshake once (with per-request retries). Driver thread. The error names the
+  /// port and what failed, e.g. "no LPBUS reply on /dev/ttyUSB0 at 921600 baud: wrong port or baud?"; an open failure
+  /// is the transport's error as it is (transport::is_absent() tells a missing device from an unusable one).
+  [[nodiscard]] Status connect();
   /// Reads and processes until deadline_ns or the first chunk; handles stalls. Returns false on hang-up/end of
   /// data (the transport is then closed). Driver thread; no allocation.
   bool poll(Nanoseconds deadline_ns) noexcept;
   /// connect() then stream until request_stop(), the optional end time (monotonic ns, 0: none) or a fatal error;
   /// reconnects with backoff as configured. A failure of the first connect is returned as an error.
-  SessionResult run(Nanoseconds end_time_ns = 0);
+  [[nodiscard]] Status run(Nanoseconds end_time_ns = 0);
   /// The streaming part of run(), after a successful connect() (so a caller can report the first connect's error
-  /// before starting a driver thread).
-  SessionResult stream(Nanoseconds end_time_ns = 0);
+  /// before starting a driver thread). Reconnects retry every open failure, absent device or not (a device being
+  /// plugged in may be refused until udev has set its permissions); fails only when give_up_after_ns runs out.
+  [[nodiscard]] Status stream(Nanoseconds end_time_ns = 0);
   /// Any thread (async-signal-safe: one atomic store).
   void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
   [[nodiscard]] bool stop_requested() const noexcept { return stop_.load(std::memory_order_relaxed); }
@@ -136,7 +133,7 @@ class Session {
  private:
   enum class Reply : std::uint8_t { kAck, kNack, kValue, kTimeout, kHangup, kIoError };
   Reply request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply, std::size_t& reply_len);
-  SessionResult handshake();
+  Status handshake();
   void process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept;
   void publish() noexcept;
   void set_state(SessionState s) noexcept;

@@ -24,7 +24,8 @@ class ReplayTransport final : public Transport {
   };
   explicit ReplayTransport(std::string path) : ReplayTransport(std::move(path), Options{}) {}
   ReplayTransport(std::string path, Options options);
-  [[nodiscard]] OpenResult open() override;
+  /// The capture reader's error on failure (it names the file); code ENOENT when the file does not exist.
+  [[nodiscard]] Status open() override;
   [[nodiscard]] IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept override;
   [[nodiscard]] IoResult write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept override;
   void close() noexcept override;
@@ -34,7 +35,8 @@ class ReplayTransport final : public Transport {
   /// Valid after open().
   [[nodiscard]] const capture::CaptureInfo& info() const noexcept { return reader_.info(); }
   [[nodiscard]] bool is_raw_dump() const noexcept { return reader_.is_raw_dump(); }
-  /// Set when a read returned kError (truncated/corrupt record), naming the file and byte offset.
+  /// Set when a read returned kError (truncated/corrupt record), naming the file and byte offset; empty after a
+  /// clean end. read() is on the per-chunk path and returns an IoResult value, so the text waits here.
   [[nodiscard]] const std::string& error() const noexcept { return reader_.error(); }
   [[nodiscard]] std::uint64_t bytes_written_dropped() const noexcept { return dropped_writes_; }
 
@@ -56,7 +58,7 @@ class ReplayTransport final : public Transport {
 class RecordingTransport final : public Transport {
  public:
   RecordingTransport(Transport& inner, capture::CaptureWriter& writer) : inner_(inner), writer_(writer) {}
-  [[nodiscard]] OpenResult open() override { return inner_.open(); }
+  [[nodiscard]] Status open() override { return inner_.open(); }
   [[nodiscard]] IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept override;
   [[nodiscard]] IoResult write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept override {
     return inner_.write(bytes, deadline_ns);
@@ -70,13 +72,15 @@ class RecordingTransport final : public Transport {
   void set_recording(bool on) noexcept { recording_ = on; }
   [[nodiscard]] bool recording() const noexcept { return recording_; }
   [[nodiscard]] std::uint64_t bytes_recorded() const noexcept { return bytes_recorded_; }
-  [[nodiscard]] bool write_failed() const noexcept { return write_failed_; }
+  /// The first failed write into the capture (it names the file and the errno text); recording stops there while
+  /// the live session goes on. read() cannot return it, so the owner checks it after the session.
+  [[nodiscard]] const Status& write_status() const noexcept { return write_status_; }
 
  private:
   Transport& inner_;
   capture::CaptureWriter& writer_;
   bool recording_ = false;
-  bool write_failed_ = false;
+  Status write_status_;
   std::uint64_t bytes_recorded_ = 0;
 };
 

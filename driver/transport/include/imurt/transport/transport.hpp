@@ -1,6 +1,8 @@
 // Byte transports: the one small interface the device session talks through (docs/driver.md).
-// Results are values, never exceptions. Deadlines are absolute CLOCK_MONOTONIC nanoseconds (imurt::monotonic_now()).
-// Thread context: a transport is used by one thread at a time (the session/driver thread); not thread-safe.
+// open() returns a Status (docs/errors.md); read() and write() are on the driver thread's per-frame path and return
+// an IoResult value (no allocation, no exception). Deadlines are absolute CLOCK_MONOTONIC nanoseconds
+// (imurt::monotonic_now()). Thread context: a transport is used by one thread at a time (the session/driver thread);
+// not thread-safe.
 #pragma once
 
 #include <cstddef>
@@ -11,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/core/types.hpp"
 
 namespace imurt::transport {
@@ -33,17 +36,16 @@ struct IoResult {
   [[nodiscard]] bool ok() const noexcept { return status == IoStatus::kOk; }
 };
 
-/// Result of open(): empty message on success, else what failed naming the port.
-struct OpenResult {
-  bool ok = false;
-  bool not_found = false;  ///< the path does not exist (yet): the session keeps retrying with backoff
-  std::string message;
-};
+/// A failed open() whose device is not there (yet): no such path (ENOENT), or a node with no device behind it
+/// (ENXIO, ENODEV: an unplugged adapter, a pty whose other end has gone). Any other failure names a port that exists
+/// but cannot be used as configured (permissions, not a terminal, unsupported baud).
+[[nodiscard]] bool is_absent(const Error& e) noexcept;
 
 class Transport {
  public:
   virtual ~Transport() = default;
-  [[nodiscard]] virtual OpenResult open() = 0;
+  /// The error names the port and what failed; error().code is the errno (0 when the OS reported none).
+  [[nodiscard]] virtual Status open() = 0;
   /// Reads up to buf.size() bytes; waits until at least one byte arrived or the deadline passed.
   [[nodiscard]] virtual IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept = 0;
   /// Writes all bytes or stops at the deadline (kTimeout with the count written).
@@ -60,7 +62,7 @@ class TermiosTransport final : public Transport {
  public:
   TermiosTransport(std::string path, std::uint32_t baud);
   ~TermiosTransport() override;
-  [[nodiscard]] OpenResult open() override;
+  [[nodiscard]] Status open() override;
   [[nodiscard]] IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept override;
   [[nodiscard]] IoResult write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept override;
   void close() noexcept override;
@@ -84,7 +86,7 @@ class SerialPortTransport final : public Transport {
  public:
   SerialPortTransport(std::string path, std::uint32_t baud);
   ~SerialPortTransport() override;
-  [[nodiscard]] OpenResult open() override;
+  [[nodiscard]] Status open() override;
   [[nodiscard]] IoResult read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept override;
   [[nodiscard]] IoResult write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept override;
   void close() noexcept override;
@@ -116,8 +118,8 @@ struct PortInfo {
   int usb_vid = -1, usb_pid = -1;             ///< -1 when not USB
   std::string manufacturer, product, serial;  ///< USB strings, empty when unknown
 };
-/// Lists serial ports. On failure returns false with the error.
-bool list_serial_ports(std::vector<PortInfo>& out, std::string& error);
+/// The serial ports libserialport finds (empty when there are none).
+[[nodiscard]] Expected<std::vector<PortInfo>> list_serial_ports();
 
 /// Baud rates the IG1 supports (ig1-protocol.md section 4).
 [[nodiscard]] bool is_supported_baud(std::uint32_t baud) noexcept;

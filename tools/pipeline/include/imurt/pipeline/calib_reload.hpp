@@ -7,9 +7,9 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
 #include <string>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/corrector/corrector_stage.hpp"
 #include "imurt/corrector/fixed_corrector.hpp"
 #include "imurt/corrector/model.hpp"
@@ -19,20 +19,20 @@ namespace imurt::pipeline {
 /// A calibration accepted for a corrector, and where it came from.
 struct LoadedCalibration {
   corrector::ImuCalibration cal{};  ///< in the corrector's SI input units (m/s^2, rad/s as decoded)
-  std::string path;             ///< the file; empty for the identity default (no file)
-  std::string method, date;     ///< the file's `method` and `date` (calibration time), empty without a file
-  std::string loaded_at;        ///< ISO 8601 UTC time this process loaded it
+  std::string path;                 ///< the file; empty for the identity default (no file)
+  std::string method, date;         ///< the file's `method` and `date` (calibration time), empty without a file
+  std::string loaded_at;            ///< ISO 8601 UTC time this process loaded it
 };
 
-/// Checks cal for a corrector: always true for kFloat; for kFixed, FixedCorrector::check with scales (the error
+/// Checks cal for a corrector: always fine for kFloat; for kFixed, FixedCorrector::check with scales (the error
 /// names triad and element).
-bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind, const corrector::WireScales& scales,
-                         std::string& error);
+[[nodiscard]] Status check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind,
+                                         const corrector::WireScales& scales);
 
-/// Loads path (calib_file::load_calibration_file + to_imu_calibration) and checks it for the corrector. On failure
-/// nullopt and an error naming the file and the field (line, what was expected). Never throws.
-std::optional<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
-                                                      const corrector::WireScales& scales, std::string& error);
+/// Loads path (calib_file::load_calibration_file + to_imu_calibration) and checks it for the corrector. The error
+/// names the file and the field (line, what was expected). Never throws.
+[[nodiscard]] Expected<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
+                                                               const corrector::WireScales& scales);
 
 enum class ReloadStatus {
   kReloaded,  ///< the file was valid: current() is the new calibration, publish it

@@ -24,13 +24,14 @@
 #include <string>
 #include <thread>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/corrector/corrector_stage.hpp"
 #include "imurt/corrector/model.hpp"
-#include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/ring/doorbell.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::pipeline {
 
@@ -42,10 +43,10 @@ enum class CorrectorThread {
 
 struct PipelineConfig {
   session::SessionConfig session{};
-  corrector::ImuCalibration calibration{};                            ///< identity by default
+  corrector::ImuCalibration calibration{};                                ///< identity by default
   corrector::CorrectorKind corrector = corrector::CorrectorKind::kFloat;  ///< kFixed: fixed point on the 16-bit counts
-  std::size_t raw_capacity = 4096;                                ///< raw ring slots (10 s at 400 Hz)
-  std::size_t output_capacity = 8192;                             ///< output ring slots
+  std::size_t raw_capacity = 4096;                                        ///< raw ring slots (10 s at 400 Hz)
+  std::size_t output_capacity = 8192;                                     ///< output ring slots
   rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
   /// kDriver: rt.priority, rt.realtime and the hooks apply to the driver thread; it is pinned to driver_cpu, or to
   /// rt.cpu when driver_cpu is -1. rt.idle_timeout and rt.max_batch are not used.
@@ -85,8 +86,8 @@ class Pipeline final : private session::SampleSink {
 
   /// Connects (handshake on the calling thread, so its error comes back here), starts the RT loop and the driver
   /// thread, which streams until stop() / end_time_ns (monotonic, 0: none) / a fatal error. realtime_warning() tells
-  /// what enter_realtime() could not get.
-  session::SessionResult start(Nanoseconds end_time_ns = 0);
+  /// what enter_realtime() could not get. The error is connect()'s, as it is.
+  [[nodiscard]] Status start(Nanoseconds end_time_ns = 0);
   /// Stops the driver thread, then the RT loop (which drains the raw ring first). Idempotent.
   void stop();
   /// The driver thread has ended (end time, end of data, or gave up); error() tells why if it failed.
@@ -132,9 +133,10 @@ class Pipeline final : private session::SampleSink {
 /// request_stop() (any thread, async-signal-safe).
 class InlinePipeline final : private session::SampleSink {
  public:
-  InlinePipeline(transport::Transport& transport, const PipelineConfig& cfg, std::function<void(const ImuSample&)> consumer);
+  InlinePipeline(transport::Transport& transport, const PipelineConfig& cfg,
+                 std::function<void(const ImuSample&)> consumer);
   /// connect() (no handshake when cfg.session.configure is false) and stream until end of data / stop / end time.
-  session::SessionResult run(Nanoseconds end_time_ns = 0) { return session_.run(end_time_ns); }
+  [[nodiscard]] Status run(Nanoseconds end_time_ns = 0) { return session_.run(end_time_ns); }
   void request_stop() noexcept { session_.request_stop(); }
   [[nodiscard]] const session::Session& session() const noexcept { return session_; }
   session::Session& session() noexcept { return session_; }

@@ -1,21 +1,15 @@
-// Option parsing and human-readable reports shared by `imurt stream`, `record` and `replay` (docs/driver.md, CLI).
+// Human-readable reports shared by `imurt stream`, `record` and `replay` (docs/driver.md, CLI).
 // Control-thread code (allocates); never on the real-time path.
 #pragma once
 
 #include <cstdint>
-#include <optional>
 #include <string>
 
-#include "imurt/session/session.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/session/session.hpp"
 
 namespace imurt::pipeline {
-
-/// "0x11BAB" / "11bab" -> mask. Fails (error says what was expected) on junk, empty, or bits above 16.
-std::optional<std::uint32_t> parse_mask(const std::string& text, std::string& error);
-/// "i" | "ii" | "auto".
-std::optional<lpbus::GyroSource> parse_gyro(const std::string& text, std::string& error);
 
 /// One line: "rate 399.8 Hz | samples 1234 | drops 0 | resyncs 0 | gaps 0 (0 missing) | stalls 0 | reconnects 0".
 /// rate_hz < 0 leaves the rate out.

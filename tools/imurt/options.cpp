@@ -1,0 +1,31 @@
+// Option value parsing (options.hpp).
+#include "options.hpp"
+
+#include <cctype>
+#include <cstdlib>
+
+namespace imurt::cli {
+
+Expected<std::uint32_t> parse_mask(const std::string& text) {
+  std::string t = text;
+  if (t.size() > 2 && t[0] == '0' && (t[1] == 'x' || t[1] == 'X')) t = t.substr(2);
+  if (t.empty() || t.size() > 8)
+    return fail("transmit mask '" + text + "': expected a hexadecimal bitmask such as 0x10005");
+  for (char c : t) {
+    if (!std::isxdigit(static_cast<unsigned char>(c)))
+      return fail("transmit mask '" + text + "': '" + std::string(1, c) + "' is not a hexadecimal digit");
+  }
+  const auto v = static_cast<std::uint32_t>(std::strtoul(t.c_str(), nullptr, 16));
+  if (v == 0 || v >= (1u << lpbus::kOutputCount))
+    return fail("transmit mask '" + text + "': expected a non-empty mask of bits 0-16 (0x1 .. 0x1FFFF)");
+  return v;
+}
+
+Expected<lpbus::GyroSource> parse_gyro(const std::string& text) {
+  if (text == "i" || text == "I") return lpbus::GyroSource::kGyrI;
+  if (text == "ii" || text == "II") return lpbus::GyroSource::kGyrII;
+  if (text == "auto") return lpbus::GyroSource::kAuto;
+  return fail("--gyro '" + text + "': expected i, ii or auto");
+}
+
+}  // namespace imurt::cli
