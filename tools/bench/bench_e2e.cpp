@@ -372,6 +372,7 @@ RunResult run_floor(double rate, double seconds, int cpu) {
 
 double median_of(std::vector<RunResult>& runs, double RunResult::*field) {
   std::vector<double> v;
+  v.reserve(runs.size());
   for (const auto& r : runs) v.push_back(r.*field);
   return percentile(v, 50);
 }
@@ -469,6 +470,7 @@ int main(int argc, char** argv) {
       if (m == 0) continue;
       auto& v = runs[m];
       std::vector<double> total;
+      total.reserve(v.size());
       for (const auto& r : v) total.push_back(r.driver_pct + r.rt_pct);
       const double min_total = *std::min_element(total.begin(), total.end());
       std::printf(

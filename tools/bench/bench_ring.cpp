@@ -279,7 +279,7 @@ std::uint64_t parse_u64(const char* flag, const char* v) {
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
+  for (int i = 1; i < argc; i += 2) {  // every option takes one value
     const std::string a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
     if (v == nullptr) {
@@ -305,7 +305,6 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_ring: error: unknown option %s\n", a.c_str());
       return 1;
     }
-    ++i;
   }
   if (o.capacity != kBoostCapacity) {
     std::fprintf(stderr, "bench_ring: note: boost::lockfree::spsc_queue uses its compile-time capacity %zu\n",

@@ -40,7 +40,7 @@ readers::InputFormat format_of(const char* cmd, const std::string& name, const s
   return *f;
 }
 
-readers::Recording read(const char* cmd, readers::ReadOptions ro) {
+readers::Recording read(const char* cmd, const readers::ReadOptions& ro) {
   auto rec = readers::read_recording(ro);
   if (!rec) fail(cmd, rec.error().message);
   if (rec->t_ns.empty()) fail(cmd, ro.acc_path + ": no samples");

@@ -220,6 +220,7 @@ AccSolve solve_acc(const AccInput& in, double g, const Vec9& p_init, int max_ite
     }
     if (in.prior()) {
       std::vector<double*> blocks;
+      blocks.reserve(d.size());
       for (auto& v : d) blocks.push_back(v.data());
       add_knot_prior(problem, blocks, in.prior_w);
     }
@@ -281,6 +282,7 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const D
     // The prior's residuals are pseudo-observations of the knot differences: their cost counts in sigma^2 and they
     // add as many rows as the knots add unknowns (dof = poses - 9).
     std::vector<double*> blocks;
+    blocks.reserve(delta.size());
     for (auto& v : delta) blocks.push_back(v.data());
     const Eigen::Vector3d w = in.prior_w.cwiseProduct(ds);
     add_knot_prior(problem, blocks, w);

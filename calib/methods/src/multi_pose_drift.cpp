@@ -11,7 +11,7 @@ namespace imurt::methods {
 Eigen::Vector3d AccBiasDrift::drift_at(double t_s, const Eigen::Vector3d& b) const {
   if (!modelled || knot_t_s.size() < 2 || knot_b.size() != knot_t_s.size()) return Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> d;
-  for (const auto& kb : knot_b) d.push_back(kb - b);
+  for (const auto& kb : knot_b) d.emplace_back(kb - b);
   return detail::Drift{knot_t_s, d}.at(t_s);
 }
 
@@ -66,7 +66,8 @@ KnotPlan plan_knots(const BiasModel& bm, const MultiPoseOptions& opt, double t0,
     // Each knot interval needs poses in varied attitudes (directions from the ellipsoid guess); automatic:
     // widen the spacing until it does; given: keep it or fall back to a constant bias.
     std::vector<Eigen::Vector3d> dirs;
-    for (const auto& mn : means) dirs.push_back(guess.apply(mn).normalized());
+    dirs.reserve(means.size());
+    for (const auto& mn : means) dirs.emplace_back(guess.apply(mn).normalized());
     for (std::size_t m = bm.knot_intervals_req; m >= 1; --m) {
       const auto tau = knot_times(t0, t1, m);
       plan.why = knot_check(tau, t_obs, dirs, opt.min_poses_per_knot_interval);
@@ -149,7 +150,7 @@ void describe_acc_bias(const Drift& drift, const Eigen::Vector3d& b_mean, const 
     ab.knot_spacing_s = drift.tau[1] - drift.tau[0];
     ab.knot_t_s = drift.tau;
     for (const auto& d : drift.d) {
-      ab.knot_b.push_back(b_mean + d);
+      ab.knot_b.emplace_back(b_mean + d);
       ab.max_abs_drift = ab.max_abs_drift.cwiseMax(d.cwiseAbs());
     }
     if (bm.knot_auto && drift.tau.size() - 1 < bm.knot_intervals_req)

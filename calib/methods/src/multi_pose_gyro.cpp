@@ -215,7 +215,7 @@ class DirectionResiduals {
  public:
   DirectionResiduals(const GyroStage& cx, const std::vector<GyroPair>& pairs, const Vec9& pg)
       : pairs_(pairs), t_pose_(cx.poses.t_pose) {
-    for (const auto& q : pairs) Rt_.push_back(integrate_scaled(cx.t, cx.gyr, q, pg, cx.opt.gyro_dt).transpose());
+    for (const auto& q : pairs) Rt_.emplace_back(integrate_scaled(cx.t, cx.gyr, q, pg, cx.opt.gyro_dt).transpose());
     for (const Interval& iv : cx.acc_fit.ivs) pose_mean_.push_back(interval_mean(cx.acc, iv));
   }
   Eigen::VectorXd operator()(const Vec9& pa, const Drift& dr) const {

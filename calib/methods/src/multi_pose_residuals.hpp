@@ -53,7 +53,7 @@ void rk4_step(Eigen::Matrix<J, 4, 1>& q, const Eigen::Matrix<J, 3, 1>& w0, const
 
 template <typename J>
 Eigen::Matrix<J, 3, 3> quat_to_R(const Eigen::Matrix<J, 4, 1>& q) {
-  const J w = q(0), x = q(1), y = q(2), z = q(3);
+  const J &w = q(0), &x = q(1), &y = q(2), &z = q(3);
   Eigen::Matrix<J, 3, 3> R;
   R << J(1) - J(2) * (y * y + z * z), J(2) * (x * y - w * z), J(2) * (x * z + w * y),  //
       J(2) * (x * y + w * z), J(1) - J(2) * (x * x + z * z), J(2) * (y * z - w * x),   //

@@ -245,7 +245,6 @@ float scale16(int bit, const DataFormat& fmt) noexcept {
       return fmt.radians ? 100.f : 10.f;
     case kMagRaw:
     case kMagCalibrated:
-      return 100.f;
     case kAngularVelocity:
       return 100.f;
     case kQuaternion:
@@ -265,9 +264,9 @@ float scale16(int bit, const DataFormat& fmt) noexcept {
 
 std::size_t data_payload_size(const DataFormat& fmt) noexcept {
   // Bits 0-13 but the quaternion (11) carry 3 components, the quaternion 4, bits 14-16 one each.
-  const auto components = static_cast<std::size_t>(3 * std::popcount(fmt.mask & 0x37FFu) +
-                                                   4 * static_cast<int>((fmt.mask >> kQuaternion) & 1u) +
-                                                   std::popcount(fmt.mask & 0x1C000u));
+  const std::size_t components = 3 * static_cast<std::size_t>(std::popcount(fmt.mask & 0x37FFu)) +
+                                 4 * static_cast<std::size_t>((fmt.mask >> kQuaternion) & 1u) +
+                                 static_cast<std::size_t>(std::popcount(fmt.mask & 0x1C000u));
   return 4 + components * (fmt.precision32 ? 4 : 2);
 }
 

@@ -161,9 +161,9 @@ class FixedCorrector {
   }
   static void apply(const Triad& t, const std::array<std::int16_t, 3>& c, std::array<std::int32_t, 3>& out) noexcept {
     const std::int64_t x = c[0], y = c[1], z = c[2];
-    for (int r = 0; r < 3; ++r) {
+    for (std::size_t r = 0; r < 3; ++r) {
       const std::int64_t acc = t.m[3 * r] * x + t.m[3 * r + 1] * y + t.m[3 * r + 2] * z - t.o[r];
-      out[static_cast<std::size_t>(r)] = sat32((acc + kHalf) >> kFrac);  // C++20: >> is arithmetic
+      out[r] = sat32((acc + kHalf) >> kFrac);  // C++20: >> is arithmetic
     }
   }
 

@@ -42,7 +42,9 @@ class [[nodiscard]] Expected {
   template <class U = T>
     requires std::is_constructible_v<T, U&&> && (!std::is_same_v<std::remove_cvref_t<U>, Expected>) &&
              (!std::is_same_v<std::remove_cvref_t<U>, Unexpected>)
-  Expected(U&& value) : v_(std::in_place_index<0>, std::forward<U>(value)) {}  // NOLINT(google-explicit-constructor)
+  // The requires clause keeps Expected and Unexpected out, so this never hides the copy and move constructors.
+  Expected(U&& value)  // NOLINT(google-explicit-constructor,bugprone-forwarding-reference-overload)
+      : v_(std::in_place_index<0>, std::forward<U>(value)) {}
   Expected(Unexpected u) : v_(std::in_place_index<1>, std::move(u.error)) {}  // NOLINT(google-explicit-constructor)
 
   [[nodiscard]] bool has_value() const noexcept { return v_.index() == 0; }
