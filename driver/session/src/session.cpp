@@ -61,55 +61,21 @@ Session::Session(transport::Transport& transport, const SessionConfig& cfg, Samp
         c.stream_rate_hz = cfg.stream_rate_hz;
         return c;
       }()),
-      schedule_(std::clamp<Nanoseconds>(cfg.read_period_ns, 1, cfg.poll_interval_ns)) {
-  for (auto& a : pub_.v) a.store(0, std::memory_order_relaxed);
-}
+      schedule_(std::clamp<Nanoseconds>(cfg.read_period_ns, 1, cfg.poll_interval_ns)) {}
 
 void Session::set_state(SessionState s) noexcept {
-  local_.state = s;
-  pub_.state.store(static_cast<std::uint8_t>(s), std::memory_order_relaxed);
+  state_.store(static_cast<std::uint8_t>(s), std::memory_order_relaxed);
 }
 
 void Session::publish() noexcept {
-  // Single writer (the driver thread): plain relaxed stores, readers see each field whole.
-  const lpbus::ParserStats& p = parser_.stats();
-  const std::uint64_t vals[] = {p.frames_ok,           p.bad_checksum,       p.bad_terminator,  p.oversize_length,
-                                p.bytes_skipped,       p.bytes_total,        p.bytes_in_frames, local_.samples,
-                                local_.other_frames,   local_.decode_errors, local_.gaps,       local_.samples_missing,
-                                local_.sensor_resets,  local_.stalls,        local_.reconnects, local_.hangups,
-                                local_.open_failures,  local_.ack_timeouts,  local_.retries,    local_.nacks,
-                                local_.ring_overflows, local_.bytes_read,    local_.io_errors};
-  static_assert(sizeof(vals) / sizeof(vals[0]) <= sizeof(Published::v) / sizeof(Published::v[0]));
-  for (std::size_t i = 0; i < sizeof(vals) / sizeof(vals[0]); ++i) pub_.v[i].store(vals[i], std::memory_order_relaxed);
+  local_.parser = parser_.stats();
+  pub_.publish(local_);
 }
 
 SessionStats Session::stats() const noexcept {
   SessionStats s;
-  std::uint64_t* dst[] = {&s.parser.frames_ok,
-                          &s.parser.bad_checksum,
-                          &s.parser.bad_terminator,
-                          &s.parser.oversize_length,
-                          &s.parser.bytes_skipped,
-                          &s.parser.bytes_total,
-                          &s.parser.bytes_in_frames,
-                          &s.samples,
-                          &s.other_frames,
-                          &s.decode_errors,
-                          &s.gaps,
-                          &s.samples_missing,
-                          &s.sensor_resets,
-                          &s.stalls,
-                          &s.reconnects,
-                          &s.hangups,
-                          &s.open_failures,
-                          &s.ack_timeouts,
-                          &s.retries,
-                          &s.nacks,
-                          &s.ring_overflows,
-                          &s.bytes_read,
-                          &s.io_errors};
-  for (std::size_t i = 0; i < sizeof(dst) / sizeof(dst[0]); ++i) *dst[i] = pub_.v[i].load(std::memory_order_relaxed);
-  s.state = static_cast<SessionState>(pub_.state.load(std::memory_order_relaxed));
+  static_cast<SessionCounters&>(s) = pub_.snapshot();
+  s.state = static_cast<SessionState>(state_.load(std::memory_order_relaxed));
   return s;
 }
 

@@ -3,3 +3,5 @@
 imurt_add_test(NAME unit_pipeline SOURCES pipeline_test.cpp LIBS imurt::pipeline LABELS unit threaded)
 imurt_add_test(NAME unit_pipeline_online_allan SOURCES online_allan_test.cpp LIBS imurt::pipeline LABELS unit threaded)
 imurt_add_test(NAME unit_pipeline_calib_reload SOURCES calib_reload_test.cpp LIBS imurt::pipeline LABELS unit)
+# The statistics report against the counter declarations.
+imurt_add_test(NAME unit_pipeline_report SOURCES report_test.cpp LIBS imurt::pipeline LABELS unit)

@@ -39,11 +39,11 @@ void OnlineAllanThread::consume(const ImuSample& s) noexcept {
     has_acc_ = true;
     for (int k = 0; k < 3; ++k) y_[3 + k] = s.acc[k];
   }
-  if (s.flags & (kFlagGapBefore | kFlagSensorReset)) ++gaps_;
+  if (s.flags & (kFlagGapBefore | kFlagSensorReset)) counters_.add<&OnlineAllanCounters::gaps>();
   if (acc_.samples() == 0) t_first_ = s.sensor_time_ns;
   t_last_ = s.sensor_time_ns;
   acc_.add(y_);
-  consumed_.store(consumed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  counters_.add<&OnlineAllanCounters::consumed>();
   if (++since_publish_ >= cfg_.publish_every) pending_ = true;
   if (pending_) try_publish(false);
 }
@@ -58,10 +58,10 @@ void OnlineAllanThread::try_publish(bool force) {
   acc_.copy_sums(snap_.sums);  // capacity reserved in the constructor: no allocation
   const std::uint64_t n = acc_.samples();
   snap_.dt = n > 1 ? static_cast<double>(t_last_ - t_first_) * 1e-9 / static_cast<double>(n - 1) : 0.0;
-  snap_.gaps = gaps_;
+  snap_.gaps = counters_.get<&OnlineAllanCounters::gaps>();
   snap_.has_gyr = has_gyr_;
   snap_.has_acc = has_acc_;
-  published_.fetch_add(1, std::memory_order_relaxed);
+  counters_.add<&OnlineAllanCounters::publications>();
   pending_ = false;
   since_publish_ = 0;
 }

@@ -64,37 +64,27 @@ std::string live_line(const session::SessionStats& s, std::uint64_t extra_drops,
 
 std::string summary(const session::SessionStats& s, const PipelineStats* p, const std::string& prefix) {
   std::string out;
-  auto line = [&](const char* name, std::uint64_t v) {
+  auto line = [&](const std::string& label, std::uint64_t v) {
     char b[128];
-    std::snprintf(b, sizeof b, "%-26s %llu\n", name, static_cast<unsigned long long>(v));
+    std::snprintf(b, sizeof b, "%-26s %llu\n", label.c_str(), static_cast<unsigned long long>(v));
     out += prefix + b;
   };
-  line("samples", s.samples);
-  line("frames ok", s.parser.frames_ok);
-  line("bad checksum", s.parser.bad_checksum);
-  line("bad terminator", s.parser.bad_terminator);
-  line("oversize length", s.parser.oversize_length);
-  line("bytes skipped", s.parser.bytes_skipped);
-  line("bytes read", s.bytes_read);
-  line("decode errors", s.decode_errors);
-  line("other frames", s.other_frames);
-  line("gaps", s.gaps);
-  line("samples missing", s.samples_missing);
-  line("sensor resets", s.sensor_resets);
-  line("stalls", s.stalls);
-  line("hang-ups", s.hangups);
-  line("reconnects", s.reconnects);
-  line("open failures", s.open_failures);
-  line("ack timeouts", s.ack_timeouts);
-  line("retries", s.retries);
-  line("nacks", s.nacks);
-  line("io errors", s.io_errors);
-  line("raw ring overflows", s.ring_overflows);
+  // Each set in its declared order, counters before gauges: a derived figure (the RT loop's p99) goes between them,
+  // next to the gauge it belongs with.
+  auto lines = [&](const auto& set, CounterKind kind) {
+    for_each_counter(set, [&](const CounterInfo& c, std::uint64_t v) {
+      if (c.kind == kind) line(counter_label(c), v);
+    });
+  };
+  lines(s, CounterKind::kCounter);
+  lines(s, CounterKind::kGauge);
   if (p) {
-    line("output ring overflows", p->output_dropped);
-    line("rt loop processed", p->rt.processed);
+    const PipelineCounters& own = *p;
+    lines(own, CounterKind::kCounter);
+    lines(own, CounterKind::kGauge);
+    lines(p->rt, CounterKind::kCounter);
     line("rt service p99 (ns, <=)", p->rt.service_quantile_ns(0.99));
-    line("rt service max (ns)", p->rt.max_service_ns);
+    lines(p->rt, CounterKind::kGauge);
   }
   return out;
 }

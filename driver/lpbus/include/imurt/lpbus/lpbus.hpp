@@ -17,6 +17,7 @@
 #include <span>
 #include <string_view>
 
+#include "imurt/core/counters.hpp"
 #include "imurt/core/types.hpp"
 
 namespace imurt::lpbus {
@@ -140,17 +141,33 @@ constexpr std::size_t frame_size(std::size_t payload_size) noexcept {
   return kHeaderSize + payload_size + kTrailerSize;
 }
 
-/// Counters of the incremental parser. Every byte fed is in exactly one of: a good frame (bytes_in_frames), skipped
-/// (bytes_skipped), or still pending in the buffer (Parser::pending()).
+/// Counters of the incremental parser (meanings: kParserCounters). Every byte fed is in exactly one of: a good frame
+/// (bytes_in_frames), skipped (bytes_skipped), or still pending in the buffer (Parser::pending()).
 struct ParserStats {
   std::uint64_t frames_ok = 0;
-  std::uint64_t bad_checksum = 0;     ///< header and CRLF fine, LRC wrong
-  std::uint64_t bad_terminator = 0;   ///< bytes at the CRLF position are not 0D 0A (checked before the LRC)
-  std::uint64_t oversize_length = 0;  ///< length field > max_payload
-  std::uint64_t bytes_skipped = 0;    ///< bytes discarded while hunting for a start byte or after a bad frame
-  std::uint64_t bytes_total = 0;      ///< every byte fed
-  std::uint64_t bytes_in_frames = 0;  ///< bytes of good frames, header to LF
+  std::uint64_t bad_checksum = 0;
+  std::uint64_t bad_terminator = 0;
+  std::uint64_t oversize_length = 0;
+  std::uint64_t bytes_skipped = 0;
+  std::uint64_t bytes_total = 0;
+  std::uint64_t bytes_in_frames = 0;
 };
+
+/// The parser's counter set (imurt/core/counters.hpp), in the order the reports list it.
+inline constexpr auto kParserCounters = std::to_array<Counter<ParserStats>>({
+    {&ParserStats::frames_ok, "frames_ok", "frames", "good frames: length, CRLF and LRC all fine"},
+    {&ParserStats::bad_checksum, "bad_checksum", "frames", "candidates whose header and CRLF were fine, LRC wrong"},
+    {&ParserStats::bad_terminator, "bad_terminator", "frames",
+     "candidates whose bytes at the CRLF position were not 0D 0A (checked before the LRC)"},
+    {&ParserStats::oversize_length, "oversize_length", "frames", "candidates whose length field exceeded max_payload"},
+    {&ParserStats::bytes_skipped, "bytes_skipped", "bytes",
+     "bytes discarded while hunting for a start byte, and the start byte of every bad candidate"},
+    {&ParserStats::bytes_total, "bytes_total", "bytes", "every byte fed"},
+    {&ParserStats::bytes_in_frames, "bytes_in_frames", "bytes", "bytes of good frames, header to LF"},
+});
+constexpr const auto& counter_table(const ParserStats*) noexcept {
+  return kParserCounters;
+}
 
 /// Incremental LPBUS parser: a pure state machine over bytes. Any chunking of the input yields the same frames.
 /// A candidate frame starts at a 0x3A, is delimited by its length field, and is good iff length <= max_payload, the

@@ -29,9 +29,10 @@
 #include <type_traits>
 #include <utility>
 
+#include "imurt/core/counters.hpp"
+#include "imurt/core/types.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/realtime.hpp"
-#include "imurt/core/types.hpp"
 
 namespace imurt::rt {
 
@@ -54,13 +55,35 @@ struct RtLoopConfig {
   void* hook_ctx = nullptr;
 };
 
-/// Snapshot of the loop's counters (copied out without allocation; readable from any thread).
-struct RtLoopStats {
-  std::uint64_t processed = 0;       ///< samples popped, staged and offered to every consumer
-  std::uint64_t wakeups = 0;         ///< ring::Doorbell waits that ended because the input was rung
-  std::uint64_t idle_timeouts = 0;   ///< ring::Doorbell waits that ended by idle_timeout
-  std::uint64_t stage_swaps = 0;     ///< published stages picked up by the RT thread
-  std::uint64_t max_service_ns = 0;  ///< longest time from pop to the last consumer push of one sample
+/// The loop's counters (meanings: kRtLoopCounters).
+struct RtLoopCounters {
+  std::uint64_t processed = 0;
+  std::uint64_t wakeups = 0;
+  std::uint64_t idle_timeouts = 0;
+  std::uint64_t stage_swaps = 0;
+  std::uint64_t max_service_ns = 0;
+};
+
+/// The loop's counter set (imurt/core/counters.hpp), in the order the reports list it.
+inline constexpr auto kRtLoopCounters = std::to_array<Counter<RtLoopCounters>>({
+    {&RtLoopCounters::processed, "processed", "samples", "samples popped, staged and offered to every consumer",
+     "rt loop processed"},
+    {&RtLoopCounters::wakeups, "wakeups", "events", "ring::Doorbell waits that ended because the input was rung",
+     "rt wakeups"},
+    {&RtLoopCounters::idle_timeouts, "idle_timeouts", "events", "ring::Doorbell waits that ended by idle_timeout",
+     "rt idle timeouts"},
+    {&RtLoopCounters::stage_swaps, "stage_swaps", "events", "published stages picked up by the RT thread",
+     "rt stage swaps"},
+    {&RtLoopCounters::max_service_ns, "max_service_ns", "ns",
+     "longest time from pop to the last consumer push of one sample", "rt service max (ns)", CounterKind::kGauge},
+});
+constexpr const auto& counter_table(const RtLoopCounters*) noexcept {
+  return kRtLoopCounters;
+}
+
+/// Snapshot of the loop: its counters, and what is not a scalar counter (copied out without allocation; readable
+/// from any thread).
+struct RtLoopStats : RtLoopCounters {
   std::size_t consumers = 0;
   std::array<std::uint64_t, kMaxConsumers> consumer_dropped{};  ///< per consumer: pushes refused (ring full)
   std::array<std::uint64_t, kHistogramBuckets> service_histogram{};
@@ -137,7 +160,7 @@ class RtLoop {
   void process_inline(const T& raw) noexcept {
     T sample = raw;
     (void)process_one(sample, monotonic_now());
-    bump(processed_);
+    counters_.add<&RtLoopCounters::processed>();
     ring_consumers();
   }
 
@@ -162,11 +185,7 @@ class RtLoop {
 
   [[nodiscard]] RtLoopStats stats() const noexcept {
     RtLoopStats s;
-    s.processed = processed_.load(std::memory_order_relaxed);
-    s.wakeups = wakeups_.load(std::memory_order_relaxed);
-    s.idle_timeouts = idle_timeouts_.load(std::memory_order_relaxed);
-    s.stage_swaps = swaps_.load(std::memory_order_relaxed);
-    s.max_service_ns = max_service_ns_.load(std::memory_order_relaxed);
+    static_cast<RtLoopCounters&>(s) = counters_.snapshot();
     s.consumers = n_consumers_;
     for (std::size_t i = 0; i < n_consumers_; ++i) s.consumer_dropped[i] = consumers_[i].ring->dropped();
     for (std::size_t i = 0; i < kHistogramBuckets; ++i)
@@ -192,7 +211,7 @@ class RtLoop {
     if ((latest_.load(std::memory_order_relaxed) & kFresh) == 0) return;
     const std::uint8_t prev = latest_.exchange(front_, std::memory_order_acq_rel);
     front_ = prev & kIndexMask;
-    bump(swaps_);
+    counters_.add<&RtLoopCounters::stage_swaps>();
   }
 
   void ring_consumers() noexcept {
@@ -210,8 +229,8 @@ class RtLoop {
     const Nanoseconds t_now = monotonic_now();
     const auto service = static_cast<std::uint64_t>(std::max<Nanoseconds>(t_now - t_prev, 0));
     bump(hist_[std::min<std::size_t>(static_cast<std::size_t>(std::bit_width(service)), kHistogramBuckets - 1)]);
-    if (service > max_service_ns_.load(std::memory_order_relaxed)) {
-      max_service_ns_.store(service, std::memory_order_relaxed);
+    if (service > counters_.get<&RtLoopCounters::max_service_ns>()) {
+      counters_.set<&RtLoopCounters::max_service_ns>(service);
     }
     return t_now;
   }
@@ -226,7 +245,7 @@ class RtLoop {
       ++n;
     }
     if (n != 0) {
-      bump(processed_, n);
+      counters_.add<&RtLoopCounters::processed>(n);
       ring_consumers();
     }
     return n;
@@ -247,9 +266,9 @@ class RtLoop {
       if (drain_batch() != 0) continue;
       pick_up_stage();  // also while idle, so stats show a published stage as taken up
       if (input_bell_.wait_for(seen, config_.idle_timeout)) {
-        bump(wakeups_);
+        counters_.add<&RtLoopCounters::wakeups>();
       } else {
-        bump(idle_timeouts_);
+        counters_.add<&RtLoopCounters::idle_timeouts>();
       }
     }
     // Samples pushed before stop() are still delivered (bounded by the input capacity).
@@ -273,11 +292,7 @@ class RtLoop {
   std::atomic<std::uint64_t> published_{0};
 
   // RT-thread counters, on their own lines away from the publisher's fields.
-  alignas(ring::kCacheLine) std::atomic<std::uint64_t> processed_{0};
-  std::atomic<std::uint64_t> wakeups_{0};
-  std::atomic<std::uint64_t> idle_timeouts_{0};
-  std::atomic<std::uint64_t> swaps_{0};
-  std::atomic<std::uint64_t> max_service_ns_{0};
+  PublishedCounters<RtLoopCounters> counters_;
   std::array<std::atomic<std::uint64_t>, kHistogramBuckets> hist_{};
 
   std::atomic<bool> stop_{false};

@@ -14,11 +14,12 @@
 #include <string>
 
 #include "imurt/clock/clock_map.hpp"
-#include "imurt/session/read_schedule.hpp"
-#include "imurt/transport/transport.hpp"
-#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/core/counters.hpp"
 #include "imurt/core/identity.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/lpbus/lpbus.hpp"
+#include "imurt/session/read_schedule.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::session {
 
@@ -52,7 +53,6 @@ struct SessionConfig {
   clock::ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
 };
 
-
 enum class SessionState : std::uint8_t {
   kIdle,
   kConnecting,
@@ -64,25 +64,60 @@ enum class SessionState : std::uint8_t {
 };
 const char* to_string(SessionState s) noexcept;
 
-/// Counters; a snapshot is consistent per field, not across fields.
-struct SessionStats {
-  lpbus::ParserStats parser{};        ///< frames ok, bad checksum/terminator, oversize, bytes skipped (resyncs)
-  std::uint64_t samples = 0;          ///< samples handed to the sink (accepted or not)
-  std::uint64_t other_frames = 0;     ///< non-data frames while streaming (late replies)
-  std::uint64_t decode_errors = 0;    ///< data frames whose payload size does not fit the configured format
-  std::uint64_t gaps = 0;             ///< gap events (kFlagGapBefore)
-  std::uint64_t samples_missing = 0;  ///< samples missing in those gaps (from sensor time)
-  std::uint64_t sensor_resets = 0;    ///< kFlagSensorReset events
-  std::uint64_t stalls = 0;           ///< data-idle periods longer than stall_timeout
-  std::uint64_t reconnects = 0;       ///< successful re-handshakes after a hang-up or long stall
-  std::uint64_t hangups = 0;          ///< EOF / hang-up seen
-  std::uint64_t open_failures = 0;    ///< reopen attempts that failed (port absent)
-  std::uint64_t ack_timeouts = 0;     ///< request timeouts (each one retried unless out of tries)
-  std::uint64_t retries = 0;          ///< requests sent again
-  std::uint64_t nacks = 0;            ///< NACK replies
-  std::uint64_t ring_overflows = 0;   ///< samples the sink refused (raw ring full)
+/// The session's counters (meanings: kSessionCounters).
+struct SessionCounters {
+  lpbus::ParserStats parser{};
+  std::uint64_t samples = 0;
+  std::uint64_t other_frames = 0;
+  std::uint64_t decode_errors = 0;
+  std::uint64_t gaps = 0;
+  std::uint64_t samples_missing = 0;
+  std::uint64_t sensor_resets = 0;
+  std::uint64_t stalls = 0;
+  std::uint64_t reconnects = 0;
+  std::uint64_t hangups = 0;
+  std::uint64_t open_failures = 0;
+  std::uint64_t ack_timeouts = 0;
+  std::uint64_t retries = 0;
+  std::uint64_t nacks = 0;
+  std::uint64_t ring_overflows = 0;
   std::uint64_t bytes_read = 0;
-  std::uint64_t io_errors = 0;  ///< reads/writes failing with kError
+  std::uint64_t io_errors = 0;
+};
+
+/// The session's counter set (imurt/core/counters.hpp), in the order the reports list it.
+inline constexpr auto kSessionCounters = join(
+    std::to_array<Counter<SessionCounters>>({
+        {&SessionCounters::samples, "samples", "samples", "samples handed to the sink (accepted or not)"},
+    }),
+    nested<&SessionCounters::parser>(),
+    std::to_array<Counter<SessionCounters>>({
+        {&SessionCounters::bytes_read, "bytes_read", "bytes", "bytes read from the transport"},
+        {&SessionCounters::decode_errors, "decode_errors", "frames",
+         "data frames whose payload size does not fit the configured format"},
+        {&SessionCounters::other_frames, "other_frames", "frames", "non-data frames while streaming (late replies)"},
+        {&SessionCounters::gaps, "gaps", "events", "gaps in the sensor time (samples flagged kFlagGapBefore)"},
+        {&SessionCounters::samples_missing, "samples_missing", "samples", "samples missing in those gaps"},
+        {&SessionCounters::sensor_resets, "sensor_resets", "events", "sensor restarts (kFlagSensorReset)"},
+        {&SessionCounters::stalls, "stalls", "events", "data-idle periods longer than stall_timeout"},
+        {&SessionCounters::hangups, "hangups", "events", "EOF / hang-up seen", "hang-ups"},
+        {&SessionCounters::reconnects, "reconnects", "events",
+         "successful re-handshakes after a hang-up or long stall"},
+        {&SessionCounters::open_failures, "open_failures", "events", "reopen attempts that failed (port absent)"},
+        {&SessionCounters::ack_timeouts, "ack_timeouts", "requests",
+         "request timeouts (each one retried unless out of tries)"},
+        {&SessionCounters::retries, "retries", "requests", "requests sent again"},
+        {&SessionCounters::nacks, "nacks", "frames", "NACK replies"},
+        {&SessionCounters::io_errors, "io_errors", "events", "reads/writes failing with kError"},
+        {&SessionCounters::ring_overflows, "ring_overflows", "samples", "samples the sink refused (raw ring full)",
+         "raw ring overflows"},
+    }));
+constexpr const auto& counter_table(const SessionCounters*) noexcept {
+  return kSessionCounters;
+}
+
+/// A snapshot of the session: its counters (consistent per field, not across fields) and its state.
+struct SessionStats : SessionCounters {
   SessionState state = SessionState::kIdle;
 };
 
@@ -156,13 +191,9 @@ class Session {
   ReadSchedule schedule_;
   bool read_full_ = false;  // the last read filled rx_: more is waiting, read again before sleeping
   std::array<std::uint8_t, 4096> rx_{};
-  SessionStats local_{};  // driver thread's own counters (parser stats copied in publish())
-
-  struct Published {
-    std::atomic<std::uint64_t> v[24];
-    std::atomic<std::uint8_t> state{0};
-  };
-  Published pub_{};
+  SessionCounters local_{};  // driver thread's own counters (parser stats copied in publish())
+  PublishedCounters<SessionCounters> pub_;
+  std::atomic<std::uint8_t> state_{0};
 };
 
 }  // namespace imurt::session

@@ -2,7 +2,7 @@
 // ring's ONE consumer) into an AllanAccumulator (gyro x,y,z, acc x,y,z; float SI values as the ring carries them).
 //
 // Usage (the lead's `imurt stream --allan`):
-//   imurt::ring::SpscRing<imurt::ImuSample> ring(4096);  imurt::ring::Doorbell bell;   // producer: push, then bell.ring()
+//   imurt::ring::SpscRing<imurt::ImuSample> ring(4096);  imurt::ring::Doorbell bell;  // producer: push, bell.ring()
 //   imurt::pipeline::OnlineAllanThread allan(ring, bell);                      // allocates everything here
 //   allan.start();
 //   ... every few seconds, from any non-real-time thread:
@@ -24,18 +24,36 @@
 
 #include "imurt/allan/accumulator.hpp"
 #include "imurt/allan/analysis.hpp"
+#include "imurt/core/counters.hpp"
+#include "imurt/core/types.hpp"
 #include "imurt/ring/doorbell.hpp"
 #include "imurt/ring/spsc_ring.hpp"
-#include "imurt/core/types.hpp"
 
 namespace imurt::pipeline {
 
 struct OnlineConfig {
   allan::GridConfig grid;
-  allan::AnalysisConfig analysis;                 ///< used by estimate()
+  allan::AnalysisConfig analysis;          ///< used by estimate()
   std::uint32_t publish_every = 256;       ///< samples between snapshot copies (~0.25 s at 1 kHz)
   std::int64_t idle_wait_ns = 50'000'000;  ///< doorbell wait when the ring is empty (bounds stop() latency)
 };
+
+/// The consumer thread's counters (meanings: kOnlineAllanCounters).
+struct OnlineAllanCounters {
+  std::uint64_t consumed = 0;
+  std::uint64_t publications = 0;
+  std::uint64_t gaps = 0;
+};
+
+/// The online Allan thread's counter set (imurt/core/counters.hpp).
+inline constexpr auto kOnlineAllanCounters = std::to_array<Counter<OnlineAllanCounters>>({
+    {&OnlineAllanCounters::consumed, "consumed", "samples", "samples drained from the ring into the accumulator"},
+    {&OnlineAllanCounters::publications, "publications", "events", "snapshot copies made for readers"},
+    {&OnlineAllanCounters::gaps, "gaps", "samples", "samples flagged kFlagGapBefore / kFlagSensorReset"},
+});
+constexpr const auto& counter_table(const OnlineAllanCounters*) noexcept {
+  return kOnlineAllanCounters;
+}
 
 /// A consistent copy of the online state.
 struct OnlineSnapshot {
@@ -62,10 +80,14 @@ class OnlineAllanThread {
   [[nodiscard]] OnlineSnapshot snapshot() const;
   /// Curve and fits from the latest snapshot (any thread; allocates; dt fallback 1/rate when timestamps are absent).
   [[nodiscard]] allan::AllanResult estimate(double fallback_rate_hz = 0) const;
+  /// The consumer thread's counters (any thread).
+  [[nodiscard]] OnlineAllanCounters counters() const noexcept { return counters_.snapshot(); }
   /// Samples consumed so far (any thread).
-  [[nodiscard]] std::uint64_t consumed() const noexcept { return consumed_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t consumed() const noexcept { return counters_.get<&OnlineAllanCounters::consumed>(); }
   /// Snapshot copies made so far (any thread).
-  [[nodiscard]] std::uint64_t publications() const noexcept { return published_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t publications() const noexcept {
+    return counters_.get<&OnlineAllanCounters::publications>();
+  }
 
  private:
   void run();
@@ -78,13 +100,13 @@ class OnlineAllanThread {
   allan::AllanAccumulator acc_;  // consumer thread only
   allan::AxisArray y_{};
   Nanoseconds t_first_ = 0, t_last_ = 0;
-  std::uint64_t gaps_ = 0, since_publish_ = 0;
+  std::uint64_t since_publish_ = 0;
   bool has_gyr_ = false, has_acc_ = false, pending_ = false;
 
   mutable std::mutex snap_mutex_;
   OnlineSnapshot snap_;  // guarded by snap_mutex_
   std::atomic<bool> stop_{false}, running_{false};
-  std::atomic<std::uint64_t> consumed_{0}, published_{0};
+  PublishedCounters<OnlineAllanCounters> counters_;  // written by the consumer thread only
   std::thread thread_;
 };
 

@@ -24,13 +24,14 @@
 #include <string>
 #include <thread>
 
+#include "imurt/core/counters.hpp"
 #include "imurt/corrector/corrector_stage.hpp"
 #include "imurt/corrector/model.hpp"
-#include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/ring/doorbell.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
 
 namespace imurt::pipeline {
 
@@ -42,10 +43,10 @@ enum class CorrectorThread {
 
 struct PipelineConfig {
   session::SessionConfig session{};
-  corrector::ImuCalibration calibration{};                            ///< identity by default
+  corrector::ImuCalibration calibration{};                                ///< identity by default
   corrector::CorrectorKind corrector = corrector::CorrectorKind::kFloat;  ///< kFixed: fixed point on the 16-bit counts
-  std::size_t raw_capacity = 4096;                                ///< raw ring slots (10 s at 400 Hz)
-  std::size_t output_capacity = 8192;                             ///< output ring slots
+  std::size_t raw_capacity = 4096;                                        ///< raw ring slots (10 s at 400 Hz)
+  std::size_t output_capacity = 8192;                                     ///< output ring slots
   rt::RtLoopConfig rt{};  ///< priority 0 = normal scheduling; set e.g. 80 for SCHED_FIFO
   /// kDriver: rt.priority, rt.realtime and the hooks apply to the driver thread; it is pinned to driver_cpu, or to
   /// rt.cpu when driver_cpu is -1. rt.idle_timeout and rt.max_batch are not used.
@@ -63,11 +64,28 @@ struct ThreadCpu {
                                 ///< CorrectorThread::kDriver: the corrector's time is in driver_ns)
 };
 
-struct PipelineStats {
+/// The pipeline's own counters (meanings: kPipelineCounters); the session's and the loop's are their own sets.
+struct PipelineCounters {
+  std::uint64_t raw_dropped = 0;
+  std::uint64_t output_dropped = 0;
+};
+
+/// The pipeline's counter set (imurt/core/counters.hpp), in the order the reports list it.
+inline constexpr auto kPipelineCounters = std::to_array<Counter<PipelineCounters>>({
+    {&PipelineCounters::output_dropped, "output_dropped", "samples",
+     "corrected samples the output ring refused (consumer too slow)", "output ring overflows"},
+    {&PipelineCounters::raw_dropped, "raw_dropped", "samples",
+     "samples the raw ring refused (RT loop too slow; the session counts them as ring_overflows too)",
+     "raw ring dropped"},
+});
+constexpr const auto& counter_table(const PipelineCounters*) noexcept {
+  return kPipelineCounters;
+}
+
+/// A snapshot of the pipeline: its own counters, the session's and the RT loop's.
+struct PipelineStats : PipelineCounters {
   session::SessionStats session{};
   rt::RtLoopStats rt{};
-  std::uint64_t raw_dropped = 0;     ///< samples the raw ring refused (RT loop too slow)
-  std::uint64_t output_dropped = 0;  ///< corrected samples the output ring refused (consumer too slow)
 };
 
 /// The corrector stage for a configuration: its kind, its calibration, and the wire scales of its format.
@@ -132,7 +150,8 @@ class Pipeline final : private session::SampleSink {
 /// request_stop() (any thread, async-signal-safe).
 class InlinePipeline final : private session::SampleSink {
  public:
-  InlinePipeline(transport::Transport& transport, const PipelineConfig& cfg, std::function<void(const ImuSample&)> consumer);
+  InlinePipeline(transport::Transport& transport, const PipelineConfig& cfg,
+                 std::function<void(const ImuSample&)> consumer);
   /// connect() (no handshake when cfg.session.configure is false) and stream until end of data / stop / end time.
   session::SessionResult run(Nanoseconds end_time_ns = 0) { return session_.run(end_time_ns); }
   void request_stop() noexcept { session_.request_stop(); }

@@ -6,9 +6,9 @@
 #include <optional>
 #include <string>
 
-#include "imurt/session/session.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
+#include "imurt/session/session.hpp"
 
 namespace imurt::pipeline {
 
@@ -20,7 +20,8 @@ std::optional<lpbus::GyroSource> parse_gyro(const std::string& text, std::string
 /// One line: "rate 399.8 Hz | samples 1234 | drops 0 | resyncs 0 | gaps 0 (0 missing) | stalls 0 | reconnects 0".
 /// rate_hz < 0 leaves the rate out.
 std::string live_line(const session::SessionStats& s, std::uint64_t extra_drops, double rate_hz);
-/// Multi-line summary of every counter, each line prefixed with prefix (e.g. "imurt stream: ").
+/// Multi-line summary of every declared counter (the session's; with p, the pipeline's and the RT loop's too, and
+/// the loop's service-time p99), one "label value" line each, prefixed with prefix (e.g. "imurt stream: ").
 std::string summary(const session::SessionStats& s, const PipelineStats* p, const std::string& prefix);
 
 }  // namespace imurt::pipeline
