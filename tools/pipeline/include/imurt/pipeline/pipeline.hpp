@@ -24,6 +24,7 @@
 #include <string>
 #include <thread>
 
+#include "imurt/core/counters.hpp"
 #include "imurt/core/expected.hpp"
 #include "imurt/corrector/corrector_stage.hpp"
 #include "imurt/corrector/model.hpp"
@@ -64,11 +65,28 @@ struct ThreadCpu {
                                 ///< CorrectorThread::kDriver: the corrector's time is in driver_ns)
 };
 
-struct PipelineStats {
+/// The pipeline's own counters (meanings: kPipelineCounters); the session's and the loop's are their own sets.
+struct PipelineCounters {
+  std::uint64_t raw_dropped = 0;
+  std::uint64_t output_dropped = 0;
+};
+
+/// The pipeline's counter set (imurt/core/counters.hpp), in the order the reports list it.
+inline constexpr auto kPipelineCounters = std::to_array<Counter<PipelineCounters>>({
+    {&PipelineCounters::output_dropped, "output_dropped", "samples",
+     "corrected samples the output ring refused (consumer too slow)", "output ring overflows"},
+    {&PipelineCounters::raw_dropped, "raw_dropped", "samples",
+     "samples the raw ring refused (RT loop too slow; the session counts them as ring_overflows too)",
+     "raw ring dropped"},
+});
+constexpr const auto& counter_table(const PipelineCounters*) noexcept {
+  return kPipelineCounters;
+}
+
+/// A snapshot of the pipeline: its own counters, the session's and the RT loop's.
+struct PipelineStats : PipelineCounters {
   session::SessionStats session{};
   rt::RtLoopStats rt{};
-  std::uint64_t raw_dropped = 0;     ///< samples the raw ring refused (RT loop too slow)
-  std::uint64_t output_dropped = 0;  ///< corrected samples the output ring refused (consumer too slow)
 };
 
 /// The corrector stage for a configuration: its kind, its calibration, and the wire scales of its format.
