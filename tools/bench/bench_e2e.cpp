@@ -204,7 +204,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   SimThread sim(cfg, pty.fd(), max_frames, cpu >= 0 ? (cpu == 0 ? 1 : 0) : -1);
   sim.start();
 
-  imurt::pipeline::PipelineConfig pcfg;
+  imurt::pipeline::ImuPipelineConfig pcfg;
   pcfg.session.stream_rate_hz = static_cast<std::uint32_t>(rate);
   pcfg.session.format.precision32 = precision == 32;
   pcfg.session.reconnect = false;
@@ -216,7 +216,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
       threads == 1 ? imurt::pipeline::CorrectorThread::kDriver : imurt::pipeline::CorrectorThread::kRt;
   if (cpu >= 0) (void)imurt::rt::pin_current_thread(cpu);  // the consumer too
   auto transport = imurt::transport::make_serial_transport(pty.slave_path(), 921600);
-  imurt::pipeline::Pipeline pipe(*transport, pcfg);
+  imurt::pipeline::ImuPipeline pipe(*transport, pcfg);
   const Nanoseconds warmup_ns = 2'000'000'000;
   const Nanoseconds t_start = imurt::monotonic_now();
   const auto res = pipe.start(t_start + warmup_ns + static_cast<Nanoseconds>(seconds * 1e9));
@@ -299,7 +299,7 @@ RunResult run_once(double rate, double seconds, int precision, int fifo, int cpu
   out.matched = lat_us.size();
   out.sent = sent.size();
   out.received = got.size();
-  out.raw_drops = stats.raw_dropped;
+  out.raw_drops = stats.session.ring_overflows;
   out.out_drops = stats.output_dropped;
   out.bad_frames = stats.session.parser.bad_checksum + stats.session.parser.bad_terminator;
   out.p50 = percentile(lat_us, 50);

@@ -53,7 +53,7 @@ std::string num(double v) {
 }
 
 // Samples kept for the final fit, filled on the (only) thread that polls the session.
-struct KeepSink final : session::SampleSink {
+struct KeepSink final : SampleSink {
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> acc, gyr;
   guided_capture::GuidedCapture* guide = nullptr;

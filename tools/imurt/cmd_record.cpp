@@ -32,7 +32,7 @@ struct RecordOptions {
   throw CLI::RuntimeError(1);
 }
 
-struct CountingSink final : session::SampleSink {
+struct CountingSink final : SampleSink {
   bool on_sample(const ImuSample&) noexcept override { return true; }
 };
 

@@ -39,7 +39,7 @@ void run_replay(const ReplayOptions& o) {
   const capture::CaptureInfo info = probe.info();
   probe.close();
 
-  PipelineConfig cfg;
+  ImuPipelineConfig cfg;
   cfg.session.configure = false;
   cfg.session.reconnect = false;
   if (info.format) cfg.session.format = *info.format;
@@ -74,7 +74,7 @@ void run_replay(const ReplayOptions& o) {
   install_stop_signals();
   transport::ReplayTransport t(o.capture, transport::ReplayTransport::Options{o.pace, 921600});
   char line[256];
-  InlinePipeline p(t, cfg, [&](const ImuSample& s) {
+  InlineImuPipeline p(t, cfg, [&](const ImuSample& s) {
     const std::size_t n = format_euroc_line(s, line, sizeof line);
     std::fwrite(line, 1, n, out);
     if (stop_signal_received()) p.request_stop();

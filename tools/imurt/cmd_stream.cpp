@@ -96,7 +96,7 @@ class FileWatch {
 void run_stream(const StreamOptions& o) {
   using namespace imurt::pipeline;
   std::string err;
-  PipelineConfig cfg;
+  ImuPipelineConfig cfg;
   const auto mask = parse_mask(o.mask);
   if (!mask) fail(mask.error().message);
   const auto gyro = parse_gyro(o.gyro);
@@ -149,7 +149,7 @@ void run_stream(const StreamOptions& o) {
     if (!watch.open(o.calib, err)) fail(err);
   }
   auto transport = transport::make_serial_transport(o.port, o.baud);
-  Pipeline p(*transport, cfg);
+  ImuPipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
   const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
   if (const Status r = p.start(end); !r) {
@@ -192,7 +192,7 @@ void run_stream(const StreamOptions& o) {
     if (any && out == stdout) std::fflush(out);
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
-      const PipelineStats st = p.stats();
+      const ImuPipelineStats st = p.stats();
       const double rate =
           static_cast<double>(st.session.samples - last_samples) * 1e9 / static_cast<double>(now - last_report);
       last_samples = st.session.samples;
@@ -252,7 +252,7 @@ void run_stream(const StreamOptions& o) {
     std::fclose(out);
   else
     std::fflush(out);
-  const PipelineStats st = p.stats();
+  const ImuPipelineStats st = p.stats();
   const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
   std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",
                static_cast<unsigned long long>(st.session.samples), secs,

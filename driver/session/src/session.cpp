@@ -53,10 +53,21 @@ std::string cmd_name(lpbus::Command c) {
 
 }  // namespace
 
+namespace {
+// Until stream(sink, ...) names the real one: samples are decoded and counted, then dropped.
+class DiscardSink final : public SampleSink {
+ public:
+  bool on_sample(const ImuSample&) noexcept override { return true; }
+};
+DiscardSink g_discard;
+}  // namespace
+
+Session::Session(transport::Transport& transport, const SessionConfig& cfg) : Session(transport, cfg, g_discard) {}
+
 Session::Session(transport::Transport& transport, const SessionConfig& cfg, SampleSink& sink)
     : transport_(transport),
       cfg_(cfg),
-      sink_(sink),
+      sink_(&sink),
       clock_([&] {
         clock::ClockMapperConfig c = cfg.clock;
         c.stream_rate_hz = cfg.stream_rate_hz;
@@ -283,7 +294,7 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
     first_sample_ = false;
     s.sequence = sequence_;
     ++local_.samples;
-    if (!sink_.on_sample(s)) ++local_.ring_overflows;
+    if (!sink_->on_sample(s)) ++local_.ring_overflows;
     last_data_mono_ = monotonic_now();
     in_stall_ = false;
   });
@@ -353,6 +364,11 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
 
 Status Session::run(Nanoseconds end_time_ns) {
   if (Status connected = connect(); !connected) return connected;
+  return stream(end_time_ns);
+}
+
+Status Session::stream(SampleSink& sink, Nanoseconds end_time_ns) {
+  sink_ = &sink;
   return stream(end_time_ns);
 }
 

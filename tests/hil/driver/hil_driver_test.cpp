@@ -68,17 +68,17 @@ struct SimProcess {
 
 struct RunResult {
   std::vector<ImuSample> samples;
-  pipeline::PipelineStats stats;
+  pipeline::ImuPipelineStats stats;
   int sim_status = -1;
 };
 
 // Runs the pipeline on the simulator's link until the simulator exits (plus a short drain).
-RunResult run_pipeline(SimProcess& sim, pipeline::PipelineConfig cfg) {
+RunResult run_pipeline(SimProcess& sim, pipeline::ImuPipelineConfig cfg) {
   RunResult out;
   EXPECT_TRUE(std::filesystem::exists(sim.link)) << "simulator did not create " << sim.link;
   auto transport = transport::make_serial_transport(sim.link, 921600);
   cfg.session.give_up_after_ns = 0;
-  pipeline::Pipeline p(*transport, cfg);
+  pipeline::ImuPipeline p(*transport, cfg);
   const Status r = p.start();
   EXPECT_TRUE(r) << r.error().message;
   if (!r) return out;
@@ -157,8 +157,8 @@ MatchReport match(const std::vector<TruthRow>& truth, const std::vector<ImuSampl
   return m;
 }
 
-pipeline::PipelineConfig base_config(pipeline::CorrectorThread where) {
-  pipeline::PipelineConfig cfg;
+pipeline::ImuPipelineConfig base_config(pipeline::CorrectorThread where) {
+  pipeline::ImuPipelineConfig cfg;
   cfg.corrector_thread = where;
   cfg.session.stream_rate_hz = 100;
   cfg.session.backoff_initial_ns = 20'000'000;
@@ -184,7 +184,7 @@ class HilDriver : public ::testing::TestWithParam<pipeline::CorrectorThread> {
   static std::string tag(const char* name) {
     return std::string(name) + (GetParam() == pipeline::CorrectorThread::kDriver ? "_1thread" : "_2threads");
   }
-  static pipeline::PipelineConfig config() { return base_config(GetParam()); }
+  static pipeline::ImuPipelineConfig config() { return base_config(GetParam()); }
 };
 
 }  // namespace
@@ -210,7 +210,7 @@ TEST_P(HilDriver, EverySampleArrivesOnceInOrderWithMatchingValues) {
   EXPECT_EQ(m.not_received, 0u);
   EXPECT_EQ(r.stats.session.gaps, 0u);
   EXPECT_EQ(r.stats.session.parser.bad_checksum + r.stats.session.parser.bad_terminator, 0u);
-  EXPECT_EQ(r.stats.raw_dropped + r.stats.output_dropped, 0u);
+  EXPECT_EQ(r.stats.session.ring_overflows + r.stats.output_dropped, 0u);
   EXPECT_EQ(r.stats.rt.processed, r.samples.size());  // the corrector saw every sample, on either thread
   for (std::size_t i = 1; i < r.samples.size(); ++i) {
     EXPECT_EQ(r.samples[i].sequence, r.samples[i - 1].sequence + 1);

@@ -34,11 +34,11 @@ struct Decoded {
   bool ok = false;
 };
 
-Decoded decode(const std::string& path, bool paced = false, const pipeline::PipelineConfig* override_cfg = nullptr) {
+Decoded decode(const std::string& path, bool paced = false, const pipeline::ImuPipelineConfig* override_cfg = nullptr) {
   Decoded d;
   transport::ReplayTransport probe(path);
   EXPECT_TRUE(probe.open());
-  pipeline::PipelineConfig cfg;
+  pipeline::ImuPipelineConfig cfg;
   if (override_cfg) {
     cfg = *override_cfg;
   } else {
@@ -51,7 +51,7 @@ Decoded decode(const std::string& path, bool paced = false, const pipeline::Pipe
   transport::ReplayTransport t(path, transport::ReplayTransport::Options{paced, 921600});
   d.csv = std::string(pipeline::kEurocCsvHeader) + "\n";
   char line[256];
-  pipeline::InlinePipeline p(t, cfg, [&](const ImuSample& s) {
+  pipeline::InlineImuPipeline p(t, cfg, [&](const ImuSample& s) {
     d.csv.append(line, pipeline::format_euroc_line(s, line, sizeof line));
     d.samples.push_back(s);
   });
@@ -144,7 +144,7 @@ TEST(ReplayFixtures, RawDumpOfTheSameBytesGivesTheSameValues) {
     std::span<const std::uint8_t> b;
     while (r.next(t, b)) f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
   }
-  pipeline::PipelineConfig cfg;
+  pipeline::ImuPipelineConfig cfg;
   cfg.session.format = fmt;
   cfg.session.stream_rate_hz = 0;
   const Decoded dump = decode(raw, false, &cfg);
@@ -196,7 +196,7 @@ TEST(ReplayFixtures, FixedPointCorrectorAgreesWithTheFloatPathOnSixteenBitData) 
   transport::ReplayTransport probe(kDir + "static16.cap");
   ASSERT_TRUE(probe.open());
   ASSERT_TRUE(probe.info().format.has_value());
-  pipeline::PipelineConfig cfg;
+  pipeline::ImuPipelineConfig cfg;
   cfg.session.format = *probe.info().format;
   cfg.session.stream_rate_hz = probe.info().stream_rate_hz;
   cfg.calibration.acc.T << 1, -0.01, 0.02, 0, 1, -0.005, 0, 0, 1;

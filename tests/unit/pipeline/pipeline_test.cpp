@@ -32,8 +32,8 @@ corrector::ImuCalibration acc_scale(double k) {
   return cal;
 }
 
-pipeline::PipelineConfig one_thread_config() {
-  pipeline::PipelineConfig cfg;
+pipeline::ImuPipelineConfig one_thread_config() {
+  pipeline::ImuPipelineConfig cfg;
   cfg.corrector_thread = pipeline::CorrectorThread::kDriver;
   cfg.session.stream_rate_hz = 250;
   cfg.session.reconnect = false;
@@ -42,7 +42,7 @@ pipeline::PipelineConfig one_thread_config() {
 }
 
 // Pops until `n` samples arrived or 3 s passed.
-void pop_until(pipeline::Pipeline& p, std::vector<ImuSample>& out, std::size_t n) {
+void pop_until(pipeline::ImuPipeline& p, std::vector<ImuSample>& out, std::size_t n) {
   const Nanoseconds give_up = monotonic_now() + 3'000'000'000;
   ImuSample s;
   while (out.size() < n && monotonic_now() < give_up) {
@@ -72,9 +72,9 @@ TEST(PipelineOneThread, CorrectsEverySampleOnTheDriverThreadAndTakesUpAPublished
   FakeDevice dev(link_path("one_thread"));
   dev.start();
   auto transport = transport::make_serial_transport(dev.link(), 921600);
-  pipeline::PipelineConfig cfg = one_thread_config();
+  pipeline::ImuPipelineConfig cfg = one_thread_config();
   cfg.calibration = acc_scale(2.0);
-  pipeline::Pipeline p(*transport, cfg);
+  pipeline::ImuPipeline p(*transport, cfg);
   const Status r = p.start();
   ASSERT_TRUE(r) << r.error().message;
   std::vector<ImuSample> got;
@@ -87,12 +87,12 @@ TEST(PipelineOneThread, CorrectsEverySampleOnTheDriverThreadAndTakesUpAPublished
   ImuSample s;
   while (p.output().try_pop(s)) got.push_back(s);
 
-  const pipeline::PipelineStats st = p.stats();
+  const pipeline::ImuPipelineStats st = p.stats();
   EXPECT_EQ(st.rt.processed, got.size());
   EXPECT_EQ(st.rt.processed, st.session.samples);
   EXPECT_EQ(st.rt.stage_swaps, 1u);
   EXPECT_EQ(st.output_dropped, 0u);
-  EXPECT_EQ(st.raw_dropped, 0u);
+  EXPECT_EQ(st.session.ring_overflows, 0u);
   EXPECT_EQ(st.rt.wakeups, 0u) << "one thread: nothing waits on the raw ring";
   EXPECT_GT(cpu.driver_ns, 0);
   EXPECT_EQ(cpu.rt_ns, 0) << "one thread: no RT thread to charge";
@@ -141,11 +141,11 @@ TEST_P(PipelineOneThreadAlloc, DriverThreadAllocatesNothingWhileItStreams) {
   FakeDevice dev(link_path(GetParam() == 0 ? "one_thread_alloc" : "one_thread_alloc_periodic"));
   dev.start();
   auto transport = transport::make_serial_transport(dev.link(), 921600);
-  pipeline::PipelineConfig cfg = one_thread_config();
+  pipeline::ImuPipelineConfig cfg = one_thread_config();
   cfg.session.read_period_ns = GetParam();
   cfg.rt.on_loop_enter = arm;
   cfg.rt.on_loop_exit = disarm;
-  pipeline::Pipeline p(*transport, cfg);
+  pipeline::ImuPipeline p(*transport, cfg);
   const int armed_before = g_armed_threads.load();
   const alloc::Counts before = alloc::snapshot();
   ASSERT_TRUE(p.start());

@@ -66,8 +66,8 @@ session::SessionStats session_stats() {
   return s;
 }
 
-pipeline::PipelineStats pipeline_stats() {
-  pipeline::PipelineStats p;
+pipeline::ImuPipelineStats pipeline_stats() {
+  pipeline::ImuPipelineStats p;
   fill(p, 3000);
   p.session = session_stats();
   fill(p.rt, 2000);
@@ -83,7 +83,7 @@ TEST(Report, SummaryListsEverySessionCounter) {
 }
 
 TEST(Report, SummaryWithAPipelineListsItsAndTheRtLoopsCountersToo) {
-  const pipeline::PipelineStats p = pipeline_stats();
+  const pipeline::ImuPipelineStats p = pipeline_stats();
   const auto lines = lines_of(pipeline::summary(p.session, &p, kPrefix));
   expect_every_counter(lines, p.session, "session");
   expect_every_counter(lines, static_cast<const pipeline::PipelineCounters&>(p), "pipeline");
@@ -98,7 +98,7 @@ TEST(Report, SummaryWithAPipelineListsItsAndTheRtLoopsCountersToo) {
 
 // The words the CLI prints, in order (what users and scripts read; a renamed counter changes them).
 TEST(Report, LabelsAreTheOnesTheCliPrints) {
-  const pipeline::PipelineStats p = pipeline_stats();
+  const pipeline::ImuPipelineStats p = pipeline_stats();
   std::vector<std::string> labels;
   for (const std::string& l : lines_of(pipeline::summary(p.session, &p, kPrefix))) {
     const std::string text = l.substr(kPrefix.size(), 26);
@@ -128,7 +128,6 @@ TEST(Report, LabelsAreTheOnesTheCliPrints) {
                                              "io errors",
                                              "raw ring overflows",
                                              "output ring overflows",
-                                             "raw ring dropped",
                                              "rt loop processed",
                                              "rt wakeups",
                                              "rt idle timeouts",

@@ -20,7 +20,7 @@ using imurt::testing::FakeDevice;
 namespace alloc = imurt::test::alloc;
 
 namespace {
-struct CountingSink final : SampleSink {
+struct CountingSink final : imurt::SampleSink {
   std::uint64_t n = 0;
   float sum = 0;
   bool on_sample(const ImuSample& s) noexcept override {

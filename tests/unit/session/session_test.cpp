@@ -17,7 +17,7 @@ using imurt::testing::FakeDevice;
 
 namespace {
 
-struct VecSink final : SampleSink {
+struct VecSink final : imurt::SampleSink {
   std::vector<ImuSample> v;
   bool on_sample(const ImuSample& s) noexcept override {
     if (v.size() == v.capacity()) return false;

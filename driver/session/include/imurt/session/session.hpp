@@ -17,6 +17,7 @@
 #include "imurt/core/counters.hpp"
 #include "imurt/core/expected.hpp"
 #include "imurt/core/identity.hpp"
+#include "imurt/core/source.hpp"
 #include "imurt/core/types.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/session/read_schedule.hpp"
@@ -122,22 +123,18 @@ struct SessionStats : SessionCounters {
   SessionState state = SessionState::kIdle;
 };
 
-/// Receives every sample, on the driver thread. Must not block; returns false when it had to drop (ring full).
-class SampleSink {
+/// The LPBUS device session: a SampleSource (imurt/core/source.hpp) over a byte transport.
+class Session final : public SampleSource {
  public:
-  virtual ~SampleSink() = default;
-  virtual bool on_sample(const ImuSample& s) noexcept = 0;
-};
-
-class Session {
- public:
-  /// transport and sink must outlive the session.
+  /// transport must outlive the session. Samples go to the sink given to stream(SampleSink&, ...).
+  Session(transport::Transport& transport, const SessionConfig& cfg);
+  /// transport and sink must outlive the session: run(), stream(end) and poll() deliver to sink.
   Session(transport::Transport& transport, const SessionConfig& cfg, SampleSink& sink);
 
   /// Opens the transport and runs the handshake once (with per-request retries). Driver thread. The error names the
   /// port and what failed, e.g. "no LPBUS reply on /dev/ttyUSB0 at 921600 baud: wrong port or baud?"; an open failure
   /// is the transport's error as it is (transport::is_absent() tells a missing device from an unusable one).
-  [[nodiscard]] Status connect();
+  [[nodiscard]] Status connect() override;
   /// Reads and processes until deadline_ns or the first chunk; handles stalls. Returns false on hang-up/end of
   /// data (the transport is then closed). Driver thread; no allocation.
   bool poll(Nanoseconds deadline_ns) noexcept;
@@ -148,9 +145,12 @@ class Session {
   /// before starting a driver thread). Reconnects retry every open failure, absent device or not (a device being
   /// plugged in may be refused until udev has set its permissions); fails only when give_up_after_ns runs out.
   [[nodiscard]] Status stream(Nanoseconds end_time_ns = 0);
+  /// SampleSource: stream() into sink (which must outlive the session) from now on.
+  [[nodiscard]] Status stream(SampleSink& sink, Nanoseconds end_time_ns) override;
   /// Any thread (async-signal-safe: one atomic store).
-  void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
-  [[nodiscard]] bool stop_requested() const noexcept { return stop_.load(std::memory_order_relaxed); }
+  void request_stop() noexcept override { stop_.store(true, std::memory_order_relaxed); }
+  [[nodiscard]] bool stop_requested() const noexcept override { return stop_.load(std::memory_order_relaxed); }
+  [[nodiscard]] const DeviceIdentity& identity() const noexcept override { return device_; }
 
   /// Any thread.
   [[nodiscard]] SessionStats stats() const noexcept;
@@ -177,7 +177,7 @@ class Session {
 
   transport::Transport& transport_;
   SessionConfig cfg_;
-  SampleSink& sink_;
+  SampleSink* sink_;
   lpbus::Parser parser_;
   lpbus::TickUnwrapper unwrap_;  // the wire's 32-bit counts of 2 ms -> monotonic ticks for the clock mapper
   clock::ClockMapper clock_;
