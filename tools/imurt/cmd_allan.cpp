@@ -94,11 +94,14 @@ void run(const AllanArgs& a) {
     if (kalibr.empty() && r.has_gyr && r.has_acc) kalibr = (d / "imu.yaml").string();
     if (imu_utils.empty()) imu_utils = (d / "imu_utils.yaml").string();
   }
-  if (!result.empty() && !allan::write_result_yaml(result, r, err)) fail(err);
-  if (!csv.empty() && !allan::write_curve_csv(csv, r, err)) fail(err);
-  if (!plot.empty() && !allan::write_svg_plot(plot, r, err)) fail(err);
-  if (!kalibr.empty() && !allan::write_kalibr_yaml(kalibr, r, a.rostopic, err)) fail(err);
-  if (!imu_utils.empty() && !allan::write_imu_utils_yaml(imu_utils, r, a.name, err)) fail(err);
+  auto check = [](const Status& s) {
+    if (!s) fail(s.error().message);
+  };
+  if (!result.empty()) check(allan::write_result_yaml(result, r));
+  if (!csv.empty()) check(allan::write_curve_csv(csv, r));
+  if (!plot.empty()) check(allan::write_svg_plot(plot, r));
+  if (!kalibr.empty()) check(allan::write_kalibr_yaml(kalibr, r, a.rostopic));
+  if (!imu_utils.empty()) check(allan::write_imu_utils_yaml(imu_utils, r, a.name));
   std::fputs(allan::summary_text(r).c_str(), stdout);
   if (r.gaps > 0)
     std::fprintf(stderr, "imurt allan: warning: %llu gaps in the sample times; AVAR assumes an even series\n",

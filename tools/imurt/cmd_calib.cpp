@@ -10,10 +10,10 @@
 
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
 #include "imurt/methods/six_face.hpp"
 #include "imurt/methods/static_plot.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/readers/readers.hpp"
 #include "input_file.hpp"
 
@@ -74,8 +74,7 @@ double parse_number(const char* cmd, const std::string& flag, const std::string&
 }
 
 void save(const char* cmd, const std::string& path, const calib_file::CalibrationFile& f) {
-  std::string err;
-  if (!calib_file::save_calibration(path, f, err)) fail(cmd, err);
+  if (const Status s = calib_file::save_calibration(path, f); !s) fail(cmd, s.error().message);
   std::printf("wrote %s\n", path.c_str());
 }
 
@@ -221,10 +220,9 @@ void run_multi_pose(const MultiPoseArgs& a) {
   const calib_file::CalibrationFile file = cm::to_calibration_file(r, o, t, ctx);
   if (!a.out.empty()) save(cmd, a.out, file);
   if (!a.imu_tk_out.empty()) {
-    std::string err;
     for (const auto& [suffix, model] : {std::pair{"_acc.calib", r.acc.model}, std::pair{"_gyro.calib", r.gyr.model}}) {
       const std::string path = a.imu_tk_out + suffix;
-      if (!calib_file::save_imu_tk_calib(path, model, err)) fail(cmd, err);
+      if (const Status s = calib_file::save_imu_tk_calib(path, model); !s) fail(cmd, s.error().message);
       std::printf("wrote %s\n", path.c_str());
     }
   }

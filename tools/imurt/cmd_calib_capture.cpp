@@ -14,14 +14,14 @@
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/guided_capture/guided_capture.hpp"
-#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
 #include "imurt/methods/six_face.hpp"
-#include "imurt/capture/capture.hpp"
-#include "imurt/transport/replay.hpp"
+#include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/session/session.hpp"
+#include "imurt/text/format.hpp"
 #include "imurt/transport/transport.hpp"
-#include "imurt/pipeline/pipeline.hpp"
+#include "recording.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -40,12 +40,6 @@ struct CaptureOptions {
   bool no_calibrate = false;
   bool quiet = false;
 };
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
 
 [[noreturn]] void fail(const std::string& what) {
   std::fprintf(stderr, "imurt calib capture: error: %s\n", what.c_str());
@@ -76,7 +70,9 @@ struct KeepSink final : session::SampleSink {
 
 void print_progress(const guided_capture::GuidedStatus& st, bool tty) {
   if (!tty) return;
-  const char* state = st.phase == guided_capture::GuidedPhase::kInitialRest ? "rest" : st.is_static ? "still" : "moving";
+  const char* state = st.phase == guided_capture::GuidedPhase::kInitialRest ? "rest"
+                      : st.is_static                                        ? "still"
+                                                                            : "moving";
   const double frac = st.needed_s > 0 ? std::min(1.0, st.still_s / st.needed_s) : 0.0;
   char bar[21];
   const int filled = static_cast<int>(frac * 20);
@@ -105,35 +101,24 @@ void run_capture(const CaptureOptions& o) {
   guided_capture::GuidedCapture guide(g);
 
   const std::string cap_path = o.prefix + ".cap", yaml_path = o.prefix + ".yaml";
-  std::string err;
-  capture::CaptureWriter writer;
-  if (!writer.open(cap_path, capture::CaptureInfo{}, err)) fail(err);
+  Recording rec("imurt calib capture", cap_path);
+  if (const Status s = rec.open(o.port, o.baud); !s) fail(s.error().message);
   session::SessionConfig cfg;
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
   cfg.reconnect = false;  // a calibration capture must be one continuous recording
-  auto inner = transport::make_serial_transport(o.port, o.baud);
-  transport::RecordingTransport rec(*inner, writer);
   KeepSink sink;
   sink.guide = &guide;
   const std::size_t expect = static_cast<std::size_t>(o.rate * 60.0 * std::min(o.max_minutes, 60.0));
   sink.t_s.reserve(expect);
   sink.acc.reserve(expect);
   sink.gyr.reserve(expect);
-  session::Session session(rec, cfg, sink);
-  session.on_streaming = [&](const DeviceIdentity& dev, const lpbus::DataFormat& fmt) {
-    capture::CaptureInfo info;
-    info.format = fmt;
-    info.stream_rate_hz = o.rate;
-    info.device = dev;
-    if (!writer.update_info(info)) std::fprintf(stderr, "imurt calib capture: error: %s\n", writer.error().c_str());
-    rec.set_recording(true);
-  };
-  pipeline::install_stop_signals();
+  session::Session session(rec.transport(), cfg, sink);
+  rec.attach(session, o.rate);
+  install_signal_handlers();
   const session::SessionResult c = session.connect();
   if (!c.ok) {
-    writer.close();
-    std::remove(cap_path.c_str());
+    rec.discard();
     fail(c.error);
   }
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
@@ -147,7 +132,7 @@ void run_capture(const CaptureOptions& o) {
   std::string stop_reason;
   bool device_lost = false;
   while (!guide.done()) {
-    if (pipeline::stop_signal_received()) {
+    if (stop_signal_received()) {
       stop_reason = "interrupted";
       break;
     }
@@ -176,9 +161,7 @@ void run_capture(const CaptureOptions& o) {
   for (const auto& e : guide.take_events()) std::fprintf(stderr, "   %s\n", e.c_str());
   if (!device_lost) session.request_stop();
   const DeviceIdentity dev = session.device();
-  const bool write_failed = rec.write_failed();
-  if (!writer.close() || write_failed)
-    fail(writer.error().empty() ? "writing " + cap_path + " failed" : writer.error());
+  if (const Status s = rec.finish(); !s) fail(s.error().message);
   std::fprintf(stderr, "imurt calib capture: %zu samples (%.1f s), %llu bytes -> %s\n", sink.t_s.size(),
                sink.t_s.empty() ? 0.0 : sink.t_s.back(), static_cast<unsigned long long>(rec.bytes_recorded()),
                cap_path.c_str());
@@ -196,7 +179,8 @@ void run_capture(const CaptureOptions& o) {
 
   methods::FileContext ctx;
   ctx.device = dev;
-  ctx.settings = {{"source", cap_path}, {"hold_s", num(g.hold_s)}, {"stream_rate_hz", std::to_string(o.rate)}};
+  ctx.settings = {
+      {"source", cap_path}, {"hold_s", text::format("%.10g", g.hold_s)}, {"stream_rate_hz", std::to_string(o.rate)}};
   calib_file::CalibrationFile file;
   if (six) {
     methods::SixFaceOptions so;
@@ -204,7 +188,7 @@ void run_capture(const CaptureOptions& o) {
     so.window = g.window;
     const auto r = methods::calibrate_six_face(sink.acc, so);
     if (!r.ok) fail("six-face calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
-    ctx.settings.emplace_back("init_static_s", num(g.init_static_s));
+    ctx.settings.emplace_back("init_static_s", text::format("%.10g", g.init_static_s));
     file = methods::to_calibration_file(&r, so, nullptr, {}, ctx);
     std::printf("six-face accelerometer calibration (a = T K (raw - b), raw and output m/s^2):\n");
     for (int i = 0; i < 3; ++i)
@@ -224,7 +208,7 @@ void run_capture(const CaptureOptions& o) {
     if (!r.ok) fail("multi-pose calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
     file = methods::to_calibration_file(r, mo, sink.t_s, ctx);
   }
-  if (!calib_file::save_calibration(yaml_path, file, err)) fail(err);
+  if (const Status s = calib_file::save_calibration(yaml_path, file); !s) fail(s.error().message);
   std::fprintf(stderr, "imurt calib capture: calibration -> %s\n", yaml_path.c_str());
 }
 

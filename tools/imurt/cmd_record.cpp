@@ -6,12 +6,12 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "imurt/capture/capture.hpp"
-#include "imurt/transport/replay.hpp"
-#include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/transport.hpp"
+#include "recording.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -47,25 +47,15 @@ void run_record(const RecordOptions& o) {
   cfg.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
-  capture::CaptureWriter writer;
-  if (!writer.open(o.output, capture::CaptureInfo{}, err)) fail(err);
-  auto inner = transport::make_serial_transport(o.port, o.baud);
-  transport::RecordingTransport rec(*inner, writer);
+  Recording rec("imurt record", o.output);
+  if (const Status s = rec.open(o.port, o.baud); !s) fail(s.error().message);
   CountingSink sink;
-  session::Session session(rec, cfg, sink);
-  session.on_streaming = [&](const DeviceIdentity& dev, const lpbus::DataFormat& fmt) {
-    capture::CaptureInfo info;
-    info.format = fmt;
-    info.stream_rate_hz = o.rate;
-    info.device = dev;
-    if (!writer.update_info(info)) std::fprintf(stderr, "imurt record: error: %s\n", writer.error().c_str());
-    rec.set_recording(true);
-  };
-  pipeline::install_stop_signals();
+  session::Session session(rec.transport(), cfg, sink);
+  rec.attach(session, o.rate);
+  install_signal_handlers();
   const session::SessionResult c = session.connect();
   if (!c.ok) {
-    writer.close();
-    std::remove(o.output.c_str());
+    rec.discard();
     fail(c.error);
   }
   std::fprintf(stderr, "imurt record: %s: %s, firmware %s, serial %s -> %s\n", o.port.c_str(),
@@ -79,13 +69,11 @@ void run_record(const RecordOptions& o) {
     done.store(true, std::memory_order_release);
   });
   while (!done.load(std::memory_order_acquire)) {
-    if (pipeline::stop_signal_received()) session.request_stop();
+    if (stop_signal_received()) session.request_stop();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   driver.join();
-  const bool write_failed = rec.write_failed();
-  if (!writer.close() || write_failed)
-    fail(writer.error().empty() ? "writing " + o.output + " failed" : writer.error());
+  if (const Status s = rec.finish(); !s) fail(s.error().message);
   const session::SessionStats st = session.stats();
   std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
                static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),

@@ -7,10 +7,11 @@
 
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/transport/replay.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/transport/replay.hpp"
 #include "input_file.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -61,8 +62,8 @@ void run_replay(const ReplayOptions& o) {
   cfg.session.gyro = *gyro;
   cfg.session.stream_rate_hz = o.rate != 0 ? o.rate : info.stream_rate_hz;  // 0: the step is learned
   if (!o.calib.empty()) {
-    auto cal = calib_file::load_calibration(o.calib, err);
-    if (!cal) fail(err);
+    auto cal = calib_file::load_calibration(o.calib);
+    if (!cal) fail(cal.error().message);
     cfg.calibration = *cal;
   }
   FILE* out = stdout;
@@ -71,7 +72,7 @@ void run_replay(const ReplayOptions& o) {
     if (!out) fail(o.csv + ": cannot create: " + std::strerror(errno));
   }
   std::fprintf(out, "%s\n", kEurocCsvHeader);
-  install_stop_signals();
+  install_signal_handlers();
   transport::ReplayTransport t(o.capture, transport::ReplayTransport::Options{o.pace, 921600});
   char line[256];
   InlinePipeline p(t, cfg, [&](const ImuSample& s) {

@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/runner.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 namespace {
@@ -30,8 +31,11 @@ struct SimArgs {
 
 void run(const SimArgs& a, const CLI::App& cmd) {
   sim::SimConfig cfg = sim::default_config();
-  std::string err;
-  if (!a.config.empty() && !sim::load_sim_config(a.config, cfg, err)) fail(err);
+  if (!a.config.empty()) {
+    auto loaded = sim::load_sim_config(a.config);
+    if (!loaded) fail(loaded.error().message);
+    cfg = *loaded;
+  }
   // Command-line flags override the file.
   auto given = [&](const char* name) { return cmd.count(name) > 0; };
   if (given("--rate")) cfg.rate_hz = a.rate;
@@ -44,7 +48,8 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   if (given("--mask")) {
     char* end = nullptr;
     const unsigned long m = std::strtoul(a.mask.c_str(), &end, 16);
-    if (a.mask.empty() || *end != '\0' || m > 0x1FFFF) fail("--mask: expected a hex transmit mask <= 1FFFF, got '" + a.mask + "'");
+    if (a.mask.empty() || *end != '\0' || m > 0x1FFFF)
+      fail("--mask: expected a hex transmit mask <= 1FFFF, got '" + a.mask + "'");
     cfg.device.transmit_mask = static_cast<std::uint32_t>(m);
   }
   if (given("--start-ticks")) cfg.device.start_ticks = a.start_ticks;
@@ -62,7 +67,7 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   if (given("--disconnect-after")) f.disconnect_after_s = a.disconnect_after;
   if (given("--reappear-after")) f.reappear_after_s = a.reappear_after;
   if (given("--clock-drift-ppm")) f.clock_drift_ppm = a.clock_drift_ppm;
-  if (!sim::validate(cfg, err)) fail("effective configuration: " + err);
+  if (const Status s = sim::validate(cfg); !s) fail("effective configuration: " + s.error().message);
 
   const std::string yaml = sim::to_yaml(cfg);
   if (a.dump_config) {
@@ -82,8 +87,10 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   opt.truth_path = a.truth;
   opt.motion_path = a.motion;
   opt.fault_log_path = a.fault_log;
-  sim::install_stop_signals();
+  opt.stop = &stop_flag();
+  install_signal_handlers({.ignore_sigpipe = true});
   sim::RunResult res;
+  std::string err;
   if (!sim::run_simulation(cfg, opt, res, err)) fail(err);
   const sim::FaultCounters& c = res.faults;
   std::fprintf(stderr,
@@ -100,8 +107,9 @@ void run(const SimArgs& a, const CLI::App& cmd) {
 void register_sim(CLI::App& app) {
   auto a = std::make_shared<SimArgs>();
   CLI::App* cmd = app.add_subcommand("sim", "Simulated IG1 speaking LPBUS on a pseudo-terminal or into a file");
-  cmd->footer("Noise flags are continuous-time densities in SI units and override --config. "
-              "See docs/simulator.md for the YAML reference.");
+  cmd->footer(
+      "Noise flags are continuous-time densities in SI units and override --config. "
+      "See docs/simulator.md for the YAML reference.");
   cmd->add_flag("--pty", a->pty, "Serve on a pseudo-terminal, paced in real time; prints 'pty: /dev/pts/N' first");
   cmd->add_option("--link", a->link, "With --pty: keep a stable symlink PATH to the current slave");
   cmd->add_option("--out", a->out, "Write the device's byte stream to FILE as fast as possible");

@@ -12,13 +12,14 @@
 
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
-#include "imurt/pipeline/online_allan.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/corrector/fixed_corrector.hpp"
-#include "imurt/transport/transport.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/online_allan.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
+#include "imurt/transport/transport.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -140,8 +141,7 @@ void run_stream(const StreamOptions& o) {
     out = std::fopen(o.csv.c_str(), "w");
     if (!out) fail("cannot create " + o.csv);
   }
-  install_stop_signals();
-  install_reload_signal();  // SIGHUP: re-read --calib (without it: say so); never terminates the daemon
+  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
   FileWatch watch;
   if (o.calib_watch) {
     if (o.calib.empty()) fail("--calib-watch needs --calib FILE");

@@ -1,6 +1,8 @@
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <sstream>
 
@@ -19,19 +21,16 @@ struct FileCloser {
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
-File open_out(const std::string& path, std::string& error) {
+Expected<File> open_out(const std::string& path) {
   File f(std::fopen(path.c_str(), "w"));
-  if (!f) error = path + ": cannot open for writing";
+  if (!f) return fail(path + ": cannot open for writing: " + std::strerror(errno), errno);
   return f;
 }
 
-bool finish(File& f, const std::string& path, std::string& error) {
+Status finish(File& f, const std::string& path) {
   const bool ok = std::ferror(f.get()) == 0;
-  if (std::fclose(f.release()) != 0 || !ok) {
-    error = path + ": write failed (disk full?)";
-    return false;
-  }
-  return true;
+  if (std::fclose(f.release()) != 0 || !ok) return fail(path + ": write failed (disk full?)");
+  return {};
 }
 
 std::string unit_of(const AllanResult& r, int triad, Term t) {
@@ -172,10 +171,10 @@ bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz,
   return true;
 }
 
-bool write_result_yaml(const std::string& path, const AllanResult& r, std::string& error) {
-  File f = open_out(path, error);
-  if (!f) return false;
-  std::FILE* o = f.get();
+Status write_result_yaml(const std::string& path, const AllanResult& r) {
+  auto f = open_out(path);
+  if (!f) return fail(f.error());
+  std::FILE* o = f->get();
   std::fprintf(
       o,
       "# imurt allan result. Convention: IEEE Std 952 continuous-time noise densities.\n"
@@ -207,7 +206,7 @@ bool write_result_yaml(const std::string& path, const AllanResult& r, std::strin
                    r.dt);
     }
   }
-  return finish(f, path, error);
+  return finish(*f, path);
 }
 
 namespace {
@@ -217,14 +216,12 @@ double best_value(const ParamEstimate& p) {
 }
 }  // namespace
 
-bool write_kalibr_yaml(const std::string& path, const AllanResult& r, const std::string& rostopic, std::string& error) {
-  if (!r.has_gyr || !r.has_acc) {
-    error = path + ": Kalibr needs both gyroscope and accelerometer, the input has only one triad";
-    return false;
-  }
-  File f = open_out(path, error);
-  if (!f) return false;
-  std::FILE* o = f.get();
+Status write_kalibr_yaml(const std::string& path, const AllanResult& r, const std::string& rostopic) {
+  if (!r.has_gyr || !r.has_acc)
+    return fail(path + ": Kalibr needs both gyroscope and accelerometer, the input has only one triad");
+  auto f = open_out(path);
+  if (!f) return fail(f.error());
+  std::FILE* o = f->get();
   const auto& g = r.combined[0];
   const auto& a = r.combined[1];
   std::fprintf(o,
@@ -247,13 +244,13 @@ bool write_kalibr_yaml(const std::string& path, const AllanResult& r, const std:
   std::fprintf(o, "gyroscope_random_walk: %.6e   # 95%% [%.3e, %.3e]%s\n", best_value(g[kTermK]), g[kTermK].lo,
                g[kTermK].hi, g[kTermK].determinable ? "" : " (upper bound)");
   std::fprintf(o, "rostopic: %s\nupdate_rate: %.6g   # Hz, of the analysed record\n", rostopic.c_str(), 1.0 / r.dt);
-  return finish(f, path, error);
+  return finish(*f, path);
 }
 
-bool write_imu_utils_yaml(const std::string& path, const AllanResult& r, const std::string& name, std::string& error) {
-  File f = open_out(path, error);
-  if (!f) return false;
-  std::FILE* o = f.get();
+Status write_imu_utils_yaml(const std::string& path, const AllanResult& r, const std::string& name) {
+  auto f = open_out(path);
+  if (!f) return fail(f.error());
+  std::FILE* o = f->get();
   std::fprintf(
       o,
       "%%YAML:1.0\n"
@@ -282,13 +279,13 @@ bool write_imu_utils_yaml(const std::string& path, const AllanResult& r, const s
       block(label.c_str(), r.fits[3 * tr + k].p[kTermN], r.fits[3 * tr + k].p[kTermK]);
     }
   }
-  return finish(f, path, error);
+  return finish(*f, path);
 }
 
-bool write_curve_csv(const std::string& path, const AllanResult& r, std::string& error) {
-  File f = open_out(path, error);
-  if (!f) return false;
-  std::FILE* o = f.get();
+Status write_curve_csv(const std::string& path, const AllanResult& r) {
+  auto f = open_out(path);
+  if (!f) return fail(f.error());
+  std::FILE* o = f->get();
   std::fprintf(o, "tau_s");
   for (int a = 0; a < kAxes; ++a) {
     if (!r.axis_present(a)) continue;
@@ -305,7 +302,7 @@ bool write_curve_csv(const std::string& path, const AllanResult& r, std::string&
     }
     std::fprintf(o, "\n");
   }
-  return finish(f, path, error);
+  return finish(*f, path);
 }
 
 std::string summary_text(const AllanResult& r) {

@@ -4,8 +4,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <cstdio>
 #include <limits>
+
+#include "imurt/text/format.hpp"
 
 namespace imurt::allan {
 
@@ -122,12 +123,6 @@ std::vector<NoiseAlpha> alphas_from_model(const AxisFit& f, const AllanCurve& cu
     if (den > 0) al[i] = alpha_from_avar_slope(num / den);
   }
   return al;
-}
-
-std::string fmt(const char* f, double a, double b = 0, double c = 0) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, f, a, b, c);
-  return buf;
 }
 
 }  // namespace
@@ -254,8 +249,9 @@ AxisFit fit_axis(AllanCurve& curve, int ax, const FitConfig& cfg) {
     pe.hi = param_from_coef(t, iv.hi);
     pe.determinable = edf_eff >= cfg.min_edf;
     if (!pe.determinable)
-      pe.note = fmt("dominates only at tau %.3g..%.3g s with %.2g equivalent degrees of freedom: record too short",
-                    pe.tau_lo, pe.tau_hi);
+      pe.note =
+          text::format("dominates only at tau %.3g..%.3g s with %.2g equivalent degrees of freedom: record too short",
+                       pe.tau_lo, pe.tau_hi, edf_eff);
   }
   set_noise_types(curve, ax, alphas_from_model(f, curve));
   // Upper bounds where a slow term could not be determined: the largest tau bounds K, the lowest point bounds B.
@@ -264,10 +260,10 @@ AxisFit fit_axis(AllanCurve& curve, int ax, const FitConfig& cfg) {
   ParamEstimate& k = f.p[kTermK];
   if (!k.determinable) {
     k.upper = std::sqrt(3.0 * last.hi[ax] / last.tau);
-    k.note =
-        fmt("K not determinable: the random walk does not dominate with enough degrees of freedom up to tau = %.4g s "
-            "(record %.4g s); record several hours. Upper bound (%.1f%%): see 'upper'",
-            last.tau, static_cast<double>(curve.samples) * curve.dt, one_sided * 100.0);
+    k.note = text::format(
+        "K not determinable: the random walk does not dominate with enough degrees of freedom up to tau = %.4g s "
+        "(record %.4g s); record several hours. Upper bound (%.1f%%): see 'upper'",
+        last.tau, static_cast<double>(curve.samples) * curve.dt, one_sided * 100.0);
   }
   ParamEstimate& b = f.p[kTermB];
   if (!b.determinable) {

@@ -1,8 +1,10 @@
 // SVG plot of the Allan deviation: one log-log panel per triad; per axis the measured ADEV (markers + line), its
 // confidence band, and the fitted model (dashed); the fitted N (-1/2) and K (+1/2) lines of the triad (dotted grey).
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <string>
 
@@ -177,11 +179,8 @@ void panel(std::string& s, const AllanResult& r, int tr, double x0) {
 
 }  // namespace
 
-bool write_svg_plot(const std::string& path, const AllanResult& r, std::string& error) {
-  if (r.curve.points.size() < 2) {
-    error = path + ": fewer than 2 Allan points to plot (record too short)";
-    return false;
-  }
+Status write_svg_plot(const std::string& path, const AllanResult& r) {
+  if (r.curve.points.size() < 2) return fail(path + ": fewer than 2 Allan points to plot (record too short)");
   const int panels = (r.has_gyr ? 1 : 0) + (r.has_acc ? 1 : 0);
   std::string s;
   char buf[256];
@@ -197,15 +196,10 @@ bool write_svg_plot(const std::string& path, const AllanResult& r, std::string& 
   }
   s += "</svg>\n";
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "w"), &std::fclose);
-  if (!f) {
-    error = path + ": cannot open for writing";
-    return false;
-  }
-  if (std::fwrite(s.data(), 1, s.size(), f.get()) != s.size() || std::fclose(f.release()) != 0) {
-    error = path + ": write failed";
-    return false;
-  }
-  return true;
+  if (!f) return fail(path + ": cannot open for writing: " + std::strerror(errno), errno);
+  if (std::fwrite(s.data(), 1, s.size(), f.get()) != s.size() || std::fclose(f.release()) != 0)
+    return fail(path + ": write failed");
+  return {};
 }
 
 }  // namespace imurt::allan

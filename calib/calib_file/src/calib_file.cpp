@@ -1,19 +1,21 @@
-// Calibration YAML and imu_tk .calib reading/writing. Every failure returns an error naming the file, the field and
-// (from yaml-cpp marks) the line; yaml-cpp exceptions never escape.
+// Calibration YAML and imu_tk .calib reading/writing. Every failure returns an error naming the file, the key and
+// (from yaml-cpp marks) the line and column; yaml-cpp exceptions never escape.
 #include "imurt/calib_file/calib_file.hpp"
-
-#include <yaml-cpp/yaml.h>
 
 #include <Eigen/SVD>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <limits>
-#include <set>
 #include <sstream>
+
+#include "imurt/text/format.hpp"
+#include "imurt/text/yaml.hpp"
 
 namespace imurt::calib_file {
 namespace {
@@ -22,165 +24,165 @@ constexpr const char* kConvention = "a = T K (raw - b)";
 constexpr double kMaxCondition = 1e8;     // beyond this T K is numerically singular for a corrector
 constexpr double kDiagTolerance = 1e-12;  // T's diagonal is a convention, not an estimate: it must be 1
 
-std::string mark_str(const YAML::Node& n) {
-  const YAML::Mark m = n.Mark();
-  if (m.line < 0) return {};
-  return " (line " + std::to_string(m.line + 1) + ", column " + std::to_string(m.column + 1) + ")";
+text::YamlField vec3_field(const text::YamlReader& y, const char* name, Eigen::Vector3d& out, std::string required) {
+  return y.numbers_field(name, {out.data(), 3}, std::move(required));
 }
 
-// Parsing context: file path and the first error seen.
-struct Ctx {
-  const std::string& path;
-  std::string& error;
-  bool fail(const std::string& field, const YAML::Node& where, const std::string& what) {
-    error = path + ": field '" + field + "'" + mark_str(where) + ": " + what;
-    return false;
-  }
-  bool fail_missing(const std::string& field, const YAML::Node& parent, const std::string& what) {
-    error = path + ": missing field '" + field + "'" + mark_str(parent) + ": expected " + what;
-    return false;
-  }
-};
-
-bool get_double(Ctx& c, const YAML::Node& n, const std::string& field, double& out) {
-  if (!n.IsScalar()) return c.fail(field, n, "expected a number");
-  try {
-    out = n.as<double>();
-  } catch (const YAML::Exception&) {
-    return c.fail(field, n, "expected a number, got '" + n.Scalar() + "'");
-  }
-  if (!std::isfinite(out)) return c.fail(field, n, "expected a finite number, got '" + n.Scalar() + "'");
-  return true;
+text::YamlField mat3_field(const text::YamlReader& y, const char* name, Eigen::Matrix3d& out, std::string required) {
+  return y.matrix_field(name, 3, 3, {out.data(), 9}, std::move(required));
 }
 
-bool get_string(Ctx& c, const YAML::Node& n, const std::string& field, std::string& out) {
-  if (!n.IsScalar()) return c.fail(field, n, "expected a string");
-  out = n.Scalar();
-  return true;
+// A unit name checked by parse (parse_raw_unit / parse_output_unit).
+template <class Unit, class Parse>
+text::YamlField unit_field(const text::YamlReader& y, const char* name, Unit& out, Parse parse, const char* units) {
+  return {name,
+          [&y, &out, parse, units](const YAML::Node& v, const std::string& key) -> Status {
+            const auto s = y.string(v, key);
+            if (!s) return fail(s.error());
+            const auto u = parse(*s);
+            if (!u) return y.fail(v, key, "unknown unit '" + *s + "' (expected " + units + ")");
+            out = *u;
+            return {};
+          },
+          std::string("a unit (") + units + ")"};
 }
 
-bool get_vec3(Ctx& c, const YAML::Node& n, const std::string& field, Eigen::Vector3d& out) {
-  if (!n.IsSequence() || n.size() != 3)
-    return c.fail(field, n,
-                  "expected a sequence of 3 numbers" +
-                      (n.IsSequence() ? ", got " + std::to_string(n.size()) + " elements" : std::string{}));
-  for (std::size_t i = 0; i < 3; ++i)
-    if (!get_double(c, n[i], field + "[" + std::to_string(i) + "]", out(static_cast<Eigen::Index>(i)))) return false;
-  return true;
+Status read_std(const text::YamlReader& y, const YAML::Node& n, const std::string& key, TriadStd& st) {
+  const Status s =
+      y.read_map(n, key,
+                 {mat3_field(y, "T", st.T, "standard deviations"), vec3_field(y, "K", st.K, "standard deviations"),
+                  vec3_field(y, "b", st.b, "standard deviations")},
+                 "a map with T, K, b");
+  if (!s) return s;
+  if ((st.T.array() < 0).any() || (st.K.array() < 0).any() || (st.b.array() < 0).any())
+    return y.fail(n, key, "standard deviations must be >= 0");
+  return {};
 }
 
-bool get_mat3(Ctx& c, const YAML::Node& n, const std::string& field, Eigen::Matrix3d& out) {
-  if (!n.IsSequence() || n.size() != 3)
-    return c.fail(field, n,
-                  "expected 3 rows of 3 numbers" +
-                      (n.IsSequence() ? ", got " + std::to_string(n.size()) + " rows" : std::string{}));
-  for (std::size_t r = 0; r < 3; ++r) {
-    Eigen::Vector3d row;
-    if (!get_vec3(c, n[r], field + "[" + std::to_string(r) + "]", row)) return false;
-    out.row(static_cast<Eigen::Index>(r)) = row.transpose();
-  }
-  return true;
+Status read_residuals(const text::YamlReader& y, const YAML::Node& n, const std::string& key, ResidualStats& rs) {
+  const text::YamlField count{"count", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                const auto c = y.number(v, k);
+                                if (!c) return fail(c.error());
+                                if (*c < 0 || *c != std::floor(*c)) return y.fail(v, k, "expected an integer >= 0");
+                                rs.count = static_cast<std::uint64_t>(*c);
+                                return {};
+                              }};
+  const text::YamlField per_pose{"per_pose_rms", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                   if (!v.IsSequence()) return y.fail(v, k, "expected a sequence of numbers");
+                                   for (std::size_t i = 0; i < v.size(); ++i) {
+                                     const auto x = y.number(v[i], text::element(k, i));
+                                     if (!x) return fail(x.error());
+                                     rs.per_pose_rms.push_back(*x);
+                                   }
+                                   return {};
+                                 }};
+  return y.read_map(n, key,
+                    {y.string_field("unit", rs.unit), count, y.number_field("rms", rs.rms),
+                     y.number_field("max_abs", rs.max_abs), y.number_field("final_cost", rs.final_cost), per_pose});
 }
 
-bool check_keys(Ctx& c, const YAML::Node& map, const std::string& field, const std::set<std::string>& allowed) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.Scalar();
-    if (!allowed.count(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      return c.fail(field.empty() ? key : field + "." + key, kv.first, "unknown field (expected one of: " + list + ")");
-    }
-  }
-  return true;
+Status read_triad(const text::YamlReader& y, const YAML::Node& n, const std::string& key, bool is_gyro,
+                  TriadCalibration& t) {
+  const text::YamlField std_dev{"std", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                  TriadStd st;
+                                  if (Status s = read_std(y, v, k, st); !s) return s;
+                                  t.std = st;
+                                  return {};
+                                }};
+  const text::YamlField residuals{"residuals", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                    ResidualStats rs;
+                                    if (Status s = read_residuals(y, v, k, rs); !s) return s;
+                                    t.residuals = rs;
+                                    return {};
+                                  }};
+  const text::YamlField condition{"condition_number", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                    const auto c = y.number(v, k);
+                                    if (!c) return fail(c.error());
+                                    t.condition_number = *c;
+                                    return {};
+                                  }};
+  const Status s = y.read_map(
+      n, key,
+      {unit_field(y, "raw_unit", t.raw_unit, parse_raw_unit, "count, m/s^2, g, rad/s or deg/s"),
+       unit_field(y, "output_unit", t.output_unit, parse_output_unit, "m/s^2 or rad/s"),
+       mat3_field(y, "T", t.model.T, "3 rows of 3 numbers"), vec3_field(y, "K", t.model.K, "a sequence of 3 numbers"),
+       vec3_field(y, "b", t.model.b, "a sequence of 3 numbers"), std_dev, residuals, condition},
+      "a map with raw_unit, output_unit, T, K, b");
+  if (!s) return s;
+  if (const Status v = validate_triad(t, is_gyro, key); !v) return y.fail(n, "", v.error().message);
+  return {};
 }
 
-bool parse_triad(Ctx& c, const YAML::Node& n, const std::string& field, bool is_gyro, TriadCalibration& t) {
-  if (!n.IsMap()) return c.fail(field, n, "expected a map with raw_unit, output_unit, T, K, b");
-  if (!check_keys(c, n, field, {"raw_unit", "output_unit", "T", "K", "b", "std", "residuals", "condition_number"}))
-    return false;
-  for (const char* req : {"raw_unit", "output_unit", "T", "K", "b"})
-    if (!n[req]) return c.fail_missing(field + "." + req, n, req[0] == 'T' ? "3x3 matrix" : "value");
-  std::string s;
-  if (!get_string(c, n["raw_unit"], field + ".raw_unit", s)) return false;
-  const auto ru = parse_raw_unit(s);
-  if (!ru)
-    return c.fail(field + ".raw_unit", n["raw_unit"],
-                  "unknown unit '" + s + "' (expected count, m/s^2, g, rad/s or deg/s)");
-  t.raw_unit = *ru;
-  if (!get_string(c, n["output_unit"], field + ".output_unit", s)) return false;
-  const auto ou = parse_output_unit(s);
-  if (!ou)
-    return c.fail(field + ".output_unit", n["output_unit"], "unknown unit '" + s + "' (expected m/s^2 or rad/s)");
-  t.output_unit = *ou;
-  if (!get_mat3(c, n["T"], field + ".T", t.model.T)) return false;
-  if (!get_vec3(c, n["K"], field + ".K", t.model.K)) return false;
-  if (!get_vec3(c, n["b"], field + ".b", t.model.b)) return false;
-  if (const YAML::Node sd = n["std"]) {
-    if (!sd.IsMap()) return c.fail(field + ".std", sd, "expected a map with T, K, b");
-    if (!check_keys(c, sd, field + ".std", {"T", "K", "b"})) return false;
-    TriadStd st;
-    for (const char* req : {"T", "K", "b"})
-      if (!sd[req]) return c.fail_missing(field + ".std." + req, sd, "standard deviations");
-    if (!get_mat3(c, sd["T"], field + ".std.T", st.T) || !get_vec3(c, sd["K"], field + ".std.K", st.K) ||
-        !get_vec3(c, sd["b"], field + ".std.b", st.b))
-      return false;
-    if ((st.T.array() < 0).any() || (st.K.array() < 0).any() || (st.b.array() < 0).any())
-      return c.fail(field + ".std", sd, "standard deviations must be >= 0");
-    t.std = st;
-  }
-  if (const YAML::Node r = n["residuals"]) {
-    if (!r.IsMap()) return c.fail(field + ".residuals", r, "expected a map");
-    if (!check_keys(c, r, field + ".residuals", {"unit", "count", "rms", "max_abs", "final_cost", "per_pose_rms"}))
-      return false;
-    ResidualStats rs;
-    if (r["unit"] && !get_string(c, r["unit"], field + ".residuals.unit", rs.unit)) return false;
-    if (r["count"]) {
-      double v = 0;
-      if (!get_double(c, r["count"], field + ".residuals.count", v)) return false;
-      if (v < 0 || v != std::floor(v))
-        return c.fail(field + ".residuals.count", r["count"], "expected an integer >= 0");
-      rs.count = static_cast<std::uint64_t>(v);
-    }
-    if (r["rms"] && !get_double(c, r["rms"], field + ".residuals.rms", rs.rms)) return false;
-    if (r["max_abs"] && !get_double(c, r["max_abs"], field + ".residuals.max_abs", rs.max_abs)) return false;
-    if (r["final_cost"] && !get_double(c, r["final_cost"], field + ".residuals.final_cost", rs.final_cost))
-      return false;
-    if (const YAML::Node p = r["per_pose_rms"]) {
-      if (!p.IsSequence()) return c.fail(field + ".residuals.per_pose_rms", p, "expected a sequence of numbers");
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        double v = 0;
-        if (!get_double(c, p[i], field + ".residuals.per_pose_rms[" + std::to_string(i) + "]", v)) return false;
-        rs.per_pose_rms.push_back(v);
-      }
-    }
-    t.residuals = rs;
-  }
-  if (const YAML::Node cn = n["condition_number"]) {
-    double v = 0;
-    if (!get_double(c, cn, field + ".condition_number", v)) return false;
-    t.condition_number = v;
-  }
-  std::string verr;
-  if (!validate_triad(t, is_gyro, field, verr)) {
-    c.error = c.path + ": " + verr + mark_str(n);
-    return false;
-  }
-  return true;
-}
-
-// Shortest text that reads back as the same double (std::to_chars), so files stay readable and round-trip exactly.
-std::string num(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, r.ptr);
-  // YAML 1.1 readers (PyYAML) take "1e-05" for a string: give exponent forms a mantissa dot ("1.0e-05").
-  const auto e = s.find('e');
-  if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
-  return s;
+Expected<CalibrationFile> read_file(const text::YamlReader& y) {
+  CalibrationFile f;
+  const YAML::Node& root = y.root();
+  const text::YamlField version{"imurt_calibration",
+                                [&](const YAML::Node& v, const std::string& k) -> Status {
+                                  const auto ver = y.number(v, k);
+                                  if (!ver) return fail(ver.error());
+                                  if (*ver != 1.0) return y.fail(v, k, "unsupported version (expected 1)");
+                                  f.version = 1;
+                                  return {};
+                                },
+                                "the format version (1)"};
+  const text::YamlField convention{"convention",
+                                   [&](const YAML::Node& v, const std::string& k) -> Status {
+                                     const auto c = y.string(v, k);
+                                     if (!c) return fail(c.error());
+                                     if (*c != kConvention)
+                                       return y.fail(
+                                           v, k, "expected \"" + std::string(kConvention) + "\", got \"" + *c + "\"");
+                                     return {};
+                                   },
+                                   std::string("\"") + kConvention + "\""};
+  const text::YamlField device{
+      "device", [&](const YAML::Node& v, const std::string& k) {
+        return y.read_map(v, k,
+                          {y.string_field("model", f.device.model), y.string_field("serial", f.device.serial),
+                           y.string_field("firmware", f.device.firmware)},
+                          "a map with model, serial, firmware");
+      }};
+  const text::YamlField settings{"settings", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                   if (v.IsNull()) return {};
+                                   if (!v.IsMap()) return y.fail(v, k, "expected a map of key: value");
+                                   for (const auto& kv : v) {
+                                     const auto value = y.string(kv.second, text::child(k, kv.first.Scalar()));
+                                     if (!value) return fail(value.error());
+                                     f.settings.emplace_back(kv.first.Scalar(), *value);
+                                   }
+                                   return {};
+                                 }};
+  const text::YamlField warnings{"warnings", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                   if (v.IsNull()) return {};
+                                   if (!v.IsSequence()) return y.fail(v, k, "expected a sequence of strings");
+                                   for (std::size_t i = 0; i < v.size(); ++i) {
+                                     const auto w = y.string(v[i], text::element(k, i));
+                                     if (!w) return fail(w.error());
+                                     f.warnings.push_back(*w);
+                                   }
+                                   return {};
+                                 }};
+  auto triad = [&](const char* name, bool is_gyro, std::optional<TriadCalibration>& out) {
+    return text::YamlField{name, [&y, is_gyro, &out](const YAML::Node& v, const std::string& k) -> Status {
+                             TriadCalibration t;
+                             if (Status s = read_triad(y, v, k, is_gyro, t); !s) return s;
+                             out = t;
+                             return {};
+                           }};
+  };
+  const Status s = y.read_map(root, "",
+                              {version, convention, y.string_field("date", f.date, "an ISO 8601 date"), device,
+                               y.string_field("method", f.method, "the method name"), settings,
+                               triad("accelerometer", false, f.acc), triad("gyroscope", true, f.gyr), warnings},
+                              "a YAML map at the top level (an imurt calibration file)");
+  if (!s) return fail(s.error());
+  if (!f.acc && !f.gyr)
+    return y.fail(root, "accelerometer", "missing, expected at least one of 'accelerometer' and 'gyroscope'");
+  return f;
 }
 
 void emit_vec(YAML::Emitter& e, const Eigen::Vector3d& v) {
-  e << YAML::Flow << YAML::BeginSeq << num(v(0)) << num(v(1)) << num(v(2)) << YAML::EndSeq;
+  e << text::YamlNumbers{{v.data(), 3}};
 }
 void emit_mat(YAML::Emitter& e, const Eigen::Matrix3d& m) {
   e << YAML::BeginSeq;
@@ -213,15 +215,13 @@ void emit_triad(YAML::Emitter& e, const TriadCalibration& t) {
     e << YAML::Key << "residuals" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "unit" << YAML::Value << r.unit;
     e << YAML::Key << "count" << YAML::Value << r.count;
-    e << YAML::Key << "rms" << YAML::Value << num(r.rms);
-    e << YAML::Key << "max_abs" << YAML::Value << num(r.max_abs);
-    e << YAML::Key << "final_cost" << YAML::Value << num(r.final_cost);
-    e << YAML::Key << "per_pose_rms" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (double v : r.per_pose_rms) e << num(v);
-    e << YAML::EndSeq;
+    e << YAML::Key << "rms" << YAML::Value << text::YamlNumber{r.rms};
+    e << YAML::Key << "max_abs" << YAML::Value << text::YamlNumber{r.max_abs};
+    e << YAML::Key << "final_cost" << YAML::Value << text::YamlNumber{r.final_cost};
+    e << YAML::Key << "per_pose_rms" << YAML::Value << text::YamlNumbers{r.per_pose_rms};
     e << YAML::EndMap;
   }
-  if (t.condition_number) e << YAML::Key << "condition_number" << YAML::Value << num(*t.condition_number);
+  if (t.condition_number) e << YAML::Key << "condition_number" << YAML::Value << text::YamlNumber{*t.condition_number};
   e << YAML::EndMap;
 }
 
@@ -282,65 +282,44 @@ std::string utc_now_iso8601() {
   return buf;
 }
 
-bool validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field, std::string& error) {
-  if (!all_finite(t)) {
-    error = "field '" + field + "': expected finite numbers, found NaN or inf";
-    return false;
-  }
+Status validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field) {
+  if (!all_finite(t)) return fail(field + ": expected finite numbers, found NaN or inf");
   const bool raw_ok = is_gyro ? (t.raw_unit == RawUnit::kCount || t.raw_unit == RawUnit::kRadPerSecond ||
                                  t.raw_unit == RawUnit::kDegPerSecond)
                               : (t.raw_unit == RawUnit::kCount || t.raw_unit == RawUnit::kMetersPerSecond2 ||
                                  t.raw_unit == RawUnit::kG);
-  if (!raw_ok) {
-    error = "field '" + field + ".raw_unit': '" + to_string(t.raw_unit) + "' is not a " +
-            (is_gyro ? "gyroscope unit (expected count, rad/s or deg/s)"
-                     : "accelerometer unit (expected count, m/s^2 or g)");
-    return false;
-  }
+  if (!raw_ok)
+    return fail(field + ".raw_unit: '" + to_string(t.raw_unit) + "' is not a " +
+                (is_gyro ? "gyroscope unit (expected count, rad/s or deg/s)"
+                         : "accelerometer unit (expected count, m/s^2 or g)"));
   const OutputUnit want = is_gyro ? OutputUnit::kRadPerSecond : OutputUnit::kMetersPerSecond2;
-  if (t.output_unit != want) {
-    error = "field '" + field + ".output_unit': expected " + to_string(want) + ", got " + to_string(t.output_unit);
-    return false;
-  }
+  if (t.output_unit != want)
+    return fail(field + ".output_unit: expected " + to_string(want) + ", got " + to_string(t.output_unit));
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(t.model.T(i, i) - 1.0) > kDiagTolerance) {
-      error = "field '" + field + ".T': diagonal must be 1 (T is the misalignment, scale lives in K), got T[" +
-              std::to_string(i) + "][" + std::to_string(i) + "] = " + std::to_string(t.model.T(i, i));
-      return false;
-    }
-    if (t.model.K(i) == 0.0) {
-      error = "field '" + field + ".K': scale K[" + std::to_string(i) + "] is 0 (expected nonzero)";
-      return false;
-    }
+    if (std::abs(t.model.T(i, i) - 1.0) > kDiagTolerance)
+      return fail(field + ".T: diagonal must be 1 (T is the misalignment, scale lives in K), got T[" +
+                  std::to_string(i) + "][" + std::to_string(i) + "] = " + std::to_string(t.model.T(i, i)));
+    if (t.model.K(i) == 0.0) return fail(field + ".K: scale K[" + std::to_string(i) + "] is 0 (expected nonzero)");
   }
   const Eigen::Matrix3d tk = t.model.T * t.model.K.asDiagonal();
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(tk);
   const auto sv = svd.singularValues();
   const double cond = sv(2) > 0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
-  if (!(cond < kMaxCondition)) {
-    std::ostringstream os;
-    os << "field '" << field << ".T': T K is singular or ill-conditioned (condition number " << cond << ", expected < "
-       << kMaxCondition << ")";
-    error = os.str();
-    return false;
-  }
-  return true;
+  if (!(cond < kMaxCondition))
+    return fail(text::format("%s.T: T K is singular or ill-conditioned (condition number %g, expected < %g)",
+                             field.c_str(), cond, kMaxCondition));
+  return {};
 }
 
-bool save_calibration(const std::string& path, const CalibrationFile& file, std::string& error) {
-  if (!file.acc && !file.gyr) {
-    error = path + ": nothing to save: neither accelerometer nor gyroscope calibration present";
-    return false;
-  }
-  std::string verr;
-  if (file.acc && !validate_triad(*file.acc, false, "accelerometer", verr)) {
-    error = path + ": not saved: " + verr;
-    return false;
-  }
-  if (file.gyr && !validate_triad(*file.gyr, true, "gyroscope", verr)) {
-    error = path + ": not saved: " + verr;
-    return false;
-  }
+Status save_calibration(const std::string& path, const CalibrationFile& file) {
+  if (!file.acc && !file.gyr)
+    return fail(path + ": nothing to save: neither accelerometer nor gyroscope calibration present");
+  if (file.acc)
+    if (const Status v = validate_triad(*file.acc, false, "accelerometer"); !v)
+      return fail(path + ": not saved: " + v.error().message);
+  if (file.gyr)
+    if (const Status v = validate_triad(*file.gyr, true, "gyroscope"); !v)
+      return fail(path + ": not saved: " + v.error().message);
   YAML::Emitter e;
   e << YAML::Comment(
       "imurt calibration file (docs/formats.md). a = T K (raw - b): T misalignment (unit diagonal), "
@@ -370,157 +349,46 @@ bool save_calibration(const std::string& path, const CalibrationFile& file, std:
   for (const auto& w : file.warnings) e << w;
   e << YAML::EndSeq;
   e << YAML::EndMap;
-  if (!e.good()) {
-    error = path + ": YAML emitter error: " + e.GetLastError();
-    return false;
-  }
+  if (!e.good()) return fail(path + ": YAML emitter error: " + e.GetLastError());
   // Write to a temporary then rename, so a reader (the daemon) never sees a half-written file.
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      error = path + ": cannot open '" + tmp + "' for writing";
-      return false;
-    }
+    if (!out) return fail(path + ": cannot open '" + tmp + "' for writing");
     out << e.c_str() << '\n';
     out.flush();
     if (!out) {
-      error = path + ": write failed";
       std::remove(tmp.c_str());
-      return false;
+      return fail(path + ": write failed");
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    error = path + ": cannot rename '" + tmp + "' to it";
     std::remove(tmp.c_str());
-    return false;
+    return fail(path + ": cannot rename '" + tmp + "' to it");
   }
-  return true;
+  return {};
 }
 
-std::optional<CalibrationFile> load_calibration_file(const std::string& path, std::string& error) {
-  Ctx c{path, error};
-  YAML::Node root;
+Expected<CalibrationFile> load_calibration_file(const std::string& path) {
+  auto y = text::YamlReader::load_file(path);
+  if (!y) return fail(std::move(y).error());
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    error = path + ": cannot open file";
-    return std::nullopt;
-  } catch (const YAML::Exception& ex) {
-    error = path + ": not valid YAML (line " + std::to_string(ex.mark.line + 1) + ", column " +
-            std::to_string(ex.mark.column + 1) + "): " + ex.msg;
-    return std::nullopt;
-  } catch (const std::exception& ex) {
-    error = path + ": " + ex.what();
-    return std::nullopt;
-  }
-  try {
-    if (!root.IsMap()) {
-      error = path + ": expected a YAML map at the top level (an imurt calibration file)";
-      return std::nullopt;
-    }
-    if (!check_keys(c, root, "",
-                    {"imurt_calibration", "convention", "date", "device", "method", "settings", "accelerometer",
-                     "gyroscope", "warnings"}))
-      return std::nullopt;
-    CalibrationFile f;
-    if (!root["imurt_calibration"]) {
-      c.fail_missing("imurt_calibration", root, "the format version (1)");
-      return std::nullopt;
-    }
-    double ver = 0;
-    if (!get_double(c, root["imurt_calibration"], "imurt_calibration", ver)) return std::nullopt;
-    if (ver != 1.0) {
-      c.fail("imurt_calibration", root["imurt_calibration"], "unsupported version (expected 1)");
-      return std::nullopt;
-    }
-    f.version = 1;
-    if (!root["convention"]) {
-      c.fail_missing("convention", root, std::string("\"") + kConvention + "\"");
-      return std::nullopt;
-    }
-    std::string conv;
-    if (!get_string(c, root["convention"], "convention", conv)) return std::nullopt;
-    if (conv != kConvention) {
-      c.fail("convention", root["convention"], "expected \"" + std::string(kConvention) + "\", got \"" + conv + "\"");
-      return std::nullopt;
-    }
-    if (!root["date"]) {
-      c.fail_missing("date", root, "ISO 8601 date");
-      return std::nullopt;
-    }
-    if (!get_string(c, root["date"], "date", f.date)) return std::nullopt;
-    if (!root["method"]) {
-      c.fail_missing("method", root, "method name");
-      return std::nullopt;
-    }
-    if (!get_string(c, root["method"], "method", f.method)) return std::nullopt;
-    if (const YAML::Node d = root["device"]) {
-      if (!d.IsMap()) {
-        c.fail("device", d, "expected a map with model, serial, firmware");
-        return std::nullopt;
-      }
-      if (!check_keys(c, d, "device", {"model", "serial", "firmware"})) return std::nullopt;
-      if (d["model"] && !get_string(c, d["model"], "device.model", f.device.model)) return std::nullopt;
-      if (d["serial"] && !get_string(c, d["serial"], "device.serial", f.device.serial)) return std::nullopt;
-      if (d["firmware"] && !get_string(c, d["firmware"], "device.firmware", f.device.firmware)) return std::nullopt;
-    }
-    if (const YAML::Node s = root["settings"]) {
-      if (!s.IsMap() && !s.IsNull()) {
-        c.fail("settings", s, "expected a map of key: value");
-        return std::nullopt;
-      }
-      if (s.IsMap())
-        for (const auto& kv : s) {
-          std::string v;
-          if (!get_string(c, kv.second, "settings." + kv.first.Scalar(), v)) return std::nullopt;
-          f.settings.emplace_back(kv.first.Scalar(), v);
-        }
-    }
-    if (const YAML::Node w = root["warnings"]) {
-      if (!w.IsSequence() && !w.IsNull()) {
-        c.fail("warnings", w, "expected a sequence of strings");
-        return std::nullopt;
-      }
-      if (w.IsSequence())
-        for (std::size_t i = 0; i < w.size(); ++i) {
-          std::string v;
-          if (!get_string(c, w[i], "warnings[" + std::to_string(i) + "]", v)) return std::nullopt;
-          f.warnings.push_back(v);
-        }
-    }
-    if (!root["accelerometer"] && !root["gyroscope"]) {
-      c.fail_missing("accelerometer", root, "at least one of 'accelerometer' and 'gyroscope'");
-      return std::nullopt;
-    }
-    if (const YAML::Node a = root["accelerometer"]) {
-      TriadCalibration t;
-      if (!parse_triad(c, a, "accelerometer", false, t)) return std::nullopt;
-      f.acc = t;
-    }
-    if (const YAML::Node g = root["gyroscope"]) {
-      TriadCalibration t;
-      if (!parse_triad(c, g, "gyroscope", true, t)) return std::nullopt;
-      f.gyr = t;
-    }
-    return f;
+    return read_file(*y);
   } catch (const std::exception& ex) {  // defensive: yaml-cpp throws on odd node shapes
-    error = path + ": malformed calibration file: " + ex.what();
-    return std::nullopt;
+    return fail(path + ": malformed calibration file: " + ex.what());
   }
 }
 
-std::optional<corrector::ImuCalibration> to_imu_calibration(const CalibrationFile& file, std::string& error) {
+Expected<corrector::ImuCalibration> to_imu_calibration(const CalibrationFile& file) {
   corrector::ImuCalibration cal;
-  auto convert = [&](const std::optional<TriadCalibration>& t, const char* field, corrector::TriadModel& out) {
-    if (!t) return true;  // identity
+  auto convert = [](const std::optional<TriadCalibration>& t, const char* field, corrector::TriadModel& out) -> Status {
+    if (!t) return {};  // identity
     double si_per_raw = 1.0;
     switch (t->raw_unit) {
       case RawUnit::kCount:
-        error = std::string("field '") + field +
-                ".raw_unit': 'count' (sensor counts of unknown scale) cannot feed the corrector, whose input is SI "
-                "(expected m/s^2, g, rad/s or deg/s)";
-        return false;
+        return fail(std::string(field) +
+                    ".raw_unit: 'count' (sensor counts of unknown scale) cannot feed the corrector, whose input is SI "
+                    "(expected m/s^2, g, rad/s or deg/s)");
       case RawUnit::kG:
         si_per_raw = kStandardGravity;
         break;
@@ -534,31 +402,26 @@ std::optional<corrector::ImuCalibration> to_imu_calibration(const CalibrationFil
     out.T = t->model.T;
     out.K = t->model.K / si_per_raw;
     out.b = t->model.b * si_per_raw;
-    return true;
+    return {};
   };
-  if (!convert(file.acc, "accelerometer", cal.acc) || !convert(file.gyr, "gyroscope", cal.gyr)) return std::nullopt;
+  if (Status s = convert(file.acc, "accelerometer", cal.acc); !s) return fail(std::move(s).error());
+  if (Status s = convert(file.gyr, "gyroscope", cal.gyr); !s) return fail(std::move(s).error());
   return cal;
 }
 
-std::optional<corrector::ImuCalibration> load_calibration(const std::string& path, std::string& error) {
-  auto f = load_calibration_file(path, error);
-  if (!f) return std::nullopt;
-  std::string e;
-  auto cal = to_imu_calibration(*f, e);
-  if (!cal) error = path + ": " + e;
+Expected<corrector::ImuCalibration> load_calibration(const std::string& path) {
+  const auto f = load_calibration_file(path);
+  if (!f) return fail(f.error());
+  auto cal = to_imu_calibration(*f);
+  if (!cal) return fail(path + ": " + cal.error().message);
   return cal;
 }
 
-bool save_imu_tk_calib(const std::string& path, const corrector::TriadModel& model, std::string& error) {
-  if (!model.T.allFinite() || !model.K.allFinite() || !model.b.allFinite()) {
-    error = path + ": not saved: T, K or b holds NaN or inf";
-    return false;
-  }
+Status save_imu_tk_calib(const std::string& path, const corrector::TriadModel& model) {
+  if (!model.T.allFinite() || !model.K.allFinite() || !model.b.allFinite())
+    return fail(path + ": not saved: T, K or b holds NaN or inf");
   std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) {
-    error = path + ": cannot open for writing";
-    return false;
-  }
+  if (!f) return fail(path + ": cannot open for writing: " + std::strerror(errno), errno);
   // imu_tk's layout: T rows, blank line, scale matrix rows, blank line, bias one per line, blank line.
   for (int r = 0; r < 3; ++r) std::fprintf(f, "%.17g %.17g %.17g\n", model.T(r, 0), model.T(r, 1), model.T(r, 2));
   std::fprintf(f, "\n");
@@ -569,19 +432,13 @@ bool save_imu_tk_calib(const std::string& path, const corrector::TriadModel& mod
   for (int r = 0; r < 3; ++r) std::fprintf(f, "%.17g\n", model.b(r));
   std::fprintf(f, "\n");
   const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) {
-    error = path + ": write failed";
-    return false;
-  }
-  return true;
+  if (std::fclose(f) != 0 || !ok) return fail(path + ": write failed");
+  return {};
 }
 
-std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, std::string& error) {
+Expected<corrector::TriadModel> load_imu_tk_calib(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot open file";
-    return std::nullopt;
-  }
+  if (!in) return fail(path + ": cannot open for reading: " + std::strerror(errno), errno);
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -590,6 +447,7 @@ std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, 
   const char* p = text.data();
   const char* end = p + text.size();
   static const char* kWhat[3] = {"misalignment matrix T", "scale matrix K", "bias vector b"};
+  auto part = [](int i) { return i < 9 ? 0 : i < 18 ? 1 : 2; };
   while (p < end) {
     if (*p == '\n') {
       ++line;
@@ -603,31 +461,21 @@ std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, 
     const char* tok = p;
     while (p < end && !std::isspace(static_cast<unsigned char>(*p))) ++p;
     if (n >= 21) {
-      error = path + ": line " + std::to_string(line) + ": unexpected extra value '" + std::string(tok, p) +
-              "' (expected exactly 21 numbers: 3x3 T, 3x3 scale, 3x1 bias)";
-      return std::nullopt;
+      return fail(path + ":" + std::to_string(line) + ": unexpected extra value '" + std::string(tok, p) +
+                  "' (expected exactly 21 numbers: 3x3 T, 3x3 scale, 3x1 bias)");
     }
     if (*tok == '+') ++tok;  // from_chars rejects a leading '+'
     double x = 0;
     const auto r = std::from_chars(tok, p, x);
     if (r.ec != std::errc{} || r.ptr != p || !std::isfinite(x)) {
-      error = path + ": line " + std::to_string(line) + ": expected a finite number in the " +
-              kWhat[n < 9    ? 0
-                    : n < 18 ? 1
-                             : 2] +
-              ", got '" + std::string(tok, p) + "'";
-      return std::nullopt;
+      return fail(path + ":" + std::to_string(line) + ": expected a finite number in the " + kWhat[part(n)] +
+                  ", got '" + std::string(tok, p) + "'");
     }
     v[n++] = x;
   }
   if (n != 21) {
-    error = path + ": expected 21 numbers (3x3 T, 3x3 scale, 3x1 bias), found " + std::to_string(n) +
-            " (the file ends in the " +
-            kWhat[n < 9    ? 0
-                  : n < 18 ? 1
-                           : 2] +
-            ")";
-    return std::nullopt;
+    return fail(path + ": expected 21 numbers (3x3 T, 3x3 scale, 3x1 bias), found " + std::to_string(n) +
+                " (the file ends in the " + kWhat[part(n)] + ")");
   }
   corrector::TriadModel m;
   for (int r = 0; r < 3; ++r)
@@ -637,18 +485,13 @@ std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, 
       if (r == cc) {
         m.K(r) = k;
       } else if (k != 0.0) {
-        error = path + ": scale matrix element (" + std::to_string(r + 1) + "," + std::to_string(cc + 1) + ") is " +
-                std::to_string(k) + ": expected a diagonal scale matrix";
-        return std::nullopt;
+        return fail(path + ": scale matrix element (" + std::to_string(r + 1) + "," + std::to_string(cc + 1) + ") is " +
+                    std::to_string(k) + ": expected a diagonal scale matrix");
       }
     }
   for (int r = 0; r < 3; ++r) m.b(r) = v[18 + r];
   TriadCalibration t{m, RawUnit::kCount, OutputUnit::kMetersPerSecond2, std::nullopt, std::nullopt, std::nullopt};
-  std::string verr;
-  if (!validate_triad(t, false, "imu_tk", verr)) {
-    error = path + ": " + verr;
-    return std::nullopt;
-  }
+  if (const Status s = validate_triad(t, false, "imu_tk"); !s) return fail(path + ": " + s.error().message);
   return m;
 }
 

@@ -3,16 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+
+#include "imurt/methods/static_detector.hpp"
+#include "imurt/text/format.hpp"
 
 namespace imurt::guided_capture {
 namespace {
-
-std::string fmt(const char* f, auto... args) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, f, args...);
-  return buf;
-}
 
 constexpr double kRadToDeg = 180.0 / kPi;
 
@@ -46,25 +42,26 @@ void GuidedCapture::set_instruction() {
   const bool six = opt_.method == GuidedMethod::kSixFace;
   switch (status_.phase) {
     case GuidedPhase::kInitialRest:
-      s = six ? fmt("Place the IMU on a face (e.g. +Z up) and keep it perfectly still for %g s (initial rest)",
-                    opt_.init_static_s)
-              : fmt("Put the IMU down and keep it perfectly still for %g s (initial rest)", opt_.init_static_s);
+      s = six ? text::format("Place the IMU on a face (e.g. +Z up) and keep it perfectly still for %g s (initial rest)",
+                             opt_.init_static_s)
+              : text::format("Put the IMU down and keep it perfectly still for %g s (initial rest)",
+                             opt_.init_static_s);
       break;
     case GuidedPhase::kMove:
     case GuidedPhase::kHold:
       if (six) {
         int next = 0;
         while (next < 6 && faces_[static_cast<std::size_t>(next)]) ++next;
-        s = fmt("Place axis %s up and hold still for %g s: %d of 6 faces done", face_name(next), opt_.hold_s,
-                status_.done);
+        s = text::format("Place axis %s up and hold still for %g s: %d of 6 faces done", face_name(next), opt_.hold_s,
+                         status_.done);
       } else {
-        s = fmt("Rotate to a new attitude and hold still for %g s: %d of ~%d done", opt_.hold_s, status_.done,
-                opt_.poses);
+        s = text::format("Rotate to a new attitude and hold still for %g s: %d of ~%d done", opt_.hold_s, status_.done,
+                         opt_.poses);
       }
       break;
     case GuidedPhase::kDone:
       s = six ? std::string("Done: all 6 faces captured")
-              : fmt("Done: %d poses captured after the initial rest", status_.done);
+              : text::format("Done: %d poses captured after the initial rest", status_.done);
       break;
   }
   if (s != status_.instruction) {
@@ -87,19 +84,20 @@ bool GuidedCapture::try_accept(const Eigen::Vector3d& mean, std::uint64_t first,
     const int face = static_cast<int>(2 * axis) + (u(axis) < 0 ? 1 : 0);
     if (tilt > opt_.max_face_tilt_deg) {
       events_.push_back(
-          fmt("axis %s is %.0f deg from vertical: place a face flat on the table", face_name(face), tilt));
+          text::format("axis %s is %.0f deg from vertical: place a face flat on the table", face_name(face), tilt));
       return false;
     }
     if (faces_[static_cast<std::size_t>(face)]) {
       int next = 0;
       while (next < 6 && faces_[static_cast<std::size_t>(next)]) ++next;
-      events_.push_back(fmt("face %s up is already captured: place %s up", face_name(face), face_name(next)));
+      events_.push_back(text::format("face %s up is already captured: place %s up", face_name(face), face_name(next)));
       return false;
     }
     faces_[static_cast<std::size_t>(face)] = true;
     ++status_.done;
     intervals_.push_back({first, last, mean, std::string(face_name(face)) + " up"});
-    events_.push_back(fmt("face %s up captured (%d of 6, tilt %.1f deg)", face_name(face), status_.done, tilt));
+    events_.push_back(
+        text::format("face %s up captured (%d of 6, tilt %.1f deg)", face_name(face), status_.done, tilt));
     if (status_.done >= 6) status_.phase = GuidedPhase::kDone;
     return true;
   }
@@ -115,14 +113,14 @@ bool GuidedCapture::try_accept(const Eigen::Vector3d& mean, std::uint64_t first,
     }
   }
   if (closest && min_angle < opt_.min_pose_angle_deg) {
-    events_.push_back(fmt("attitude too similar to %s (%.1f deg apart, want >= %.0f): rotate further",
-                          closest->label.c_str(), min_angle, opt_.min_pose_angle_deg));
+    events_.push_back(text::format("attitude too similar to %s (%.1f deg apart, want >= %.0f): rotate further",
+                                   closest->label.c_str(), min_angle, opt_.min_pose_angle_deg));
     return false;
   }
   ++status_.done;
-  intervals_.push_back({first, last, mean, fmt("pose %d", status_.done)});
-  events_.push_back(fmt("pose %d of ~%d captured (%.0f deg from the nearest earlier attitude)", status_.done,
-                        opt_.poses, closest ? min_angle : 180.0));
+  intervals_.push_back({first, last, mean, text::format("pose %d", status_.done)});
+  events_.push_back(text::format("pose %d of ~%d captured (%.0f deg from the nearest earlier attitude)", status_.done,
+                                 opt_.poses, closest ? min_angle : 180.0));
   if (status_.done >= opt_.poses) status_.phase = GuidedPhase::kDone;
   return true;
 }
@@ -133,19 +131,14 @@ bool GuidedCapture::feed(Nanoseconds t_ns, const Eigen::Vector3d& acc) {
   ring_t_[n_ % w] = t_ns;
   ++n_;
 
-  // Window statistic of the centre sample (n_ - 1 - h), as in calib/methods: norm of the unbiased variances.
+  // Window statistic of the centre sample (n_ - 1 - h): the detector's own, over the ring (its order does not
+  // matter: the window is the same set of samples).
   bool have_stat = n_ >= w;
   double stat = 0;
   std::uint64_t centre = 0;
   Eigen::Vector3d acc_c = Eigen::Vector3d::Zero();
   if (have_stat) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& v : ring_) mean += v;
-    mean /= static_cast<double>(w);
-    Eigen::Vector3d var = Eigen::Vector3d::Zero();
-    for (const auto& v : ring_) var += (v - mean).cwiseAbs2();
-    var /= static_cast<double>(w - 1);
-    stat = var.norm();
+    stat = methods::window_statistic(ring_);
     centre = n_ - 1 - static_cast<std::uint64_t>(h_);
     acc_c = ring_[centre % w];
     status_.statistic = stat;
@@ -178,16 +171,16 @@ bool GuidedCapture::feed(Nanoseconds t_ns, const Eigen::Vector3d& acc) {
       if (n0 > 4.0 * median || above * 100 > rest_stats_.size()) {
         ++status_.restarts;
         events_.push_back(
-            fmt("the IMU moved during the initial rest (rest variance %.1fx the window noise, %zu "
-                "moving windows): keep it still; restarting the %g s rest",
-                median > 0 ? n0 / median : 0.0, above, opt_.init_static_s));
+            text::format("the IMU moved during the initial rest (rest variance %.1fx the window noise, %zu "
+                         "moving windows): keep it still; restarting the %g s rest",
+                         median > 0 ? n0 / median : 0.0, above, opt_.init_static_s));
         rest_n_ = 0;
         changed_ = true;
       } else {
         status_.threshold = std::max(opt_.k * n0, 1e-12);
         intervals_.push_back({rest_first_, n_ - 1, rest_mean_, "initial rest"});
-        events_.push_back(fmt("initial rest done: %.1f s, noise %.3g (acc unit^2), static threshold %.3g",
-                              status_.still_s, n0, status_.threshold));
+        events_.push_back(text::format("initial rest done: %.1f s, noise %.3g (acc unit^2), static threshold %.3g",
+                                       status_.still_s, n0, status_.threshold));
         if (opt_.method == GuidedMethod::kSixFace) try_accept(rest_mean_, rest_first_, n_ - 1);
         if (status_.phase != GuidedPhase::kDone) status_.phase = GuidedPhase::kMove;
         moved_since_accept_ = false;

@@ -3,17 +3,12 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
+
+#include "imurt/text/format.hpp"
 
 namespace imurt::methods {
 namespace {
-
-std::string fmt(const char* f, double a, double b = 0, double c = 0) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, f, a, b, c);
-  return buf;
-}
 
 std::string interval_text(const Interval& iv) {
   return "samples " + std::to_string(iv.start) + ".." + std::to_string(iv.end);
@@ -136,9 +131,10 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   r.condition_number = emin > 0 ? std::sqrt(emax / emin) : std::numeric_limits<double>::infinity();
   if (!(r.condition_number < 1e8)) {
     const Eigen::Vector4d v = es.eigenvectors().col(0);
-    r.error = fmt("the segments do not determine bias and all three axes (design condition number %.3g); ", r.condition_number) +
-              "the unobservable combination is " +
-              fmt("[offset %.2f, x %.2f, y %.2f", v(0), v(1), v(2)) + fmt(", z %.2f]: add orientations/rates along it", v(3));
+    r.error = text::format(
+        "the segments do not determine bias and all three axes (design condition number %.3g); the unobservable "
+        "combination is [offset %.2f, x %.2f, y %.2f, z %.2f]: add orientations/rates along it",
+        r.condition_number, v(0), v(1), v(2), v(3));
     return r;
   }
   const Eigen::Matrix4d xtx_inv = xtx.inverse();
@@ -204,7 +200,8 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
     for (int j = 0; j < 3; ++j) r.std.T(i, j) = i == j ? 0.0 : std::sqrt(std::max(0.0, covTK(3 * i + j, 3 * i + j)));
   for (int j = 0; j < 3; ++j) r.std.K(j) = std::sqrt(std::max(0.0, covTK(9 + j, 9 + j)));
   if (r.condition_number > 1e4)
-    r.warnings.push_back(fmt("poorly conditioned design (condition number %.3g): add orientations", r.condition_number));
+    r.warnings.push_back(
+        text::format("poorly conditioned design (condition number %.3g): add orientations", r.condition_number));
   r.ok = true;
   return r;
 }
@@ -239,7 +236,8 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
           const double deg = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
           if (deg > 10.0) {
             r.ok = false;
-            r.error = interval_text(seg.interval) + " (taken as face " + seg.label + ") is " + fmt("%.1f", deg) +
+            r.error = interval_text(seg.interval) + " (taken as face " + seg.label + ") is " +
+                      text::format("%.1f", deg) +
                       " degrees from that axis after calibration: the holds are not the six faces (for arbitrary "
                       "attitudes use multi-pose)";
             return r;
@@ -247,12 +245,12 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
         }
       }
       for (auto& n : a.notes) r.warnings.push_back(n);
-      r.warnings.push_back(fmt("static threshold %g x noise floor %.4g", k, floor) + " found " +
-                           std::to_string(ivs.size()) + " segments");
+      r.warnings.push_back(text::format("static threshold %g x noise floor %.4g", static_cast<double>(k), floor) +
+                           " found " + std::to_string(ivs.size()) + " segments");
       return r;
     }
-    tried += "\n  k=" + std::to_string(k) + ": " + std::to_string(ivs.size()) + " " + what + " segments of >= " +
-             std::to_string(min_samples) + " samples, missing " + a.missing;
+    tried += "\n  k=" + std::to_string(k) + ": " + std::to_string(ivs.size()) + " " + what +
+             " segments of >= " + std::to_string(min_samples) + " samples, missing " + a.missing;
   }
   r.error = std::string("could not find every ") + what + " orientation (each axis in both senses):" + tried +
             "\n  hold each orientation still for longer, or check the recording";

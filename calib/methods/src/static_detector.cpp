@@ -13,14 +13,25 @@ Eigen::Vector3d interval_mean(const std::vector<Eigen::Vector3d>& v, const Inter
   return sum / static_cast<double>(iv.size());
 }
 
-Eigen::Vector3d interval_variance(const std::vector<Eigen::Vector3d>& v, const Interval& iv) {
+Eigen::Vector3d sample_variance(std::span<const Eigen::Vector3d> samples) {
   // Two passes (mean, then squared deviations): raw counts near 33000 would lose digits in a one-pass sum of squares.
-  const std::size_t n = iv.size();
-  if (n < 2 || iv.end >= v.size()) return Eigen::Vector3d::Zero();
-  const Eigen::Vector3d mean = interval_mean(v, iv);
+  const std::size_t n = samples.size();
+  if (n < 2) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& s : samples) mean += s;
+  mean /= static_cast<double>(n);
   Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-  for (std::size_t i = iv.start; i <= iv.end; ++i) acc += (v[i] - mean).cwiseAbs2();
+  for (const auto& s : samples) acc += (s - mean).cwiseAbs2();
   return acc / static_cast<double>(n - 1);
+}
+
+double window_statistic(std::span<const Eigen::Vector3d> window) {
+  return sample_variance(window).norm();
+}
+
+Eigen::Vector3d interval_variance(const std::vector<Eigen::Vector3d>& v, const Interval& iv) {
+  if (iv.size() < 2 || iv.end >= v.size()) return Eigen::Vector3d::Zero();
+  return sample_variance(std::span<const Eigen::Vector3d>(v).subspan(iv.start, iv.size()));
 }
 
 std::vector<double> window_variance_norm(const std::vector<Eigen::Vector3d>& v, int window) {
@@ -30,7 +41,8 @@ std::vector<double> window_variance_norm(const std::vector<Eigen::Vector3d>& v, 
   const std::size_t h = w / 2;
   if (v.size() <= w) return {};
   std::vector<double> out(v.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t i = h; i + h < v.size(); ++i) out[i] = interval_variance(v, Interval{i - h, i + h}).norm();
+  for (std::size_t i = h; i + h < v.size(); ++i)
+    out[i] = window_statistic(std::span<const Eigen::Vector3d>(v).subspan(i - h, w));
   return out;
 }
 

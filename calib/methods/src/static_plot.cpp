@@ -3,27 +3,31 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
+#include "imurt/text/format.hpp"
+
 namespace imurt::methods {
 namespace {
 
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f", v);
-  return b;
+// SVG coordinates to 0.1 px.
+std::string px(double v) {
+  return text::format("%.1f", v);
 }
 std::string esc(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -44,8 +48,8 @@ std::string envelope(const std::vector<double>& t, const std::vector<double>& y,
   std::string pts;
   for (int c = 0; c < cols; ++c) {
     if (!std::isfinite(lo[static_cast<std::size_t>(c)])) continue;
-    pts += num(x0 + c) + "," + num(ymap(lo[static_cast<std::size_t>(c)])) + " ";
-    pts += num(x0 + c) + "," + num(ymap(hi[static_cast<std::size_t>(c)])) + " ";
+    pts += px(x0 + c) + "," + px(ymap(lo[static_cast<std::size_t>(c)])) + " ";
+    pts += px(x0 + c) + "," + px(ymap(hi[static_cast<std::size_t>(c)])) + " ";
   }
   return pts;
 }
@@ -100,16 +104,16 @@ std::string static_detection_svg(const StaticPlotInput& in, int width, int heigh
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
     << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << num(W / 2) << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << esc(in.title)
+  o << "<text x=\"" << px(W / 2) << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << esc(in.title)
     << "</text>\n";
   for (double top : {top1, top2}) {
     for (const auto& iv : in.intervals) {
       if (iv.end >= in.t_s.size()) continue;
       const double xa = xmap(in.t_s[iv.start]), xb = xmap(in.t_s[iv.end]);
-      o << "<rect x=\"" << num(xa) << "\" y=\"" << num(top) << "\" width=\"" << num(std::max(0.5, xb - xa))
-        << "\" height=\"" << num(ph) << "\" fill=\"#9fd89f\" fill-opacity=\"0.55\"/>\n";
+      o << "<rect x=\"" << px(xa) << "\" y=\"" << px(top) << "\" width=\"" << px(std::max(0.5, xb - xa))
+        << "\" height=\"" << px(ph) << "\" fill=\"#9fd89f\" fill-opacity=\"0.55\"/>\n";
     }
-    o << "<rect x=\"" << num(ml) << "\" y=\"" << num(top) << "\" width=\"" << num(pw) << "\" height=\"" << num(ph)
+    o << "<rect x=\"" << px(ml) << "\" y=\"" << px(top) << "\" width=\"" << px(pw) << "\" height=\"" << px(ph)
       << "\" fill=\"none\" stroke=\"black\"/>\n";
   }
   o << "<polyline fill=\"none\" stroke=\"#1f4e9c\" stroke-width=\"1\" points=\""
@@ -118,39 +122,40 @@ std::string static_detection_svg(const StaticPlotInput& in, int width, int heigh
     << envelope(in.t_s, in.statistic, t0, t1, ml, pw, y2) << "\"/>\n";
   if (in.threshold > 0) {
     const double yt = y2(in.threshold);
-    o << "<line x1=\"" << num(ml) << "\" x2=\"" << num(ml + pw) << "\" y1=\"" << num(yt) << "\" y2=\"" << num(yt)
+    o << "<line x1=\"" << px(ml) << "\" x2=\"" << px(ml + pw) << "\" y1=\"" << px(yt) << "\" y2=\"" << px(yt)
       << "\" stroke=\"black\" stroke-dasharray=\"6,4\"/>\n";
-    o << "<text x=\"" << num(ml + pw - 4) << "\" y=\"" << num(yt - 4) << "\" text-anchor=\"end\">threshold</text>\n";
+    o << "<text x=\"" << px(ml + pw - 4) << "\" y=\"" << px(yt - 4) << "\" text-anchor=\"end\">threshold</text>\n";
   }
   // Axes: time ticks, y labels.
   const double span = t1 - t0;
   double step = std::pow(10.0, std::floor(std::log10(span / 5)));
-  if (span / step > 12) step *= 5;
-  else if (span / step > 6) step *= 2;
+  if (span / step > 12)
+    step *= 5;
+  else if (span / step > 6)
+    step *= 2;
   for (double tt = std::ceil(t0 / step) * step; tt <= t1 + 1e-9; tt += step) {
     const double x = xmap(tt);
     for (double top : {top1, top2})
-      o << "<line x1=\"" << num(x) << "\" x2=\"" << num(x) << "\" y1=\"" << num(top + ph) << "\" y2=\""
-        << num(top + ph + 5) << "\" stroke=\"black\"/>\n";
-    o << "<text x=\"" << num(x) << "\" y=\"" << num(top2 + ph + 18) << "\" text-anchor=\"middle\">" << num(tt)
+      o << "<line x1=\"" << px(x) << "\" x2=\"" << px(x) << "\" y1=\"" << px(top + ph) << "\" y2=\"" << px(top + ph + 5)
+        << "\" stroke=\"black\"/>\n";
+    o << "<text x=\"" << px(x) << "\" y=\"" << px(top2 + ph + 18) << "\" text-anchor=\"middle\">" << px(tt)
       << "</text>\n";
   }
-  o << "<text x=\"" << num(ml + pw / 2) << "\" y=\"" << num(H - 8) << "\" text-anchor=\"middle\">time [s]</text>\n";
+  o << "<text x=\"" << px(ml + pw / 2) << "\" y=\"" << px(H - 8) << "\" text-anchor=\"middle\">time [s]</text>\n";
   for (int k = 0; k <= 4; ++k) {
     const double v = a_lo + (a_hi - a_lo) * k / 4;
-    char b[32];
-    std::snprintf(b, sizeof b, "%.4g", v);
-    o << "<text x=\"" << num(ml - 6) << "\" y=\"" << num(y1(v) + 4) << "\" text-anchor=\"end\">" << b << "</text>\n";
+    o << "<text x=\"" << px(ml - 6) << "\" y=\"" << px(y1(v) + 4) << "\" text-anchor=\"end\">"
+      << text::format("%.4g", v) << "</text>\n";
   }
   for (double l = s_lo; l <= s_hi + 1e-9; l += 1) {
-    o << "<text x=\"" << num(ml - 6) << "\" y=\"" << num(y2(std::pow(10.0, l)) + 4) << "\" text-anchor=\"end\">1e"
+    o << "<text x=\"" << px(ml - 6) << "\" y=\"" << px(y2(std::pow(10.0, l)) + 4) << "\" text-anchor=\"end\">1e"
       << static_cast<int>(l) << "</text>\n";
   }
-  o << "<text transform=\"translate(18," << num(top1 + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">|acc| ["
+  o << "<text transform=\"translate(18," << px(top1 + ph / 2) << ") rotate(-90)\" text-anchor=\"middle\">|acc| ["
     << esc(in.acc_unit) << "]</text>\n";
-  o << "<text transform=\"translate(18," << num(top2 + ph / 2)
+  o << "<text transform=\"translate(18," << px(top2 + ph / 2)
     << ") rotate(-90)\" text-anchor=\"middle\">window variance norm</text>\n";
-  o << "<text x=\"" << num(ml + 6) << "\" y=\"" << num(top1 + 14) << "\">shaded: " << in.intervals.size()
+  o << "<text x=\"" << px(ml + 6) << "\" y=\"" << px(top1 + 14) << "\">shaded: " << in.intervals.size()
     << " static intervals detected</text>\n";
   o << "</svg>\n";
   return o.str();

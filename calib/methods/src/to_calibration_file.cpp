@@ -2,7 +2,8 @@
 #include "imurt/methods/to_calibration_file.hpp"
 
 #include <cmath>
-#include <cstdio>
+
+#include "imurt/text/format.hpp"
 
 namespace imurt::methods {
 namespace {
@@ -20,16 +21,17 @@ void finish(calib_file::CalibrationFile& f, const FileContext& ctx) {
 }  // namespace
 
 std::string setting_number(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
+  return text::format("%.9g", v);
 }
 
-calib_file::TriadCalibration to_triad_calibration(const corrector::TriadModel& model, const calib_file::TriadStd& std_dev, const calib_file::ResidualStats& residuals,
-                                      double condition_number, bool gyro, bool raw_counts) {
+calib_file::TriadCalibration to_triad_calibration(const corrector::TriadModel& model,
+                                                  const calib_file::TriadStd& std_dev,
+                                                  const calib_file::ResidualStats& residuals, double condition_number,
+                                                  bool gyro, bool raw_counts) {
   calib_file::TriadCalibration t;
   t.model = model;
-  t.raw_unit = raw_counts ? calib_file::RawUnit::kCount : (gyro ? calib_file::RawUnit::kRadPerSecond : calib_file::RawUnit::kMetersPerSecond2);
+  t.raw_unit = raw_counts ? calib_file::RawUnit::kCount
+                          : (gyro ? calib_file::RawUnit::kRadPerSecond : calib_file::RawUnit::kMetersPerSecond2);
   t.output_unit = gyro ? calib_file::OutputUnit::kRadPerSecond : calib_file::OutputUnit::kMetersPerSecond2;
   t.std = std_dev;
   t.residuals = residuals;
@@ -38,7 +40,7 @@ calib_file::TriadCalibration to_triad_calibration(const corrector::TriadModel& m
 }
 
 calib_file::CalibrationFile to_calibration_file(const MultiPoseResult& r, const MultiPoseOptions& opt,
-                                    const std::vector<double>& t_s, const FileContext& ctx) {
+                                                const std::vector<double>& t_s, const FileContext& ctx) {
   calib_file::CalibrationFile f;
   start(f, opt.reference_mode ? "multi-pose (imu_tk reference mode)" : "multi-pose", ctx);
   f.acc =
@@ -64,8 +66,8 @@ calib_file::CalibrationFile to_calibration_file(const MultiPoseResult& r, const 
 }
 
 calib_file::CalibrationFile to_calibration_file(const LinearFitResult* acc, const SixFaceOptions& acc_opt,
-                                    const LinearFitResult* gyr, const RateTableOptions& gyr_opt,
-                                    const FileContext& ctx) {
+                                                const LinearFitResult* gyr, const RateTableOptions& gyr_opt,
+                                                const FileContext& ctx) {
   calib_file::CalibrationFile f;
   start(f, "six-face", ctx);
   if (acc) {

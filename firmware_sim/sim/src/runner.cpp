@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
@@ -14,19 +13,12 @@
 #include <ctime>
 #include <vector>
 
-#include "imurt/sim/generator.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/sim/generator.hpp"
 
 namespace imurt::sim {
 
 namespace {
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free);
-
-extern "C" void on_stop_signal(int) {
-  g_stop.store(true, std::memory_order_relaxed);
-}
-
 timespec to_timespec(Nanoseconds ns) {
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000LL);
@@ -38,20 +30,6 @@ std::string errno_text() {
   return std::strerror(errno);
 }
 }  // namespace
-
-void request_stop() noexcept {
-  g_stop.store(true, std::memory_order_relaxed);
-}
-
-void install_stop_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: sleeps and polls return EINTR so the loop sees the flag at once
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-}
 
 // ---- Pty ------------------------------------------------------------------------------------------------------
 
@@ -213,7 +191,7 @@ std::size_t write_some(int fd, const std::uint8_t* p, std::size_t n) {
 }  // namespace
 
 bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res, std::string& err) {
-  g_stop.store(false);
+  auto stopped = [stop = opt.stop] { return stop && stop->load(std::memory_order_relaxed); };
   res = RunResult{};
   const auto wall0 = monotonic_now();
   Generator gen(cfg, /*with_gyro2=*/true);
@@ -253,7 +231,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
       return false;
     }
     std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
-    while (!g_stop.load(std::memory_order_relaxed) && gen.next(ts, rs)) {
+    while (!stopped() && gen.next(ts, rs)) {
       ++res.samples;
       const double real_t = ts.t / drift;
       if (outs.want_motion) outs.motion.write(ts);
@@ -334,10 +312,10 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
     }
   };
 
-  while (ok && !g_stop.load(std::memory_order_relaxed)) {
+  while (ok && !stopped()) {
     // Wait for the next sample's deadline, answering host commands meanwhile.
     for (;;) {
-      if (g_stop.load(std::memory_order_relaxed)) break;
+      if (stopped()) break;
       const double t_next = gen.next_time();
       const Nanoseconds deadline = t_start + static_cast<Nanoseconds>(std::llround(t_next / drift * 1e9));
       const Nanoseconds now = monotonic_now();
@@ -358,7 +336,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts_abs, nullptr);
       }
     }
-    if (g_stop.load(std::memory_order_relaxed)) break;
+    if (stopped()) break;
     const double real_t = static_cast<double>(monotonic_now() - t_start) * 1e-9;
     if (disconnects) {
       if (connected && real_t + 1e-9 >= next_disconnect) {

@@ -67,8 +67,8 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   EXPECT_GT(rec->t_ns.size(), 1500u);
   EXPECT_EQ(st.frames_bad, 0u);
   // The calibration is close to the simulator's truth (short holds: loose bounds).
-  const auto file = calib_file::load_calibration_file(prefix + ".yaml", err);
-  ASSERT_TRUE(file.has_value()) << err;
+  const auto file = calib_file::load_calibration_file(prefix + ".yaml");
+  ASSERT_TRUE(file.has_value()) << file.error().message;
   EXPECT_EQ(file->method, "six-face");
   EXPECT_EQ(file->device.model, "LPMS-IG1-SIM");
   ASSERT_TRUE(file->acc.has_value());
@@ -78,8 +78,8 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
     EXPECT_NEAR(file->acc->model.K(i), K(i), 2e-3) << i;
     EXPECT_NEAR(file->acc->model.b(i), b(i), 0.05) << i;
   }
-  const auto cal = calib_file::load_calibration(prefix + ".yaml", err);
-  EXPECT_TRUE(cal.has_value()) << err;
+  const auto cal = calib_file::load_calibration(prefix + ".yaml");
+  EXPECT_TRUE(cal.has_value()) << (cal ? "" : cal.error().message);
 }
 
 TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {

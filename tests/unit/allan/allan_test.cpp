@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <yaml-cpp/yaml.h>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -213,12 +214,10 @@ class AllanOutput : public ::testing::Test {
 
 TEST_F(AllanOutput, FilesCarryUnitsIntervalsAndKeys) {
   const AllanResult r = run(11, 100, 1800, test::ig1_truth());
-  std::string err;
-  ASSERT_TRUE(write_result_yaml(path("allan.yaml"), r, err)) << err;
-  ASSERT_TRUE(write_kalibr_yaml(path("imu.yaml"), r, "/imu0", err)) << err;
-  ASSERT_TRUE(write_imu_utils_yaml(path("imu_utils.yaml"), r, "ig1", err)) << err;
-  ASSERT_TRUE(write_curve_csv(path("allan.csv"), r, err)) << err;
-  ASSERT_TRUE(write_svg_plot(path("allan.svg"), r, err)) << err;
+  for (const Status& s : {write_result_yaml(path("allan.yaml"), r), write_kalibr_yaml(path("imu.yaml"), r, "/imu0"),
+                          write_imu_utils_yaml(path("imu_utils.yaml"), r, "ig1"), write_curve_csv(path("allan.csv"), r),
+                          write_svg_plot(path("allan.svg"), r)})
+    ASSERT_TRUE(s) << s.error().message;
 
   const YAML::Node res = YAML::LoadFile(path("allan.yaml"));
   EXPECT_EQ(res["gyroscope"]["rate_unit"].as<std::string>(), "rad/s");
@@ -259,8 +258,11 @@ TEST_F(AllanOutput, FilesCarryUnitsIntervalsAndKeys) {
   EXPECT_NE(svg.find("stroke-dasharray=\"6,4\""), std::string::npos);  // fitted model
   EXPECT_NE(svg.find("Accelerometer"), std::string::npos);
 
-  EXPECT_FALSE(write_result_yaml((dir_ / "no/such/dir/x.yaml").string(), r, err));
-  EXPECT_NE(err.find("no/such/dir/x.yaml"), std::string::npos);
+  const Status bad = write_result_yaml((dir_ / "no/such/dir/x.yaml").string(), r);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("no/such/dir/x.yaml: cannot open for writing"), std::string::npos)
+      << bad.error().message;
+  EXPECT_EQ(bad.error().code, ENOENT);
 }
 
 }  // namespace

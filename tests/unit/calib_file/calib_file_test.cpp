@@ -1,6 +1,7 @@
 // Calibration YAML: round trip, validation with messages naming the field; imu_tk .calib import/export.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -103,18 +104,18 @@ std::string replace(std::string s, const std::string& from, const std::string& t
   return s;
 }
 
-// Loads text and expects failure with every `needles` in the message.
+// Loads text and expects failure with every `needles` in the message, which starts with the file name.
 void expect_rejected(const std::string& text, std::initializer_list<std::string> needles) {
   const std::string p = tmp_path("bad.yaml");
   write_text(p, text);
-  std::string err;
-  const auto f = load_calibration_file(p, err);
-  EXPECT_FALSE(f.has_value());
-  EXPECT_NE(err.find(p), std::string::npos) << "error must name the file: " << err;
+  const auto f = load_calibration_file(p);
+  ASSERT_FALSE(f.has_value());
+  const std::string& err = f.error().message;
+  EXPECT_EQ(err.rfind(p + ":", 0), 0u) << "error must start with the file: " << err;
   for (const auto& n : needles) EXPECT_NE(err.find(n), std::string::npos) << "missing '" << n << "' in: " << err;
-  std::string err2;
-  EXPECT_FALSE(load_calibration(p, err2).has_value());
-  EXPECT_FALSE(err2.empty());
+  const auto cal = load_calibration(p);
+  ASSERT_FALSE(cal.has_value());
+  EXPECT_EQ(cal.error().message, err);
 }
 
 }  // namespace
@@ -122,13 +123,15 @@ void expect_rejected(const std::string& text, std::initializer_list<std::string>
 TEST(CalibFile, RoundTripIsExact) {
   const CalibrationFile f = sample_file();
   const std::string p = tmp_path("rt.yaml");
-  std::string err;
-  ASSERT_TRUE(save_calibration(p, f, err)) << err;
+  const Status saved = save_calibration(p, f);
+  ASSERT_TRUE(saved) << saved.error().message;
   const std::string text = read_text(p);
   EXPECT_NE(text.find("a = T K (raw - b)"), std::string::npos);
   EXPECT_NE(text.find("raw_unit: count"), std::string::npos);
-  const auto g = load_calibration_file(p, err);
-  ASSERT_TRUE(g.has_value()) << err;
+  // PyYAML reads "1e-05" as a string: exponent forms carry a mantissa dot.
+  EXPECT_NE(text.find("[0, 1.0e-05, 2.0e-05]"), std::string::npos) << text;
+  const auto g = load_calibration_file(p);
+  ASSERT_TRUE(g.has_value()) << g.error().message;
   EXPECT_EQ(g->method, f.method);
   EXPECT_EQ(g->settings, f.settings);
   EXPECT_EQ(g->device.model, f.device.model);
@@ -165,19 +168,17 @@ TEST(CalibFile, RoundTripIsExact) {
 
 TEST(CalibFile, CountUnitsCannotFeedTheCorrector) {
   const std::string p = tmp_path("counts.yaml");
-  std::string err;
-  ASSERT_TRUE(save_calibration(p, sample_file(), err)) << err;
-  EXPECT_FALSE(load_calibration(p, err).has_value());
-  EXPECT_NE(err.find("accelerometer.raw_unit"), std::string::npos) << err;
-  EXPECT_NE(err.find("count"), std::string::npos) << err;
+  ASSERT_TRUE(save_calibration(p, sample_file()));
+  const auto cal = load_calibration(p);
+  ASSERT_FALSE(cal.has_value());
+  EXPECT_EQ(cal.error().message.rfind(p + ": accelerometer.raw_unit: 'count'", 0), 0u) << cal.error().message;
 }
 
 TEST(CalibFile, LoadConvertsGAndDegToSi) {
   const std::string p = tmp_path("valid.yaml");
   write_text(p, kValidYaml);
-  std::string err;
-  const auto cal = load_calibration(p, err);
-  ASSERT_TRUE(cal.has_value()) << err;
+  const auto cal = load_calibration(p);
+  ASSERT_TRUE(cal.has_value()) << cal.error().message;
   // Accelerometer already in m/s^2: unchanged.
   EXPECT_DOUBLE_EQ(cal->acc.K(0), 1.01);
   EXPECT_DOUBLE_EQ(cal->acc.b(1), -0.1);
@@ -195,12 +196,11 @@ TEST(CalibFile, MissingTriadMeansIdentity) {
   text = text.substr(0, text.find("gyroscope:"));
   const std::string p = tmp_path("acc_only.yaml");
   write_text(p, text);
-  std::string err;
-  const auto f = load_calibration_file(p, err);
-  ASSERT_TRUE(f.has_value()) << err;
+  const auto f = load_calibration_file(p);
+  ASSERT_TRUE(f.has_value()) << f.error().message;
   EXPECT_FALSE(f->gyr.has_value());
-  const auto cal = load_calibration(p, err);
-  ASSERT_TRUE(cal.has_value()) << err;
+  const auto cal = load_calibration(p);
+  ASSERT_TRUE(cal.has_value()) << cal.error().message;
   EXPECT_EQ(cal->gyr.T, Eigen::Matrix3d::Identity());
   EXPECT_EQ(cal->gyr.K, Eigen::Vector3d::Ones());
   EXPECT_EQ(cal->gyr.b, Eigen::Vector3d::Zero());
@@ -208,87 +208,99 @@ TEST(CalibFile, MissingTriadMeansIdentity) {
 
 TEST(CalibFile, RejectsWrongSizes) {
   expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0.99]"),
-                  {"accelerometer.K", "3 numbers", "got 2", "line 11"});
+                  {":11:6: accelerometer.K: expected a sequence of 3 numbers, got 2 elements"});
   expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 0.001, 0], [0, 1, 0]]"),
-                  {"accelerometer.T", "3 rows", "got 2", "line 10"});
+                  {":10:6: accelerometer.T: expected 3 rows of 3 numbers (row-major), got 2 rows"});
   expect_rejected(
       replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 0.001, 0], [0, 1], [0, 0, 1]]"),
-      {"accelerometer.T[1]", "3 numbers"});
-  expect_rejected(replace(kValidYaml, "b: [0.1, -0.1, 0.05]", "b: 0.1"), {"accelerometer.b", "3 numbers"});
+      {":10:22: accelerometer.T[1]: expected a sequence of 3 numbers, got 2 elements"});
+  expect_rejected(replace(kValidYaml, "b: [0.1, -0.1, 0.05]", "b: 0.1"),
+                  {":12:6: accelerometer.b: expected a sequence of 3 numbers"});
 }
 
 TEST(CalibFile, RejectsNanInfAndNonNumbers) {
-  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, .nan, 1]"), {"accelerometer.K[1]", "finite"});
-  expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, .inf, -1]"), {"gyroscope.b[1]", "finite"});
-  expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, abc, -1]"), {"gyroscope.b[1]", "'abc'"});
+  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, .nan, 1]"),
+                  {":11:13: accelerometer.K[1]: expected a finite number, got '.nan'"});
+  expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, .inf, -1]"),
+                  {":18:12: gyroscope.b[1]: expected a finite number, got '.inf'"});
+  expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, abc, -1]"),
+                  {":18:12: gyroscope.b[1]: expected a number, got 'abc'"});
 }
 
 TEST(CalibFile, RejectsUnknownUnits) {
   expect_rejected(replace(kValidYaml, "raw_unit: m/s^2", "raw_unit: furlong"),
-                  {"accelerometer.raw_unit", "furlong", "expected count, m/s^2, g"});
-  expect_rejected(replace(kValidYaml, "raw_unit: deg/s", "raw_unit: m/s^2"), {"gyroscope.raw_unit", "gyroscope unit"});
+                  {":8:13: accelerometer.raw_unit: unknown unit 'furlong' (expected count, m/s^2, g, rad/s or deg/s)"});
+  expect_rejected(replace(kValidYaml, "raw_unit: deg/s", "raw_unit: m/s^2"),
+                  {":14:3: gyroscope.raw_unit: 'm/s^2' is not a gyroscope unit"});
   expect_rejected(replace(kValidYaml, "output_unit: rad/s", "output_unit: deg/s"),
-                  {"gyroscope.output_unit", "expected m/s^2 or rad/s"});
+                  {":15:16: gyroscope.output_unit: unknown unit 'deg/s' (expected m/s^2 or rad/s)"});
 }
 
 TEST(CalibFile, RejectsSingularAndBadDiagonal) {
-  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0, 1]"), {"accelerometer.K", "nonzero"});
+  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0, 1]"),
+                  {":8:3: accelerometer.K: scale K[1] is 0 (expected nonzero)"});
   // Rows 0 and 1 equal: singular.
   expect_rejected(
       replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 1, 0], [1, 1, 0], [0, 0, 1]]"),
-      {"accelerometer.T", "singular"});
+      {":8:3: accelerometer.T: T K is singular"});
   expect_rejected(
       replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1.02, 0.001, 0], [0, 1, 0], [0, 0, 1]]"),
-      {"accelerometer.T", "diagonal must be 1"});
+      {":8:3: accelerometer.T: diagonal must be 1"});
   expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0.99, 1e-12]"),
                   {"accelerometer.T", "condition number"});
 }
 
 TEST(CalibFile, RejectsMissingAndUnknownFields) {
-  expect_rejected(replace(kValidYaml, "  b: [0.1, -0.1, 0.05]\n", ""), {"missing field 'accelerometer.b'"});
-  expect_rejected(replace(kValidYaml, "method: six-face\n", ""), {"missing field 'method'"});
-  expect_rejected(replace(kValidYaml, "convention: \"a = T K (raw - b)\"\n", ""), {"missing field 'convention'"});
+  expect_rejected(replace(kValidYaml, "  b: [0.1, -0.1, 0.05]\n", ""),
+                  {":8:3: accelerometer.b: missing, expected a sequence of 3 numbers"});
+  expect_rejected(replace(kValidYaml, "method: six-face\n", ""), {":1:1: method: missing"});
+  expect_rejected(replace(kValidYaml, "convention: \"a = T K (raw - b)\"\n", ""), {":1:1: convention: missing"});
   expect_rejected(replace(kValidYaml, "convention: \"a = T K (raw - b)\"", "convention: \"raw = M a + b\""),
-                  {"convention", "expected \"a = T K (raw - b)\""});
-  expect_rejected(replace(kValidYaml, "imurt_calibration: 1", "imurt_calibration: 2"), {"unsupported version"});
+                  {":2:13: convention: expected \"a = T K (raw - b)\", got \"raw = M a + b\""});
+  expect_rejected(replace(kValidYaml, "imurt_calibration: 1", "imurt_calibration: 2"),
+                  {":1:20: imurt_calibration: unsupported version"});
   expect_rejected(replace(kValidYaml, "  b: [0.1, -0.1, 0.05]", "  bias: [0.1, -0.1, 0.05]"),
-                  {"accelerometer.bias", "unknown field"});
+                  {":12:3: accelerometer.bias: unknown key (expected one of: raw_unit, output_unit, T, K, b, "});
   std::string no_triads = kValidYaml;
   no_triads = no_triads.substr(0, no_triads.find("accelerometer:"));
-  expect_rejected(no_triads, {"at least one of 'accelerometer' and 'gyroscope'"});
+  expect_rejected(no_triads,
+                  {":1:1: accelerometer: missing, expected at least one of 'accelerometer' and 'gyroscope'"});
 }
 
 TEST(CalibFile, RejectsBrokenYamlAndMissingFile) {
-  expect_rejected("imurt_calibration: [1\n", {"not valid YAML", "line"});
-  expect_rejected("- just\n- a list\n", {"top level"});
-  std::string err;
-  EXPECT_FALSE(load_calibration_file(tmp_path("does_not_exist.yaml"), err).has_value());
-  EXPECT_NE(err.find("cannot open"), std::string::npos) << err;
+  expect_rejected("imurt_calibration: [1\n", {":2:1: not valid YAML"});
+  expect_rejected("- just\n- a list\n", {":1:1: expected a YAML map at the top level"});
+  const std::string missing = tmp_path("does_not_exist.yaml");
+  const auto f = load_calibration_file(missing);
+  ASSERT_FALSE(f.has_value());
+  EXPECT_EQ(f.error().message, missing + ": cannot open for reading: No such file or directory");
+  EXPECT_EQ(f.error().code, ENOENT);
 }
 
 TEST(CalibFile, SaveRefusesInvalidCalibration) {
   CalibrationFile f = sample_file();
   f.acc->model.K(2) = std::numeric_limits<double>::quiet_NaN();
-  std::string err;
   const std::string p = tmp_path("refused.yaml");
   std::remove(p.c_str());
-  EXPECT_FALSE(save_calibration(p, f, err));
-  EXPECT_NE(err.find("accelerometer"), std::string::npos) << err;
-  EXPECT_NE(err.find("NaN"), std::string::npos) << err;
+  const Status nan = save_calibration(p, f);
+  ASSERT_FALSE(nan);
+  EXPECT_EQ(nan.error().message, p + ": not saved: accelerometer: expected finite numbers, found NaN or inf");
   EXPECT_FALSE(fs::exists(p));
   CalibrationFile empty;
-  EXPECT_FALSE(save_calibration(p, empty, err));
-  EXPECT_NE(err.find("nothing to save"), std::string::npos) << err;
+  const Status nothing = save_calibration(p, empty);
+  ASSERT_FALSE(nothing);
+  EXPECT_NE(nothing.error().message.find("nothing to save"), std::string::npos) << nothing.error().message;
 }
 
 TEST(CalibFile, ValidateTriadChecksUnitsPerTriad) {
   TriadCalibration t;
   t.raw_unit = RawUnit::kG;
   t.output_unit = OutputUnit::kMetersPerSecond2;
-  std::string err;
-  EXPECT_TRUE(validate_triad(t, false, "accelerometer", err)) << err;
-  EXPECT_FALSE(validate_triad(t, true, "gyroscope", err));
-  EXPECT_NE(err.find("gyroscope.raw_unit"), std::string::npos) << err;
+  const Status acc = validate_triad(t, false, "accelerometer");
+  EXPECT_TRUE(acc) << acc.error().message;
+  const Status gyr = validate_triad(t, true, "gyroscope");
+  ASSERT_FALSE(gyr);
+  EXPECT_EQ(gyr.error().message.rfind("gyroscope.raw_unit: 'g' is not a gyroscope unit", 0), 0u) << gyr.error().message;
 }
 
 TEST(ImuTkCalib, RoundTripAndLayout) {
@@ -297,8 +309,8 @@ TEST(ImuTkCalib, RoundTripAndLayout) {
   m.K << 0.0024096385542168677, 0.0024213075060532689, 0.0024096385542168677;
   m.b << 32768.5, 33012.25, 32950.125;
   const std::string p = tmp_path("x_acc.calib");
-  std::string err;
-  ASSERT_TRUE(save_imu_tk_calib(p, m, err)) << err;
+  const Status saved = save_imu_tk_calib(p, m);
+  ASSERT_TRUE(saved) << saved.error().message;
   // imu_tk's layout: 3 rows of T, blank, 3 rows of the diagonal scale matrix, blank, 3 bias lines, blank.
   const std::string text = read_text(p);
   std::istringstream ls(text);
@@ -311,8 +323,8 @@ TEST(ImuTkCalib, RoundTripAndLayout) {
   EXPECT_TRUE(lines[11].empty());
   EXPECT_EQ(lines[8], "32768.5");
   EXPECT_EQ(lines[4].substr(lines[4].find(' ')), " 0 0");
-  const auto back = load_imu_tk_calib(p, err);
-  ASSERT_TRUE(back.has_value()) << err;
+  const auto back = load_imu_tk_calib(p);
+  ASSERT_TRUE(back.has_value()) << back.error().message;
   EXPECT_EQ(back->T, m.T);
   EXPECT_EQ(back->K, m.K);
   EXPECT_EQ(back->b, m.b);
@@ -329,9 +341,8 @@ TEST(ImuTkCalib, ReadsImuTkOwnOutput) {
              "          0 0.000209732           0\n"
              "          0           0 0.000209927\n\n"
              "32765.2\n32765.8\n32767.3\n\n");
-  std::string err;
-  const auto m = load_imu_tk_calib(p, err);
-  ASSERT_TRUE(m.has_value()) << err;
+  const auto m = load_imu_tk_calib(p);
+  ASSERT_TRUE(m.has_value()) << m.error().message;
   EXPECT_DOUBLE_EQ(m->T(0, 1), 0.00927517);
   EXPECT_DOUBLE_EQ(m->T(2, 0), -0.0214516);
   EXPECT_DOUBLE_EQ(m->K(1), 0.000209732);
@@ -340,27 +351,29 @@ TEST(ImuTkCalib, ReadsImuTkOwnOutput) {
 
 TEST(ImuTkCalib, RejectsMalformed) {
   const std::string p = tmp_path("bad.calib");
-  std::string err;
-  write_text(p, "1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
+  // The message when text is rejected (an empty string when it is accepted).
+  auto rejected = [&](const std::string& text) {
+    write_text(p, text);
+    const auto m = load_imu_tk_calib(p);
+    return m ? std::string() : m.error().message;
+  };
+  std::string err = rejected("1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n");
+  EXPECT_NE(err.find(p + ": expected 21 numbers"), std::string::npos) << err;
   EXPECT_NE(err.find("found 20"), std::string::npos) << err;
   EXPECT_NE(err.find("bias"), std::string::npos) << err;
-  write_text(p, "1 0 0\n0 1 0\n0 0 1\n\n1 0.5 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
+  err = rejected("1 0 0\n0 1 0\n0 0 1\n\n1 0.5 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
   EXPECT_NE(err.find("diagonal scale matrix"), std::string::npos) << err;
-  write_text(p, "1 0 0\n0 1 x\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
-  EXPECT_NE(err.find("line 2"), std::string::npos) << err;
-  EXPECT_NE(err.find("'x'"), std::string::npos) << err;
-  write_text(p, "1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n4\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
-  EXPECT_NE(err.find("extra value"), std::string::npos) << err;
-  write_text(p, "2 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
+  err = rejected("1 0 0\n0 1 x\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
+  EXPECT_NE(err.find(p + ":2: expected a finite number in the misalignment matrix T, got 'x'"), std::string::npos)
+      << err;
+  err = rejected("1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n4\n");
+  EXPECT_NE(err.find(p + ":12: unexpected extra value '4'"), std::string::npos) << err;
+  err = rejected("2 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 1 0\n0 0 1\n\n1\n2\n3\n");
   EXPECT_NE(err.find("diagonal must be 1"), std::string::npos) << err;
-  write_text(p, "1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 nan 0\n0 0 1\n\n1\n2\n3\n");
-  EXPECT_FALSE(load_imu_tk_calib(p, err).has_value());
+  err = rejected("1 0 0\n0 1 0\n0 0 1\n\n1 0 0\n0 nan 0\n0 0 1\n\n1\n2\n3\n");
   EXPECT_NE(err.find("finite"), std::string::npos) << err;
-  EXPECT_FALSE(load_imu_tk_calib(tmp_path("none.calib"), err).has_value());
-  EXPECT_NE(err.find("cannot open"), std::string::npos) << err;
+  const auto none = load_imu_tk_calib(tmp_path("none.calib"));
+  ASSERT_FALSE(none.has_value());
+  EXPECT_NE(none.error().message.find("none.calib: cannot open for reading"), std::string::npos)
+      << none.error().message;
 }

@@ -3,3 +3,5 @@
 imurt_add_test(NAME unit_cli_inputs SOURCES cli_inputs_test.cpp LABELS unit)
 target_compile_definitions(unit_cli_inputs PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>")
 add_dependencies(unit_cli_inputs imurt)
+# The executable's signal flags (tools/imurt/signals.cpp, linked as the executable links it).
+imurt_add_test(NAME unit_cli_signals SOURCES signals_test.cpp LIBS imurt_cli_signals LABELS unit)

@@ -185,11 +185,11 @@ TEST(CalibrationFileFromResults, SavesAndLoadsBack) {
   ctx.date = "2026-12-13T19:20:00Z";
   const c::CalibrationFile f = m::to_calibration_file(multi_pose_result(), {}, {0.0, 1.0, 2.0, 3.0, 4.0}, ctx);
   const std::string path = (std::filesystem::temp_directory_path() / "imurt_calibration_file_test.yaml").string();
-  std::string err;
-  ASSERT_TRUE(c::save_calibration(path, f, err)) << err;
-  const auto back = c::load_calibration_file(path, err);
+  const imurt::Status saved = c::save_calibration(path, f);
+  ASSERT_TRUE(saved) << saved.error().message;
+  const auto back = c::load_calibration_file(path);
   std::filesystem::remove(path);
-  ASSERT_TRUE(back.has_value()) << err;
+  ASSERT_TRUE(back.has_value()) << back.error().message;
   EXPECT_EQ(back->method, f.method);
   EXPECT_EQ(back->settings, f.settings);
   EXPECT_EQ(back->warnings, f.warnings);

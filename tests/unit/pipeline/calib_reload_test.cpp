@@ -1,8 +1,7 @@
 // The daemon's calibration reloads: a valid file replaces the calibration, anything invalid (missing, malformed,
 // NaN, singular, outside the fixed-point bounds) is rejected with the validator's message and the last good
-// calibration stays, bit for bit; SIGHUP only sets a flag.
+// calibration stays, bit for bit. The SIGHUP flag: tests/unit/cli/signals_test.cpp.
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -12,7 +11,6 @@
 #include <vector>
 
 #include "imurt/pipeline/calib_reload.hpp"
-#include "imurt/pipeline/pipeline.hpp"
 
 using namespace imurt;
 using namespace imurt::pipeline;
@@ -152,14 +150,4 @@ TEST(CalibReload, WithoutAFileThereIsNothingToReload) {
   EXPECT_NE(res.message.find("nothing to reload"), std::string::npos) << res.message;
   EXPECT_TRUE(same(r.current().cal, corrector::ImuCalibration{}));
   EXPECT_EQ(r.reloads_ok() + r.reloads_rejected(), 0u);
-}
-
-TEST(CalibReload, SighupSetsTheReloadFlagOnceAndDoesNotTerminate) {
-  install_reload_signal();
-  EXPECT_FALSE(take_reload_request());
-  ASSERT_EQ(::raise(SIGHUP), 0);  // default action would end this process
-  ASSERT_EQ(::raise(SIGHUP), 0);
-  EXPECT_TRUE(take_reload_request());   // two signals coalesce into one request
-  EXPECT_FALSE(take_reload_request());  // taken
-  EXPECT_FALSE(stop_signal_received());
 }

@@ -1,4 +1,5 @@
-// YAML configuration: defaults, overrides, strict errors naming the key, round trip of the effective config.
+// YAML configuration: defaults, overrides, strict errors naming the line, column and key, round trip of the
+// effective config.
 #include <gtest/gtest.h>
 
 #include "imurt/sim/config.hpp"
@@ -13,24 +14,24 @@ TEST(SimConfig, DefaultsAreTheIg1Figures) {
   EXPECT_DOUBLE_EQ(c.acc.random_walk, 1.98e-4);
   EXPECT_DOUBLE_EQ(c.gravity, 9.80665);
   EXPECT_EQ(c.acc.T(1, 0), 0.0);  // upper triangular
-  std::string err;
-  EXPECT_TRUE(validate(c, err)) << err;
+  const imurt::Status v = validate(c);
+  EXPECT_TRUE(v) << v.error().message;
 }
 
 TEST(SimConfig, OverridesApply) {
   SimConfig c = default_config();
-  std::string err;
-  ASSERT_TRUE(apply_yaml("seed: 42\nrate_hz: 400\nprofile: {type: multi-pose, poses: 36}\n"
-                         "acc: {noise_density: 0.02, b: [0.1, 0.2, 0.3], bias_instability: [{B: 1e-4, tau: 50}]}\n"
-                         "device: {transmit_mask: 0x5, precision: 16, radians: true}\n"
-                         "faults: {drop_xonxoff: true}\n",
-                         c, err))
-      << err;
+  const imurt::Status s = apply_yaml(
+      "seed: 42\nrate_hz: 400\nprofile: {type: multi-pose, poses: 36}\n"
+      "acc: {noise_density: 0.02, b: [0.1, 0.2, 0.3], bias_instability: [{B: 1e-4, tau: 50}]}\n"
+      "device: {transmit_mask: 0x5, precision: 16, radians: true}\n"
+      "faults: {drop_xonxoff: true}\n",
+      c);
+  ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(c.seed, 42u);
   EXPECT_EQ(c.rate_hz, 400);
   EXPECT_EQ(c.profile.type, ProfileType::kMultiPose);
   EXPECT_EQ(c.profile.poses, 36);
-  ASSERT_TRUE(apply_yaml("profile: {face_cycles: 4}\n", c, err)) << err;
+  ASSERT_TRUE(apply_yaml("profile: {face_cycles: 4}\n", c));
   EXPECT_EQ(c.profile.face_cycles, 4);
   EXPECT_EQ(c.profile.poses, 36);  // untouched
   EXPECT_EQ(c.acc.noise_density, 0.02);
@@ -43,41 +44,56 @@ TEST(SimConfig, OverridesApply) {
   EXPECT_TRUE(c.faults.drop_xonxoff);
 }
 
-TEST(SimConfig, ErrorsNameTheKey) {
+TEST(SimConfig, ErrorsNameTheLineColumnAndKey) {
   struct Case {
     const char* yaml;
-    const char* expect;
+    const char* expect;  // after "x.yaml:"
   } cases[] = {
-      {"acc: {nosie_density: 1}", "acc.nosie_density: unknown key"},
-      {"gyr: {noise_density: abc}", "gyr.noise_density: expected a number, got 'abc'"},
-      {"acc: {K: [1, 2]}", "acc.K: expected a sequence of 3 numbers"},
-      {"profile: {type: spiral}", "profile.type: expected static"},
-      {"device: {precision: 24}", "device.precision: expected 16 or 32"},
-      {"device: {acc_range_g: 3}", "device.acc_range_g: expected 2, 4, 8 or 16"},
-      {"faults: {drop_xonxoff: maybe}", "faults.drop_xonxoff: expected true or false"},
-      {"bogus: 1", "bogus: unknown key"},
-      {"seed: -3", "seed: expected an unsigned integer"},
-      {"acc: {T: [[2,0,0],[0,1,0],[0,0,1]]}", "acc.T: diagonal must be exactly 1"},
-      {"acc: [1, 2", "YAML syntax error at line"},
-      {"profile: {face_cycles: 0}", "profile.face_cycles: must be >= 1"},
-      {"profile: {face_cycles: -2}", "profile.face_cycles: expected an unsigned integer <= 100000, got '-2'"},
+      {"acc: {nosie_density: 1}", "1:7: acc.nosie_density: unknown key (expected one of: T, K, b, noise_density,"},
+      {"gyr: {noise_density: abc}", "1:22: gyr.noise_density: expected a number, got 'abc'"},
+      {"gyr: {noise_density: .nan}", "1:22: gyr.noise_density: expected a finite number, got '.nan'"},
+      {"acc: {K: [1, 2]}", "1:10: acc.K: expected a sequence of 3 numbers, got 2 elements"},
+      {"profile: {type: spiral}",
+       "1:17: profile.type: expected static, six-face, multi-pose or turntable, got 'spiral'"},
+      {"device: {precision: 24}", "1:21: device.precision: expected 16 or 32"},
+      {"device: {acc_range_g: 3}", "1:23: device.acc_range_g: expected 2, 4, 8 or 16"},
+      {"faults: {drop_xonxoff: maybe}", "1:24: faults.drop_xonxoff: expected true or false, got 'maybe'"},
+      {"bogus: 1", "1:1: bogus: unknown key"},
+      {"seed: -3", "1:7: seed: expected an unsigned integer"},
+      {"acc: {T: [[2,0,0],[0,1,0],[0,0,1]]}", "1:10: acc.T: diagonal must be exactly 1"},
+      {"acc:\n  K: [1, 0, 1]\n", "2:10: acc.K[1]: scale must be non-zero"},
+      {"faults: {stall_s: 1}", "1:9: faults.stall_every_s: must be > stall_s when stalls are on"},
+      {"acc: [1, 2", "1:1: not valid YAML"},
+      {"- 1\n", "1:1: expected a mapping of configuration keys"},
+      {"profile: {face_cycles: 0}", "1:24: profile.face_cycles: must be >= 1"},
+      {"profile: {face_cycles: -2}", "1:24: profile.face_cycles: expected an unsigned integer <= 100000, got '-2'"},
   };
   for (const Case& k : cases) {
     SimConfig c = default_config();
     const SimConfig before = c;
-    std::string err;
-    EXPECT_FALSE(apply_yaml(k.yaml, c, err, "x.yaml")) << k.yaml;
-    EXPECT_NE(err.find(std::string("x.yaml: ") + k.expect), std::string::npos) << "got: " << err;
+    const imurt::Status s = apply_yaml(k.yaml, c, "x.yaml");
+    ASSERT_FALSE(s) << k.yaml;
+    const std::string& err = s.error().message;
+    EXPECT_EQ(err.rfind(std::string("x.yaml:") + k.expect, 0), 0u) << "got: " << err;
     EXPECT_EQ(c.seed, before.seed);  // untouched on error
     EXPECT_EQ(c.acc.K, before.acc.K);
   }
 }
 
 TEST(SimConfig, MissingFileIsAClearError) {
-  SimConfig c;
-  std::string err;
-  EXPECT_FALSE(load_sim_config("/nonexistent/sim.yaml", c, err));
-  EXPECT_EQ(err, "/nonexistent/sim.yaml: cannot open for reading");
+  const auto c = load_sim_config("/nonexistent/sim.yaml");
+  ASSERT_FALSE(c.has_value());
+  EXPECT_EQ(c.error().message, "/nonexistent/sim.yaml: cannot open for reading: No such file or directory");
+}
+
+TEST(SimConfig, EffectiveYamlWritesFloatsPyYamlReads) {
+  SimConfig c = default_config();
+  c.acc.random_walk = 1e-5;
+  c.faults.drop_rate = 1e-4;
+  const std::string y = to_yaml(c);
+  EXPECT_NE(y.find("random_walk: 1.0e-05\n"), std::string::npos) << y;
+  EXPECT_NE(y.find("drop_rate: 1.0e-04\n"), std::string::npos) << y;
+  EXPECT_NE(y.find("random_walk: 9.5e-06\n"), std::string::npos) << y;  // the gyroscope's: a dot already
 }
 
 TEST(SimConfig, EffectiveYamlRoundTrips) {
@@ -89,8 +105,8 @@ TEST(SimConfig, EffectiveYamlRoundTrips) {
   const std::string y = to_yaml(c);
   SimConfig d = default_config();
   d.seed = 99;
-  std::string err;
-  ASSERT_TRUE(apply_yaml(y, d, err)) << err << "\n" << y;
+  const imurt::Status s = apply_yaml(y, d);
+  ASSERT_TRUE(s) << s.error().message << "\n" << y;
   EXPECT_EQ(to_yaml(d), y);
   EXPECT_EQ(d.acc.T, c.acc.T);
   EXPECT_EQ(d.gyr.K, c.gyr.K);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <atomic>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -261,6 +262,22 @@ TEST(SimRunner, EndlessNeedsPty) {
   std::string err;
   EXPECT_FALSE(run_simulation(c, opt, res, err));
   EXPECT_NE(err.find("needs --pty"), std::string::npos);
+}
+
+TEST(SimRunner, StopsWhenTheCallersFlagIsSet) {
+  SimConfig c = default_config();
+  c.duration_s = 10;
+  RunOptions opt;
+  opt.out_path = tmp_path("stopped.bin");
+  RunResult res;
+  std::string err;
+  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
+  EXPECT_EQ(res.samples, 1000u);  // without a flag: the whole duration
+  const std::atomic<bool> stop{true};
+  opt.stop = &stop;
+  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
+  EXPECT_EQ(res.samples, 0u);
+  EXPECT_EQ(res.bytes_written, 0u);
 }
 
 TEST(SimRunner, UnwritableOutputIsAClearError) {

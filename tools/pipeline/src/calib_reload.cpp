@@ -7,8 +7,8 @@
 
 namespace imurt::pipeline {
 
-bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind, const corrector::WireScales& scales,
-                         std::string& error) {
+bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::CorrectorKind kind,
+                         const corrector::WireScales& scales, std::string& error) {
   if (kind != corrector::CorrectorKind::kFixed) return true;
   std::string e;
   if (corrector::FixedCorrector::check(cal, scales, e)) return true;
@@ -18,14 +18,17 @@ bool check_for_corrector(const corrector::ImuCalibration& cal, corrector::Correc
 
 std::optional<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
                                                       const corrector::WireScales& scales, std::string& error) {
-  const auto file = calib_file::load_calibration_file(path, error);  // the error names the file already
-  if (!file) return std::nullopt;
-  std::string e;
-  auto cal = calib_file::to_imu_calibration(*file, e);
-  if (!cal) {
-    error = path + ": " + e;
+  const auto file = calib_file::load_calibration_file(path);
+  if (!file) {
+    error = file.error().message;  // names the file already
     return std::nullopt;
   }
+  auto cal = calib_file::to_imu_calibration(*file);
+  if (!cal) {
+    error = path + ": " + cal.error().message;
+    return std::nullopt;
+  }
+  std::string e;
   if (!check_for_corrector(*cal, kind, scales, e)) {
     error = path + ": " + e;
     return std::nullopt;

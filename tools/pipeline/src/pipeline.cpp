@@ -2,7 +2,6 @@
 #include "imurt/pipeline/pipeline.hpp"
 
 #include <sched.h>
-#include <signal.h>
 
 #include <cinttypes>
 #include <cstdio>
@@ -158,43 +157,6 @@ std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) n
                     static_cast<double>(s.acc[0]), static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]));
   if (n < 0) return 0;
   return static_cast<std::size_t>(n) < size ? static_cast<std::size_t>(n) : size - 1;
-}
-
-namespace {
-std::atomic<bool> g_stop{false};
-std::atomic<bool> g_reload{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "signal handlers may only touch lock-free atomics");
-void on_signal(int) {
-  g_stop.store(true, std::memory_order_relaxed);
-}
-void on_reload_signal(int) {
-  g_reload.store(true, std::memory_order_relaxed);
-}
-}  // namespace
-
-void install_stop_signals() noexcept {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: blocking calls return EINTR and loops re-check the flag
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
-bool stop_signal_received() noexcept {
-  return g_stop.load(std::memory_order_relaxed);
-}
-
-void install_reload_signal() noexcept {
-  struct sigaction sa {};
-  sa.sa_handler = on_reload_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // as for the stop signals: interrupted waits re-check their flags (the driver retries on EINTR)
-  sigaction(SIGHUP, &sa, nullptr);
-}
-
-bool take_reload_request() noexcept {
-  return g_reload.exchange(false, std::memory_order_relaxed);
 }
 
 }  // namespace imurt::pipeline

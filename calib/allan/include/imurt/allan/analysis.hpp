@@ -15,6 +15,7 @@
 #include "imurt/allan/accumulator.hpp"
 #include "imurt/allan/curve.hpp"
 #include "imurt/allan/fit.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/readers/readers.hpp"
 
 namespace imurt::allan {
@@ -51,17 +52,18 @@ using Progress = std::function<bool(std::uint64_t samples)>;
 bool analyze_file(const readers::ReadOptions& in, std::optional<double> rate_hz, const AnalysisConfig& cfg,
                   AllanResult& out, std::string& error, const Progress& progress = {});
 
-// Writers. Each returns false with an error naming the file. Formats in docs/allan.md.
-bool write_result_yaml(const std::string& path, const AllanResult& r, std::string& error);
+// Writers. Each error names the file and what failed ("x.yaml: cannot open for writing: No such file or directory").
+// Formats in docs/allan.md.
+Status write_result_yaml(const std::string& path, const AllanResult& r);
 /// Kalibr imu.yaml: continuous-time densities of the triad (combined) values, K where determinable (else the upper
 /// bound, flagged in a comment).
-bool write_kalibr_yaml(const std::string& path, const AllanResult& r, const std::string& rostopic, std::string& error);
+Status write_kalibr_yaml(const std::string& path, const AllanResult& r, const std::string& rostopic);
 /// imu_utils-style YAML (%YAML:1.0): gyr_n/gyr_w, acc_n/acc_w per axis and avg-axis, continuous-time densities.
-bool write_imu_utils_yaml(const std::string& path, const AllanResult& r, const std::string& name, std::string& error);
+Status write_imu_utils_yaml(const std::string& path, const AllanResult& r, const std::string& name);
 /// CSV: tau_s, then per present axis adev, lower, upper, clusters, edf.
-bool write_curve_csv(const std::string& path, const AllanResult& r, std::string& error);
+Status write_curve_csv(const std::string& path, const AllanResult& r);
 /// SVG: log-log ADEV per axis with the confidence band and the fitted model, one panel per triad.
-bool write_svg_plot(const std::string& path, const AllanResult& r, std::string& error);
+Status write_svg_plot(const std::string& path, const AllanResult& r);
 
 /// Short human summary (several lines) for stderr/stdout.
 std::string summary_text(const AllanResult& r);

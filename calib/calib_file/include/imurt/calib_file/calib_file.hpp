@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/core/identity.hpp"
 #include "imurt/corrector/model.hpp"
 
@@ -55,7 +56,6 @@ struct TriadCalibration {
   std::optional<double> condition_number;  ///< of the solver's Jacobian (observability), when known
 };
 
-
 /// Everything a calibration file holds. At least one triad must be present; a missing one means identity.
 struct CalibrationFile {
   int version = 1;
@@ -63,7 +63,7 @@ struct CalibrationFile {
   std::optional<TriadCalibration> gyr;
   std::string method;                                         ///< "multi-pose", "six-face", "imu_tk-import", ...
   std::vector<std::pair<std::string, std::string>> settings;  ///< method settings, free form, in order
-  DeviceIdentity device;  ///< the device the calibration belongs to (filter_version not stored)
+  DeviceIdentity device;              ///< the device the calibration belongs to (filter_version not stored)
   std::string date;                   ///< ISO 8601 UTC, e.g. 2026-12-13T19:20:00Z
   std::vector<std::string> warnings;  ///< e.g. poor excitation, rejected poses
 };
@@ -72,32 +72,34 @@ struct CalibrationFile {
 std::string utc_now_iso8601();
 
 /// Checks one triad: finite values, T unit diagonal, K nonzero, T K well conditioned (cond < 1e8), units consistent
-/// with `is_gyro`. On failure returns false and names `field` (e.g. "accelerometer.T") and what was expected.
-bool validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field, std::string& error);
+/// with `is_gyro`. The error names the key below `field` and what was expected ("accelerometer.K: scale K[1] is 0
+/// (expected nonzero)").
+Status validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field);
 
-/// Writes the YAML file (full precision, round-trips exactly). Validates first; false with a message on failure.
-bool save_calibration(const std::string& path, const CalibrationFile& file, std::string& error);
+/// Writes the YAML file (full precision, round-trips exactly). Validates first; the error names the file.
+Status save_calibration(const std::string& path, const CalibrationFile& file);
 
-/// Loads and validates the YAML file; the error names the file, field, line/column and what was expected.
-/// Never throws.
-std::optional<CalibrationFile> load_calibration_file(const std::string& path, std::string& error);
+/// Loads and validates the YAML file; the error names the file, line and column, the key and what was expected
+/// ("cal.yaml:11:6: accelerometer.K: expected a sequence of 3 numbers, got 2 elements"). Never throws.
+Expected<CalibrationFile> load_calibration_file(const std::string& path);
 
 /// Converts a file to the corrector's model, whose input is SI as decoded from the wire (m/s^2, rad/s): raw units
 /// g and deg/s are converted (b scaled, K divided); kCount is rejected (unknown count scale). Identity for a missing
-/// triad. Never throws.
-std::optional<corrector::ImuCalibration> to_imu_calibration(const CalibrationFile& file, std::string& error);
+/// triad. The error names the key ("accelerometer.raw_unit: ..."). Never throws.
+Expected<corrector::ImuCalibration> to_imu_calibration(const CalibrationFile& file);
 
 /// Loads and validates a calibration YAML file for the driver's corrector (load_calibration_file + to_imu_calibration).
-/// On failure returns nullopt and an error naming the file and the field and what was expected (wrong sizes,
-/// singular T K, NaN, unknown units...). Never throws.
-std::optional<corrector::ImuCalibration> load_calibration(const std::string& path, std::string& error);
+/// The error names the file and the key and what was expected (wrong sizes, singular T K, NaN, unknown units...).
+/// Never throws.
+Expected<corrector::ImuCalibration> load_calibration(const std::string& path);
 
 // ---- imu_tk .calib text: 3x3 misalignment T, blank line, 3x3 scale matrix (diagonal K), blank line, 3x1 bias b,
 // whitespace separated, row major; a = T K (raw - b) in imu_tk's units (raw counts in, whatever the scale maps to).
 
 /// Writes one triad in imu_tk's layout (17 significant digits, so imu_tk reads back the same doubles).
-bool save_imu_tk_calib(const std::string& path, const corrector::TriadModel& model, std::string& error);
-/// Reads one imu_tk .calib file: exactly 21 numbers; scale matrix must be diagonal, T diagonal 1, all finite.
-std::optional<corrector::TriadModel> load_imu_tk_calib(const std::string& path, std::string& error);
+Status save_imu_tk_calib(const std::string& path, const corrector::TriadModel& model);
+/// Reads one imu_tk .calib file: exactly 21 numbers; scale matrix must be diagonal, T diagonal 1, all finite. The error
+/// names the file (and the line of a bad number).
+Expected<corrector::TriadModel> load_imu_tk_calib(const std::string& path);
 
 }  // namespace imurt::calib_file

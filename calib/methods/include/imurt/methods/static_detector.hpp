@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <span>
 #include <vector>
 
 namespace imurt::methods {
@@ -16,6 +17,13 @@ struct Interval {
   std::size_t end = 0;
   [[nodiscard]] std::size_t size() const noexcept { return end >= start ? end - start + 1 : 0; }
 };
+
+/// Unbiased per-axis variance of the samples (zero for fewer than two), in two passes (mean, then squared deviations).
+/// The order of the samples does not matter beyond rounding; the same order gives the same bits.
+Eigen::Vector3d sample_variance(std::span<const Eigen::Vector3d> samples);
+/// The detector's statistic of one window given its samples: norm of sample_variance (what window_variance_norm
+/// computes for each centre; a live detector passes its last `window` samples).
+double window_statistic(std::span<const Eigen::Vector3d> window);
 
 /// Unbiased per-axis variance of v over [iv.start, iv.end] (zero for fewer than two samples).
 Eigen::Vector3d interval_variance(const std::vector<Eigen::Vector3d>& v, const Interval& iv);

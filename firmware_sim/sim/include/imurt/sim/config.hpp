@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "imurt/core/expected.hpp"
+
 namespace imurt::sim {
 
 enum class ProfileType { kStatic, kSixFace, kMultiPose, kTurntable };
@@ -20,18 +22,18 @@ struct ProfileConfig {
   ProfileType type = ProfileType::kStatic;
   double initial_static_s = 50.0;  ///< multi-pose: initial still period (six-face/turntable: first rest)
   // six-face
-  double face_hold_s = 10.0;       ///< still time per face
-  int face_cycles = 1;             ///< six-face: the six-face sequence this many times in a row (>= 1)
-  double rotation_s = 3.0;         ///< smooth rotation between faces
+  double face_hold_s = 10.0;  ///< still time per face
+  int face_cycles = 1;        ///< six-face: the six-face sequence this many times in a row (>= 1)
+  double rotation_s = 3.0;    ///< smooth rotation between faces
   // multi-pose
-  int poses = 40;                  ///< attitudes after the initial static period (protocol: 36-50)
+  int poses = 40;                             ///< attitudes after the initial static period (protocol: 36-50)
   double hold_min_s = 2.0, hold_max_s = 4.0;  ///< still time per attitude, uniform in [min, max]
   double move_min_s = 1.0, move_max_s = 2.0;  ///< rotation time between attitudes, uniform in [min, max]
   // turntable
   Eigen::Vector3d turntable_rates = Eigen::Vector3d::Constant(1.5707963267948966);  ///< rad/s per axis (x, y, z)
-  double spin_s = 10.0;            ///< time at constant rate per axis and sense
-  double ramp_s = 1.0;             ///< raised-cosine spin-up / spin-down
-  double rest_s = 5.0;             ///< still time between spins
+  double spin_s = 10.0;  ///< time at constant rate per axis and sense
+  double ramp_s = 1.0;   ///< raised-cosine spin-up / spin-down
+  double rest_s = 5.0;   ///< still time between spins
 };
 
 /// One first-order Gauss-Markov bias-instability term (see docs/simulator.md for the B <-> sigma relation).
@@ -47,8 +49,8 @@ struct TriadConfig {
   Eigen::Vector3d b = Eigen::Vector3d::Zero();      ///< bias, raw units (SI)
   double noise_density = 0.0;  ///< white noise N: m/s^2/sqrt(Hz) or rad/s/sqrt(Hz); discrete std N/sqrt(dt)
   double random_walk = 0.0;    ///< bias random walk K: m/s^3/sqrt(Hz) or rad/s^2/sqrt(Hz); step std K*sqrt(dt)
-  std::vector<GaussMarkov> bias_instability;  ///< optional sum of Gauss-Markov terms
-  double quantization = 0.0;   ///< optional LSB in SI units applied to raw (0: off)
+  std::vector<GaussMarkov> bias_instability;             ///< optional sum of Gauss-Markov terms
+  double quantization = 0.0;                             ///< optional LSB in SI units applied to raw (0: off)
   Eigen::Vector3d temp_coeff = Eigen::Vector3d::Zero();  ///< bias drift per degC of (temperature - ref)
 };
 
@@ -67,7 +69,7 @@ struct DeviceConfig {
   std::uint32_t acc_range_g = 16;
   std::uint32_t gyr_range_dps = 2000;
   std::uint32_t uart_baud = 921600;
-  std::uint32_t start_ticks = 0;  ///< timestamp counter at power-up (set near 2^32 to test the wrap)
+  std::uint32_t start_ticks = 0;       ///< timestamp counter at power-up (set near 2^32 to test the wrap)
   bool start_in_command_mode = false;  ///< IG1 streams on power-up; RS485 variants start in command mode
   bool strict_command_mode = true;     ///< SET/GET other than mode switches are NACKed while streaming
   bool legacy_host_checksum = false;   ///< firmware 3.0-3.1.2: host frames carry the legacy checksum
@@ -81,13 +83,13 @@ struct DeviceConfig {
 };
 
 struct FaultConfig {
-  double bit_error_rate = 0.0;   ///< probability per byte of one flipped bit
-  double drop_rate = 0.0;        ///< probability per byte of being dropped
-  bool drop_xonxoff = false;     ///< drop every 0x11 / 0x13 byte, as XON/XOFF flow control does
-  double garbage_every_s = 0.0;  ///< a burst of random bytes between frames every S seconds (0: off)
-  int garbage_max_bytes = 48;    ///< burst length uniform in [1, max]
-  double stall_s = 0.0;          ///< no output for S seconds ...
-  double stall_every_s = 0.0;    ///< ... every P seconds (frames due then are not sent)
+  double bit_error_rate = 0.0;      ///< probability per byte of one flipped bit
+  double drop_rate = 0.0;           ///< probability per byte of being dropped
+  bool drop_xonxoff = false;        ///< drop every 0x11 / 0x13 byte, as XON/XOFF flow control does
+  double garbage_every_s = 0.0;     ///< a burst of random bytes between frames every S seconds (0: off)
+  int garbage_max_bytes = 48;       ///< burst length uniform in [1, max]
+  double stall_s = 0.0;             ///< no output for S seconds ...
+  double stall_every_s = 0.0;       ///< ... every P seconds (frames due then are not sent)
   double disconnect_after_s = 0.0;  ///< close the pty (device powered off) after S seconds (0: never)
   double reappear_after_s = 0.0;    ///< ... and re-create it S seconds later (device powers up again)
   double clock_drift_ppm = 0.0;     ///< sensor clock runs fast (+) or slow (-) against real time
@@ -96,9 +98,9 @@ struct FaultConfig {
 
 struct SimConfig {
   std::uint64_t seed = 1;
-  double rate_hz = 100.0;      ///< sample / stream rate at power-up (any value > 0; SET_STREAM_FREQ is stricter)
-  double duration_s = -1.0;    ///< < 0: the profile's own length (static: 60 s); 0: endless (pty only)
-  double gravity = 9.80665;    ///< magnitude of g used for the true specific force, m/s^2
+  double rate_hz = 100.0;    ///< sample / stream rate at power-up (any value > 0; SET_STREAM_FREQ is stricter)
+  double duration_s = -1.0;  ///< < 0: the profile's own length (static: 60 s); 0: endless (pty only)
+  double gravity = 9.80665;  ///< magnitude of g used for the true specific force, m/s^2
   ProfileConfig profile;
   TriadConfig acc, gyr;
   TemperatureConfig temperature;
@@ -109,14 +111,17 @@ struct SimConfig {
 /// Defaults: IG1 noise figures and small realistic T/K/b errors.
 SimConfig default_config();
 
-/// Applies a YAML document on top of cfg. Unknown keys or wrong types: returns false and err names the key
-/// ("acc.noise_density: expected a number, got 'abc'"). where prefixes the message (a file name).
-bool apply_yaml(const std::string& yaml_text, SimConfig& cfg, std::string& err, const std::string& where = "config");
-/// default_config() + the file; false with err ("<path>: ...") on a read or parse error.
-bool load_sim_config(const std::string& path, SimConfig& cfg, std::string& err);
-/// Effective configuration as YAML (round-trips through apply_yaml).
+/// Applies a YAML document on top of cfg, all or nothing (cfg is unchanged on error), then validate()s the result.
+/// Unknown keys, wrong types and out-of-range values fail with source, line, column and key ("sim.yaml:3:18:
+/// acc.noise_density: expected a number, got 'abc'"; a range error without a line when the key is not in the text).
+Status apply_yaml(const std::string& yaml_text, SimConfig& cfg, const std::string& source = "config");
+/// default_config() + the file; errors as apply_yaml's, or "<path>: cannot open for reading: <reason>".
+Expected<SimConfig> load_sim_config(const std::string& path);
+/// Effective configuration as YAML (round-trips through apply_yaml). Numbers as text::yaml_number: shortest
+/// round-trip text that PyYAML reads as a float.
 std::string to_yaml(const SimConfig& cfg);
-/// Checks ranges (rates > 0, T unit diagonal, strings <= 24 chars, ...); false with err naming the key.
-bool validate(const SimConfig& cfg, std::string& err);
+/// Checks ranges (rates > 0, T unit diagonal, strings <= 24 chars, ...); the error names the key
+/// ("acc.K[1]: scale must be non-zero").
+Status validate(const SimConfig& cfg);
 
 }  // namespace imurt::sim

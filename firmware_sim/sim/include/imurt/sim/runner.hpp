@@ -2,6 +2,7 @@
 // written as fast as possible. Writes the truth files and the fault log. Runs on the calling thread.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -20,6 +21,9 @@ struct RunOptions {
   std::string motion_path;     ///< CSV: true motion per sample (MotionCsvWriter)
   std::string fault_log_path;  ///< YAML fault counters
   std::FILE* info = stdout;    ///< "pty: /dev/pts/N" lines (flushed at once)
+  /// When set, run_simulation returns at the next sample once it reads true (e.g. the flag a SIGINT/SIGTERM handler
+  /// sets; a signal also ends the pty loop's waits early). Must outlive the run.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RunResult {
@@ -30,13 +34,8 @@ struct RunResult {
   double elapsed_s = 0;  ///< wall time
 };
 
-/// Runs to the configured duration (0 on a pty: until request_stop()). False with err on an I/O error.
+/// Runs to the configured duration (0 on a pty: until *opt.stop). False with err on an I/O error.
 bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& result, std::string& err);
-
-/// Async-signal-safe: makes run_simulation return at the next sample.
-void request_stop() noexcept;
-/// Installs SIGINT/SIGTERM handlers that call request_stop() (and ignores SIGPIPE).
-void install_stop_signals();
 
 /// A pseudo-terminal master in raw mode; the slave path is what a driver opens.
 class Pty {

@@ -154,14 +154,4 @@ inline constexpr const char* kEurocCsvHeader =
 /// Formats one line (with '\n') into buf; returns its length. No allocation. %.9g keeps every float bit.
 std::size_t format_euroc_line(const ImuSample& s, char* buf, std::size_t size) noexcept;
 
-/// SIGINT/SIGTERM set a flag (async-signal-safe) instead of killing the process; stop_requested() reads it.
-void install_stop_signals() noexcept;
-[[nodiscard]] bool stop_signal_received() noexcept;
-
-/// SIGHUP sets a flag (async-signal-safe) instead of terminating the process: the daemon convention for "re-read
-/// your configuration" (imurt stream re-reads its --calib file). take_reload_request() returns true once for any
-/// number of SIGHUPs since the last call (they coalesce); poll it from a control or consumer thread, never the RT one.
-void install_reload_signal() noexcept;
-[[nodiscard]] bool take_reload_request() noexcept;
-
 }  // namespace imurt::pipeline

@@ -1,0 +1,48 @@
+// A capture recorded from a serial device, as `imurt record` and `imurt calib capture` make one: the raw bytes with
+// host times go through a RecordingTransport into a CaptureWriter, switched on once the session streams (so a capture
+// never mixes two data formats), and the header then names the device, the data format and the stream rate.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "imurt/capture/capture.hpp"
+#include "imurt/core/expected.hpp"
+#include "imurt/session/session.hpp"
+#include "imurt/transport/replay.hpp"
+#include "imurt/transport/transport.hpp"
+
+namespace imurt::cli {
+
+class Recording {
+ public:
+  /// command starts the messages printed from the session's streaming hook ("imurt record").
+  Recording(std::string command, std::string path) : command_(std::move(command)), path_(std::move(path)) {}
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
+
+  /// Creates the capture file (its header completed when streaming starts) and the transport of port.
+  Status open(const std::string& port, std::uint32_t baud);
+  /// The transport the session reads through; only after a successful open().
+  transport::Transport& transport() noexcept { return *recorder_; }
+  /// Sets session.on_streaming: writes the header (device, data format, stream_rate_hz) and starts recording.
+  void attach(session::Session& session, std::uint32_t stream_rate_hz);
+  /// After a failed connect: closes the file and removes it.
+  void discard() noexcept;
+  /// Closes the file; the error names it when a write failed.
+  Status finish();
+
+  [[nodiscard]] std::uint64_t bytes_recorded() const noexcept { return recorder_ ? recorder_->bytes_recorded() : 0; }
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string command_, path_;
+  capture::CaptureWriter writer_;
+  std::unique_ptr<transport::Transport> serial_;
+  std::optional<transport::RecordingTransport> recorder_;
+};
+
+}  // namespace imurt::cli
