@@ -6,13 +6,13 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "imurt/capture/capture.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 #include "imurt/session/session.hpp"
-#include "imurt/transport/replay.hpp"
 #include "imurt/transport/transport.hpp"
 #include "options.hpp"
+#include "recording.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -47,25 +47,14 @@ void run_record(const RecordOptions& o) {
   cfg.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
   cfg.stream_rate_hz = o.rate;
   cfg.baud = o.baud;
-  capture::CaptureWriter writer;
-  if (const Status opened = writer.open(o.output, capture::CaptureInfo{}); !opened) fail(opened.error().message);
-  auto inner = transport::make_serial_transport(o.port, o.baud);
-  transport::RecordingTransport rec(*inner, writer);
+  Recording rec("imurt record", o.output);
+  if (const Status s = rec.open(o.port, o.baud); !s) fail(s.error().message);
   CountingSink sink;
-  session::Session session(rec, cfg, sink);
-  session.on_streaming = [&](const DeviceIdentity& dev, const lpbus::DataFormat& fmt) {
-    capture::CaptureInfo info;
-    info.format = fmt;
-    info.stream_rate_hz = o.rate;
-    info.device = dev;
-    if (const Status s = writer.update_info(info); !s)
-      std::fprintf(stderr, "imurt record: error: %s\n", s.error().message.c_str());
-    rec.set_recording(true);
-  };
-  pipeline::install_stop_signals();
+  session::Session session(rec.transport(), cfg, sink);
+  rec.attach(session, o.rate);
+  install_signal_handlers();
   if (const Status c = session.connect(); !c) {
-    (void)writer.close();  // the capture is removed: its close result does not matter
-    std::remove(o.output.c_str());
+    rec.discard();
     fail(c.error().message);
   }
   std::fprintf(stderr, "imurt record: %s: %s, firmware %s, serial %s -> %s\n", o.port.c_str(),
@@ -79,13 +68,11 @@ void run_record(const RecordOptions& o) {
     done.store(true, std::memory_order_release);
   });
   while (!done.load(std::memory_order_acquire)) {
-    if (pipeline::stop_signal_received()) session.request_stop();
+    if (stop_signal_received()) session.request_stop();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   driver.join();
-  const Status closed = writer.close();
-  if (!rec.write_status()) fail(rec.write_status().error().message);  // the first failure, not a later close's
-  if (!closed) fail(closed.error().message);
+  if (const Status s = rec.finish(); !s) fail(s.error().message);
   const session::SessionStats st = session.stats();
   std::fprintf(stderr, "imurt record: %llu bytes, %llu samples recorded into %s\n",
                static_cast<unsigned long long>(rec.bytes_recorded()), static_cast<unsigned long long>(st.samples),

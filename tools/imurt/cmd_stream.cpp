@@ -20,6 +20,7 @@
 #include "imurt/pipeline/report.hpp"
 #include "imurt/transport/transport.hpp"
 #include "options.hpp"
+#include "signals.hpp"
 
 namespace imurt::cli {
 
@@ -141,8 +142,7 @@ void run_stream(const StreamOptions& o) {
     out = std::fopen(o.csv.c_str(), "w");
     if (!out) fail("cannot create " + o.csv);
   }
-  install_stop_signals();
-  install_reload_signal();  // SIGHUP: re-read --calib (without it: say so); never terminates the daemon
+  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
   FileWatch watch;
   if (o.calib_watch) {
     if (o.calib.empty()) fail("--calib-watch needs --calib FILE");

@@ -17,11 +17,10 @@ Status check_for_corrector(const corrector::ImuCalibration& cal, corrector::Corr
 
 Expected<LoadedCalibration> load_calibration_for(const std::string& path, corrector::CorrectorKind kind,
                                                  const corrector::WireScales& scales) {
-  std::string e;
-  const auto file = calib_file::load_calibration_file(path, e);  // the error names the file already
-  if (!file) return fail(std::move(e));
-  auto cal = calib_file::to_imu_calibration(*file, e);
-  if (!cal) return fail(path + ": " + e);
+  const auto file = calib_file::load_calibration_file(path);
+  if (!file) return fail(file.error());  // names the file already
+  auto cal = calib_file::to_imu_calibration(*file);
+  if (!cal) return fail(path + ": " + cal.error().message);
   if (const Status fits = check_for_corrector(*cal, kind, scales); !fits)
     return fail(path + ": " + fits.error().message);
   LoadedCalibration out;
