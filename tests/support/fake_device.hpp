@@ -22,8 +22,8 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/lpbus/lpbus.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/lpbus/lpbus.hpp"
 
 namespace imurt::testing {
 

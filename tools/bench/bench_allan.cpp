@@ -11,8 +11,8 @@
 
 #include "../../tests/support/noise_gen.hpp"
 #include "imurt/allan/analysis.hpp"
-#include "imurt/ring/spsc_ring.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/ring/spsc_ring.hpp"
 
 using namespace imurt;
 // CPU time of the calling thread: on a shared, loaded machine wall time measures the neighbours, not this code.
@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(n), t_acc, t_acc * 1e9 / static_cast<double>(n), acc.memory_bytes());
   std::printf("curve + fit (6 axes, %zu points): %.1f ms\n", r.curve.points.size(), t_fit * 1e3);
 
-  // Online consumer path: pop from the imurt::ring::SpscRing + convert + accumulate, measured in one thread (the consumer's work).
+  // Online consumer path: pop from the imurt::ring::SpscRing + convert + accumulate, measured in one thread (the
+  // consumer's work).
   imurt::ring::SpscRing<ImuSample> ring(4096);
   allan::AllanAccumulator online;
   ImuSample s;

@@ -3,8 +3,8 @@
 //  - throughput: one producer pushes --items samples (spinning while full), one consumer pops them; items/s.
 //  - round trip: ping-pong through two queues (main -> echo -> main), one sample in flight; p50/p99/p99.9 in ns.
 // Every figure is the median over --reps repetitions (queues interleaved within each repetition).
-// Extra row: imurt::ring::SpscRing + imurt::ring::Doorbell with a SLEEPING echo thread (futex wake-up per message): the RT loop's idle case.
-// Usage: bench_ring [--reps N] [--items N] [--trips N] [--capacity N] [--cpus A,B] [--fifo PRIO]
+// Extra row: imurt::ring::SpscRing + imurt::ring::Doorbell with a SLEEPING echo thread (futex wake-up per message): the
+// RT loop's idle case. Usage: bench_ring [--reps N] [--items N] [--trips N] [--capacity N] [--cpus A,B] [--fifo PRIO]
 // --fifo runs the two measuring threads SCHED_FIFO (needs CAP_SYS_NICE / ulimit -r): on a loaded machine, normal
 // scheduling time-slices the spinning threads against other work and the figures measure the scheduler instead.
 #include <pthread.h>
@@ -25,10 +25,10 @@
 #include <thread>
 #include <vector>
 
+#include "imurt/core/types.hpp"
 #include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/core/types.hpp"
 
 namespace {
 
@@ -364,7 +364,8 @@ int main(int argc, char** argv) {
     rt_max.push_back(static_cast<double>(st.max_service_ns));
   }
   std::printf(
-      "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the imurt::ring::Doorbell per "
+      "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the "
+      "imurt::ring::Doorbell per "
       "sample):\n  %.1f M samples/s; service time per sample (pop to last push, log2-bucket upper bounds) p50 <= "
       "%.0f ns, p99 <= %.0f ns, max %.0f ns (medians of reps)\n",
       median(rt_rate) * 1e-6, median(rt_p50), median(rt_p99), median(rt_max));

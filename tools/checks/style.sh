@@ -11,7 +11,10 @@ tidy=run-clang-tidy-14
 for t in "$fmt" "$tidy" clang-tidy-14; do
   command -v "$t" >/dev/null || { echo "style: $t not found (tools/setup-deps.sh installs it)" >&2; exit 1; }
 done
-[[ -f $build/compile_commands.json ]] || { echo "style: $build/compile_commands.json missing: configure first" >&2; exit 1; }
+if [[ ! -f $build/compile_commands.json ]]; then
+  echo "style: $build/compile_commands.json missing: configure first" >&2
+  exit 1
+fi
 
 mapfile -t all < <(git ls-files '*.cpp' '*.hpp' '*.inl' '*.h')
 echo "style: clang-format on ${#all[@]} files" >&2

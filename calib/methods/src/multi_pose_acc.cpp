@@ -146,8 +146,9 @@ std::string similar_poses(const std::vector<Eigen::Vector3d>& u, double tol_deg,
 
 // Residuals of the chosen fit: over its observations, and per pose (the rejected ones re-filled so the list covers
 // every pose).
-calib_file::ResidualStats acc_residual_stats(const AccFit& best, const corrector::TriadModel& model, const std::vector<double>& t_pose,
-                                 const std::vector<Eigen::Vector3d>& acc, const MultiPoseOptions& opt) {
+calib_file::ResidualStats acc_residual_stats(const AccFit& best, const corrector::TriadModel& model,
+                                             const std::vector<double>& t_pose, const std::vector<Eigen::Vector3d>& acc,
+                                             const MultiPoseOptions& opt) {
   const Drift& drift = best.s.drift;
   calib_file::ResidualStats rs;
   rs.unit = "m/s^2";
@@ -363,7 +364,7 @@ AccPoses acc_result(const AccFit& best, const std::vector<double>& t, const std:
 namespace imurt::methods {
 
 std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
-                                                  std::string& why) {
+                                                             std::string& why) {
   if (means.size() < 10) {
     why = "the ellipsoid fit needs at least 10 static poses, got " + std::to_string(means.size());
     return std::nullopt;

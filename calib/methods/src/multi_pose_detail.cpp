@@ -95,8 +95,9 @@ void take_summary(const ceres::Solver::Summary& sum, SolveSummary& s) {
   s.termination = sum.message;
 }
 
-void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s, const std::vector<std::size_t>& rejected,
-              const Uncertainty& u, calib_file::TriadStd (*std_of)(const Vec9&)) {
+void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s,
+              const std::vector<std::size_t>& rejected, const Uncertainty& u,
+              calib_file::TriadStd (*std_of)(const Vec9&)) {
   fit.ok = true;
   fit.model = model;
   fit.initial_cost = s.initial_cost;

@@ -63,7 +63,8 @@ struct Uncertainty {
 
 /// Fills a triad's fit from its solution: model, solver summary, rejected items, condition number and weakest
 /// direction, and the std devs when u.ok (std_of maps u.std into the model's places). Residuals are the caller's.
-void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s, const std::vector<std::size_t>& rejected,
-              const Uncertainty& u, calib_file::TriadStd (*std_of)(const Vec9&));
+void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s,
+              const std::vector<std::size_t>& rejected, const Uncertainty& u,
+              calib_file::TriadStd (*std_of)(const Vec9&));
 
 }  // namespace imurt::methods::detail

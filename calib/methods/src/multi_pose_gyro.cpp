@@ -295,7 +295,8 @@ void propagate_acc_uncertainty(const GyroStage& cx, const std::vector<GyroPair>&
   }
 }
 
-calib_file::ResidualStats gyro_residual_stats(const GyroStage& cx, const std::vector<GyroPair>& pairs, const SolveSummary& gs) {
+calib_file::ResidualStats gyro_residual_stats(const GyroStage& cx, const std::vector<GyroPair>& pairs,
+                                              const SolveSummary& gs) {
   calib_file::ResidualStats rs;
   rs.unit = "1 (unit gravity vector)";
   rs.final_cost = gs.final_cost;

@@ -26,11 +26,13 @@ void triad(std::string& o, const char* name, const TriadFit& f, const char* out_
     for (int c = 0; c < 3; ++c) line(o, "% .8f (%.1e)  ", f.model.T(r, c), f.std.T(r, c));
     o += "\n";
   }
-  o += std::string("  K (scale, ") + out_unit + " per raw unit) +- 1 sigma, and 1/K (raw units per " + out_unit + "):\n";
+  o +=
+      std::string("  K (scale, ") + out_unit + " per raw unit) +- 1 sigma, and 1/K (raw units per " + out_unit + "):\n";
   for (int j = 0; j < 3; ++j)
     line(o, "    %c: %.10g (%.2e, rel %.2e)   1/K = %.6g\n", "xyz"[j], f.model.K(j), f.std.K(j),
          f.std.K(j) / std::abs(f.model.K(j)), 1.0 / f.model.K(j));
-  o += std::string("  b (bias, raw units) +- 1 sigma") + (gyro ? " (mean over the initial static interval)" : "") + ":\n";
+  o += std::string("  b (bias, raw units) +- 1 sigma") + (gyro ? " (mean over the initial static interval)" : "") +
+       ":\n";
   for (int j = 0; j < 3; ++j) line(o, "    %c: %.8g (%.2e)\n", "xyz"[j], f.model.b(j), f.std.b(j));
   line(o, "  residual RMS %.4g, max %.4g ", f.residuals.rms, f.residuals.max_abs);
   o += "[" + f.residuals.unit + "] over " + std::to_string(f.residuals.count) + " residuals\n";
@@ -47,8 +49,8 @@ void triad(std::string& o, const char* name, const TriadFit& f, const char* out_
 
 std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt) {
   std::string o;
-  o += std::string("multi-pose calibration (") + (opt.reference_mode ? "reference mode: imu_tk behaviour" : "default mode") +
-       ")\n";
+  o += std::string("multi-pose calibration (") +
+       (opt.reference_mode ? "reference mode: imu_tk behaviour" : "default mode") + ")\n";
   line(o, "local gravity %.6g m/s^2, detector window %d samples, min interval %.0f samples, min intervals %.0f\n",
        opt.gravity, opt.window, static_cast<double>(opt.min_interval_samples), static_cast<double>(opt.min_intervals));
   for (const auto& n : r.notes) o += "  " + n + "\n";

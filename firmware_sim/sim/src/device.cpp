@@ -39,8 +39,8 @@ Device::Device(const SimConfig& cfg)
       factory_(settings_from_config(cfg)),
       saved_(factory_),
       settings_(factory_),
-      parser_(lpbus::kMaxPayload, cfg.device.legacy_host_checksum ? lpbus::HostChecksum::kLegacy
-                                                                  : lpbus::HostChecksum::kStandard) {
+      parser_(lpbus::kMaxPayload,
+              cfg.device.legacy_host_checksum ? lpbus::HostChecksum::kLegacy : lpbus::HostChecksum::kStandard) {
   acc_tk_ = cfg.acc.T * cfg.acc.K.asDiagonal();
   gyr_tk_ = cfg.gyr.T * cfg.gyr.K.asDiagonal();
   streaming_ = !cfg.device.start_in_command_mode;
@@ -80,7 +80,9 @@ std::uint32_t Device::status() const noexcept {
   return (streaming_ ? 0u : 1u) | (gyr_cal_until_ >= 0 ? 2u : 0u);
 }
 
-void Device::emit(std::vector<std::uint8_t>& out, std::size_t n) { out.insert(out.end(), tmp_.data(), tmp_.data() + n); }
+void Device::emit(std::vector<std::uint8_t>& out, std::size_t n) {
+  out.insert(out.end(), tmp_.data(), tmp_.data() + n);
+}
 
 void Device::receive(std::span<const std::uint8_t> bytes, std::vector<std::uint8_t>& out) {
   parser_.feed(bytes, 0, [&](const lpbus::Frame& f) { handle(f, out); });
@@ -159,43 +161,56 @@ void Device::handle(const lpbus::Frame& f, std::vector<std::uint8_t>& out) {
       s.sensor_id = keep_id;  // the factory id is restored only at the next power cycle (the ACK goes to keep_id)
       return ack();
     }
-    case Command::kGetSensorStatus: return reply_u32(status());
-    case Command::kGetSensorModel: return reply_str(cfg_.device.model);
-    case Command::kGetFirmwareInfo: return reply_str(cfg_.device.firmware);
-    case Command::kGetSerialNumber: return reply_str(cfg_.device.serial);
-    case Command::kGetFilterVersion: return reply_str(cfg_.device.filter_version);
+    case Command::kGetSensorStatus:
+      return reply_u32(status());
+    case Command::kGetSensorModel:
+      return reply_str(cfg_.device.model);
+    case Command::kGetFirmwareInfo:
+      return reply_str(cfg_.device.firmware);
+    case Command::kGetSerialNumber:
+      return reply_str(cfg_.device.serial);
+    case Command::kGetFilterVersion:
+      return reply_str(cfg_.device.filter_version);
     case Command::kSetImuTransmitData:
       return set_u32(s.transmit_mask, [](std::uint32_t x) { return (x & ~lpbus::kValidMask) == 0; });
-    case Command::kGetImuTransmitData: return reply_u32(s.transmit_mask);
+    case Command::kGetImuTransmitData:
+      return reply_u32(s.transmit_mask);
     case Command::kSetImuId: {
       if (!v || *v == 0 || *v > 0xFFFF) return nack();
       ack();  // answered under the old id; every later frame carries the new one
       s.sensor_id = static_cast<std::uint16_t>(*v);
       return;
     }
-    case Command::kGetImuId: return reply_u32(s.sensor_id);
+    case Command::kGetImuId:
+      return reply_u32(s.sensor_id);
     case Command::kSetStreamFreq: {
       const auto& rates = cfg_.device.valid_rates;
       if (!v || std::find(rates.begin(), rates.end(), *v) == rates.end()) return nack();
       s.stream_hz = *v;
       return ack();
     }
-    case Command::kGetStreamFreq: return reply_u32(static_cast<std::uint32_t>(std::llround(s.stream_hz)));
+    case Command::kGetStreamFreq:
+      return reply_u32(static_cast<std::uint32_t>(std::llround(s.stream_hz)));
     case Command::kSetDegradOutput: {
       if (!v || *v > 1) return nack();
       s.radians = *v == 1;
       return ack();
     }
-    case Command::kGetDegradOutput: return reply_u32(s.radians ? 1 : 0);
-    case Command::kSetOrientationOffset: return set_u32(s.orientation_offset, [](std::uint32_t x) { return x <= 2; });
+    case Command::kGetDegradOutput:
+      return reply_u32(s.radians ? 1 : 0);
+    case Command::kSetOrientationOffset:
+      return set_u32(s.orientation_offset, [](std::uint32_t x) { return x <= 2; });
     case Command::kResetOrientationOffset:
       s.orientation_offset = 0;
       return ack();
-    case Command::kSetAccRange: return set_u32(s.acc_range_g, [](std::uint32_t x) { return contains({2, 4, 8, 16}, x); });
-    case Command::kGetAccRange: return reply_u32(s.acc_range_g);
+    case Command::kSetAccRange:
+      return set_u32(s.acc_range_g, [](std::uint32_t x) { return contains({2, 4, 8, 16}, x); });
+    case Command::kGetAccRange:
+      return reply_u32(s.acc_range_g);
     case Command::kSetGyrRange:
       return set_u32(s.gyr_range_dps, [](std::uint32_t x) { return contains({400, 1000, 2000}, x); });
-    case Command::kGetGyrRange: return reply_u32(s.gyr_range_dps);
+    case Command::kGetGyrRange:
+      return reply_u32(s.gyr_range_dps);
     case Command::kStartGyrCalibration:
       gyr_cal_until_ = now_ + cfg_.device.gyr_calibration_s;
       gyr_cal_sum_.setZero();
@@ -203,20 +218,32 @@ void Device::handle(const lpbus::Frame& f, std::vector<std::uint8_t>& out) {
       return ack();
     case Command::kSetEnableGyrAutocalibration:
       return set_u32(s.gyr_autocalibration, [](std::uint32_t x) { return x <= 1; });
-    case Command::kGetEnableGyrAutocalibration: return reply_u32(s.gyr_autocalibration);
-    case Command::kSetMagRange: return set_u32(s.mag_range, [](std::uint32_t x) { return contains({2, 4, 8, 12, 16}, x); });
-    case Command::kGetMagRange: return reply_u32(s.mag_range);
-    case Command::kSetFilterMode: return set_u32(s.filter_mode, [](std::uint32_t x) { return x <= 4; });
-    case Command::kGetFilterMode: return reply_u32(s.filter_mode);
-    case Command::kSetCanStartId: return set_u32(s.can_start_id, [](std::uint32_t x) { return x <= 0x7FF; });
-    case Command::kGetCanStartId: return reply_u32(s.can_start_id);
+    case Command::kGetEnableGyrAutocalibration:
+      return reply_u32(s.gyr_autocalibration);
+    case Command::kSetMagRange:
+      return set_u32(s.mag_range, [](std::uint32_t x) { return contains({2, 4, 8, 12, 16}, x); });
+    case Command::kGetMagRange:
+      return reply_u32(s.mag_range);
+    case Command::kSetFilterMode:
+      return set_u32(s.filter_mode, [](std::uint32_t x) { return x <= 4; });
+    case Command::kGetFilterMode:
+      return reply_u32(s.filter_mode);
+    case Command::kSetCanStartId:
+      return set_u32(s.can_start_id, [](std::uint32_t x) { return x <= 0x7FF; });
+    case Command::kGetCanStartId:
+      return reply_u32(s.can_start_id);
     case Command::kSetCanBaudrate:
       return set_u32(s.can_baud_kbps, [](std::uint32_t x) { return contains({125, 250, 500, 800, 1000}, x); });
-    case Command::kGetCanBaudrate: return reply_u32(s.can_baud_kbps);
-    case Command::kSetCanDataPrecision: return set_u32(s.can_precision, [](std::uint32_t x) { return x <= 1; });
-    case Command::kGetCanDataPrecision: return reply_u32(s.can_precision);
-    case Command::kSetCanMode: return set_u32(s.can_mode, [](std::uint32_t x) { return x <= 1; });
-    case Command::kGetCanMode: return reply_u32(s.can_mode);
+    case Command::kGetCanBaudrate:
+      return reply_u32(s.can_baud_kbps);
+    case Command::kSetCanDataPrecision:
+      return set_u32(s.can_precision, [](std::uint32_t x) { return x <= 1; });
+    case Command::kGetCanDataPrecision:
+      return reply_u32(s.can_precision);
+    case Command::kSetCanMode:
+      return set_u32(s.can_mode, [](std::uint32_t x) { return x <= 1; });
+    case Command::kGetCanMode:
+      return reply_u32(s.can_mode);
     case Command::kSetCanMapping: {
       const auto m = lpbus::decode_can_mapping(f.payload);
       if (!m || std::any_of(m->begin(), m->end(), [](std::uint32_t c) { return c > 45; })) return nack();
@@ -227,21 +254,27 @@ void Device::handle(const lpbus::Frame& f, std::vector<std::uint8_t>& out) {
       emit(out, lpbus::encode_reply_can_mapping(id, s.can_mapping, tmp_));
       ++counters_.get_replies;
       return;
-    case Command::kSetCanHeartbeat: return set_u32(s.can_heartbeat, [](std::uint32_t x) { return contains({0, 1, 2, 5, 10}, x); });
-    case Command::kGetCanHeartbeat: return reply_u32(s.can_heartbeat);
+    case Command::kSetCanHeartbeat:
+      return set_u32(s.can_heartbeat, [](std::uint32_t x) { return contains({0, 1, 2, 5, 10}, x); });
+    case Command::kGetCanHeartbeat:
+      return reply_u32(s.can_heartbeat);
     case Command::kSetUartBaudrate:
       return set_u32(s.uart_baud, [](std::uint32_t x) {
         return contains({9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600}, x);
       });
-    case Command::kGetUartBaudrate: return reply_u32(s.uart_baud);
-    case Command::kSetUartFormat: return set_u32(s.uart_format, [](std::uint32_t x) { return x == 0; });  // no ASCII
-    case Command::kGetUartFormat: return reply_u32(s.uart_format);
+    case Command::kGetUartBaudrate:
+      return reply_u32(s.uart_baud);
+    case Command::kSetUartFormat:
+      return set_u32(s.uart_format, [](std::uint32_t x) { return x == 0; });  // no ASCII
+    case Command::kGetUartFormat:
+      return reply_u32(s.uart_format);
     case Command::kSetLpbusDataPrecision: {
       if (!v || *v > 1) return nack();
       s.precision32 = *v == 1;
       return ack();
     }
-    case Command::kGetLpbusDataPrecision: return reply_u32(s.precision32 ? 1 : 0);
+    case Command::kGetLpbusDataPrecision:
+      return reply_u32(s.precision32 ? 1 : 0);
     default:
       // START_SYNC / STOP_SYNC (no sync line on a pty), ACK/NACK sent to us, unknown ids.
       return nack();
@@ -257,7 +290,8 @@ void Device::fill_data(const TrueSample& truth, const RawSample& raw) {
   w.gyr_range_dps = s.gyr_range_dps;
   w.gyr_i_rad_scale16 = cfg_.device.gyr_i_rad_scale16;
   auto put = [&](int bit, const Eigen::Vector3d& v) {
-    for (int i = 0; i < 3; ++i) data_.value[static_cast<std::size_t>(bit)][static_cast<std::size_t>(i)] = static_cast<float>(v(i));
+    for (int i = 0; i < 3; ++i)
+      data_.value[static_cast<std::size_t>(bit)][static_cast<std::size_t>(i)] = static_cast<float>(v(i));
   };
   auto put1 = [&](int bit, double v) { data_.value[static_cast<std::size_t>(bit)][0] = static_cast<float>(v); };
   const std::uint32_t m = s.transmit_mask;

@@ -60,7 +60,9 @@ bool Generator::next(TrueSample& truth, RawSample& raw) noexcept {
 }
 
 namespace {
-double saturate(double v, double range) noexcept { return std::clamp(v, -range, range); }
+double saturate(double v, double range) noexcept {
+  return std::clamp(v, -range, range);
+}
 double round16(double v, double scale) noexcept {
   const double c = std::clamp(std::nearbyint(v * scale), -32768.0, 32767.0);
   return c / scale;
@@ -95,7 +97,8 @@ Eigen::Vector3d acc_from_wire(const Eigen::Vector3d& acc_g) noexcept {
 
 Eigen::Vector3d gyr_from_wire(const Eigen::Vector3d& v, const WireSettings& w) noexcept {
   Eigen::Vector3d o;
-  for (int i = 0; i < 3; ++i) o(i) = w.radians ? double(static_cast<float>(v(i))) : static_cast<float>(v(i)) * kDegToRad;
+  for (int i = 0; i < 3; ++i)
+    o(i) = w.radians ? double(static_cast<float>(v(i))) : static_cast<float>(v(i)) * kDegToRad;
   return o;
 }
 
@@ -119,8 +122,8 @@ void MotionCsvWriter::write(const TrueSample& s) {
   if (!f_) return;
   const auto& m = s.motion;
   std::fprintf(f_, "%.9f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.12g,%.12g,%.12g,%.12g,%d,%d,%.4f\n", s.t, m.acc(0), m.acc(1),
-               m.acc(2), m.gyr(0), m.gyr(1), m.gyr(2), m.q.w(), m.q.x(), m.q.y(), m.q.z(), m.pose,
-               m.is_static ? 1 : 0, s.temperature_c);
+               m.acc(2), m.gyr(0), m.gyr(1), m.gyr(2), m.q.w(), m.q.x(), m.q.y(), m.q.z(), m.pose, m.is_static ? 1 : 0,
+               s.temperature_c);
 }
 
 bool MotionCsvWriter::close(std::string& err) {

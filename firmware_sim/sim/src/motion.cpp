@@ -85,14 +85,16 @@ MotionProfile::MotionProfile(const ProfileConfig& cfg, double gravity, std::uint
     case ProfileType::kSixFace: {
       // Faces in order +x up, -x up, +y up, -y up, +z up, -z up; the device starts lying on the first face.
       const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d axes[6] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
-                                       -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+      const Eigen::Vector3d axes[6] = {Eigen::Vector3d::UnitX(),  -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                       -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(),  -Eigen::Vector3d::UnitZ()};
       // face_cycles > 1 repeats the sequence (the last face rotates back to the first), numbering poses on.
       for (int i = 0; i < 6 * std::max(1, cfg.face_cycles); ++i) {
         const int f = i % 6;
         Q qf;
-        if (axes[f].dot(up) < -0.5) qf = Q(Eigen::AngleAxisd(kPiD, Eigen::Vector3d::UnitX()));
-        else qf = Q::FromTwoVectors(axes[f], up);
+        if (axes[f].dot(up) < -0.5)
+          qf = Q(Eigen::AngleAxisd(kPiD, Eigen::Vector3d::UnitX()));
+        else
+          qf = Q::FromTwoVectors(axes[f], up);
         if (i == 0) {
           Segment s;
           s.kind = Segment::Kind::kHold;

@@ -4,8 +4,8 @@
 #include <cstring>
 #include <random>
 
-#include "imurt/corrector/model.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/corrector/model.hpp"
 
 namespace {
 

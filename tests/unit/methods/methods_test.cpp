@@ -102,7 +102,8 @@ TEST(SixFace, MissingFaceIsExplained) {
   const synth::Truth tr = synth::default_truth();
   synth::Builder b(tr);
   b.hold(5);
-  b.move_to(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::UnitZ()).toRotationMatrix(), 2);
+  b.move_to(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+            2);
   b.hold(5);
   const auto r = m::calibrate_six_face(b.take().acc, {});
   EXPECT_FALSE(r.ok);
@@ -277,9 +278,10 @@ TEST(MultiPose, SimilarPosesAreReportedAndUnobservableFails) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> ud(-0.05, 0.05);
   for (int p = 0; p < 20; ++p) {
-    b.move_to((Eigen::AngleAxisd(ud(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(ud(rng), Eigen::Vector3d::UnitY()))
-                  .toRotationMatrix(),
-              1.0);
+    b.move_to(
+        (Eigen::AngleAxisd(ud(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(ud(rng), Eigen::Vector3d::UnitY()))
+            .toRotationMatrix(),
+        1.0);
     b.hold(3);
   }
   const auto rec = b.take();

@@ -51,7 +51,8 @@ class Builder {
     std::vector<double> w(static_cast<std::size_t>(n) + 1);
     double integral = 0;
     for (int i = 0; i <= n; ++i) w[static_cast<std::size_t>(i)] = 1 - std::cos(2 * M_PI * i / n);
-    for (int i = 0; i < n; ++i) integral += 0.5 * (w[static_cast<std::size_t>(i)] + w[static_cast<std::size_t>(i) + 1]) * dt;
+    for (int i = 0; i < n; ++i)
+      integral += 0.5 * (w[static_cast<std::size_t>(i)] + w[static_cast<std::size_t>(i) + 1]) * dt;
     const Eigen::Matrix3d R0 = R_;
     double theta = 0;
     // The last held sample has rate w[0] = 0; emit samples 1..n (sample n has rate 0 again: the next hold).
@@ -109,7 +110,8 @@ inline Recording six_face(const Truth& tr, double hold_s = 5, unsigned seed = 3)
   b.hold(hold_s);
   for (int f = 1; f < 6; ++f) {
     // Attitude whose sensor axis up_axes[f] points to world +z.
-    const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(up_axes[f], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d R =
+        Eigen::Quaterniond::FromTwoVectors(up_axes[f], Eigen::Vector3d::UnitZ()).toRotationMatrix();
     b.move_to(R, 2.0);
     b.hold(hold_s);
   }

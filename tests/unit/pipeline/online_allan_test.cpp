@@ -1,5 +1,5 @@
-// OnlineAllanThread: a producer thread pushes ImuSamples into an imurt::ring::SpscRing while the Allan thread consumes them;
-// snapshots are taken mid-run; the final sums equal a batch accumulator fed the same values; no allocation after
+// OnlineAllanThread: a producer thread pushes ImuSamples into an imurt::ring::SpscRing while the Allan thread consumes
+// them; snapshots are taken mid-run; the final sums equal a batch accumulator fed the same values; no allocation after
 // start() (the shared counter, tests/support/alloc_counter.hpp, defined in this file, armed on all threads: the Allan
 // thread has no start hook).
 #include <gtest/gtest.h>

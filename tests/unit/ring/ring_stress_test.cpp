@@ -7,11 +7,11 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/ring/spsc_ring.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/ring/spsc_ring.hpp"
 
-using imurt::ring::Doorbell;
 using imurt::ImuSample;
+using imurt::ring::Doorbell;
 using imurt::ring::SpscRing;
 
 namespace {

@@ -5,11 +5,11 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "imurt/ring/spsc_ring.hpp"
 #include "imurt/core/types.hpp"
+#include "imurt/ring/spsc_ring.hpp"
 
-using imurt::ring::Doorbell;
 using imurt::ImuSample;
+using imurt::ring::Doorbell;
 using imurt::ring::SpscRing;
 
 TEST(SpscRing, CapacityRoundsUpToPowerOfTwo) {

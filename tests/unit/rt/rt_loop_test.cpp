@@ -14,19 +14,19 @@
 #include <thread>
 #include <vector>
 
+#include "imurt/core/types.hpp"
 #include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/realtime.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/core/types.hpp"
 
 namespace {
 
-using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::ring::SpscRing;
 using imurt::corrector::FloatCorrector;
 using imurt::corrector::ImuCalibration;
+using imurt::ring::Doorbell;
+using imurt::ring::SpscRing;
 using imurt::rt::RtLoop;
 using imurt::rt::RtLoopConfig;
 using namespace std::chrono_literals;
@@ -56,7 +56,8 @@ ImuSample raw_sample(std::uint32_t i) {
 }
 
 // Pops everything from `ring` until `n` samples arrived (sleeping on `bell`); records them.
-void consume(imurt::ring::SpscRing<ImuSample>& ring, imurt::ring::Doorbell& bell, std::uint32_t n, std::vector<ImuSample>& out) {
+void consume(imurt::ring::SpscRing<ImuSample>& ring, imurt::ring::Doorbell& bell, std::uint32_t n,
+             std::vector<ImuSample>& out) {
   out.reserve(n);
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
@@ -332,7 +333,8 @@ TEST(RtLoop, ThreadCpuClockReadsTheLoopThreadOnly) {
   while (imurt::rt::thread_cpu_ns(pthread_self()) - mine0 < 50'000'000) x = x * 1.0000001;
   const std::int64_t c1 = loop.thread_cpu_ns();
   EXPECT_GE(c1, c0);
-  EXPECT_LT(c1 - c0, 40'000'000);  // an idle loop (imurt::ring::Doorbell sleeps) used far less than the 50 ms burnt here
+  EXPECT_LT(c1 - c0,
+            40'000'000);  // an idle loop (imurt::ring::Doorbell sleeps) used far less than the 50 ms burnt here
   // Work for the loop makes its clock advance.
   ImuSample s;
   for (int i = 0; i < 1000; ++i) {

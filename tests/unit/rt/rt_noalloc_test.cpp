@@ -19,18 +19,18 @@
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "alloc_counter.hpp"
+#include "imurt/core/types.hpp"
 #include "imurt/corrector/model.hpp"
 #include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/rt_loop.hpp"
-#include "imurt/core/types.hpp"
 
 namespace {
 
-using imurt::ring::Doorbell;
 using imurt::ImuSample;
-using imurt::ring::SpscRing;
 using imurt::corrector::FloatCorrector;
 using imurt::corrector::ImuCalibration;
+using imurt::ring::Doorbell;
+using imurt::ring::SpscRing;
 using imurt::rt::RtLoop;
 using imurt::rt::RtLoopConfig;
 namespace alloc = imurt::test::alloc;

@@ -89,7 +89,8 @@ TEST(SimGenerator, RandomWalkVarianceGrowsLinearly) {
   auto increment_var = [&](std::size_t lag) {
     double s2 = 0;
     std::size_t n = 0;
-    for (std::size_t k = 0; k + lag < beta.size(); k += lag, ++n) s2 += (beta[k + lag] - beta[k]) * (beta[k + lag] - beta[k]);
+    for (std::size_t k = 0; k + lag < beta.size(); k += lag, ++n)
+      s2 += (beta[k + lag] - beta[k]) * (beta[k + lag] - beta[k]);
     return s2 / static_cast<double>(n);
   };
   const double dt = 0.01, K2 = 0.01 * 0.01;

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/methods/static_detector.hpp"
 #include "imurt/corrector/model.hpp"
+#include "imurt/methods/static_detector.hpp"
 
 namespace imurt::methods {
 
@@ -36,8 +36,8 @@ struct MultiPoseOptions {
   std::size_t min_interval_samples = 100;  ///< intervals shorter than this are dropped; reference: samples used each
   std::size_t min_intervals = 12;          ///< a threshold yielding fewer intervals is skipped
   int k_min = 2, k_max = 10;               ///< threshold multipliers tried
-  corrector::TriadModel acc_guess;                    ///< reference mode: the user's initial guess (e.g. b = 32768)
-  corrector::TriadModel gyr_guess;                    ///< reference mode: the user's initial guess (e.g. K = 1/6258)
+  corrector::TriadModel acc_guess;         ///< reference mode: the user's initial guess (e.g. b = 32768)
+  corrector::TriadModel gyr_guess;         ///< reference mode: the user's initial guess (e.g. K = 1/6258)
   double gyro_dt = 0;                 ///< > 0: fixed integration step, s (imu_tk's setGyroDataPeriod); else timestamps
   double outlier_sigma = 5.0;         ///< default mode: reject poses whose residual exceeds this many robust sigmas
   double max_outlier_fraction = 0.2;  ///< default mode: never reject more than this fraction of poses
@@ -88,56 +88,57 @@ struct AccBiasDrift {
 /// One static-detector threshold tried for the accelerometer.
 struct ThresholdTrial {
   int k = 0;
-  double threshold = 0;            ///< variance norm, raw units^2
-  std::size_t runs = 0;            ///< runs below threshold (any length)
-  std::size_t intervals = 0;       ///< runs kept (>= min_interval_samples)
+  double threshold = 0;       ///< variance norm, raw units^2
+  std::size_t runs = 0;       ///< runs below threshold (any length)
+  std::size_t intervals = 0;  ///< runs kept (>= min_interval_samples)
   bool solved = false;
-  double final_cost = 0;           ///< 0.5 sum r^2 of the solve
-  double score = 0;                ///< selection score (reference: final cost; default: relative uncertainty)
-  std::string note;                ///< why skipped / how it ended
+  double final_cost = 0;  ///< 0.5 sum r^2 of the solve
+  double score = 0;       ///< selection score (reference: final cost; default: relative uncertainty)
+  std::string note;       ///< why skipped / how it ended
 };
 
 /// Result of one triad's nonlinear fit.
 struct TriadFit {
   bool ok = false;
   corrector::TriadModel model;
-  calib_file::TriadStd std;                      ///< 1-sigma from ceres::Covariance scaled by the residual variance
-  calib_file::ResidualStats residuals;           ///< per pose (acc) / per pose pair (gyro)
-  double condition_number = 0;       ///< of the column-scaled Jacobian at the solution
-  std::string weakest_direction;     ///< parameter combination of the smallest singular value, readable
+  calib_file::TriadStd std;             ///< 1-sigma from ceres::Covariance scaled by the residual variance
+  calib_file::ResidualStats residuals;  ///< per pose (acc) / per pose pair (gyro)
+  double condition_number = 0;          ///< of the column-scaled Jacobian at the solution
+  std::string weakest_direction;        ///< parameter combination of the smallest singular value, readable
   int iterations = 0;
   double initial_cost = 0;
-  std::vector<std::size_t> rejected; ///< indices of rejected poses (acc) or pose pairs (gyro)
-  std::string termination;           ///< Ceres' termination message
+  std::vector<std::size_t> rejected;  ///< indices of rejected poses (acc) or pose pairs (gyro)
+  std::string termination;            ///< Ceres' termination message
 };
 
 struct MultiPoseResult {
   bool ok = false;
-  std::string error;                    ///< set when !ok: what failed and why, never a NaN result
-  Interval init_interval;               ///< initial static interval used (noise level, gyro bias)
-  double init_variance_norm = 0;        ///< |per-axis variance| over it (the threshold unit)
+  std::string error;              ///< set when !ok: what failed and why, never a NaN result
+  Interval init_interval;         ///< initial static interval used (noise level, gyro bias)
+  double init_variance_norm = 0;  ///< |per-axis variance| over it (the threshold unit)
   std::vector<ThresholdTrial> trials;
   int chosen_k = 0;
-  std::vector<Interval> intervals;      ///< static intervals of the chosen threshold
+  std::vector<Interval> intervals;  ///< static intervals of the chosen threshold
   TriadFit acc, gyr;
   AccBiasDrift acc_bias;  ///< acc bias over time (acc.model.b is its mean; std of that mean in acc.std.b)
   std::vector<std::string> warnings;
-  std::vector<std::string> notes;       ///< informational lines for the report (initial guesses, ...)
-  double seconds = 0;                   ///< wall time of the calibration
-  double cpu_seconds = 0;               ///< CPU time of the calibrating thread (independent of machine load)
+  std::vector<std::string> notes;  ///< informational lines for the report (initial guesses, ...)
+  double seconds = 0;              ///< wall time of the calibration
+  double cpu_seconds = 0;          ///< CPU time of the calibrating thread (independent of machine load)
 };
 
 /// Runs the multi-pose calibration over a recording (acc and gyro sampled together, t in seconds, raw units).
 MultiPoseResult calibrate_multi_pose(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& acc,
                                      const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt = {});
 
-/// Human-readable report (per-threshold interval counts, chosen k, cost, parameters with std devs, residuals, warnings).
+/// Human-readable report (per-threshold interval counts, chosen k, cost, parameters with std devs, residuals,
+/// warnings).
 std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt);
 
 /// Closed-form initial accelerometer model from static-interval means: fits the quadric (m - b)^T Q (m - b) = |g|^2,
 /// then T K = chol(Q) (upper triangular, positive diagonal). nullopt (with why) when Q is not positive definite.
 std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
-                                                  std::string& why);
+                                                             std::string& why);
 
 /// Rotation from integrating body rates w (rad/s) over samples [first, last] with imu_tk's quaternion RK4 (k1 at w_i,
 /// k2 and k3 at (w_i + w_{i+1}) / 2, k4 at w_{i+1}, renormalised every step); dt from t_s, or fixed_dt when > 0.

@@ -1,7 +1,7 @@
 // Six-position (six-face) accelerometer calibration and rate-table gyroscope calibration (calibration-notes.md s. 2).
 // Model: raw l = b + M a + n with M = (T K)^-1. Unknowns: the full 3x3 M and b (12), solved by linear least squares
-// over every sample of every segment: l_r = b_r + M_r . a, one 4-unknown problem per output row r, exact in closed form.
-// The result is returned as T K = M^-1 with T unit diagonal: K_j = (M^-1)_jj, T = M^-1 K^-1. T is then a full
+// over every sample of every segment: l_r = b_r + M_r . a, one 4-unknown problem per output row r, exact in closed
+// form. The result is returned as T K = M^-1 with T unit diagonal: K_j = (M^-1)_jj, T = M^-1 K^-1. T is then a full
 // unit-diagonal matrix (scale on K, cross-axis coupling off T's diagonal), in the frame defined by the faces.
 // Units: raw in the recording's units; a in m/s^2 (acc, |a| = local |g|) or rad/s (gyro, the table's rates).
 // Not real-time code.
@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "imurt/calib_file/calib_file.hpp"
-#include "imurt/methods/static_detector.hpp"
 #include "imurt/corrector/model.hpp"
+#include "imurt/methods/static_detector.hpp"
 
 namespace imurt::methods {
 
@@ -27,13 +27,13 @@ struct KnownSegment {
 
 struct LinearFitResult {
   bool ok = false;
-  std::string error;                 ///< why it failed (missing faces, singular design, ...)
-  corrector::TriadModel model;                  ///< a = T K (raw - b)
-  calib_file::TriadStd std;                      ///< 1-sigma, from the least-squares covariance propagated to T, K, b
+  std::string error;            ///< why it failed (missing faces, singular design, ...)
+  corrector::TriadModel model;  ///< a = T K (raw - b)
+  calib_file::TriadStd std;     ///< 1-sigma, from the least-squares covariance propagated to T, K, b
   Eigen::Matrix3d M = Eigen::Matrix3d::Identity();  ///< raw = b + M a
   Eigen::Matrix3d M_std = Eigen::Matrix3d::Zero();
-  calib_file::ResidualStats residuals;           ///< per-sample residual |l - b - M a|, raw units; per segment RMS
-  double condition_number = 0;       ///< of the (column-scaled) design matrix [1 a^T]
+  calib_file::ResidualStats residuals;  ///< per-sample residual |l - b - M a|, raw units; per segment RMS
+  double condition_number = 0;          ///< of the (column-scaled) design matrix [1 a^T]
   std::vector<KnownSegment> segments;
   std::vector<std::string> warnings;
 };
@@ -45,7 +45,7 @@ struct SixFaceOptions {
   double gravity = 9.80665;  ///< local |g|, m/s^2; default: standard gravity (set your site's value)
   int window = 101;          ///< static detector window, samples
   std::size_t min_segment_samples = 100;
-  int k_min = 2, k_max = 10; ///< threshold = k * noise floor of the window statistic, first k finding all faces
+  int k_min = 2, k_max = 10;  ///< threshold = k * noise floor of the window statistic, first k finding all faces
 };
 
 /// Six-face accelerometer calibration from a recording: finds the static segments (window statistic below k times
@@ -65,7 +65,8 @@ struct RateTableOptions {
 /// or rest; the sense comes from the sign of the reading (positive scale factors). Each axis must be spun both ways.
 LinearFitResult calibrate_rate_table(const std::vector<Eigen::Vector3d>& gyr, const RateTableOptions& opt = {});
 
-/// Converts M (raw = b + M a) to T K = M^-1 with T unit diagonal. nullopt when M is singular or a diagonal of M^-1 is 0.
+/// Converts M (raw = b + M a) to T K = M^-1 with T unit diagonal. nullopt when M is singular or a diagonal of M^-1 is
+/// 0.
 std::optional<corrector::TriadModel> model_from_m(const Eigen::Matrix3d& M, const Eigen::Vector3d& b);
 
 }  // namespace imurt::methods

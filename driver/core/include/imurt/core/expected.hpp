@@ -26,23 +26,30 @@ struct Unexpected {
 };
 
 /// The error return of a fallible function: `return fail("file.csv:3: expected 7 columns");`.
-inline Unexpected fail(std::string message, int code = 0) { return Unexpected{Error{std::move(message), code}}; }
-inline Unexpected fail(Error error) { return Unexpected{std::move(error)}; }
+inline Unexpected fail(std::string message, int code = 0) {
+  return Unexpected{Error{std::move(message), code}};
+}
+inline Unexpected fail(Error error) {
+  return Unexpected{std::move(error)};
+}
 
 template <class T>
 class [[nodiscard]] Expected {
   static_assert(!std::is_reference_v<T> && !std::is_same_v<std::remove_cv_t<T>, Error>);
 
+  template <class U>
+  static constexpr bool kAcceptsValue =
+      std::is_constructible_v<T, U&&> && !std::is_same_v<std::remove_cvref_t<U>, Expected> &&
+      !std::is_same_v<std::remove_cvref_t<U>, Unexpected>;
+
  public:
   using value_type = T;
 
-  Expected()
-    requires std::is_default_constructible_v<T>
-      : v_(std::in_place_index<0>) {}
-  template <class U = T>
-    requires std::is_constructible_v<T, U&&> && (!std::is_same_v<std::remove_cvref_t<U>, Expected>) &&
-             (!std::is_same_v<std::remove_cvref_t<U>, Unexpected>)
-  // The requires clause keeps Expected and Unexpected out, so this never hides the copy and move constructors.
+  /// A default-constructed value (only where T has one: the constructor is instantiated on use only).
+  Expected() : v_(std::in_place_index<0>) {}
+  // Any value T can be built from; Expected and Unexpected themselves are kept out, so this never hides the copy
+  // and move constructors.
+  template <class U = T, std::enable_if_t<kAcceptsValue<U>, int> = 0>
   Expected(U&& value)  // NOLINT(google-explicit-constructor,bugprone-forwarding-reference-overload)
       : v_(std::in_place_index<0>, std::forward<U>(value)) {}
   Expected(Unexpected u) : v_(std::in_place_index<1>, std::move(u.error)) {}  // NOLINT(google-explicit-constructor)

@@ -1,10 +1,10 @@
 // Shared sample types and time. Every timestamp in the project is int64 nanoseconds.
 #pragma once
 
+#include <time.h>
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <time.h>
 
 namespace imurt {
 
@@ -32,19 +32,20 @@ enum SampleFlags : std::uint32_t {
 /// What travels through the rings: one accelerometer + gyroscope sample, 64 bytes, trivially copyable.
 /// Raw samples carry SI values decoded from the wire; corrected samples carry T K (raw - b).
 struct alignas(64) ImuSample {
-  Nanoseconds host_time_ns = 0;    ///< CLOCK_MONOTONIC at receipt of the frame's last byte
-  Nanoseconds sensor_time_ns = 0;  ///< sensor clock mapped onto the host clock (robust to jitter and drift)
-  std::uint32_t sequence = 0;      ///< driver's running frame count (monotonic, gaps show drops)
-  std::uint32_t flags = 0;         ///< SampleFlags
-  std::uint32_t sensor_ticks = 0;  ///< raw sensor timestamp, counts of 2 ms (wraps at 2^32)
-  std::array<float, 3> acc{};      ///< specific force, m/s^2, sensor frame
-  std::array<float, 3> gyr{};      ///< angular rate, rad/s, sensor frame
+  Nanoseconds host_time_ns = 0;              ///< CLOCK_MONOTONIC at receipt of the frame's last byte
+  Nanoseconds sensor_time_ns = 0;            ///< sensor clock mapped onto the host clock (robust to jitter and drift)
+  std::uint32_t sequence = 0;                ///< driver's running frame count (monotonic, gaps show drops)
+  std::uint32_t flags = 0;                   ///< SampleFlags
+  std::uint32_t sensor_ticks = 0;            ///< raw sensor timestamp, counts of 2 ms (wraps at 2^32)
+  std::array<float, 3> acc{};                ///< specific force, m/s^2, sensor frame
+  std::array<float, 3> gyr{};                ///< angular rate, rad/s, sensor frame
   std::array<std::int16_t, 3> acc_counts{};  ///< wire value in 16-bit mode (g * 1000), else 0
   std::array<std::int16_t, 3> gyr_counts{};  ///< wire value in 16-bit mode, else 0
 };
 static_assert(sizeof(ImuSample) == 64, "ImuSample must stay one cache line");
 
-/// Standard gravity, m/s^2: the g -> m/s^2 conversion of the wire values (not local gravity, which calib takes as input).
+/// Standard gravity, m/s^2: the g -> m/s^2 conversion of the wire values (not local gravity, which calib takes as
+/// input).
 inline constexpr double kStandardGravity = 9.80665;
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kDegToRad = kPi / 180.0;

@@ -12,8 +12,9 @@
 namespace imurt::rt {
 
 struct RealtimeOptions {
-  bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later
-  std::size_t stack_prefault_bytes = std::size_t{256} * 1024;  ///< stack bytes to touch now (the default thread stack is 8 MiB)
+  bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults later
+  std::size_t stack_prefault_bytes =
+      std::size_t{256} * 1024;  ///< stack bytes to touch now (the default thread stack is 8 MiB)
 };
 
 /// What enter_realtime() obtained. `warning` is empty when everything requested was granted, else ONE line for the

@@ -41,16 +41,16 @@ struct DeviceSettings {
 
 /// Per-frame record of a data frame the device produced (what the driver should decode from it).
 struct WireTruth {
-  std::uint64_t frame = 0;   ///< data frames produced since start (all power cycles)
-  std::uint32_t ticks = 0;   ///< sensor timestamp in the frame
-  ImuSample sample{};        ///< lpbus::to_sample of the encoded payload (acc raw, gyro raw per GyroSource::kAuto)
+  std::uint64_t frame = 0;  ///< data frames produced since start (all power cycles)
+  std::uint32_t ticks = 0;  ///< sensor timestamp in the frame
+  ImuSample sample{};       ///< lpbus::to_sample of the encoded payload (acc raw, gyro raw per GyroSource::kAuto)
   bool has_acc = false, has_gyr = false;
 };
 
 struct DeviceCounters {
-  std::uint64_t commands = 0;        ///< frames addressed to us
+  std::uint64_t commands = 0;  ///< frames addressed to us
   std::uint64_t acks = 0, nacks = 0, get_replies = 0;
-  std::uint64_t other_id = 0;        ///< frames addressed to another sensor id (ignored)
+  std::uint64_t other_id = 0;  ///< frames addressed to another sensor id (ignored)
   std::uint64_t data_frames = 0;
   std::uint64_t power_cycles = 0;
 };
@@ -93,8 +93,8 @@ class Device {
   lpbus::Parser parser_;
   bool streaming_ = true;
   std::uint32_t tick_base_ = 0;
-  double tick_t0_ = 0;   // sensor time at which the counter read tick_base_
-  double now_ = 0;       // sensor time of the latest sample
+  double tick_t0_ = 0;  // sensor time at which the counter read tick_base_
+  double now_ = 0;      // sensor time of the latest sample
   bool have_sample_ = false;
   lpbus::ImuData data_{};
   // START_GYR_CALIBRATION: average gyro I over a window, then subtract it in the bias-calibrated outputs.

@@ -1,8 +1,8 @@
 // Sensor error model of one triad, in the corrector's convention (imurt/calib/model.hpp): the corrector computes
-// a = T K (raw - b), so the sensor produces  raw_k = (T K)^-1 a_k + b + beta_k + g_k + c (temp_k - ref) + N/sqrt(dt) w_k
-// with the bias random walk beta_{k+1} = beta_k + K sqrt(dt) v_k (beta_0 = 0), optional Gauss-Markov terms
-// g_{k+1} = phi g_k + sigma sqrt(1 - phi^2) n_k, phi = exp(-dt / tau), and an optional quantisation step. SI units.
-// Not thread-safe: one instance per generator thread.
+// a = T K (raw - b), so the sensor produces  raw_k = (T K)^-1 a_k + b + beta_k + g_k + c (temp_k - ref) + N/sqrt(dt)
+// w_k with the bias random walk beta_{k+1} = beta_k + K sqrt(dt) v_k (beta_0 = 0), optional Gauss-Markov terms g_{k+1}
+// = phi g_k + sigma sqrt(1 - phi^2) n_k, phi = exp(-dt / tau), and an optional quantisation step. SI units. Not
+// thread-safe: one instance per generator thread.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,7 +38,7 @@ class TriadErrorModel {
   Eigen::Matrix3d m_inv_;
   Rng rng_;
   Eigen::Vector3d rw_ = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> gm_;     // state per Gauss-Markov term
+  std::vector<Eigen::Vector3d> gm_;  // state per Gauss-Markov term
   std::vector<double> gm_sigma_, gm_phi_, gm_drive_;
   Eigen::Vector3d last_bias_ = Eigen::Vector3d::Zero();
   double dt_ = -1, white_std_ = 0, rw_step_ = 0;

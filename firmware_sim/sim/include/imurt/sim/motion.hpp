@@ -18,26 +18,26 @@ struct TrueMotion {
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  ///< sensor -> world
   Eigen::Vector3d acc = Eigen::Vector3d::Zero();          ///< true specific force, m/s^2, sensor frame
   Eigen::Vector3d gyr = Eigen::Vector3d::Zero();          ///< true angular rate, rad/s, sensor frame
-  int pose = 0;          ///< index of the current segment's pose (static holds and the moves into them share it)
-  bool is_static = true; ///< the IMU is held still (angular rate exactly zero)
+  int pose = 0;           ///< index of the current segment's pose (static holds and the moves into them share it)
+  bool is_static = true;  ///< the IMU is held still (angular rate exactly zero)
 };
 
 /// One piece of a profile.
 struct Segment {
   enum class Kind : std::uint8_t {
-    kHold,        ///< still at q0
-    kMove,        ///< rotate by angle about u, raised-cosine speed: phi'(tau) = angle/D (1 - cos 2 pi tau)
-    kSpinUp,      ///< rate rises 0 -> rate with a raised cosine over D
-    kSpin,        ///< constant rate about u
-    kSpinDown,    ///< rate falls rate -> 0 with a raised cosine over D
+    kHold,      ///< still at q0
+    kMove,      ///< rotate by angle about u, raised-cosine speed: phi'(tau) = angle/D (1 - cos 2 pi tau)
+    kSpinUp,    ///< rate rises 0 -> rate with a raised cosine over D
+    kSpin,      ///< constant rate about u
+    kSpinDown,  ///< rate falls rate -> 0 with a raised cosine over D
   };
   Kind kind = Kind::kHold;
   double t0 = 0;        ///< start time, s
   double duration = 0;  ///< s
   Eigen::Quaterniond q0 = Eigen::Quaterniond::Identity();
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit, sensor frame (of q0)
-  double angle = 0;     ///< kMove: total angle, rad
-  double rate = 0;      ///< kSpin*: plateau rate, rad/s (signed)
+  double angle = 0;                                 ///< kMove: total angle, rad
+  double rate = 0;                                  ///< kSpin*: plateau rate, rad/s (signed)
   int pose = 0;
 
   /// Angle phi and rate phi' at local time s in [0, duration].
