@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command: builds and runs the whole suite (unit, replay, hil, external tiers) in release and under
-# ASan+UBSan, and the threaded tests under TSan. Exit status is non-zero when anything fails.
+# ASan+UBSan, the threaded tests under TSan, and the style checks (clang-format, clang-tidy: tools/checks/style.sh).
+# Exit status is non-zero when anything fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./tools/setup-deps.sh
@@ -15,6 +16,8 @@ run() {  # run PRESET LABEL-REGEX [TARGET]
   ctest --preset "$preset" -L "$labels" -j "$jobs"
 }
 run release "$tiers"
+echo "=== style: clang-format + clang-tidy (.clang-tidy)" >&2
+./tools/checks/style.sh build/release
 # Accuracy (label accuracy: 50 seeded simulator runs per protocol, two threads each; release only, never under ASan)
 echo "=== [release] ctest -L accuracy" >&2
 ctest --preset release -L accuracy
