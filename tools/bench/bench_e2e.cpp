@@ -184,9 +184,8 @@ imurt::sim::SimConfig static_config(double rate) {
 
 // A pty whose master (the device side) does not block the simulator thread.
 bool open_device_pty(imurt::sim::Pty& pty) {
-  std::string err;
-  if (!pty.open(err)) {
-    std::fprintf(stderr, "bench_e2e: %s\n", err.c_str());
+  if (const imurt::Status s = pty.open(); !s) {
+    std::fprintf(stderr, "bench_e2e: %s\n", s.error().message.c_str());
     return false;
   }
   ::fcntl(pty.fd(), F_SETFL, ::fcntl(pty.fd(), F_GETFL) | O_NONBLOCK);

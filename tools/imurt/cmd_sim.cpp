@@ -89,9 +89,9 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   opt.fault_log_path = a.fault_log;
   opt.stop = &stop_flag();
   install_signal_handlers({.ignore_sigpipe = true});
-  sim::RunResult res;
-  std::string err;
-  if (!sim::run_simulation(cfg, opt, res, err)) fail(err);
+  const Expected<sim::RunResult> run = sim::run_simulation(cfg, opt);
+  if (!run) fail(run.error().message);
+  const sim::RunResult& res = *run;
   const sim::FaultCounters& c = res.faults;
   std::fprintf(stderr,
                "imurt sim: %llu samples, %llu data frames (%llu intact, %llu corrupted, %llu stalled, %llu unsent), "

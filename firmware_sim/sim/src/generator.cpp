@@ -106,16 +106,16 @@ MotionCsvWriter::~MotionCsvWriter() {
   if (f_) std::fclose(f_);
 }
 
-bool MotionCsvWriter::open(const std::string& path, std::string& err) {
+Status MotionCsvWriter::open(const std::string& path) {
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) {
-    err = path + ": cannot open for writing: " + std::strerror(errno);
-    return false;
+    const int e = errno;
+    return fail(path + ": cannot open for writing: " + std::strerror(e), e);
   }
   path_ = path;
   std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
   std::fputs("t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,qw,qx,qy,qz,pose,static,temp_c\n", f_);
-  return true;
+  return {};
 }
 
 void MotionCsvWriter::write(const TrueSample& s) {
@@ -126,16 +126,13 @@ void MotionCsvWriter::write(const TrueSample& s) {
                s.temperature_c);
 }
 
-bool MotionCsvWriter::close(std::string& err) {
-  if (!f_) return true;
+Status MotionCsvWriter::close() {
+  if (!f_) return {};
   const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);
   f_ = nullptr;
-  if (bad || rc != 0) {
-    err = path_ + ": write failed";
-    return false;
-  }
-  return true;
+  if (bad || rc != 0) return fail(path_ + ": write failed");
+  return {};
 }
 
 }  // namespace imurt::sim

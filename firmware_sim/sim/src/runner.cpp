@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <utility>
 #include <vector>
 
 #include "imurt/core/types.hpp"
@@ -26,30 +27,29 @@ timespec to_timespec(Nanoseconds ns) {
   return ts;
 }
 
-std::string errno_text() {
-  return std::strerror(errno);
+// "<what>: <strerror(errno)>", with errno as the code; call before anything that may change errno.
+Unexpected errno_fail(const std::string& what) {
+  const int e = errno;
+  return fail(what + ": " + std::strerror(e), e);
 }
 }  // namespace
 
 // ---- Pty ------------------------------------------------------------------------------------------------------
 
-bool Pty::open(std::string& err) {
+Status Pty::open() {
   close();
   const int fd = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-  if (fd < 0) {
-    err = std::string("posix_openpt: ") + errno_text();
-    return false;
-  }
+  if (fd < 0) return errno_fail("posix_openpt");
   if (grantpt(fd) != 0 || unlockpt(fd) != 0) {
-    err = std::string("grantpt/unlockpt: ") + errno_text();
+    Unexpected u = errno_fail("grantpt/unlockpt");
     ::close(fd);
-    return false;
+    return u;
   }
   char name[128];
   if (ptsname_r(fd, name, sizeof name) != 0) {
-    err = std::string("ptsname_r: ") + errno_text();
+    Unexpected u = errno_fail("ptsname_r");
     ::close(fd);
-    return false;
+    return u;
   }
   // Raw mode on the pair: no CR/LF translation, no echo, no XON/XOFF (the termios of the master is the slave's).
   termios tio{};
@@ -62,7 +62,7 @@ bool Pty::open(std::string& err) {
   }
   fd_ = fd;
   slave_ = name;
-  return true;
+  return {};
 }
 
 void Pty::close() noexcept {
@@ -70,24 +70,19 @@ void Pty::close() noexcept {
   fd_ = -1;
 }
 
-bool update_symlink(const std::string& link, const std::string& target, std::string& err) {
+Status update_symlink(const std::string& link, const std::string& target) {
   struct stat st {};
-  if (lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
-    err = link + ": exists and is not a symlink; refusing to replace it";
-    return false;
-  }
+  if (lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode))
+    return fail(link + ": exists and is not a symlink; refusing to replace it");
   const std::string tmp = link + ".tmp." + std::to_string(getpid());
   ::unlink(tmp.c_str());
-  if (::symlink(target.c_str(), tmp.c_str()) != 0) {
-    err = tmp + ": symlink: " + errno_text();
-    return false;
-  }
+  if (::symlink(target.c_str(), tmp.c_str()) != 0) return errno_fail(tmp + ": symlink");
   if (::rename(tmp.c_str(), link.c_str()) != 0) {
-    err = link + ": rename: " + errno_text();
+    Unexpected u = errno_fail(link + ": rename");
     ::unlink(tmp.c_str());
-    return false;
+    return u;
   }
-  return true;
+  return {};
 }
 
 // ---- Truth writer -----------------------------------------------------------------------------------------------
@@ -96,16 +91,13 @@ WireTruthWriter::~WireTruthWriter() {
   if (f_) std::fclose(f_);
 }
 
-bool WireTruthWriter::open(const std::string& path, std::string& err) {
+Status WireTruthWriter::open(const std::string& path) {
   f_ = std::fopen(path.c_str(), "w");
-  if (!f_) {
-    err = path + ": cannot open for writing: " + errno_text();
-    return false;
-  }
+  if (!f_) return errno_fail(path + ": cannot open for writing");
   path_ = path;
   std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
   std::fputs("frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable\n", f_);
-  return true;
+  return {};
 }
 
 void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable) {
@@ -119,16 +111,13 @@ void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t po
                fate == FrameFate::kCorrupted && undetectable ? 1 : 0);
 }
 
-bool WireTruthWriter::close(std::string& err) {
-  if (!f_) return true;
+Status WireTruthWriter::close() {
+  if (!f_) return {};
   const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);
   f_ = nullptr;
-  if (bad || rc != 0) {
-    err = path_ + ": write failed";
-    return false;
-  }
-  return true;
+  if (bad || rc != 0) return fail(path_ + ": write failed");
+  return {};
 }
 
 // ---- Run loop ---------------------------------------------------------------------------------------------------
@@ -141,35 +130,31 @@ struct Outputs {
   bool want_truth = false, want_motion = false;
 };
 
-bool open_outputs(const RunOptions& opt, Outputs& o, std::string& err) {
+Status open_outputs(const RunOptions& opt, Outputs& o) {
   if (!opt.truth_path.empty()) {
-    if (!o.truth.open(opt.truth_path, err)) return false;
+    if (Status s = o.truth.open(opt.truth_path); !s) return s;
     o.want_truth = true;
   }
   if (!opt.motion_path.empty()) {
-    if (!o.motion.open(opt.motion_path, err)) return false;
+    if (Status s = o.motion.open(opt.motion_path); !s) return s;
     o.want_motion = true;
   }
-  return true;
+  return {};
 }
 
-bool finish(const SimConfig& cfg, const RunOptions& opt, Outputs& o, RunResult& res, std::string& err) {
-  bool ok = o.truth.close(err);
-  ok = o.motion.close(err) && ok;
+// Closes every output even after a failure; the error reported is the last file's (fault log, motion, truth).
+Status finish(const SimConfig& cfg, const RunOptions& opt, Outputs& o, const RunResult& res) {
+  Status truth = o.truth.close();
+  Status motion = o.motion.close();
   if (!opt.fault_log_path.empty()) {
     std::FILE* f = std::fopen(opt.fault_log_path.c_str(), "w");
-    if (!f) {
-      err = opt.fault_log_path + ": cannot open for writing: " + errno_text();
-      return false;
-    }
+    if (!f) return errno_fail(opt.fault_log_path + ": cannot open for writing");
     const std::string y = fault_log_yaml(res.faults, cfg.faults);
     const bool wrote = std::fwrite(y.data(), 1, y.size(), f) == y.size();
-    if (std::fclose(f) != 0 || !wrote) {
-      err = opt.fault_log_path + ": write failed";
-      return false;
-    }
+    if (std::fclose(f) != 0 || !wrote) return fail(opt.fault_log_path + ": write failed");
   }
-  return ok;
+  if (!motion) return motion;
+  return truth;
 }
 
 // Writes as much of buf as the non-blocking pty takes; returns bytes written (a full pty drops the rest, as a
@@ -190,15 +175,15 @@ std::size_t write_some(int fd, const std::uint8_t* p, std::size_t n) {
 
 }  // namespace
 
-bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res, std::string& err) {
+Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) {
   auto stopped = [stop = opt.stop] { return stop && stop->load(std::memory_order_relaxed); };
-  res = RunResult{};
+  RunResult res;
   const auto wall0 = monotonic_now();
   Generator gen(cfg, /*with_gyro2=*/true);
   Device dev(cfg);
   FaultInjector inj(cfg.faults, derive_seed(cfg.seed, 4));
   Outputs outs;
-  if (!open_outputs(opt, outs, err)) return false;
+  if (Status s = open_outputs(opt, outs); !s) return fail(std::move(s).error());
   const double drift = 1.0 + cfg.faults.clock_drift_ppm * 1e-6;  // sensor seconds per real second
   const FaultConfig& fc = cfg.faults;
   const bool disconnects = fc.disconnect_after_s > 0;
@@ -221,15 +206,9 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
 
   if (!opt.pty) {
     // ---- File: as fast as possible; time is the sensor's own (no host input).
-    if (gen.total_samples() == 0) {
-      err = "--duration 0 (endless) needs --pty; give a duration for --out";
-      return false;
-    }
+    if (gen.total_samples() == 0) return fail("--duration 0 (endless) needs --pty; give a duration for --out");
     std::FILE* f = std::fopen(opt.out_path.c_str(), "wb");
-    if (!f) {
-      err = opt.out_path + ": cannot open for writing: " + errno_text();
-      return false;
-    }
+    if (!f) return errno_fail(opt.out_path + ": cannot open for writing");
     std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
     while (!stopped() && gen.next(ts, rs)) {
       ++res.samples;
@@ -254,42 +233,42 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
       if (produce(real_t, out, fate)) {
         if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
         if (!out.empty() && std::fwrite(out.data(), 1, out.size(), f) != out.size()) {
-          err = opt.out_path + ": write failed: " + errno_text();
+          Unexpected u = errno_fail(opt.out_path + ": write failed");
           std::fclose(f);
-          return false;
+          return u;
         }
         res.bytes_written += out.size();
       }
     }
-    if (std::fclose(f) != 0) {
-      err = opt.out_path + ": write failed: " + errno_text();
-      return false;
-    }
+    if (std::fclose(f) != 0) return errno_fail(opt.out_path + ": write failed");
     res.faults = inj.counters();
     res.device = dev.counters();
     res.elapsed_s = static_cast<double>(monotonic_now() - wall0) * 1e-9;
-    return finish(cfg, opt, outs, res, err);
+    if (Status s = finish(cfg, opt, outs, res); !s) return fail(std::move(s).error());
+    return res;
   }
 
   // ---- Pty: real-time pacing at the stream rate.
   Pty pty;
-  auto bring_up = [&]() -> bool {
-    if (!pty.open(err)) return false;
-    if (!opt.link_path.empty() && !update_symlink(opt.link_path, pty.slave_path(), err)) return false;
+  auto bring_up = [&]() -> Status {
+    if (Status s = pty.open(); !s) return s;
+    if (!opt.link_path.empty()) {
+      if (Status s = update_symlink(opt.link_path, pty.slave_path()); !s) return s;
+    }
     if (opt.info) {
       std::fprintf(opt.info, "pty: %s\n", pty.slave_path().c_str());
       std::fflush(opt.info);
     }
-    return true;
+    return {};
   };
   auto take_down = [&]() {
     pty.close();
     if (!opt.link_path.empty()) ::unlink(opt.link_path.c_str());
   };
-  if (!bring_up()) return false;
+  if (Status s = bring_up(); !s) return fail(std::move(s).error());
 
   const Nanoseconds t_start = monotonic_now();
-  bool ok = true;
+  Status up;  // the failed re-appearance that ended the run, if one did
   auto service_input = [&](double real_t) {
     // Reads whatever the host sent and answers it.
     for (;;) {
@@ -312,7 +291,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
     }
   };
 
-  while (ok && !stopped()) {
+  while (up && !stopped()) {
     // Wait for the next sample's deadline, answering host commands meanwhile.
     for (;;) {
       if (stopped()) break;
@@ -346,10 +325,7 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
         ++inj.counters().disconnects;
       }
       if (!connected && real_t + 1e-9 >= reappear_at) {
-        if (!bring_up()) {
-          ok = false;
-          break;
-        }
+        if (up = bring_up(); !up) break;
         connected = true;
         next_disconnect = real_t + fc.disconnect_after_s;
         dev.power_cycle(gen.next_time());
@@ -377,8 +353,9 @@ bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& res,
   res.faults = inj.counters();
   res.device = dev.counters();
   res.elapsed_s = static_cast<double>(monotonic_now() - wall0) * 1e-9;
-  const bool fin = finish(cfg, opt, outs, res, err);
-  return ok && fin;
+  if (Status s = finish(cfg, opt, outs, res); !s) return fail(std::move(s).error());
+  if (!up) return fail(std::move(up).error());
+  return res;
 }
 
 }  // namespace imurt::sim

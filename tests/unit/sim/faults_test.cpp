@@ -3,6 +3,7 @@
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -91,8 +92,9 @@ FileRun run_file(const SimConfig& cfg, const std::string& tag) {
   opt.out_path = tmp_path(tag + ".bin");
   opt.truth_path = tmp_path(tag + ".truth.csv");
   opt.fault_log_path = tmp_path(tag + ".faults.yaml");
-  std::string err;
-  EXPECT_TRUE(run_simulation(cfg, opt, fr.res, err)) << err;
+  Expected<RunResult> run = run_simulation(cfg, opt);
+  EXPECT_TRUE(run) << run.error().message;
+  if (run) fr.res = *run;
   fr.truth = read_truth(opt.truth_path);
   lpbus::DataFormat fmt;
   fmt.mask = cfg.device.transmit_mask;
@@ -258,10 +260,9 @@ TEST(SimRunner, EndlessNeedsPty) {
   c.duration_s = 0;
   RunOptions opt;
   opt.out_path = tmp_path("endless.bin");
-  RunResult res;
-  std::string err;
-  EXPECT_FALSE(run_simulation(c, opt, res, err));
-  EXPECT_NE(err.find("needs --pty"), std::string::npos);
+  const Expected<RunResult> run = run_simulation(c, opt);
+  ASSERT_FALSE(run);
+  EXPECT_NE(run.error().message.find("needs --pty"), std::string::npos);
 }
 
 TEST(SimRunner, StopsWhenTheCallersFlagIsSet) {
@@ -269,15 +270,15 @@ TEST(SimRunner, StopsWhenTheCallersFlagIsSet) {
   c.duration_s = 10;
   RunOptions opt;
   opt.out_path = tmp_path("stopped.bin");
-  RunResult res;
-  std::string err;
-  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
-  EXPECT_EQ(res.samples, 1000u);  // without a flag: the whole duration
+  const Expected<RunResult> whole = run_simulation(c, opt);
+  ASSERT_TRUE(whole) << whole.error().message;
+  EXPECT_EQ(whole->samples, 1000u);  // without a flag: the whole duration
   const std::atomic<bool> stop{true};
   opt.stop = &stop;
-  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
-  EXPECT_EQ(res.samples, 0u);
-  EXPECT_EQ(res.bytes_written, 0u);
+  const Expected<RunResult> stopped = run_simulation(c, opt);
+  ASSERT_TRUE(stopped) << stopped.error().message;
+  EXPECT_EQ(stopped->samples, 0u);
+  EXPECT_EQ(stopped->bytes_written, 0u);
 }
 
 TEST(SimRunner, UnwritableOutputIsAClearError) {
@@ -285,8 +286,9 @@ TEST(SimRunner, UnwritableOutputIsAClearError) {
   c.duration_s = 1;
   RunOptions opt;
   opt.out_path = "/nonexistent-dir/x.bin";
-  RunResult res;
-  std::string err;
-  EXPECT_FALSE(run_simulation(c, opt, res, err));
+  const Expected<RunResult> run = run_simulation(c, opt);
+  ASSERT_FALSE(run);
+  const std::string& err = run.error().message;
   EXPECT_EQ(err.rfind("/nonexistent-dir/x.bin: cannot open for writing", 0), 0u) << err;
+  EXPECT_EQ(run.error().code, ENOENT);
 }

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <string>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/error_model.hpp"
 #include "imurt/sim/motion.hpp"
@@ -116,9 +117,9 @@ class MotionCsvWriter {
   ~MotionCsvWriter();
   MotionCsvWriter(const MotionCsvWriter&) = delete;
   MotionCsvWriter& operator=(const MotionCsvWriter&) = delete;
-  bool open(const std::string& path, std::string& err);
+  [[nodiscard]] Status open(const std::string& path);
   void write(const TrueSample& s);
-  bool close(std::string& err);
+  [[nodiscard]] Status close();
   [[nodiscard]] bool is_open() const noexcept { return f_ != nullptr; }
 
  private:

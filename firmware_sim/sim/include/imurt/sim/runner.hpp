@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include "imurt/core/expected.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/device.hpp"
 #include "imurt/sim/faults.hpp"
@@ -34,8 +35,8 @@ struct RunResult {
   double elapsed_s = 0;  ///< wall time
 };
 
-/// Runs to the configured duration (0 on a pty: until *opt.stop). False with err on an I/O error.
-bool run_simulation(const SimConfig& cfg, const RunOptions& opt, RunResult& result, std::string& err);
+/// Runs to the configured duration (0 on a pty: until *opt.stop); the error names the file or call that failed.
+[[nodiscard]] Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt);
 
 /// A pseudo-terminal master in raw mode; the slave path is what a driver opens.
 class Pty {
@@ -44,7 +45,7 @@ class Pty {
   ~Pty() { close(); }
   Pty(const Pty&) = delete;
   Pty& operator=(const Pty&) = delete;
-  bool open(std::string& err);
+  [[nodiscard]] Status open();
   void close() noexcept;
   [[nodiscard]] int fd() const noexcept { return fd_; }
   [[nodiscard]] const std::string& slave_path() const noexcept { return slave_; }
@@ -55,17 +56,17 @@ class Pty {
 };
 
 /// Points link at target atomically (symlink to a temporary name, then rename). Refuses to replace a non-link.
-bool update_symlink(const std::string& link, const std::string& target, std::string& err);
+[[nodiscard]] Status update_symlink(const std::string& link, const std::string& target);
 
 /// CSV of the wire truth: frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable
 /// (SI, %.9g). undetectable = 1: corrupted (intact 0), yet a valid frame on the wire: a receiver accepts it.
 class WireTruthWriter {
  public:
   ~WireTruthWriter();
-  bool open(const std::string& path, std::string& err);
+  [[nodiscard]] Status open(const std::string& path);
   /// undetectable: the frame was corrupted but still parses as a valid frame (FaultInjector::last_undetectable()).
   void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable = false);
-  bool close(std::string& err);
+  [[nodiscard]] Status close();
 
  private:
   std::FILE* f_ = nullptr;
