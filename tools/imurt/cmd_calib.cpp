@@ -121,7 +121,7 @@ void run_six_face(const SixFaceArgs& a) {
     ro.acc_path = a.acc;
     const auto rec = read(cmd, ro);
     acc = cm::calibrate_six_face(rec.acc, so);
-    if (!acc->ok) fail(cmd, a.acc + ": accelerometer: " + acc->error);
+    if (!acc->status) fail(cmd, a.acc + ": accelerometer: " + acc->status.error().message);
     print_linear("accelerometer", *acc, "m/s^2");
     ctx.acc_raw_counts = ro.format == readers::InputFormat::kImuTk;
   }
@@ -134,7 +134,7 @@ void run_six_face(const SixFaceArgs& a) {
     go.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
                                    : Eigen::Vector3d::Constant(a.rates[0]);
     gyr = cm::calibrate_rate_table(ro.format == readers::InputFormat::kImuTk ? rec.acc : rec.gyr, go);
-    if (!gyr->ok) fail(cmd, a.gyro + ": gyroscope: " + gyr->error);
+    if (!gyr->status) fail(cmd, a.gyro + ": gyroscope: " + gyr->status.error().message);
     print_linear("gyroscope (rate table)", *gyr, "rad/s");
     ctx.gyr_raw_counts = ro.format == readers::InputFormat::kImuTk;
   }
@@ -210,7 +210,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
     if (const Status w = cm::write_static_detection_svg(a.plot, p); !w) fail(cmd, w.error().message);
     std::printf("wrote %s\n", a.plot.c_str());
   }
-  if (!r.ok) fail(cmd, r.error);
+  if (!r.status) fail(cmd, r.status.error().message);
   cm::FileContext ctx;
   ctx.acc_raw_counts = ctx.gyr_raw_counts = ro.format == readers::InputFormat::kImuTk;
   ctx.settings.emplace_back("acc_source", a.acc);

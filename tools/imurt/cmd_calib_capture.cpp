@@ -187,7 +187,8 @@ void run_capture(const CaptureOptions& o) {
     so.gravity = o.gravity;
     so.window = g.window;
     const auto r = methods::calibrate_six_face(sink.acc, so);
-    if (!r.ok) fail("six-face calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
+    if (!r.status)
+      fail("six-face calibration failed: " + r.status.error().message + " (the capture is kept in " + cap_path + ")");
     ctx.settings.emplace_back("init_static_s", text::format("%.10g", g.init_static_s));
     file = methods::to_calibration_file(&r, so, nullptr, {}, ctx);
     std::printf("six-face accelerometer calibration (a = T K (raw - b), raw and output m/s^2):\n");
@@ -205,7 +206,8 @@ void run_capture(const CaptureOptions& o) {
     mo.window = g.window;
     const auto r = methods::calibrate_multi_pose(sink.t_s, sink.acc, sink.gyr, mo);
     std::printf("%s", methods::format_report(r, mo).c_str());
-    if (!r.ok) fail("multi-pose calibration failed: " + r.error + " (the capture is kept in " + cap_path + ")");
+    if (!r.status)
+      fail("multi-pose calibration failed: " + r.status.error().message + " (the capture is kept in " + cap_path + ")");
     file = methods::to_calibration_file(r, mo, sink.t_s, ctx);
   }
   if (const Status s = calib_file::save_calibration(yaml_path, file); !s) fail(s.error().message);

@@ -20,37 +20,36 @@ namespace {
 
 using detail::fmt;
 
-// Empty when the recording can be calibrated, else why not.
-std::string check_inputs(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& acc,
-                         const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt) {
+// Fails, saying why, when the recording cannot be calibrated.
+Status check_inputs(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& acc,
+                    const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt) {
   if (acc.size() != t.size() || gyr.size() != t.size())
-    return "acc, gyro and time must have the same number of samples (got " + std::to_string(acc.size()) + ", " +
-           std::to_string(gyr.size()) + ", " + std::to_string(t.size()) + ")";
-  if (!(opt.gravity > 0) || !std::isfinite(opt.gravity)) return "local gravity must be a positive number of m/s^2";
+    return fail("acc, gyro and time must have the same number of samples (got " + std::to_string(acc.size()) + ", " +
+                std::to_string(gyr.size()) + ", " + std::to_string(t.size()) + ")");
+  if (!(opt.gravity > 0) || !std::isfinite(opt.gravity))
+    return fail("local gravity must be a positive number of m/s^2");
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (!acc[i].allFinite() || !gyr[i].allFinite() || !std::isfinite(t[i]))
-      return "sample " + std::to_string(i) + " holds a non-finite value";
+      return fail("sample " + std::to_string(i) + " holds a non-finite value");
     if (i > 0 && !(t[i] > t[i - 1]))
-      return fmt("timestamps must increase: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i), t[i],
-                 t[i - 1]);
+      return fail(fmt("timestamps must increase: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i),
+                      t[i], t[i - 1]));
   }
   return {};
 }
 
 // The initial static interval, the noise level of a still sensor: given (or imu_tk's 30 s in reference mode), or
-// detected. False with res.error when it cannot be found.
-bool initial_static_interval(const std::vector<double>& t, const std::vector<double>& stat, double max_stat,
-                             const MultiPoseOptions& opt, MultiPoseResult& res) {
+// detected. Fails when it cannot be found.
+Status initial_static_interval(const std::vector<double>& t, const std::vector<double>& stat, double max_stat,
+                               const MultiPoseOptions& opt, MultiPoseResult& res) {
   if (opt.init_static_s || opt.reference_mode) {
     const double dur = opt.init_static_s.value_or(30.0);
     res.init_interval = initial_interval(t, dur);
-    if (res.init_interval.size() < 2) {
-      res.error = fmt("the initial static interval of %.3g s holds fewer than 2 samples", dur);
-      return false;
-    }
+    if (res.init_interval.size() < 2)
+      return fail(fmt("the initial static interval of %.3g s holds fewer than 2 samples", dur));
     res.notes.push_back(fmt("initial static interval: %.3g s given (samples 0..%.0f)", dur,
                             static_cast<double>(res.init_interval.end)));
-    return true;
+    return {};
   }
   // The still start is where the window statistic stays within 3x its low (10 %) quantile, the level of a still
   // sensor in a recording dominated by static poses.
@@ -59,17 +58,15 @@ bool initial_static_interval(const std::vector<double>& t, const std::vector<dou
   std::size_t i = h;
   // max_stat guard: noise-free data has a zero floor.
   while (i < stat.size() && stat[i] < 3.0 * floor + 1e-9 * max_stat) ++i;
-  if (i <= h + static_cast<std::size_t>(opt.window)) {
-    res.error =
+  if (i <= h + static_cast<std::size_t>(opt.window))
+    return fail(
         fmt("the recording does not start with a static period (the acc variance at t = %.3g s is %.3g x "
             "the still level): hold the sensor still for 30-50 s first, or give --init-static",
-            t[h] - t[0], floor > 0 ? stat[h] / floor : INFINITY);
-    return false;
-  }
+            t[h] - t[0], floor > 0 ? stat[h] / floor : INFINITY));
   res.init_interval = Interval{0, i - 1};
   res.notes.push_back(
       fmt("initial static interval detected: %.3g s (samples 0..%.0f)", t[i - 1] - t[0], static_cast<double>(i - 1)));
-  return true;
+  return {};
 }
 
 // CPU time of the calling thread since `start`, s.
@@ -94,35 +91,37 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     return res;
   };
   // ---- input checks ----
-  res.error = check_inputs(t, acc, gyr, opt);
-  if (!res.error.empty()) return finish();
+  res.status = check_inputs(t, acc, gyr, opt);
+  if (!res.status) return finish();
   const std::vector<double> stat = window_variance_norm(acc, opt.window);
   const auto t_detector = Clock::now();
   if (stat.empty()) {
-    res.error = "the recording has " + std::to_string(acc.size()) + " samples, fewer than the detector window";
+    res.status = fail("the recording has " + std::to_string(acc.size()) + " samples, fewer than the detector window");
     return finish();
   }
   double max_stat = 0;
   for (double v : stat)
     if (std::isfinite(v)) max_stat = std::max(max_stat, v);
   // ---- initial static interval: the noise level of a still sensor ----
-  if (!initial_static_interval(t, stat, max_stat, opt, res)) return finish();
+  res.status = initial_static_interval(t, stat, max_stat, opt, res);
+  if (!res.status) return finish();
   const Eigen::Vector3d init_var = interval_variance(acc, res.init_interval);
   res.init_variance_norm = init_var.norm();
   // Noise-free (synthetic) data: a still variance of exactly 0 would make every threshold 0.
   const double noise = res.init_variance_norm > 1e-9 * max_stat ? res.init_variance_norm : 1e-9 * max_stat;
   // ---- accelerometer bias model: constant, or drifting with knots about bm.knot_req s apart ----
   detail::BiasModel bm;
-  res.error = detail::choose_bias_model(opt, t.back() - t.front(), bm, res.acc_bias.how);
-  if (!res.error.empty()) return finish();
+  res.status = detail::choose_bias_model(opt, t.back() - t.front(), bm, res.acc_bias.how);
+  if (!res.status) return finish();
   // ---- accelerometer: every threshold, the best fit ----
   detail::AccFit best;
-  if (!detail::search_thresholds({t, acc, stat, noise, init_var, bm, opt}, res, best)) return finish();
+  res.status = detail::search_thresholds({t, acc, stat, noise, init_var, bm, opt}, res, best);
+  if (!res.status) return finish();
   const detail::AccPoses poses = detail::acc_result(best, t, acc, bm, opt, res);
   // ---- gyroscope ----
   const auto t_acc = Clock::now();
-  if (!detail::gyro_stage({t, acc, gyr, opt, best, poses}, res)) return finish();
-  res.ok = true;
+  res.status = detail::gyro_stage({t, acc, gyr, opt, best, poses}, res);
+  if (!res.status) return finish();
   using ms = std::chrono::duration<double, std::milli>;
   res.notes.push_back(fmt("time: detector %.1f ms, accelerometer %.1f ms, gyroscope %.1f ms",
                           ms(t_detector - t_start).count(), ms(t_acc - t_detector).count(),

@@ -363,11 +363,9 @@ AccPoses acc_result(const AccFit& best, const std::vector<double>& t, const std:
 
 namespace imurt::methods {
 
-std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
-                                                             std::string& why) {
+Expected<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity) {
   if (means.size() < 10) {
-    why = "the ellipsoid fit needs at least 10 static poses, got " + std::to_string(means.size());
-    return std::nullopt;
+    return fail("the ellipsoid fit needs at least 10 static poses, got " + std::to_string(means.size()));
   }
   // Normalise so that the design is well conditioned whatever the units (counts near 33000 or m/s^2).
   Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
@@ -377,8 +375,7 @@ std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<E
   for (const auto& m : means) s0 += (m - c0).squaredNorm();
   s0 = std::sqrt(s0 / static_cast<double>(means.size()));
   if (!(s0 > 0)) {
-    why = "all static poses have the same mean: the sensor was never turned";
-    return std::nullopt;
+    return fail("all static poses have the same mean: the sensor was never turned");
   }
   Eigen::MatrixXd A(static_cast<Eigen::Index>(means.size()), 10);
   for (std::size_t i = 0; i < means.size(); ++i) {
@@ -390,11 +387,10 @@ std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<E
   detail::SvdX svd(A, Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
   if (!(sv(8) > 1e-9 * sv(0))) {
-    why = detail::fmt(
-        "the static poses do not span an ellipsoid (design condition %.3g): turn the sensor to more varied "
-        "attitudes, including each axis up and down",
-        sv(8) > 0 ? sv(0) / sv(8) : INFINITY);
-    return std::nullopt;
+    return fail(
+        detail::fmt("the static poses do not span an ellipsoid (design condition %.3g): turn the sensor to more varied "
+                    "attitudes, including each axis up and down",
+                    sv(8) > 0 ? sv(0) / sv(8) : INFINITY));
   }
   const Eigen::VectorXd th = svd.matrixV().col(9);
   Eigen::Matrix3d Q;
@@ -404,14 +400,12 @@ std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<E
   // (x - xb)^T Q (x - xb) = xb^T Q xb - c = D; the sign of theta is arbitrary, so Q / D is what must be definite.
   const double D = xb.dot(Q * xb) - th(9);
   if (!(std::abs(D) > 0) || !xb.allFinite()) {
-    why = "the ellipsoid fit is degenerate (not a closed surface)";
-    return std::nullopt;
+    return fail("the ellipsoid fit is degenerate (not a closed surface)");
   }
   const Eigen::Matrix3d Qm = Q * (gravity * gravity / (D * s0 * s0));
   Eigen::LLT<Eigen::Matrix3d> llt(Qm);
   if (llt.info() != Eigen::Success) {
-    why = "the ellipsoid fit is not positive definite (poses too few or too clustered)";
-    return std::nullopt;
+    return fail("the ellipsoid fit is not positive definite (poses too few or too clustered)");
   }
   const Eigen::Matrix3d U = llt.matrixU();  // Qm = U^T U, U upper triangular: U = T K
   corrector::TriadModel m;
@@ -419,8 +413,7 @@ std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<E
   m.T = U * m.K.cwiseInverse().asDiagonal();
   m.b = c0 + s0 * xb;
   if (!m.T.allFinite() || !m.K.allFinite() || !m.b.allFinite()) {
-    why = "the ellipsoid fit produced non-finite values";
-    return std::nullopt;
+    return fail("the ellipsoid fit produced non-finite values");
   }
   return m;
 }

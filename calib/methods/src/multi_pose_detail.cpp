@@ -98,7 +98,7 @@ void take_summary(const ceres::Solver::Summary& sum, SolveSummary& s) {
 void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s,
               const std::vector<std::size_t>& rejected, const Uncertainty& u,
               calib_file::TriadStd (*std_of)(const Vec9&)) {
-  fit.ok = true;
+  fit.solved = true;
   fit.model = model;
   fit.initial_cost = s.initial_cost;
   fit.iterations = s.iterations;

@@ -17,20 +17,23 @@ Eigen::Vector3d AccBiasDrift::drift_at(double t_s, const Eigen::Vector3d& b) con
 
 namespace detail {
 
-std::string choose_bias_model(const MultiPoseOptions& opt, double span, BiasModel& bm, std::string& how) {
+Status choose_bias_model(const MultiPoseOptions& opt, double span, BiasModel& bm, std::string& how) {
   const bool ref = opt.reference_mode;
   if (opt.acc_bias_knot_s && !(std::isfinite(*opt.acc_bias_knot_s) && *opt.acc_bias_knot_s >= 0))
-    return fmt("acc bias knot spacing must be >= 0 s (0: constant bias), got %g", *opt.acc_bias_knot_s);
+    return fail(fmt("acc bias knot spacing must be >= 0 s (0: constant bias), got %g", *opt.acc_bias_knot_s));
   if (!(std::isfinite(opt.acc_bias_rw) && opt.acc_bias_rw >= 0))
-    return fmt("acc bias random walk must be >= 0 m/s^2/sqrt(s) (0: no prior on the knots), got %g", opt.acc_bias_rw);
+    return fail(
+        fmt("acc bias random walk must be >= 0 m/s^2/sqrt(s) (0: no prior on the knots), got %g", opt.acc_bias_rw));
   if (ref && opt.acc_bias_rw > 0)
-    return "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias random-walk prior "
-           "(acc bias rw) is for the default mode only";
+    return fail(
+        "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias random-walk prior "
+        "(acc bias rw) is for the default mode only");
   bm.rw_prior = !ref && opt.acc_bias_rw > 0;
   if (ref) {
     if (opt.acc_bias_knot_s && *opt.acc_bias_knot_s > 0)
-      return "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias drift model "
-             "(acc bias knots) is for the default mode only";
+      return fail(
+          "reference mode reproduces imu_tk, whose accelerometer bias is constant: the bias drift model "
+          "(acc bias knots) is for the default mode only");
   } else if (opt.acc_bias_knot_s) {
     bm.knot_req = *opt.acc_bias_knot_s;
     how = bm.knot_req > 0 ? fmt("drifting bias, knots every %.4g s requested", bm.knot_req)

@@ -43,9 +43,8 @@ struct BiasModel {
   std::size_t knot_intervals_req = 0;  // knot intervals over the record at knot_req (0: constant bias)
 };
 
-/// Chooses the bias model; `how` says how (automatic, given). Returns the error when the options are refused (empty
-/// otherwise).
-std::string choose_bias_model(const MultiPoseOptions& opt, double span, BiasModel& bm, std::string& how);
+/// Chooses the bias model; `how` says how (automatic, given). Fails when the options are refused.
+[[nodiscard]] Status choose_bias_model(const MultiPoseOptions& opt, double span, BiasModel& bm, std::string& how);
 
 /// Knots of one threshold's fit.
 struct KnotPlan {

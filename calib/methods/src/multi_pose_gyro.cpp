@@ -149,25 +149,23 @@ std::vector<GyroPair> rotation_pairs(const GyroStage& cx, const Eigen::Vector3d&
   return pairs;
 }
 
-// Initial gyro parameters: the user's guess (reference) or the data-derived common scale (its note added); false
-// with res.error when the gyro reads no rotation.
-bool initial_gyro_params(const GyroStage& cx, const std::vector<GyroPair>& pairs, Vec9& gp0, MultiPoseResult& res) {
+// Initial gyro parameters: the user's guess (reference) or the data-derived common scale (its note added); fails
+// when the gyro reads no rotation.
+Status initial_gyro_params(const GyroStage& cx, const std::vector<GyroPair>& pairs, Vec9& gp0, MultiPoseResult& res) {
   if (cx.opt.reference_mode) {
     gp0 = gyr_params(cx.opt.gyr_guess);
-    return true;
+    return {};
   }
   std::string note;
   const double s0 = initial_gyro_scale(cx.t, cx.gyr, pairs, cx.opt.gyro_dt, note);
-  if (!(s0 != 0) || !std::isfinite(s0)) {
-    res.error =
+  if (!(s0 != 0) || !std::isfinite(s0))
+    return fail(
         "gyroscope: the gyro reads no rotation between the static poses (integrated rate is zero): "
-        "check that the gyro file matches the acc file";
-    return false;
-  }
+        "check that the gyro file matches the acc file");
   res.notes.push_back(note);
   gp0 = Vec9::Zero();
   gp0.segment<3>(6).setConstant(s0);
-  return true;
+  return {};
 }
 
 // Pose pairs of a solved fit for the outlier rejection: residual |R^T u0 - u1|, robust sigma from the median norm.
@@ -315,45 +313,37 @@ calib_file::ResidualStats gyro_residual_stats(const GyroStage& cx, const std::ve
 
 }  // namespace
 
-bool gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
+Status gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
   const MultiPoseOptions& opt = cx.opt;
   const bool ref = opt.reference_mode;
   const Eigen::Vector3d gyro_bias = interval_mean(cx.gyr, res.init_interval);
   std::vector<std::size_t> small_turns;
   std::vector<GyroPair> pairs = rotation_pairs(cx, gyro_bias, small_turns);
-  if (pairs.size() < 4) {
-    res.error =
-        "gyroscope calibration needs at least 4 rotations between static poses, got " + std::to_string(pairs.size());
-    return false;
-  }
+  if (pairs.size() < 4)
+    return fail("gyroscope calibration needs at least 4 rotations between static poses, got " +
+                std::to_string(pairs.size()));
   if (small_turns.size() * 4 > pairs.size())
     res.warnings.push_back(std::to_string(small_turns.size()) + " of " + std::to_string(pairs.size()) +
                            " rotations turned gravity by less than 5 deg (mostly about the vertical, which the "
                            "residual cannot see): rotate about horizontal axes too");
   Vec9 gp0;
-  if (!initial_gyro_params(cx, pairs, gp0, res)) return false;
+  if (Status s = initial_gyro_params(cx, pairs, gp0, res); !s) return s;
   SolveSummary gs = solve_gyro(cx.t, cx.gyr, pairs, gp0, opt.gyro_dt, opt.max_iterations);
   std::vector<std::size_t> rejected;
   if (gs.ok && !ref) rejected = reject_gyro_outliers(cx, pairs, gs);
-  if (!gs.ok) {
-    res.error = "gyroscope solver failed (" + gs.termination + ")" +
+  if (!gs.ok)
+    return fail("gyroscope solver failed (" + gs.termination + ")" +
                 (ref ? ": check the initial gyro scale guess, or run without --reference-mode (data-derived start)"
-                     : ": too few or too similar rotations between static poses");
-    return false;
-  }
+                     : ": too few or too similar rotations between static poses"));
   double gsigma2 = 0;
   Uncertainty gu = gyro_uncertainty(cx.t, cx.gyr, pairs, gs.p, opt.gyro_dt, gsigma2);
-  if (!gu.ok && !ref) {
-    res.error = "gyroscope calibration is not determined by these rotations: " + gu.why +
-                ". Rotate about all three axes between poses";
-    return false;
-  }
+  if (!gu.ok && !ref)
+    return fail("gyroscope calibration is not determined by these rotations: " + gu.why +
+                ". Rotate about all three axes between poses");
   if (!gu.ok) res.warnings.push_back("gyroscope standard deviations unavailable: " + gu.why);
   if (gu.ok && cx.acc_fit.u.ok) propagate_acc_uncertainty(cx, pairs, gs.p, gu);
-  if (!(gs.p.segment<3>(6).array().abs() > 0).all()) {
-    res.error = "gyroscope scale converged to zero: the rotations do not determine it";
-    return false;
-  }
+  if (!(gs.p.segment<3>(6).array().abs() > 0).all())
+    return fail("gyroscope scale converged to zero: the rotations do not determine it");
   fill_fit(res.gyr, gyr_model(gs.p, gyro_bias), gs, rejected, gu, gyr_std);
   if (gu.ok) {
     // Bias std: the mean of a still interval; sample scatter / sqrt(n) (white noise).
@@ -369,7 +359,7 @@ bool gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
         fmt("gyroscope rotations excite the parameters poorly (condition number %.3g); weakest combination: ",
             gu.condition) +
         gu.weakest);
-  return true;
+  return {};
 }
 
 }  // namespace imurt::methods::detail

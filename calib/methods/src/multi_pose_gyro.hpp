@@ -21,7 +21,7 @@ struct GyroStage {
   const AccPoses& poses;  // the poses' mean times and gravity directions
 };
 
-/// Fits the gyroscope into res.gyr (with warnings and notes); false with res.error when it cannot be determined.
-bool gyro_stage(const GyroStage& cx, MultiPoseResult& res);
+/// Fits the gyroscope into res.gyr (with warnings and notes); fails when it cannot be determined.
+[[nodiscard]] Status gyro_stage(const GyroStage& cx, MultiPoseResult& res);
 
 }  // namespace imurt::methods::detail

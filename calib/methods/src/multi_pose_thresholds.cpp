@@ -76,11 +76,10 @@ bool fit_threshold(const ThresholdSearch& cx, int k, ThresholdTrial& tr, AccFit&
   if (ref) {
     p0 = acc_params(opt.acc_guess);
   } else {
-    std::string why;
-    auto guess = ellipsoid_initial_guess(means, opt.gravity, why);
+    const Expected<corrector::TriadModel> guess = ellipsoid_initial_guess(means, opt.gravity);
     if (!guess) {
-      tr.note = "no initial guess: " + why;
-      fail_detail = why;
+      tr.note = "no initial guess: " + guess.error().message;
+      fail_detail = guess.error().message;
       return false;
     }
     p0 = acc_params(*guess);
@@ -124,7 +123,7 @@ std::string search_failure(const MultiPoseResult& res, const AccFit& best, const
 
 }  // namespace
 
-bool search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit& best) {
+Status search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit& best) {
   const bool ref = cx.opt.reference_mode;
   std::string fail_detail;
   for (int k = cx.opt.k_min; k <= cx.opt.k_max; ++k) {
@@ -141,11 +140,8 @@ bool search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit& 
       res.chosen_k = k;
     }
   }
-  if (res.chosen_k == 0 || (!ref && !best.u.ok)) {
-    res.error = search_failure(res, best, fail_detail, cx.opt);
-    return false;
-  }
-  return true;
+  if (res.chosen_k == 0 || (!ref && !best.u.ok)) return fail(search_failure(res, best, fail_detail, cx.opt));
+  return {};
 }
 
 }  // namespace imurt::methods::detail

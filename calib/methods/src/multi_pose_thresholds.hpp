@@ -22,8 +22,8 @@ struct ThresholdSearch {
   const MultiPoseOptions& opt;
 };
 
-/// Tries every threshold (res.trials) and keeps the best fit in `best` (res.chosen_k); false, with res.error saying
-/// why for each threshold, when none yields a determined accelerometer.
-bool search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit& best);
+/// Tries every threshold (res.trials) and keeps the best fit in `best` (res.chosen_k); fails, saying why for each
+/// threshold, when none yields a determined accelerometer.
+[[nodiscard]] Status search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit& best);
 
 }  // namespace imurt::methods::detail

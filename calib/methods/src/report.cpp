@@ -62,8 +62,8 @@ std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt)
     if (t.solved) line(o, "  cost %-11.5g score %-11.5g", t.final_cost, t.score);
     o += (t.k == r.chosen_k ? "  <- chosen  " : "  ") + t.note + "\n";
   }
-  if (!r.ok) {
-    o += "FAILED: " + r.error + "\n";
+  if (!r.status) {
+    o += "FAILED: " + r.status.error().message + "\n";
   } else {
     line(o, "chosen k = %d: %.0f static intervals; ", r.chosen_k, static_cast<double>(r.intervals.size()));
     o += std::string("selection by ") +

@@ -97,7 +97,7 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   LinearFitResult r;
   r.segments = segments;
   if (segments.empty()) {
-    r.error = "no segments to fit";
+    r.status = fail("no segments to fit");
     return r;
   }
   // Sufficient statistics per segment: a is constant within a segment, so the normal equations over every sample
@@ -108,8 +108,8 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   double n_total = 0;
   for (const auto& s : segments) {
     if (s.interval.size() == 0 || s.interval.end >= raw.size()) {
-      r.error = "segment " + interval_text(s.interval) + " lies outside the recording of " +
-                std::to_string(raw.size()) + " samples";
+      r.status = fail("segment " + interval_text(s.interval) + " lies outside the recording of " +
+                      std::to_string(raw.size()) + " samples");
       return r;
     }
     const auto n = static_cast<double>(s.interval.size());
@@ -122,7 +122,7 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   }
   const Eigen::Vector4d d = xtx.diagonal().cwiseSqrt();
   if ((d.array() <= 0).any()) {
-    r.error = "the true inputs never excite an axis (a column of the design is zero): every axis must be driven";
+    r.status = fail("the true inputs never excite an axis (a column of the design is zero): every axis must be driven");
     return r;
   }
   const Eigen::Matrix4d xtx_s = d.cwiseInverse().asDiagonal() * xtx * d.cwiseInverse().asDiagonal();
@@ -131,10 +131,10 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   r.condition_number = emin > 0 ? std::sqrt(emax / emin) : std::numeric_limits<double>::infinity();
   if (!(r.condition_number < 1e8)) {
     const Eigen::Vector4d v = es.eigenvectors().col(0);
-    r.error = text::format(
+    r.status = fail(text::format(
         "the segments do not determine bias and all three axes (design condition number %.3g); the unobservable "
         "combination is [offset %.2f, x %.2f, y %.2f, z %.2f]: add orientations/rates along it",
-        r.condition_number, v(0), v(1), v(2), v(3));
+        r.condition_number, v(0), v(1), v(2), v(3)));
     return r;
   }
   const Eigen::Matrix4d xtx_inv = xtx.inverse();
@@ -164,7 +164,8 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
 
   auto model = model_from_m(r.M, r.model.b);
   if (!model) {
-    r.error = "the fitted M is singular or has a zero diagonal in its inverse: check the recording's units and faces";
+    r.status =
+        fail("the fitted M is singular or has a zero diagonal in its inverse: check the recording's units and faces");
     return r;
   }
   r.model = *model;
@@ -202,7 +203,6 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   if (r.condition_number > 1e4)
     r.warnings.push_back(
         text::format("poorly conditioned design (condition number %.3g): add orientations", r.condition_number));
-  r.ok = true;
   return r;
 }
 
@@ -214,8 +214,8 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
   LinearFitResult r;
   const std::vector<double> stat = window_variance_norm(raw, window);
   if (stat.empty()) {
-    r.error = "the recording has " + std::to_string(raw.size()) + " samples, fewer than the detector window of " +
-              std::to_string(window);
+    r.status = fail("the recording has " + std::to_string(raw.size()) + " samples, fewer than the detector window of " +
+                    std::to_string(window));
     return r;
   }
   const double floor = statistic_floor(stat);
@@ -226,7 +226,7 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
     Assignment a = assign(raw, ivs, magnitude, allow_rest);
     if (a.missing.empty()) {
       r = fit_linear_triad(raw, a.segments);
-      if (r.ok) {
+      if (r.status) {
         // A face must be a face: the calibrated segment mean within 10 degrees of its assumed axis. Tilted holds
         // (a multi-pose recording fed to six-face) would otherwise give a confident-looking but wrong fit.
         for (const auto& seg : r.segments) {
@@ -235,11 +235,10 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
           const double c = cal.normalized().dot(seg.truth.normalized());
           const double deg = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
           if (deg > 10.0) {
-            r.ok = false;
-            r.error = interval_text(seg.interval) + " (taken as face " + seg.label + ") is " +
-                      text::format("%.1f", deg) +
-                      " degrees from that axis after calibration: the holds are not the six faces (for arbitrary "
-                      "attitudes use multi-pose)";
+            r.status = fail(interval_text(seg.interval) + " (taken as face " + seg.label + ") is " +
+                            text::format("%.1f", deg) +
+                            " degrees from that axis after calibration: the holds are not the six faces (for arbitrary "
+                            "attitudes use multi-pose)");
             return r;
           }
         }
@@ -252,8 +251,8 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
     tried += "\n  k=" + std::to_string(k) + ": " + std::to_string(ivs.size()) + " " + what +
              " segments of >= " + std::to_string(min_samples) + " samples, missing " + a.missing;
   }
-  r.error = std::string("could not find every ") + what + " orientation (each axis in both senses):" + tried +
-            "\n  hold each orientation still for longer, or check the recording";
+  r.status = fail(std::string("could not find every ") + what + " orientation (each axis in both senses):" + tried +
+                  "\n  hold each orientation still for longer, or check the recording");
   return r;
 }
 
@@ -262,7 +261,7 @@ LinearFitResult fit_from_recording(const std::vector<Eigen::Vector3d>& raw, int 
 LinearFitResult calibrate_six_face(const std::vector<Eigen::Vector3d>& acc, const SixFaceOptions& opt) {
   if (!(opt.gravity > 0) || !std::isfinite(opt.gravity)) {
     LinearFitResult r;
-    r.error = "local gravity must be a positive number of m/s^2";
+    r.status = fail("local gravity must be a positive number of m/s^2");
     return r;
   }
   return fit_from_recording(acc, opt.window, opt.min_segment_samples, opt.k_min, opt.k_max,
@@ -272,7 +271,7 @@ LinearFitResult calibrate_six_face(const std::vector<Eigen::Vector3d>& acc, cons
 LinearFitResult calibrate_rate_table(const std::vector<Eigen::Vector3d>& gyr, const RateTableOptions& opt) {
   if (!(opt.rates.array() > 0).all() || !opt.rates.allFinite()) {
     LinearFitResult r;
-    r.error = "table rates must be positive numbers of rad/s";
+    r.status = fail("table rates must be positive numbers of rad/s");
     return r;
   }
   return fit_from_recording(gyr, opt.window, opt.min_segment_samples, opt.k_min, opt.k_max, opt.rates, opt.use_rest,

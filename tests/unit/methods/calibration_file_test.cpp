@@ -45,7 +45,7 @@ c::ResidualStats residuals(double base, const char* unit) {
 
 m::TriadFit fit(double base, const char* unit, double cond) {
   m::TriadFit f;
-  f.ok = true;
+  f.solved = true;
   f.model = model(base);
   f.std = std_dev(base);
   f.residuals = residuals(base, unit);
@@ -55,7 +55,6 @@ m::TriadFit fit(double base, const char* unit, double cond) {
 
 m::LinearFitResult linear(double base, double cond, std::vector<std::string> warnings) {
   m::LinearFitResult r;
-  r.ok = true;
   r.model = model(base);
   r.std = std_dev(base);
   r.residuals = residuals(base, "raw");
@@ -87,7 +86,6 @@ void expect_triad(const std::optional<c::TriadCalibration>& got, double base, co
 
 m::MultiPoseResult multi_pose_result() {
   m::MultiPoseResult r;
-  r.ok = true;
   r.acc = fit(100, "m/s^2", 12.5);
   r.gyr = fit(200, "1", 0);  // 0: condition number not computed
   r.chosen_k = 4;

@@ -125,7 +125,7 @@ inline Result run(int seeds, int poses, unsigned first_seed, const Protocol& pro
     o.acc_bias_rw = proto.acc_bias_rw;
     const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
     auto& out = runs[static_cast<std::size_t>(s)];
-    if (!r.ok) return;
+    if (!r.status) return;
     out.ok = true;
     out.err.assign(18, 0.0);
     out.sd.assign(18, 0.0);
@@ -180,7 +180,7 @@ inline Result run_six_face(int seeds, int cycles, double hold_s, unsigned first_
     o.gravity = cfg.gravity;
     const auto r = m::calibrate_six_face(run.acc, o);
     auto& out = runs[static_cast<std::size_t>(s)];
-    if (!r.ok) return;
+    if (!r.status) return;
     out.ok = true;
     const int ti[6][2] = {{0, 1}, {0, 2}, {1, 2}, {1, 0}, {2, 0}, {2, 1}};
     out.acc_in = true;

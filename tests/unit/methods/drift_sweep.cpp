@@ -68,9 +68,9 @@ int main(int argc, char** argv) {
       if (const char* k = std::getenv("ACC_RW")) o.acc_bias_rw = std::atof(k);
       if (knots[q] >= 0) o.acc_bias_knot_s = knots[q];
       const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
-      if (!r.ok) {
+      if (!r.status) {
         std::printf("seed %llu knot %g: FAILED %s\n", static_cast<unsigned long long>(cfg.seed), knots[q],
-                    r.error.c_str());
+                    r.status.error().message.c_str());
         continue;
       }
       const int ai[3][2] = {{0, 1}, {0, 2}, {1, 2}};

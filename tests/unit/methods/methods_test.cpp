@@ -69,7 +69,7 @@ TEST(SixFace, ExactDataRecoversParameters) {
   m::SixFaceOptions o;
   o.gravity = tr.g;
   const auto r = m::calibrate_six_face(rec.acc, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   EXPECT_EQ(r.segments.size(), 6u);
   // Upper-triangular truth is a special case of the full unit-diagonal T of the six-position method.
   expect_model_near(r.model, tr.acc, 1e-9, 1e-9, 1e-6);
@@ -81,7 +81,7 @@ TEST(SixFace, IdentityModelGivesIdentity) {
   tr.acc = imurt::corrector::TriadModel{};
   const auto rec = synth::six_face(tr);
   const auto r = m::calibrate_six_face(rec.acc, {});
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   expect_model_near(r.model, imurt::corrector::TriadModel{}, 1e-12, 1e-12, 1e-12);
 }
 
@@ -90,7 +90,7 @@ TEST(SixFace, LinearFitWithNoiseGivesHonestStd) {
   tr.acc_noise = 3.0;  // counts
   const auto rec = synth::six_face(tr, 20);
   const auto r = m::calibrate_six_face(rec.acc, {});
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   for (int j = 0; j < 3; ++j) {
     EXPECT_GT(r.std.K(j), 0);
     EXPECT_LT(std::abs(r.model.K(j) - tr.acc.K(j)), 5 * r.std.K(j));
@@ -106,17 +106,17 @@ TEST(SixFace, MissingFaceIsExplained) {
             2);
   b.hold(5);
   const auto r = m::calibrate_six_face(b.take().acc, {});
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("missing"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("-z"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("missing"), std::string::npos) << r.status.error().message;
+  EXPECT_NE(r.status.error().message.find("-z"), std::string::npos) << r.status.error().message;
 }
 
 TEST(SixFace, DegenerateSegmentsAreRejectedNotNaN) {
   std::vector<Eigen::Vector3d> raw(600, Eigen::Vector3d(1, 2, 3));
   std::vector<m::KnownSegment> segs{{{0, 99}, {0, 0, 9.8}, "+z"}, {{100, 199}, {0, 0, 9.8}, "+z"}};
   const auto r = m::fit_linear_triad(raw, segs);
-  EXPECT_FALSE(r.ok);
-  EXPECT_FALSE(r.error.empty());
+  EXPECT_FALSE(r.status);
+  EXPECT_FALSE(r.status.error().message.empty());
 }
 
 TEST(ModelFromM, RoundTrip) {
@@ -148,7 +148,7 @@ TEST(RateTable, ExactDataRecoversParameters) {
   m::RateTableOptions o;
   o.rates = Eigen::Vector3d::Constant(rate);
   const auto r = m::calibrate_rate_table(raw, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   expect_model_near(r.model, tr.gyr, 1e-9, 1e-9, 1e-6);
 }
 
@@ -163,9 +163,8 @@ TEST(MultiPose, EllipsoidGuessIsExactOnExactMeans) {
     const Eigen::Vector3d u = Eigen::Vector3d(nd(rng), nd(rng), nd(rng)).normalized();
     means.push_back(tr.acc.invert(u * tr.g));
   }
-  std::string why;
-  const auto g = m::ellipsoid_initial_guess(means, tr.g, why);
-  ASSERT_TRUE(g.has_value()) << why;
+  const auto g = m::ellipsoid_initial_guess(means, tr.g);
+  ASSERT_TRUE(g.has_value()) << g.error().message;
   expect_model_near(*g, tr.acc, 1e-8, 1e-8, 1e-4);
 }
 
@@ -191,7 +190,7 @@ TEST(MultiPose, ExactDataRecoversParametersDefaultMode) {
   m::MultiPoseOptions o;
   o.gravity = tr.g;
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
   EXPECT_EQ(r.intervals.size(), 25u);
   expect_model_near(r.acc.model, tr.acc, 1e-9, 1e-9, 1e-5);
   // Gyro: RK4 on 100 Hz samples limits the recovery (the integrated rotations are exact to ~1e-10 per move).
@@ -210,7 +209,7 @@ TEST(MultiPose, ExactDataRecoversParametersReferenceMode) {
   o.acc_guess.b = Eigen::Vector3d::Constant(32768);
   o.gyr_guess.K = Eigen::Vector3d::Constant(1.0 / 6258.0);
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
   expect_model_near(r.acc.model, tr.acc, 1e-9, 1e-9, 1e-5);
   expect_model_near(r.gyr.model, tr.gyr, 1e-7, 1e-7, 1e-6);
 }
@@ -221,7 +220,7 @@ TEST(MultiPose, IdentityModelGivesIdentity) {
   m::MultiPoseOptions o;
   o.gravity = tr.g;
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   expect_model_near(r.acc.model, imurt::corrector::TriadModel{}, 1e-9, 1e-9, 1e-9);
   expect_model_near(r.gyr.model, imurt::corrector::TriadModel{}, 1e-7, 1e-7, 1e-12);
 }
@@ -234,12 +233,12 @@ TEST(MultiPose, RejectsABadPoseAndSaysSo) {
   m::MultiPoseOptions o;
   o.gravity = tr.g;
   auto clean = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(clean.ok) << clean.error;
+  ASSERT_TRUE(clean.status) << clean.status.error().message;
   // Disturb one pose: a constant offset of 40 counts (~0.1 m/s^2) over the whole of pose 10 (someone leaning on it).
   const auto iv = clean.intervals[10];
   for (std::size_t i = iv.start; i <= iv.end; ++i) rec.acc[i] += Eigen::Vector3d(40, -30, 25);
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   ASSERT_FALSE(r.acc.rejected.empty()) << m::format_report(r, o);
   EXPECT_EQ(r.acc.rejected[0], 10u);
   bool warned = false;
@@ -253,12 +252,12 @@ TEST(MultiPose, TooFewIntervalsIsExplainedPerThreshold) {
   const auto rec = synth::multi_pose(tr, 6);
   m::MultiPoseOptions o;
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("k=2"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("k=10"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("7 of >= 100 samples"), std::string::npos) << r.error;
+  ASSERT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("k=2"), std::string::npos) << r.status.error().message;
+  EXPECT_NE(r.status.error().message.find("k=10"), std::string::npos) << r.status.error().message;
+  EXPECT_NE(r.status.error().message.find("7 of >= 100 samples"), std::string::npos) << r.status.error().message;
   EXPECT_EQ(r.trials.size(), 9u);
-  EXPECT_FALSE(r.acc.ok);
+  EXPECT_FALSE(r.acc.solved);
   EXPECT_TRUE(r.acc.model.K.allFinite());
 }
 
@@ -266,8 +265,8 @@ TEST(MultiPose, NoStaticStartIsExplained) {
   const auto tr = synth::default_truth();
   auto rec = synth::multi_pose(tr, 20, 7, 0.0);
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, {});
-  ASSERT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("static period"), std::string::npos) << r.error;
+  ASSERT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("static period"), std::string::npos) << r.status.error().message;
 }
 
 TEST(MultiPose, SimilarPosesAreReportedAndUnobservableFails) {
@@ -286,20 +285,20 @@ TEST(MultiPose, SimilarPosesAreReportedAndUnobservableFails) {
   }
   const auto rec = b.take();
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, {});
-  ASSERT_FALSE(r.ok);
-  EXPECT_FALSE(r.error.empty());
-  EXPECT_EQ(r.error.find("nan"), std::string::npos);
+  ASSERT_FALSE(r.status);
+  EXPECT_FALSE(r.status.error().message.empty());
+  EXPECT_EQ(r.status.error().message.find("nan"), std::string::npos);
 }
 
 TEST(MultiPose, BadInputIsRejected) {
   std::vector<double> t{0, 1, 1};
   std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d::Zero());
   auto r = m::calibrate_multi_pose(t, v, v, {});
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("increase"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("increase"), std::string::npos) << r.status.error().message;
   v[1](0) = NAN;
   r = m::calibrate_multi_pose({0, 1, 2}, v, v, {});
-  EXPECT_NE(r.error.find("non-finite"), std::string::npos) << r.error;
+  EXPECT_NE(r.status.error().message.find("non-finite"), std::string::npos) << r.status.error().message;
 }
 
 // ---------- multi-pose: drifting accelerometer bias ----------
@@ -314,7 +313,7 @@ TEST(MultiPoseDrift, LinearDriftIsRecoveredExactly) {
   o.gravity = tr.g;
   o.acc_bias_knot_s = 60;
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
   ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
   EXPECT_EQ(r.acc_bias.knot_t_s.size(), 6u);  // 320 s / 60 s -> 5 intervals
   // Mean of b(t) over the still samples of the intervals used.
@@ -343,7 +342,7 @@ TEST(MultiPoseDrift, LinearDriftIsRecoveredExactly) {
 
   o.acc_bias_knot_s = 0;  // control: a constant bias cannot follow the ramp
   const auto c = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(c.ok) << c.error;
+  ASSERT_TRUE(c.status) << c.status.error().message;
   EXPECT_FALSE(c.acc_bias.modelled);
   double worst = 0;
   for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(c.acc.model.K(j) / tr.acc.K(j) - 1.0));
@@ -357,7 +356,7 @@ TEST(MultiPoseDrift, TooFewPosesPerKnotIntervalFallsBackAndSaysSo) {
   o.gravity = tr.g;
   o.acc_bias_knot_s = 10;  // ~2 poses per interval
   const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   EXPECT_FALSE(r.acc_bias.modelled);
   bool warned = false;
   for (const auto& w : r.warnings) warned = warned || w.find("knot interval") != std::string::npos;
@@ -378,7 +377,7 @@ TEST(MultiPoseDrift, RandomWalkPriorWeakChangesNothingStrongTiesTheKnots) {
   o.acc_bias_knot_s = 60;
   o.acc_bias_rw = 1.0;  // a random walk far above this drift's (K 2e-4 would call its 3e-3 m/s^2 per knot 2 sigma)
   auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
   ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
   EXPECT_NE(r.acc_bias.how.find("random-walk prior"), std::string::npos) << r.acc_bias.how;
   ASSERT_EQ(r.acc_bias.knot_t_s.size(), 6u);
@@ -392,7 +391,7 @@ TEST(MultiPoseDrift, RandomWalkPriorWeakChangesNothingStrongTiesTheKnots) {
 
   o.acc_bias_rw = 1e-12;  // a random walk this small: the knots cannot move
   r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   ASSERT_TRUE(r.acc_bias.modelled);
   const double ramp = (tr.acc_bias_rate * (rec.t.back() - rec.t.front())).cwiseAbs().maxCoeff();
   EXPECT_LT(r.acc_bias.max_abs_drift.maxCoeff(), 1e-3 * ramp);
@@ -403,16 +402,16 @@ TEST(MultiPoseDrift, RandomWalkPriorWeakChangesNothingStrongTiesTheKnots) {
   for (double bad : {-1e-4, std::nan("")}) {
     o.acc_bias_rw = bad;
     r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-    EXPECT_FALSE(r.ok);
-    EXPECT_NE(r.error.find("random walk"), std::string::npos) << r.error;
+    EXPECT_FALSE(r.status);
+    EXPECT_NE(r.status.error().message.find("random walk"), std::string::npos) << r.status.error().message;
   }
   o = m::MultiPoseOptions{};
   o.gravity = tr.g;
   o.reference_mode = true;
   o.acc_bias_rw = 2e-4;
   r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("reference mode"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("reference mode"), std::string::npos) << r.status.error().message;
 }
 
 // With the prior, knots 20 s apart (~4 poses per interval, which the free fit refuses: the control) are fitted on
@@ -426,11 +425,11 @@ TEST(MultiPoseDrift, RandomWalkPriorAllowsDenseKnots) {
   o.gravity = tr.g;
   o.acc_bias_knot_s = 20;
   auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   EXPECT_FALSE(r.acc_bias.modelled) << r.acc_bias.how;
   o.acc_bias_rw = 2e-4;
   r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error << "\n" << m::format_report(r, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
   ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
   EXPECT_EQ(r.acc_bias.knot_t_s.size(), 17u);  // 320 s / 20 s
   for (int j = 0; j < 3; ++j) {
@@ -446,18 +445,18 @@ TEST(MultiPoseDrift, AutomaticIsConstantForShortRecordsAndRejectsBadValues) {
   m::MultiPoseOptions o;
   o.gravity = tr.g;
   auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   EXPECT_FALSE(r.acc_bias.modelled);
   EXPECT_NE(r.acc_bias.how.find("automatic"), std::string::npos) << r.acc_bias.how;
   o.acc_bias_knot_s = -5;
   r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("knot spacing"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("knot spacing"), std::string::npos) << r.status.error().message;
   o.acc_bias_knot_s = 60;
   o.reference_mode = true;
   r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("reference mode"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("reference mode"), std::string::npos) << r.status.error().message;
 }
 
 TEST(StaticPlot, WritesAnSvgWithIntervals) {

@@ -30,7 +30,7 @@ TEST(SimAccuracy, TurntableGyroWithinIssueBounds) {
   m::RateTableOptions o;
   o.rates = cfg.profile.turntable_rates;
   const auto r = m::calibrate_rate_table(run.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   const double mis = max_offdiag(r.model.T - run.gyr_truth.T);
   const double scale = (r.model.K.cwiseQuotient(run.gyr_truth.K) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
   std::printf("turntable: gyro misalignment error %.2e (bound 1e-3), scale error %.2e (bound 5e-4)\n", mis, scale);
@@ -46,7 +46,7 @@ TEST(SimAccuracy, SixFaceAccWithinReportedUncertainty) {
   m::SixFaceOptions o;
   o.gravity = cfg.gravity;
   const auto r = m::calibrate_six_face(run.acc, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   for (int j = 0; j < 3; ++j) {
     const double ek = r.model.K(j) - run.acc_truth.K(j), eb = r.model.b(j) - run.acc_bias_seen(j);
     std::printf("six-face acc axis %d: scale error %.2e (1 sigma %.2e), bias error %.2e m/s^2 (1 sigma %.2e)\n", j, ek,
@@ -69,7 +69,7 @@ TEST(SimAccuracy, MultiPoseGyroWithinIssueBoundsAccAtNoiseLimit) {
   m::MultiPoseOptions o;
   o.gravity = cfg.gravity;
   const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r.status) << r.status.error().message;
   const double gmis = max_offdiag(r.gyr.model.T - run.gyr_truth.T);
   const double gscale = (r.gyr.model.K.cwiseQuotient(run.gyr_truth.K) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
   std::printf("multi-pose: gyro misalignment error %.2e (bound 1e-3), scale error %.2e (bound 5e-4)\n", gmis, gscale);

@@ -64,11 +64,11 @@ TEST(SimAccDrift, HighAccuracyProtocolDriftModelBeatsConstantBias) {
     m::MultiPoseOptions o;
     o.gravity = 9.80665;
     const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);  // automatic bias model
-    ASSERT_TRUE(r.ok) << r.error;
+    ASSERT_TRUE(r.status) << r.status.error().message;
     ASSERT_TRUE(r.acc_bias.modelled) << r.acc_bias.how;
     o.acc_bias_knot_s = 0;
     const auto c = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
-    ASSERT_TRUE(c.ok) << c.error;
+    ASSERT_TRUE(c.status) << c.status.error().message;
     ASSERT_FALSE(c.acc_bias.modelled);
     const Errors d = errors(r, run), k = errors(c, run);
     // The fitted b(t) follows the true bias (b + random walk) at the knots, to the white-noise level of a knot

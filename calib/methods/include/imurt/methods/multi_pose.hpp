@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/corrector/model.hpp"
 #include "imurt/methods/static_detector.hpp"
 
@@ -99,7 +100,7 @@ struct ThresholdTrial {
 
 /// Result of one triad's nonlinear fit.
 struct TriadFit {
-  bool ok = false;
+  bool solved = false;
   corrector::TriadModel model;
   calib_file::TriadStd std;             ///< 1-sigma from ceres::Covariance scaled by the residual variance
   calib_file::ResidualStats residuals;  ///< per pose (acc) / per pose pair (gyro)
@@ -112,8 +113,8 @@ struct TriadFit {
 };
 
 struct MultiPoseResult {
-  bool ok = false;
-  std::string error;              ///< set when !ok: what failed and why, never a NaN result
+  /// What failed and why (never a NaN result); the diagnostics below are filled as far as the method got.
+  Status status;
   Interval init_interval;         ///< initial static interval used (noise level, gyro bias)
   double init_variance_norm = 0;  ///< |per-axis variance| over it (the threshold unit)
   std::vector<ThresholdTrial> trials;
@@ -136,9 +137,9 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t_s, const std::
 std::string format_report(const MultiPoseResult& r, const MultiPoseOptions& opt);
 
 /// Closed-form initial accelerometer model from static-interval means: fits the quadric (m - b)^T Q (m - b) = |g|^2,
-/// then T K = chol(Q) (upper triangular, positive diagonal). nullopt (with why) when Q is not positive definite.
-std::optional<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means, double gravity,
-                                                             std::string& why);
+/// then T K = chol(Q) (upper triangular, positive diagonal). Fails, saying why, when Q is not positive definite.
+[[nodiscard]] Expected<corrector::TriadModel> ellipsoid_initial_guess(const std::vector<Eigen::Vector3d>& means,
+                                                                      double gravity);
 
 /// Rotation from integrating body rates w (rad/s) over samples [first, last] with imu_tk's quaternion RK4 (k1 at w_i,
 /// k2 and k3 at (w_i + w_{i+1}) / 2, k4 at w_{i+1}, renormalised every step); dt from t_s, or fixed_dt when > 0.

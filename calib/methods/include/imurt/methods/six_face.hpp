@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/core/expected.hpp"
 #include "imurt/corrector/model.hpp"
 #include "imurt/methods/static_detector.hpp"
 
@@ -26,8 +27,7 @@ struct KnownSegment {
 };
 
 struct LinearFitResult {
-  bool ok = false;
-  std::string error;            ///< why it failed (missing faces, singular design, ...)
+  Status status;                ///< why it failed (missing faces, singular design, ...)
   corrector::TriadModel model;  ///< a = T K (raw - b)
   calib_file::TriadStd std;     ///< 1-sigma, from the least-squares covariance propagated to T, K, b
   Eigen::Matrix3d M = Eigen::Matrix3d::Identity();  ///< raw = b + M a

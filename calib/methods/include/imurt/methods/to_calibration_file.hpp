@@ -35,7 +35,7 @@ calib_file::TriadCalibration to_triad_calibration(const corrector::TriadModel& m
 /// Multi-pose: method "multi-pose" (or "multi-pose (imu_tk reference mode)"), both triads, the result's warnings;
 /// settings gravity_mps2, reference_mode, window_samples, threshold_k (chosen), static_intervals, init_static_s (the
 /// initial static interval used, from t_s), in default mode acc_bias_knots (auto, 0 or the requested spacing, s) and
-/// acc_bias_knot_spacing_s (as fitted, 0: constant bias), then ctx.settings. Meant for a successful result (r.ok).
+/// acc_bias_knot_spacing_s (as fitted, 0: constant bias), then ctx.settings. Meant for a successful result (r.status).
 calib_file::CalibrationFile to_calibration_file(const MultiPoseResult& r, const MultiPoseOptions& opt,
                                                 const std::vector<double>& t_s, const FileContext& ctx);
 
