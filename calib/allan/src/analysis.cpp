@@ -82,10 +82,13 @@ AllanResult analyze_sums(const AllanSums& sums, double dt, const AnalysisConfig&
   r.samples = sums.samples;
   r.curve = make_curve(sums, dt, cfg.max_tau_fraction, cfg.fit.confidence);
   for (int a = 0; a < kAxes; ++a) r.fits[a] = fit_axis(r.curve, a, cfg.fit);
-  for (int tr = 0; tr < 2; ++tr)
+  for (int tr = 0; tr < 2; ++tr) {
+    const auto& axes = r.fits;  // the triad's three axes: 3 tr, 3 tr + 1, 3 tr + 2
+    const std::size_t a0 = std::size_t{3} * static_cast<std::size_t>(tr);
     for (int j = 0; j < kTerms; ++j)
-      r.combined[tr][j] = combine({&r.fits[3 * tr].p[j], &r.fits[3 * tr + 1].p[j], &r.fits[3 * tr + 2].p[j]},
-                                  static_cast<Term>(j), cfg.fit.confidence);
+      r.combined[tr][j] =
+          combine({&axes[a0].p[j], &axes[a0 + 1].p[j], &axes[a0 + 2].p[j]}, static_cast<Term>(j), cfg.fit.confidence);
+  }
   return r;
 }
 

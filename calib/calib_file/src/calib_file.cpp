@@ -303,7 +303,8 @@ Status validate_triad(const TriadCalibration& t, bool is_gyro, const std::string
   }
   const Eigen::Matrix3d tk = t.model.T * t.model.K.asDiagonal();
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(tk);
-  const auto sv = svd.singularValues();
+  // A copy: a reference into the SVD trips g++ 12's -Wmaybe-uninitialized.
+  const Eigen::Vector3d sv = svd.singularValues();  // NOLINT(performance-unnecessary-copy-initialization)
   const double cond = sv(2) > 0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
   if (!(cond < kMaxCondition))
     return fail(text::format("%s.T: T K is singular or ill-conditioned (condition number %g, expected < %g)",

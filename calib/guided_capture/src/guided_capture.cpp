@@ -73,7 +73,7 @@ void GuidedCapture::set_instruction() {
 bool GuidedCapture::try_accept(const Eigen::Vector3d& mean, std::uint64_t first, std::uint64_t last) {
   const double norm = mean.norm();
   if (!(norm > 0)) {
-    events_.push_back("zero acceleration mean: is the accelerometer output on?");
+    events_.emplace_back("zero acceleration mean: is the accelerometer output on?");
     return false;
   }
   const Eigen::Vector3d u = mean / norm;

@@ -173,7 +173,7 @@ LinearFitResult fit_linear_triad(const std::vector<Eigen::Vector3d>& raw, const 
   // Covariance: each output row r is an independent linear fit with sigma_r^2 = RSS_r / (N - 4).
   const double dof = n_total - 4.0;
   Eigen::Vector3d sigma2 = dof > 0 ? Eigen::Vector3d(rss / dof) : Eigen::Vector3d::Zero();
-  if (dof <= 0) r.warnings.push_back("no degrees of freedom left: standard deviations are not available");
+  if (dof <= 0) r.warnings.emplace_back("no degrees of freedom left: standard deviations are not available");
   for (int row = 0; row < 3; ++row) {
     r.std.b(row) = std::sqrt(sigma2(row) * xtx_inv(0, 0));
     for (int c = 0; c < 3; ++c) r.M_std(row, c) = std::sqrt(sigma2(row) * xtx_inv(1 + c, 1 + c));

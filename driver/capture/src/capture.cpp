@@ -40,8 +40,8 @@ std::uint64_t get_u64(const std::uint8_t* p) {
 void put_string(std::uint8_t* p, const std::string& s) {
   std::memset(p, 0, kStringField);
   // A fixed-width, zero-padded field: a value of exactly kStringField bytes has no terminator by design.
-  std::memcpy(p, s.data(),
-              s.size() < kStringField ? s.size() : kStringField);  // NOLINT(bugprone-not-null-terminated-result)
+  // NOLINTNEXTLINE(bugprone-not-null-terminated-result)
+  std::memcpy(p, s.data(), s.size() < kStringField ? s.size() : kStringField);
 }
 std::string get_string(const std::uint8_t* p) {
   std::size_t n = 0;

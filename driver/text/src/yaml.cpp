@@ -85,7 +85,7 @@ Expected<YamlReader> YamlReader::load_string(const std::string& text, std::strin
   } catch (const std::exception& e) {
     return imurt::fail(source + ": not valid YAML: " + e.what());
   }
-  return YamlReader(std::move(root), std::move(source));
+  return YamlReader(root, std::move(source));
 }
 
 std::string YamlReader::where(const YAML::Node& n) const {

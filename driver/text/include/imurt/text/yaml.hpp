@@ -102,7 +102,8 @@ class YamlReader {
   [[nodiscard]] Unexpected fail_key(const std::string& key, const std::string& what) const;
 
  private:
-  YamlReader(YAML::Node root, std::string source) : root_(std::move(root)), source_(std::move(source)) {}
+  // YAML::Node has reference semantics and no move constructor: a copy shares the document.
+  YamlReader(const YAML::Node& root, std::string source) : root_(root), source_(std::move(source)) {}
   YAML::Node root_;
   std::string source_;
 };
