@@ -14,6 +14,7 @@
 #include <limits>
 #include <sstream>
 
+#include "imurt/core/enum_names.hpp"
 #include "imurt/text/format.hpp"
 #include "imurt/text/yaml.hpp"
 
@@ -240,37 +241,28 @@ bool all_finite(const TriadCalibration& t) {
 
 }  // namespace
 
+namespace {
+constexpr EnumNames<RawUnit, 5> kRawUnitNames{{{RawUnit::kCount, "count"},
+                                               {RawUnit::kMetersPerSecond2, "m/s^2"},
+                                               {RawUnit::kG, "g"},
+                                               {RawUnit::kRadPerSecond, "rad/s"},
+                                               {RawUnit::kDegPerSecond, "deg/s"}}};
+constexpr EnumNames<OutputUnit, 2> kOutputUnitNames{
+    {{OutputUnit::kMetersPerSecond2, "m/s^2"}, {OutputUnit::kRadPerSecond, "rad/s"}}};
+}  // namespace
+
 const char* to_string(RawUnit u) noexcept {
-  switch (u) {
-    case RawUnit::kCount:
-      return "count";
-    case RawUnit::kMetersPerSecond2:
-      return "m/s^2";
-    case RawUnit::kG:
-      return "g";
-    case RawUnit::kRadPerSecond:
-      return "rad/s";
-    case RawUnit::kDegPerSecond:
-      return "deg/s";
-  }
-  return "?";
+  return enum_name(u, kRawUnitNames);
 }
 const char* to_string(OutputUnit u) noexcept {
   return u == OutputUnit::kMetersPerSecond2 ? "m/s^2" : "rad/s";
 }
 
 std::optional<RawUnit> parse_raw_unit(const std::string& s) noexcept {
-  if (s == "count") return RawUnit::kCount;
-  if (s == "m/s^2") return RawUnit::kMetersPerSecond2;
-  if (s == "g") return RawUnit::kG;
-  if (s == "rad/s") return RawUnit::kRadPerSecond;
-  if (s == "deg/s") return RawUnit::kDegPerSecond;
-  return std::nullopt;
+  return parse_enum(s, kRawUnitNames);
 }
 std::optional<OutputUnit> parse_output_unit(const std::string& s) noexcept {
-  if (s == "m/s^2") return OutputUnit::kMetersPerSecond2;
-  if (s == "rad/s") return OutputUnit::kRadPerSecond;
-  return std::nullopt;
+  return parse_enum(s, kOutputUnitNames);
 }
 
 std::string utc_now_iso8601() {

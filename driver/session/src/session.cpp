@@ -9,26 +9,19 @@
 #include <cstring>
 #include <utility>
 
+#include "imurt/core/enum_names.hpp"
+
 namespace imurt::session {
 
 const char* to_string(SessionState s) noexcept {
-  switch (s) {
-    case SessionState::kIdle:
-      return "idle";
-    case SessionState::kConnecting:
-      return "connecting";
-    case SessionState::kConfiguring:
-      return "configuring";
-    case SessionState::kStreaming:
-      return "streaming";
-    case SessionState::kReconnecting:
-      return "reconnecting";
-    case SessionState::kStopped:
-      return "stopped";
-    case SessionState::kFailed:
-      return "failed";
-  }
-  return "?";
+  static constexpr EnumNames<SessionState, 7> kNames{{{SessionState::kIdle, "idle"},
+                                                      {SessionState::kConnecting, "connecting"},
+                                                      {SessionState::kConfiguring, "configuring"},
+                                                      {SessionState::kStreaming, "streaming"},
+                                                      {SessionState::kReconnecting, "reconnecting"},
+                                                      {SessionState::kStopped, "stopped"},
+                                                      {SessionState::kFailed, "failed"}}};
+  return enum_name(s, kNames);
 }
 
 namespace {

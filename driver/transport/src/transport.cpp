@@ -14,20 +14,15 @@
 #include <cstring>
 #include <string>
 
+#include "imurt/core/enum_names.hpp"
+
 namespace imurt::transport {
 
 const char* to_string(IoStatus s) noexcept {
-  switch (s) {
-    case IoStatus::kOk:
-      return "ok";
-    case IoStatus::kTimeout:
-      return "timeout";
-    case IoStatus::kEof:
-      return "hang-up";
-    case IoStatus::kError:
-      return "error";
-  }
-  return "?";
+  using enum IoStatus;
+  static constexpr EnumNames<IoStatus, 4> kNames{
+      {{kOk, "ok"}, {kTimeout, "timeout"}, {kEof, "hang-up"}, {kError, "error"}}};
+  return enum_name(s, kNames);
 }
 
 bool is_absent(const Error& e) noexcept {
@@ -58,6 +53,18 @@ bool is_hangup_errno(int e) noexcept {
   return e == EIO || e == ENXIO || e == ENODEV || e == EPIPE || e == EBADF;
 }
 
+// `r` as it stands when the transfer stops: why, and the errno behind it (0 when none).
+IoResult ended(IoResult r, IoStatus status, int error_code = 0) noexcept {
+  r.status = status;
+  r.error_code = error_code;
+  return r;
+}
+
+// A read() or write() that failed with errno `e`: a hang-up errno ends the stream, any other is an error.
+IoResult failed(IoResult r, int e) noexcept {
+  return ended(r, is_hangup_errno(e) ? IoStatus::kEof : IoStatus::kError, e);
+}
+
 int poll_timeout_ms(Nanoseconds deadline_ns) noexcept {
   const Nanoseconds left = deadline_ns - monotonic_now();
   if (left <= 0) return 0;
@@ -82,56 +89,33 @@ IoResult got_bytes(std::size_t n, std::size_t size, bool& drained) noexcept {
 // arrive one at a time (400 Hz). A full read leaves it false: more bytes may wait, read at once.
 IoResult fd_read(int fd, std::span<std::uint8_t> buf, Nanoseconds deadline_ns, bool& drained) noexcept {
   IoResult r;
-  if (fd < 0) {
-    r.status = IoStatus::kError;
-    r.error_code = EBADF;
-    return r;
-  }
+  if (fd < 0) return ended(r, IoStatus::kError, EBADF);
   bool wait_first = drained;
   for (;;) {
     if (!wait_first) {
       const ssize_t n = ::read(fd, buf.data(), buf.size());
       if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained);
-      if (n == 0) {  // a tty returns 0 after hang-up
-        r.status = IoStatus::kEof;
-        return r;
-      }
+      if (n == 0) return ended(r, IoStatus::kEof);  // a tty returns 0 after hang-up
       if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK) {
-        r.error_code = errno;
-        r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
-        return r;
-      }
+      if (errno != EAGAIN && errno != EWOULDBLOCK) return failed(r, errno);
     }
     wait_first = false;
     pollfd p{fd, POLLIN, 0};
     const int pr = ::poll(&p, 1, poll_timeout_ms(deadline_ns));
     if (pr < 0) {
       if (errno == EINTR) continue;
-      r.status = IoStatus::kError;
-      r.error_code = errno;
-      return r;
+      return ended(r, IoStatus::kError, errno);
     }
-    if (pr == 0) {
-      r.status = IoStatus::kTimeout;
-      return r;
-    }
-    if ((p.revents & POLLIN) == 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
-      r.status = IoStatus::kEof;
-      r.error_code = (p.revents & POLLNVAL) ? EBADF : EIO;
-      return r;
-    }
+    if (pr == 0) return ended(r, IoStatus::kTimeout);
+    if ((p.revents & POLLIN) == 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0)
+      return ended(r, IoStatus::kEof, (p.revents & POLLNVAL) ? EBADF : EIO);
     // readable (possibly with POLLHUP: drain the remaining bytes first)
   }
 }
 
 IoResult fd_write(int fd, std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
   IoResult r;
-  if (fd < 0) {
-    r.status = IoStatus::kError;
-    r.error_code = EBADF;
-    return r;
-  }
+  if (fd < 0) return ended(r, IoStatus::kError, EBADF);
   while (r.bytes < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + r.bytes, bytes.size() - r.bytes);
     if (n > 0) {
@@ -139,28 +123,13 @@ IoResult fd_write(int fd, std::span<const std::uint8_t> bytes, Nanoseconds deadl
       continue;
     }
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
-      r.error_code = errno;
-      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
-      return r;
-    }
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) return failed(r, errno);
     pollfd p{fd, POLLOUT, 0};
     const int pr = ::poll(&p, 1, poll_timeout_ms(deadline_ns));
     if (pr < 0 && errno == EINTR) continue;
-    if (pr < 0) {
-      r.status = IoStatus::kError;
-      r.error_code = errno;
-      return r;
-    }
-    if (pr == 0) {
-      r.status = IoStatus::kTimeout;
-      return r;
-    }
-    if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) {
-      r.status = IoStatus::kEof;
-      r.error_code = EIO;
-      return r;
-    }
+    if (pr < 0) return ended(r, IoStatus::kError, errno);
+    if (pr == 0) return ended(r, IoStatus::kTimeout);
+    if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) return ended(r, IoStatus::kEof, EIO);
   }
   r.status = IoStatus::kOk;
   return r;
@@ -273,28 +242,19 @@ IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadlin
     if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained_);
     if (n < 0 && errno == EINTR) {
       // A signal (stop request): report a timeout so the caller re-checks its flags.
-      r.status = IoStatus::kTimeout;
-      return r;
+      return ended(r, IoStatus::kTimeout);
     }
-    if (n < 0) {
-      r.error_code = errno;
-      r.status = is_hangup_errno(errno) ? IoStatus::kEof : IoStatus::kError;
-      return r;
-    }
+    if (n < 0) return failed(r, errno);
     // n == 0: VTIME passed without a byte, or the tty hung up (a hung-up tty polls POLLIN | POLLHUP and reads 0).
     pollfd p{rfd_, POLLIN, 0};
     const int pr = ::poll(&p, 1, 0);
-    if (pr > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
-      r.status = IoStatus::kEof;
-      r.error_code = (p.revents & POLLNVAL) ? EBADF : EIO;
-      return r;
-    }
+    if (pr > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0)
+      return ended(r, IoStatus::kEof, (p.revents & POLLNVAL) ? EBADF : EIO);
     if (pr > 0 && (p.revents & POLLIN) != 0 && !retried) {  // a byte arrived just after the timeout
       retried = true;
       continue;
     }
-    r.status = IoStatus::kTimeout;
-    return r;
+    return ended(r, IoStatus::kTimeout);
   }
 }
 

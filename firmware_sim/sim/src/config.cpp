@@ -6,32 +6,26 @@
 #include <cstdio>
 #include <optional>
 
+#include "imurt/core/enum_names.hpp"
 #include "imurt/text/yaml.hpp"
 
 namespace imurt::sim {
 
+namespace {
+constexpr EnumNames<ProfileType, 4> kProfileNames{{{ProfileType::kStatic, "static"},
+                                                   {ProfileType::kSixFace, "six-face"},
+                                                   {ProfileType::kMultiPose, "multi-pose"},
+                                                   {ProfileType::kTurntable, "turntable"}}};
+}  // namespace
+
 const char* profile_name(ProfileType p) noexcept {
-  switch (p) {
-    case ProfileType::kStatic:
-      return "static";
-    case ProfileType::kSixFace:
-      return "six-face";
-    case ProfileType::kMultiPose:
-      return "multi-pose";
-    case ProfileType::kTurntable:
-      return "turntable";
-  }
-  return "?";
+  return enum_name(p, kProfileNames);
 }
 
 bool parse_profile(const std::string& name, ProfileType& out) noexcept {
-  for (auto p : {ProfileType::kStatic, ProfileType::kSixFace, ProfileType::kMultiPose, ProfileType::kTurntable}) {
-    if (name == profile_name(p)) {
-      out = p;
-      return true;
-    }
-  }
-  return false;
+  const auto p = parse_enum(name, kProfileNames);
+  if (p) out = *p;
+  return p.has_value();
 }
 
 SimConfig default_config() {

@@ -1,5 +1,6 @@
 #include "imurt/sim/faults.hpp"
 
+#include "imurt/core/enum_names.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 
 #include <cmath>
@@ -9,17 +10,11 @@
 namespace imurt::sim {
 
 const char* fate_name(FrameFate f) noexcept {
-  switch (f) {
-    case FrameFate::kIntact:
-      return "intact";
-    case FrameFate::kCorrupted:
-      return "corrupted";
-    case FrameFate::kStalled:
-      return "stalled";
-    case FrameFate::kUnsent:
-      return "unsent";
-  }
-  return "?";
+  static constexpr EnumNames<FrameFate, 4> kNames{{{FrameFate::kIntact, "intact"},
+                                                   {FrameFate::kCorrupted, "corrupted"},
+                                                   {FrameFate::kStalled, "stalled"},
+                                                   {FrameFate::kUnsent, "unsent"}}};
+  return enum_name(f, kNames);
 }
 
 FaultInjector::FaultInjector(const FaultConfig& cfg, std::uint64_t seed) : cfg_(cfg), rng_(seed) {
