@@ -5,5 +5,7 @@ foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE imurt::all benchmark::benchmark Threads::Threads)
+  # The benchmarks measure the inputs the tests check: tests/support/*.hpp.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   imurt_project_options(${name})
 endforeach()

@@ -12,23 +12,13 @@
 
 #include "imurt/corrector/fixed_corrector.hpp"
 #include "imurt/readers/readers.hpp"
+#include "sample_calibration.hpp"
 
 using namespace imurt;
 using namespace imurt::corrector;
 using namespace imurt::readers;
 
 namespace {
-
-ImuCalibration bench_calibration() {
-  ImuCalibration cal;
-  cal.acc.T << 1, -0.0123, 0.0045, 0, 1, 0.0078, 0, 0, 1;
-  cal.acc.K << 1.0021, 0.9987, 1.0105;
-  cal.acc.b << 0.0625, -0.125, 0.2;
-  cal.gyr.T << 1, 0.004, -0.003, 0.002, 1, 0.001, -0.005, 0.006, 1;
-  cal.gyr.K << 0.999, 1.001, 1.0003;
-  cal.gyr.b << 0.01, -0.02, 0.005;
-  return cal;
-}
 
 std::vector<ImuSample> bench_samples(std::size_t n) {
   std::mt19937 rng(1);
@@ -63,20 +53,20 @@ void run_corrector(benchmark::State& state, const Corrector& corr) {
 }
 
 void BM_Corrector_Float(benchmark::State& state) {
-  const FloatCorrector corr(bench_calibration());
+  const FloatCorrector corr(test::full_calibration());
   run_corrector(state, corr);
 }
 BENCHMARK(BM_Corrector_Float);
 
 // The scalar form of the float corrector (the reference the vector form is tested against), for comparison.
 void BM_Corrector_FloatScalar(benchmark::State& state) {
-  const FloatCorrector corr(bench_calibration());
+  const FloatCorrector corr(test::full_calibration());
   run_corrector(state, [&corr](ImuSample& s) noexcept { corr.correct_scalar(s); });
 }
 BENCHMARK(BM_Corrector_FloatScalar);
 
 void BM_Corrector_Fixed(benchmark::State& state) {
-  const FixedCorrector corr(bench_calibration(), WireScales{});
+  const FixedCorrector corr(test::full_calibration(), WireScales{});
   if (!corr.valid()) state.SkipWithError("calibration outside the fixed-point bounds");
   run_corrector(state, corr);
 }

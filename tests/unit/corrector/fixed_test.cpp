@@ -8,6 +8,7 @@
 #include <random>
 
 #include "imurt/corrector/fixed_corrector.hpp"
+#include "sample_calibration.hpp"
 
 using namespace imurt;
 using namespace imurt::corrector;
@@ -212,14 +213,7 @@ TEST(FixedCorrector, BitExactAcrossRuns) {
   // Fixed calibration and a deterministic input sequence (LCG): the FNV-1a hash of every int32 output is a constant.
   // The constant was computed once from this deterministic input; any change of the arithmetic changes it.
   auto run = [] {
-    ImuCalibration cal;
-    cal.acc.T << 1, -0.0123, 0.0045, 0, 1, 0.0078, 0, 0, 1;
-    cal.acc.K << 1.0021, 0.9987, 1.0105;
-    cal.acc.b << 0.0625, -0.125, 0.2;
-    cal.gyr.T << 1, 0.004, -0.003, 0.002, 1, 0.001, -0.005, 0.006, 1;
-    cal.gyr.K << 0.999, 1.001, 1.0003;
-    cal.gyr.b << 0.01, -0.02, 0.005;
-    const FixedCorrector fc(cal, WireScales{});
+    const FixedCorrector fc(imurt::test::full_calibration(), WireScales{});
     std::uint64_t h = 1469598103934665603ULL;
     std::uint32_t x = 2463534242u;
     auto next = [&] {

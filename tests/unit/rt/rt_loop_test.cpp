@@ -14,21 +14,12 @@
 #include <thread>
 #include <vector>
 
-#include "imurt/core/types.hpp"
-#include "imurt/corrector/model.hpp"
-#include "imurt/ring/spsc_ring.hpp"
 #include "imurt/rt/realtime.hpp"
-#include "imurt/rt/rt_loop.hpp"
+#include "rt_names.hpp"
 
 namespace {
 
-using imurt::ImuSample;
-using imurt::corrector::FloatCorrector;
-using imurt::corrector::ImuCalibration;
-using imurt::ring::Doorbell;
-using imurt::ring::SpscRing;
-using imurt::rt::RtLoop;
-using imurt::rt::RtLoopConfig;
+using namespace imurt::test::rt_names;
 using namespace std::chrono_literals;
 
 #if defined(__SANITIZE_THREAD__)

@@ -19,20 +19,11 @@
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "alloc_counter.hpp"
-#include "imurt/core/types.hpp"
-#include "imurt/corrector/model.hpp"
-#include "imurt/ring/spsc_ring.hpp"
-#include "imurt/rt/rt_loop.hpp"
+#include "rt_names.hpp"
 
 namespace {
 
-using imurt::ImuSample;
-using imurt::corrector::FloatCorrector;
-using imurt::corrector::ImuCalibration;
-using imurt::ring::Doorbell;
-using imurt::ring::SpscRing;
-using imurt::rt::RtLoop;
-using imurt::rt::RtLoopConfig;
+using namespace imurt::test::rt_names;
 namespace alloc = imurt::test::alloc;
 using alloc::Counts;
 using alloc::snapshot;
