@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "imurt/core/enum_names.hpp"
 #include "imurt/core/types.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 
@@ -76,6 +77,12 @@ class FakeDevice {
   const std::string& link() const { return link_; }
 
  private:
+  // What the fake answers to the identity requests of the session's handshake.
+  static constexpr EnumNames<lpbus::Command, 4> kIdentityReplies{{{lpbus::Command::kGetSensorModel, "LPMS-IG1-FAKE"},
+                                                                  {lpbus::Command::kGetFirmwareInfo, "2.9.9"},
+                                                                  {lpbus::Command::kGetSerialNumber, "SN0042"},
+                                                                  {lpbus::Command::kGetFilterVersion, "F1"}}};
+
   void create_pty() {
     termios tio{};
     cfmakeraw(&tio);
@@ -136,16 +143,10 @@ class FakeDevice {
         next_due_ = monotonic_now();
         break;
       case C::kGetSensorModel:
-        send(out, lpbus::encode_reply_string24(1, cmd, "LPMS-IG1-FAKE", out));
-        break;
       case C::kGetFirmwareInfo:
-        send(out, lpbus::encode_reply_string24(1, cmd, "2.9.9", out));
-        break;
       case C::kGetSerialNumber:
-        send(out, lpbus::encode_reply_string24(1, cmd, "SN0042", out));
-        break;
       case C::kGetFilterVersion:
-        send(out, lpbus::encode_reply_string24(1, cmd, "F1", out));
+        send(out, lpbus::encode_reply_string24(1, cmd, enum_name(cmd, kIdentityReplies), out));
         break;
       case C::kSetImuTransmitData:
         if (v) fmt_.mask = *v;

@@ -22,6 +22,19 @@ std::string tmp_path(const std::string& name) {
   return std::string(IMURT_BINARY_DIR) + "/unit_sim_" + name + "_" + std::to_string(::getpid());
 }
 
+// run_simulation() of the default configuration for `duration_s`, writing the wire bytes to `out_path`.
+struct SimRun {
+  SimConfig c = default_config();
+  RunOptions opt;
+  RunResult res;
+  std::string err;
+  SimRun(double duration_s, std::string out_path) {
+    c.duration_s = duration_s;
+    opt.out_path = std::move(out_path);
+  }
+  bool run() { return run_simulation(c, opt, res, err); }
+};
+
 std::vector<std::uint8_t> read_file(const std::string& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -254,39 +267,24 @@ TEST(SimFaults, UndetectableDamageIsExactlyWhatStillParses) {
 }
 
 TEST(SimRunner, EndlessNeedsPty) {
-  SimConfig c = default_config();
-  c.duration_s = 0;
-  RunOptions opt;
-  opt.out_path = tmp_path("endless.bin");
-  RunResult res;
-  std::string err;
-  EXPECT_FALSE(run_simulation(c, opt, res, err));
-  EXPECT_NE(err.find("needs --pty"), std::string::npos);
+  SimRun r(0, tmp_path("endless.bin"));
+  EXPECT_FALSE(r.run());
+  EXPECT_NE(r.err.find("needs --pty"), std::string::npos);
 }
 
 TEST(SimRunner, StopsWhenTheCallersFlagIsSet) {
-  SimConfig c = default_config();
-  c.duration_s = 10;
-  RunOptions opt;
-  opt.out_path = tmp_path("stopped.bin");
-  RunResult res;
-  std::string err;
-  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
-  EXPECT_EQ(res.samples, 1000u);  // without a flag: the whole duration
+  SimRun r(10, tmp_path("stopped.bin"));
+  ASSERT_TRUE(r.run()) << r.err;
+  EXPECT_EQ(r.res.samples, 1000u);  // without a flag: the whole duration
   const std::atomic<bool> stop{true};
-  opt.stop = &stop;
-  ASSERT_TRUE(run_simulation(c, opt, res, err)) << err;
-  EXPECT_EQ(res.samples, 0u);
-  EXPECT_EQ(res.bytes_written, 0u);
+  r.opt.stop = &stop;
+  ASSERT_TRUE(r.run()) << r.err;
+  EXPECT_EQ(r.res.samples, 0u);
+  EXPECT_EQ(r.res.bytes_written, 0u);
 }
 
 TEST(SimRunner, UnwritableOutputIsAClearError) {
-  SimConfig c = default_config();
-  c.duration_s = 1;
-  RunOptions opt;
-  opt.out_path = "/nonexistent-dir/x.bin";
-  RunResult res;
-  std::string err;
-  EXPECT_FALSE(run_simulation(c, opt, res, err));
-  EXPECT_EQ(err.rfind("/nonexistent-dir/x.bin: cannot open for writing", 0), 0u) << err;
+  SimRun r(1, "/nonexistent-dir/x.bin");
+  EXPECT_FALSE(r.run());
+  EXPECT_EQ(r.err.rfind("/nonexistent-dir/x.bin: cannot open for writing", 0), 0u) << r.err;
 }
