@@ -169,24 +169,32 @@ TEST(AllanFit, Ig1WhiteAndRandomWalkTwentySeeds) {
   EXPECT_GE(k_in, static_cast<int>(0.9 * k_total));
 }
 
+// Twenty seeded runs from `first_seed`: N within 2% on every axis, and `term`'s 95% interval holds the truth
+// (`value`) in >= 90% of the axis-runs.
+void expect_interval_holds_twenty_seeds(std::uint64_t first_seed, double rate, double seconds,
+                                        const std::array<AxisTruth, kAxes>& truth, Term term, double AxisTruth::*value,
+                                        const char* name) {
+  int in = 0, total = 0;
+  for (std::uint64_t seed = first_seed; seed < first_seed + 20; ++seed) {
+    const AllanResult r = run(seed, rate, seconds, truth);
+    for (int a = 0; a < kAxes; ++a) {
+      EXPECT_NEAR(r.fits[a].p[kTermN].value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
+      const ParamEstimate& e = r.fits[a].p[term];
+      ASSERT_TRUE(e.determinable) << "seed " << seed << " axis " << a << ": " << e.note;
+      in += e.lo <= truth[a].*value && truth[a].*value <= e.hi;
+      ++total;
+    }
+  }
+  std::printf("%s inside its 95%% interval: %d / %d axis-runs\n", name, in, total);
+  EXPECT_GE(in, static_cast<int>(0.9 * total));
+}
+
 // Bias instability (flicker) on top of the IG1 noise: B inside its 95% interval in >= 90% of 20 seeded runs.
 TEST(AllanFit, BiasInstabilityTwentySeeds) {
   auto truth = test::ig1_truth();
   for (int a = 0; a < 3; ++a) truth[a].B = 1.5e-4;  // rad/s: plateau 1e-4 from ~6 s to ~300 s
   for (int a = 3; a < 6; ++a) truth[a].B = 6e-3;    // m/s^2: plateau 4e-3 from ~5 s
-  int b_in = 0, b_total = 0;
-  for (std::uint64_t seed = 100; seed < 120; ++seed) {
-    const AllanResult r = run(seed, 25, 2400, truth);
-    for (int a = 0; a < kAxes; ++a) {
-      EXPECT_NEAR(r.fits[a].p[kTermN].value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
-      const ParamEstimate& b = r.fits[a].p[kTermB];
-      ASSERT_TRUE(b.determinable) << "seed " << seed << " axis " << a << ": " << b.note;
-      b_in += b.lo <= truth[a].B && truth[a].B <= b.hi;
-      ++b_total;
-    }
-  }
-  std::printf("B inside its 95%% interval: %d / %d axis-runs\n", b_in, b_total);
-  EXPECT_GE(b_in, static_cast<int>(0.9 * b_total));
+  expect_interval_holds_twenty_seeds(100, 25, 2400, truth, kTermB, &AxisTruth::B, "B");
 }
 
 // Angle/velocity quantisation: Q found at short tau, N still within 2%.
@@ -194,19 +202,7 @@ TEST(AllanFit, QuantisationTwentySeeds) {
   auto truth = test::ig1_truth();
   for (int a = 0; a < 3; ++a) truth[a].Q = 2.5e-5;  // rad: 3Q^2/tau^2 above N^2/tau below ~0.03 s
   for (int a = 3; a < 6; ++a) truth[a].Q = 1e-3;    // m/s
-  int q_in = 0, q_total = 0;
-  for (std::uint64_t seed = 200; seed < 220; ++seed) {
-    const AllanResult r = run(seed, 100, 1200, truth);
-    for (int a = 0; a < kAxes; ++a) {
-      EXPECT_NEAR(r.fits[a].p[kTermN].value / truth[a].N, 1.0, 0.02) << "seed " << seed << " axis " << a;
-      const ParamEstimate& q = r.fits[a].p[kTermQ];
-      ASSERT_TRUE(q.determinable) << "seed " << seed << " axis " << a << ": " << q.note;
-      q_in += q.lo <= truth[a].Q && truth[a].Q <= q.hi;
-      ++q_total;
-    }
-  }
-  std::printf("Q inside its 95%% interval: %d / %d axis-runs\n", q_in, q_total);
-  EXPECT_GE(q_in, static_cast<int>(0.9 * q_total));
+  expect_interval_holds_twenty_seeds(200, 100, 1200, truth, kTermQ, &AxisTruth::Q, "Q");
 }
 
 TEST(AllanFit, TooShortRecordSaysKNotDeterminable) {

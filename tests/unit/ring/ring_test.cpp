@@ -105,12 +105,24 @@ TEST(SpscRing, MemoryIsAllocatedOnceAndOptionallyLocked) {
   SUCCEED() << "memory_locked=" << r.memory_locked();
 }
 
+namespace {
+struct TimedWait {
+  bool rung;
+  std::chrono::steady_clock::duration took;
+};
+
+TimedWait timed_wait(Doorbell& bell, std::uint32_t seen, std::chrono::milliseconds timeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool rung = bell.wait_for(seen, timeout);
+  return {rung, std::chrono::steady_clock::now() - t0};
+}
+}  // namespace
+
 TEST(Doorbell, TimesOutWhenNotRung) {
   Doorbell bell;
-  const auto seen = bell.epoch();
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_FALSE(bell.wait_for(seen, std::chrono::milliseconds(20)));
-  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(15));
+  const TimedWait w = timed_wait(bell, bell.epoch(), std::chrono::milliseconds(20));
+  EXPECT_FALSE(w.rung);
+  EXPECT_GE(w.took, std::chrono::milliseconds(15));
   EXPECT_EQ(bell.sleeps(), 1u);
 }
 
@@ -118,9 +130,9 @@ TEST(Doorbell, RingBeforeWaitIsNotLost) {
   Doorbell bell;
   const auto seen = bell.epoch();
   bell.ring();  // rung between the epoch read and the wait: wait must return at once, without sleeping
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_TRUE(bell.wait_for(seen, std::chrono::seconds(10)));
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  const TimedWait w = timed_wait(bell, seen, std::chrono::seconds(10));
+  EXPECT_TRUE(w.rung);
+  EXPECT_LT(w.took, std::chrono::seconds(1));
   EXPECT_EQ(bell.sleeps(), 0u);
 }
 
