@@ -15,6 +15,7 @@
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/readers/readers.hpp"
 #include "sim_process.hpp"
+#include "temp_files.hpp"
 
 using namespace imurt;
 
@@ -26,9 +27,7 @@ std::string tmp_dir() {
   return d;
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+using imurt::test::write_text;
 
 Eigen::Vector3d vec3(const YAML::Node& n) {
   return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "sim_process.hpp"
+#include "temp_files.hpp"
 #include "wire_truth.hpp"
 
 using namespace imurt;
@@ -31,9 +32,7 @@ std::string tmp_dir(const std::string& name) {
   return d;
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+using imurt::test::write_text;
 
 // a = T K (raw - b) for one triad, in doubles (the file's numbers).
 struct Triad {

@@ -11,6 +11,7 @@
 
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/corrector/model.hpp"
+#include "temp_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace imurt;
@@ -20,14 +21,10 @@ using namespace imurt::calib_file;
 namespace {
 
 std::string tmp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("imurt_calib_file_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return (dir / name).string();
+  return test::temp_path("imurt_calib_file", name);
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
-}
+using test::write_text;
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

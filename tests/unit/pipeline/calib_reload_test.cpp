@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "imurt/pipeline/calib_reload.hpp"
+#include "temp_files.hpp"
 
 using namespace imurt;
 using namespace imurt::pipeline;
@@ -21,9 +22,7 @@ std::string tmp_path(const std::string& name) {
   return ::testing::TempDir() + "imurt_calib_reload_" + std::to_string(::getpid()) + "_" + name;
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+using imurt::test::write_text;
 
 // A calibration file with accelerometer K and b as given (T = identity) and a fixed gyroscope.
 std::string calib_yaml(const std::string& acc_K, const std::string& acc_b, const std::string& acc_T = "",

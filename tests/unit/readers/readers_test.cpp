@@ -11,6 +11,7 @@
 #include "imurt/capture/capture.hpp"
 #include "imurt/lpbus/lpbus.hpp"
 #include "imurt/readers/readers.hpp"
+#include "temp_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace imurt;
@@ -19,14 +20,10 @@ using namespace imurt::readers;
 namespace {
 
 std::string tmp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("imurt_readers_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return (dir / name).string();
+  return test::temp_path("imurt_readers", name);
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
-}
+using test::write_text;
 
 std::vector<TimedSample> read_all(const ReadOptions& o, Status& status, ReadStats* st = nullptr) {
   std::vector<TimedSample> v;

@@ -116,13 +116,19 @@ TEST(TermiosTransport, DetectsHangUpWhenTheOtherEndCloses) {
   EXPECT_NE(w.status, IoStatus::kOk);
 }
 
-TEST(TermiosTransport, OpenErrorsNameThePort) {
-  TermiosTransport missing("/dev/imurt-no-such-port", 921600);
-  const Status o = missing.open();
+namespace {
+// An open() of a path with nothing behind it: ENOENT, absent (worth retrying), and the message names the path.
+void expect_missing_port(const Status& o, const std::string& path) {
   ASSERT_FALSE(o);
   EXPECT_EQ(o.error().code, ENOENT);
   EXPECT_TRUE(is_absent(o.error()));
-  EXPECT_NE(o.error().message.find("/dev/imurt-no-such-port"), std::string::npos) << o.error().message;
+  EXPECT_NE(o.error().message.find(path), std::string::npos) << o.error().message;
+}
+}  // namespace
+
+TEST(TermiosTransport, OpenErrorsNameThePort) {
+  TermiosTransport missing("/dev/imurt-no-such-port", 921600);
+  expect_missing_port(missing.open(), "/dev/imurt-no-such-port");
   // a regular file is not a terminal
   const std::string file = ::testing::TempDir() + "imurt_not_a_tty";
   {
@@ -155,10 +161,7 @@ TEST(TermiosTransport, ReadOnClosedTransportIsAnError) {
 TEST(SerialPortTransport, NonexistentPortGivesAClearError) {
   SerialPortTransport t("/dev/ttyUSB-imurt-missing", 921600);
   const Status o = t.open();
-  ASSERT_FALSE(o);
-  EXPECT_EQ(o.error().code, ENOENT);
-  EXPECT_TRUE(is_absent(o.error()));
-  EXPECT_NE(o.error().message.find("/dev/ttyUSB-imurt-missing"), std::string::npos) << o.error().message;
+  ASSERT_NO_FATAL_FAILURE(expect_missing_port(o, "/dev/ttyUSB-imurt-missing"));
   EXPECT_NE(o.error().message.find("does not exist"), std::string::npos) << o.error().message;
   EXPECT_FALSE(t.is_open());
 }
