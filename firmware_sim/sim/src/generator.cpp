@@ -102,11 +102,11 @@ Eigen::Vector3d gyr_from_wire(const Eigen::Vector3d& v, const WireSettings& w) n
   return o;
 }
 
-MotionCsvWriter::~MotionCsvWriter() {
+CsvFile::~CsvFile() {
   if (f_) std::fclose(f_);
 }
 
-bool MotionCsvWriter::open(const std::string& path, std::string& err) {
+bool CsvFile::open(const std::string& path, const char* header, std::string& err) {
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) {
     err = path + ": cannot open for writing: " + std::strerror(errno);
@@ -114,19 +114,11 @@ bool MotionCsvWriter::open(const std::string& path, std::string& err) {
   }
   path_ = path;
   std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
-  std::fputs("t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,qw,qx,qy,qz,pose,static,temp_c\n", f_);
+  std::fputs(header, f_);
   return true;
 }
 
-void MotionCsvWriter::write(const TrueSample& s) {
-  if (!f_) return;
-  const auto& m = s.motion;
-  std::fprintf(f_, "%.9f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.12g,%.12g,%.12g,%.12g,%d,%d,%.4f\n", s.t, m.acc(0), m.acc(1),
-               m.acc(2), m.gyr(0), m.gyr(1), m.gyr(2), m.q.w(), m.q.x(), m.q.y(), m.q.z(), m.pose, m.is_static ? 1 : 0,
-               s.temperature_c);
-}
-
-bool MotionCsvWriter::close(std::string& err) {
+bool CsvFile::close(std::string& err) {
   if (!f_) return true;
   const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);
@@ -136,6 +128,19 @@ bool MotionCsvWriter::close(std::string& err) {
     return false;
   }
   return true;
+}
+
+bool MotionCsvWriter::open(const std::string& path, std::string& err) {
+  return file_.open(path, "t_s,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,qw,qx,qy,qz,pose,static,temp_c\n", err);
+}
+
+void MotionCsvWriter::write(const TrueSample& s) {
+  std::FILE* f = file_.get();
+  if (!f) return;
+  const auto& m = s.motion;
+  std::fprintf(f, "%.9f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.12g,%.12g,%.12g,%.12g,%d,%d,%.4f\n", s.t, m.acc(0), m.acc(1),
+               m.acc(2), m.gyr(0), m.gyr(1), m.gyr(2), m.q.w(), m.q.x(), m.q.y(), m.q.z(), m.pose, m.is_static ? 1 : 0,
+               s.temperature_c);
 }
 
 }  // namespace imurt::sim

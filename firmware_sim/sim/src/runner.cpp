@@ -92,43 +92,21 @@ bool update_symlink(const std::string& link, const std::string& target, std::str
 
 // ---- Truth writer -----------------------------------------------------------------------------------------------
 
-WireTruthWriter::~WireTruthWriter() {
-  if (f_) std::fclose(f_);
-}
-
 bool WireTruthWriter::open(const std::string& path, std::string& err) {
-  f_ = std::fopen(path.c_str(), "w");
-  if (!f_) {
-    err = path + ": cannot open for writing: " + errno_text();
-    return false;
-  }
-  path_ = path;
-  std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
-  std::fputs("frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable\n", f_);
-  return true;
+  return file_.open(path, "frame,ticks,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,sent,intact,power_cycle,undetectable\n",
+                    err);
 }
 
 void WireTruthWriter::write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable) {
-  if (!f_) return;
+  std::FILE* f = file_.get();
+  if (!f) return;
   const ImuSample& s = t.sample;
   const int sent = fate == FrameFate::kIntact || fate == FrameFate::kCorrupted ? 1 : 0;
-  std::fprintf(f_, "%llu,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%llu,%d\n", static_cast<unsigned long long>(t.frame),
+  std::fprintf(f, "%llu,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%llu,%d\n", static_cast<unsigned long long>(t.frame),
                t.ticks, static_cast<double>(s.acc[0]), static_cast<double>(s.acc[1]), static_cast<double>(s.acc[2]),
                static_cast<double>(s.gyr[0]), static_cast<double>(s.gyr[1]), static_cast<double>(s.gyr[2]), sent,
                fate == FrameFate::kIntact ? 1 : 0, static_cast<unsigned long long>(power_cycle),
                fate == FrameFate::kCorrupted && undetectable ? 1 : 0);
-}
-
-bool WireTruthWriter::close(std::string& err) {
-  if (!f_) return true;
-  const bool bad = std::ferror(f_) != 0;
-  const int rc = std::fclose(f_);
-  f_ = nullptr;
-  if (bad || rc != 0) {
-    err = path_ + ": write failed";
-    return false;
-  }
-  return true;
 }
 
 // ---- Run loop ---------------------------------------------------------------------------------------------------

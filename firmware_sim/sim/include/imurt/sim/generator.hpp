@@ -110,20 +110,31 @@ Eigen::Vector3d gyr_from_wire(const Eigen::Vector3d& gyr_wire, const WireSetting
 
 /// CSV of the true motion, one row per sample:
 /// t_s,acc_x,acc_y,acc_z (m/s^2),gyr_x,gyr_y,gyr_z (rad/s),qw,qx,qy,qz,pose,static,temp_c
-class MotionCsvWriter {
+/// A CSV file written through a 1 MiB buffer: open() writes the header line, close() reports a failed write.
+class CsvFile {
  public:
-  MotionCsvWriter() = default;
-  ~MotionCsvWriter();
-  MotionCsvWriter(const MotionCsvWriter&) = delete;
-  MotionCsvWriter& operator=(const MotionCsvWriter&) = delete;
-  bool open(const std::string& path, std::string& err);
-  void write(const TrueSample& s);
+  CsvFile() = default;
+  ~CsvFile();
+  CsvFile(const CsvFile&) = delete;
+  CsvFile& operator=(const CsvFile&) = delete;
+  bool open(const std::string& path, const char* header, std::string& err);
   bool close(std::string& err);
-  [[nodiscard]] bool is_open() const noexcept { return f_ != nullptr; }
+  [[nodiscard]] std::FILE* get() const noexcept { return f_; }
 
  private:
   std::FILE* f_ = nullptr;
   std::string path_;
+};
+
+class MotionCsvWriter {
+ public:
+  bool open(const std::string& path, std::string& err);
+  void write(const TrueSample& s);
+  bool close(std::string& err) { return file_.close(err); }
+  [[nodiscard]] bool is_open() const noexcept { return file_.get() != nullptr; }
+
+ private:
+  CsvFile file_;
 };
 
 }  // namespace imurt::sim

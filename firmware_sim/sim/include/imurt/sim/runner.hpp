@@ -10,6 +10,7 @@
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/device.hpp"
 #include "imurt/sim/faults.hpp"
+#include "imurt/sim/generator.hpp"
 
 namespace imurt::sim {
 
@@ -61,15 +62,13 @@ bool update_symlink(const std::string& link, const std::string& target, std::str
 /// (SI, %.9g). undetectable = 1: corrupted (intact 0), yet a valid frame on the wire: a receiver accepts it.
 class WireTruthWriter {
  public:
-  ~WireTruthWriter();
   bool open(const std::string& path, std::string& err);
   /// undetectable: the frame was corrupted but still parses as a valid frame (FaultInjector::last_undetectable()).
   void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable = false);
-  bool close(std::string& err);
+  bool close(std::string& err) { return file_.close(err); }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  CsvFile file_;
 };
 
 }  // namespace imurt::sim
