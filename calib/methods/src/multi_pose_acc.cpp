@@ -305,13 +305,7 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const D
   Eigen::MatrixXd C;
   if (!block_covariance(problem, blocks, static_cast<Eigen::Index>(names.size()), C, u)) return u;
   map_drift_covariance(C, sc, ds, knot_mean_weights(in.tau, in.t, in.weight), m, sigma2_out, u);
-  for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, u.cov(i, i)));
-  if (!u.std.allFinite()) {
-    u.why = "the covariance is not finite";
-    return u;
-  }
-  u.ok = true;
-  return u;
+  return with_standard_deviations(u);
 }
 
 double relative_uncertainty(const Vec9& p, const Vec9& sd, double g) {

@@ -56,21 +56,26 @@ corrector::TriadModel gyr_model(const Vec9& p, const Eigen::Vector3d& b) {
   return m;
 }
 
-calib_file::TriadStd acc_std(const Vec9& sd) {
+namespace {
+// The misalignments both triads have (imu_tk's order: yz, zy, zx) at the start of the parameter vector.
+calib_file::TriadStd upper_misalignment_std(const Vec9& sd) {
   calib_file::TriadStd s;
   s.T(0, 1) = sd(0);
   s.T(0, 2) = sd(1);
   s.T(1, 2) = sd(2);
+  return s;
+}
+}  // namespace
+
+calib_file::TriadStd acc_std(const Vec9& sd) {
+  calib_file::TriadStd s = upper_misalignment_std(sd);
   s.K = sd.segment<3>(3);
   s.b = sd.segment<3>(6);
   return s;
 }
 
 calib_file::TriadStd gyr_std(const Vec9& sd) {
-  calib_file::TriadStd s;
-  s.T(0, 1) = sd(0);
-  s.T(0, 2) = sd(1);
-  s.T(1, 2) = sd(2);
+  calib_file::TriadStd s = upper_misalignment_std(sd);
   s.T(1, 0) = sd(3);
   s.T(2, 0) = sd(4);
   s.T(2, 1) = sd(5);

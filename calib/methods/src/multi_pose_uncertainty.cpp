@@ -76,6 +76,10 @@ Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, d
   Mat9 cx;
   cov.GetCovarianceBlock(x, x, cx.data());  // symmetric: storage order irrelevant
   u.cov = sigma2 * sc.s.asDiagonal() * cx * sc.s.asDiagonal();
+  return with_standard_deviations(u);
+}
+
+Uncertainty with_standard_deviations(Uncertainty& u) {
   for (int i = 0; i < 9; ++i) u.std(i) = std::sqrt(std::max(0.0, u.cov(i, i)));
   if (!u.std.allFinite()) {
     u.why = "the covariance is not finite";

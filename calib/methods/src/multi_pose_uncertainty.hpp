@@ -24,6 +24,9 @@ using SvdX = Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::HouseholderQRPreconditione
 /// condition number and the weakest direction; false with u.why when a column is zero or the condition > 1e7.
 bool conditioning(ceres::Problem& problem, const std::vector<std::string>& names, Uncertainty& u);
 
+/// Fills u.std from the diagonal of the first 9 parameters' covariance u.cov; ok unless a value is not finite.
+Uncertainty with_standard_deviations(Uncertainty& u);
+
 /// Jacobian of the scaled problem at x = 0 (p = solution): conditioning() for the condition number and the weakest
 /// direction; ceres::Covariance (dense SVD) for cov(x), mapped back by s and scaled by sigma^2.
 Uncertainty uncertainty(ceres::Problem& problem, double* x, const Scaling& sc, double sigma2, const char* const* names);
