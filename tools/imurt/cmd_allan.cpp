@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "input_file.hpp"
@@ -25,8 +26,7 @@ struct AllanArgs {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt allan: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt allan", what);
 }
 
 void run(const AllanArgs& a) {
@@ -80,7 +80,6 @@ void run(const AllanArgs& a) {
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!analysed) fail(analysed.error().message);
   const allan::AllanResult& r = *analysed;
-  std::string err;
 
   std::string result = a.result, csv = a.csv, plot = a.plot, kalibr = a.kalibr, imu_utils = a.imu_utils;
   if (!a.out_dir.empty()) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
@@ -23,8 +24,7 @@ namespace {
 namespace cm = imurt::methods;
 
 [[noreturn]] void fail(const char* cmd, const std::string& what) {
-  std::fprintf(stderr, "imurt calib %s: error: %s\n", cmd, what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command(std::string("imurt calib ") + cmd, what);
 }
 
 // Checks that the file can be read (naming it and why not), then the format: given, or guessed from the content.
@@ -226,6 +226,16 @@ void run_multi_pose(const MultiPoseArgs& a) {
   }
 }
 
+// The options of six-face and multi-pose alike.
+void add_format_gravity_options(CLI::App& cmd, std::string& format, double& g) {
+  cmd.add_option("--format", format, "imu_tk | euroc | capture (default: guessed from the file)");
+  cmd.add_option("--g", g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+}
+
+void add_calibration_output_option(CLI::App& cmd, std::string& out) {
+  cmd.add_option("-o,--output", out, "Write the calibration YAML here");
+}
+
 }  // namespace
 
 void register_calib(CLI::App& app) {
@@ -239,10 +249,9 @@ void register_calib(CLI::App& app) {
   six->add_option("--acc", sf->acc, "Recording of the six faces (imu_tk acc file, euroc CSV or capture)");
   six->add_option("--gyro", sf->gyro, "Rate-table recording (imu_tk gyro file, euroc CSV or capture)");
   six->add_option("--rates", sf->rates, "Table rate(s), rad/s: one for all axes or three (x y z)");
-  six->add_option("--format", sf->format, "imu_tk | euroc | capture (default: guessed from the file)");
-  six->add_option("--g", sf->g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+  add_format_gravity_options(*six, sf->format, sf->g);
   six->add_option("--window", sf->window, "Static detector window, samples")->check(CLI::Range(11, 100001));
-  six->add_option("-o,--output", sf->out, "Write the calibration YAML here");
+  add_calibration_output_option(*six, sf->out);
   six->callback([sf] { run_six_face(*sf); });
 
   auto mp = std::make_shared<MultiPoseArgs>();
@@ -251,8 +260,7 @@ void register_calib(CLI::App& app) {
                                       "36-50 attitudes held 1-4 s each");
   multi->add_option("--acc", mp->acc, "Accelerometer file (imu_tk) or the recording (euroc, capture)")->required();
   multi->add_option("--gyro", mp->gyro, "Gyroscope file (imu_tk input)");
-  multi->add_option("--format", mp->format, "imu_tk | euroc | capture (default: guessed from the file)");
-  multi->add_option("--g", mp->g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+  add_format_gravity_options(*multi, mp->format, mp->g);
   multi->add_option("--init-static", mp->init_static,
                     "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)");
   multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")
@@ -268,7 +276,7 @@ void register_calib(CLI::App& app) {
   multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
   multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");
   multi->add_option("--gyro-scale-guess", mp->gyro_scale_guess, "Reference mode: initial gyro scale, e.g. 1/6258");
-  multi->add_option("-o,--output", mp->out, "Write the calibration YAML here");
+  add_calibration_output_option(*multi, mp->out);
   multi->add_option("--imu-tk-out", mp->imu_tk_out,
                     "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");
   multi->add_option("--plot", mp->plot, "Write an SVG of the static-interval detection");

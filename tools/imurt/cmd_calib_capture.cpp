@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/capture/capture.hpp"
@@ -20,7 +21,6 @@
 #include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/session/session.hpp"
 #include "imurt/text/format.hpp"
-#include "imurt/transport/transport.hpp"
 #include "recording.hpp"
 #include "signals.hpp"
 
@@ -43,8 +43,7 @@ struct CaptureOptions {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt calib capture: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt calib capture", what);
 }
 
 // Samples kept for the final fit, filled on the (only) thread that polls the session.
@@ -87,7 +86,7 @@ void print_progress(const guided_capture::GuidedStatus& st, bool tty) {
 void run_capture(const CaptureOptions& o) {
   const bool six = o.method == "six-face";
   if (!six && o.method != "multi-pose") fail("--method: expected six-face or multi-pose, got '" + o.method + "'");
-  if (!transport::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  if (const Status b = check_ig1_baud(o.baud); !b) fail(b.error().message);
   guided_capture::GuidedCaptureOptions g;
   g.method = six ? guided_capture::GuidedMethod::kSixFace : guided_capture::GuidedMethod::kMultiPose;
   g.init_static_s = o.init_static >= 0 ? o.init_static : (six ? 5.0 : 50.0);
@@ -115,12 +114,7 @@ void run_capture(const CaptureOptions& o) {
   sink.acc.reserve(expect);
   sink.gyr.reserve(expect);
   session::Session session(rec.transport(), cfg, sink);
-  rec.attach(session, o.rate);
-  install_signal_handlers();
-  if (const Status c = session.connect(); !c) {
-    rec.discard();
-    fail(c.error().message);
-  }
+  if (const Status c = rec.connect(session, o.rate); !c) fail(c.error().message);
   const bool tty = !o.quiet && ::isatty(STDERR_FILENO);
   std::fprintf(stderr, "imurt calib capture: %s: %s, firmware %s, serial %s; capture -> %s\n", o.port.c_str(),
                session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
@@ -222,7 +216,7 @@ void register_calib_capture(CLI::App& calib) {
       "capture",
       "Guided calibration capture from a live device or the simulator: tells you what to do, detects "
       "static intervals live, writes PREFIX.cap and the calibration PREFIX.yaml");
-  c->add_option("--port", o->port, "Serial port or pty of the device")->required();
+  add_port_option(*c, o->port, "Serial port or pty of the device");
   c->add_option("--method", o->method, "six-face | multi-pose")
       ->required()
       ->check(CLI::IsMember({"six-face", "multi-pose"}));
@@ -233,8 +227,7 @@ void register_calib_capture(CLI::App& calib) {
   c->add_option("--poses", o->poses, "Multi-pose: attitudes wanted after the initial rest (36-50 recommended)")
       ->capture_default_str();
   c->add_option("--g", o->gravity, "Local gravity magnitude, m/s^2 (default: standard gravity)")->capture_default_str();
-  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
-  c->add_option("--rate", o->rate, "Stream rate, Hz")->capture_default_str();
+  add_baud_rate_options(*c, o->baud, o->rate);
   c->add_option("--threshold-k", o->k, "Live static threshold, times the initial-rest variance norm")
       ->capture_default_str();
   c->add_option("--max-minutes", o->max_minutes, "Stop the capture after this long")->capture_default_str();

@@ -5,11 +5,11 @@
 #include <string>
 #include <thread>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 #include "imurt/session/session.hpp"
-#include "imurt/transport/transport.hpp"
 #include "options.hpp"
 #include "recording.hpp"
 #include "signals.hpp"
@@ -28,8 +28,7 @@ struct RecordOptions {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt record: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt record", what);
 }
 
 struct CountingSink final : SampleSink {
@@ -39,7 +38,7 @@ struct CountingSink final : SampleSink {
 void run_record(const RecordOptions& o) {
   const auto mask = parse_mask(o.mask);
   if (!mask) fail(mask.error().message);
-  if (!transport::is_supported_baud(o.baud)) fail("--baud " + std::to_string(o.baud) + " is not an IG1 baud rate");
+  if (const Status b = check_ig1_baud(o.baud); !b) fail(b.error().message);
   session::SessionConfig cfg;
   cfg.format.mask = *mask;
   cfg.format.precision32 = o.precision == 32;
@@ -51,12 +50,7 @@ void run_record(const RecordOptions& o) {
   if (const Status s = rec.open(o.port, o.baud); !s) fail(s.error().message);
   CountingSink sink;
   session::Session session(rec.transport(), cfg, sink);
-  rec.attach(session, o.rate);
-  install_signal_handlers();
-  if (const Status c = session.connect(); !c) {
-    rec.discard();
-    fail(c.error().message);
-  }
+  if (const Status c = rec.connect(session, o.rate); !c) fail(c.error().message);
   std::fprintf(stderr, "imurt record: %s: %s, firmware %s, serial %s -> %s\n", o.port.c_str(),
                session.device().model.c_str(), session.device().firmware.c_str(), session.device().serial.c_str(),
                o.output.c_str());
@@ -85,11 +79,10 @@ void run_record(const RecordOptions& o) {
 void register_record(CLI::App& app) {
   auto o = std::make_shared<RecordOptions>();
   CLI::App* c = app.add_subcommand("record", "Configure the device and record its raw bytes with host times");
-  c->add_option("--port", o->port, "Serial port or pty")->required();
+  add_port_option(*c, o->port, "Serial port or pty");
   c->add_option("-o,--output", o->output, "Capture file to write")->required();
   c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
-  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
-  c->add_option("--rate", o->rate, "Stream rate, Hz")->capture_default_str();
+  add_baud_rate_options(*c, o->baud, o->rate);
   c->add_option("--mask", o->mask, "Transmit mask, hex")->capture_default_str();
   c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
       ->check(CLI::IsMember({16, 32}))

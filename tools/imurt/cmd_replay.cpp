@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/pipeline/pipeline.hpp"
@@ -26,13 +27,11 @@ struct ReplayOptions {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt replay: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt replay", what);
 }
 
 void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
-  std::string err;
   if (const Status in_ok = check_input_file(o.capture); !in_ok) fail(in_ok.error().message);
   transport::ReplayTransport probe(o.capture);
   if (const Status opened = probe.open(); !opened) fail(opened.error().message);
@@ -66,11 +65,9 @@ void run_replay(const ReplayOptions& o) {
     if (!cal) fail(cal.error().message);
     cfg.calibration = *cal;
   }
-  FILE* out = stdout;
-  if (o.csv != "-") {
-    out = std::fopen(o.csv.c_str(), "w");
-    if (!out) fail(o.csv + ": cannot create: " + std::strerror(errno));
-  }
+  CsvOutput csv;
+  if (!csv.open(o.csv)) fail(o.csv + ": cannot create: " + std::strerror(errno));
+  FILE* out = csv.file();
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   install_signal_handlers();
   transport::ReplayTransport t(o.capture, transport::ReplayTransport::Options{o.pace, 921600});
@@ -81,10 +78,7 @@ void run_replay(const ReplayOptions& o) {
     if (stop_signal_received()) p.request_stop();
   });
   const Status r = p.run();
-  if (out != stdout)
-    std::fclose(out);
-  else
-    std::fflush(out);
+  csv.close();
   const session::SessionStats st = p.session().stats();
   if (o.stats) {
     std::fprintf(stderr, "imurt replay: %s: %s, mask 0x%X, %d-bit, %s, %u Hz%s%s\n", o.capture.c_str(),
@@ -119,7 +113,7 @@ void register_replay(CLI::App& app) {
   c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode");
   c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
   c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");
-  c->add_option("--csv", o->csv, "CSV output file, - for stdout")->capture_default_str();
+  add_csv_option(*c, o->csv);
   c->add_flag("--stats", o->stats, "Print the counters to stderr at the end");
   c->add_flag("--pace", o->pace, "Replay at the recorded pace instead of as fast as possible");
   c->callback([o] { run_replay(*o); });

@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/runner.hpp"
@@ -25,8 +26,7 @@ struct SimArgs {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt sim: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt sim", what);
 }
 
 void run(const SimArgs& a, const CLI::App& cmd) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <utility>
 
+#include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "imurt/calib_file/calib_file.hpp"
@@ -90,8 +91,7 @@ class FileWatch {
 };
 
 [[noreturn]] void fail(const std::string& what) {
-  std::fprintf(stderr, "imurt stream: error: %s\n", what.c_str());
-  throw CLI::RuntimeError(1);
+  fail_command("imurt stream", what);
 }
 
 void run_stream(const StreamOptions& o) {
@@ -137,11 +137,9 @@ void run_stream(const StreamOptions& o) {
   }
   cfg.calibration = initial.cal;
   CalibrationReloader reloader(std::move(initial), cfg.corrector, wire_scales(cfg.session));
-  FILE* out = stdout;
-  if (o.csv != "-") {
-    out = std::fopen(o.csv.c_str(), "w");
-    if (!out) fail("cannot create " + o.csv);
-  }
+  CsvOutput csv;
+  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
+  FILE* out = csv.file();
   install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
   FileWatch watch;
   if (o.calib_watch) {
@@ -153,7 +151,7 @@ void run_stream(const StreamOptions& o) {
   const Nanoseconds t0 = monotonic_now();
   const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
   if (const Status r = p.start(end); !r) {
-    if (out != stdout) std::fclose(out);
+    csv.close();
     fail(r.error().message);
   }
   if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
@@ -189,7 +187,7 @@ void run_stream(const StreamOptions& o) {
       if (allan) (void)allan_ring->try_push(s);  // a full ring counts the drop; acquisition never waits
     }
     if (any && allan) allan_bell.ring();
-    if (any && out == stdout) std::fflush(out);
+    if (any && csv.is_stdout()) std::fflush(out);
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
       const ImuPipelineStats st = p.stats();
@@ -248,10 +246,7 @@ void run_stream(const StreamOptions& o) {
                  static_cast<unsigned long long>(allan->consumed()),
                  allan::summary_text(allan->estimate(o.rate)).c_str());
   }
-  if (out != stdout)
-    std::fclose(out);
-  else
-    std::fflush(out);
+  csv.close();
   const ImuPipelineStats st = p.stats();
   const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
   std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",
@@ -268,13 +263,12 @@ void run_stream(const StreamOptions& o) {
 void register_stream(CLI::App& app) {
   auto o = std::make_shared<StreamOptions>();
   CLI::App* c = app.add_subcommand("stream", "Configure the device and stream corrected samples as EuRoC CSV");
-  c->add_option("--port", o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)")->required();
-  c->add_option("--baud", o->baud, "Baud rate")->capture_default_str();
-  c->add_option("--rate", o->rate, "Stream rate, Hz (SET_STREAM_FREQ)")->capture_default_str();
+  add_port_option(*c, o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)");
+  add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "
                 "in the running loop; an invalid one is rejected with the reason and the last good one stays");
-  c->add_option("--csv", o->csv, "CSV output file, - for stdout")->capture_default_str();
+  add_csv_option(*c, o->csv);
   c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
   c->add_option("--mask", o->mask, "Transmit mask, hex (default acc raw + gyro I raw + temperature)")
       ->capture_default_str();

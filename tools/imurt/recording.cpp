@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "signals.hpp"
+
 namespace imurt::cli {
 
 Status Recording::open(const std::string& port, std::uint32_t baud) {
@@ -21,6 +23,14 @@ void Recording::attach(session::Session& session, std::uint32_t stream_rate_hz) 
       std::fprintf(stderr, "%s: error: %s\n", command_.c_str(), s.error().message.c_str());
     recorder_->set_recording(true);
   };
+}
+
+Status Recording::connect(session::Session& session, std::uint32_t stream_rate_hz) {
+  attach(session, stream_rate_hz);
+  install_signal_handlers();
+  Status connected = session.connect();
+  if (!connected) discard();
+  return connected;
 }
 
 void Recording::discard() noexcept {

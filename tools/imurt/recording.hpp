@@ -30,6 +30,8 @@ class Recording {
   transport::Transport& transport() noexcept { return *recorder_; }
   /// Sets session.on_streaming: writes the header (device, data format, stream_rate_hz) and starts recording.
   void attach(session::Session& session, std::uint32_t stream_rate_hz);
+  /// attach(), then installs the signal handlers and connects the session; after a failed connect: discard().
+  Status connect(session::Session& session, std::uint32_t stream_rate_hz);
   /// After a failed connect: closes the file and removes it.
   void discard() noexcept;
   /// Closes the file; the error names it when a write failed.

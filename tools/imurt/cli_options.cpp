@@ -1,0 +1,46 @@
+// Options and helpers shared by the subcommands (cli_options.hpp).
+#include "cli_options.hpp"
+
+#include "imurt/transport/transport.hpp"
+
+namespace imurt::cli {
+
+void fail_command(const std::string& command, const std::string& what) {
+  std::fprintf(stderr, "%s: error: %s\n", command.c_str(), what.c_str());
+  throw CLI::RuntimeError(1);
+}
+
+void add_port_option(CLI::App& cmd, std::string& port, const std::string& help) {
+  cmd.add_option("--port", port, help)->required();
+}
+
+void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate, const std::string& rate_help) {
+  cmd.add_option("--baud", baud, "Baud rate")->capture_default_str();
+  cmd.add_option("--rate", rate, rate_help)->capture_default_str();
+}
+
+Status check_ig1_baud(std::uint32_t baud) {
+  if (!transport::is_supported_baud(baud)) return fail("--baud " + std::to_string(baud) + " is not an IG1 baud rate");
+  return {};
+}
+
+void add_csv_option(CLI::App& cmd, std::string& csv) {
+  cmd.add_option("--csv", csv, "CSV output file, - for stdout")->capture_default_str();
+}
+
+bool CsvOutput::open(const std::string& path) {
+  if (path == "-") return true;
+  out_ = std::fopen(path.c_str(), "w");
+  return out_ != nullptr;
+}
+
+void CsvOutput::close() noexcept {
+  if (closed_ || out_ == nullptr) return;
+  closed_ = true;
+  if (out_ != stdout)
+    std::fclose(out_);
+  else
+    std::fflush(out_);
+}
+
+}  // namespace imurt::cli
