@@ -31,6 +31,12 @@ void write_all(const std::string& path, const std::vector<std::uint8_t>& b) {
   f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
+// Writes bytes to path and opens r on it.
+Status rewrite_and_open(CaptureReader& r, const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  write_all(path, bytes);
+  return r.open(path);
+}
+
 CaptureInfo sample_info() {
   CaptureInfo info;
   lpbus::DataFormat fmt;
@@ -143,9 +149,8 @@ TEST(Capture, TruncatedRecordIsAnErrorNamingFileAndOffset) {
   const std::string path = write_capture("trunc", {{1, {1, 2, 3, 4}}, {2, {5, 6, 7, 8, 9, 10}}});
   auto bytes = read_all(path);
   bytes.resize(bytes.size() - 2);  // cut the second record's data
-  write_all(path, bytes);
   CaptureReader r;
-  ASSERT_TRUE(r.open(path));
+  ASSERT_TRUE(rewrite_and_open(r, path, bytes));
   Nanoseconds t;
   std::span<const std::uint8_t> b;
   ASSERT_TRUE(r.next(t, b));
@@ -156,8 +161,7 @@ TEST(Capture, TruncatedRecordIsAnErrorNamingFileAndOffset) {
   EXPECT_NE(r.error().find("truncated"), std::string::npos) << r.error();
   // a record header cut short
   bytes.resize(kCaptureHeaderSize + 12 + 4 + 5);
-  write_all(path, bytes);
-  ASSERT_TRUE(r.open(path));
+  ASSERT_TRUE(rewrite_and_open(r, path, bytes));
   ASSERT_TRUE(r.next(t, b));
   EXPECT_FALSE(r.next(t, b));
   EXPECT_NE(r.error().find("truncated record header at byte " + second), std::string::npos) << r.error();
@@ -170,9 +174,8 @@ TEST(Capture, CorruptLengthAndHeaderAreErrors) {
   auto bad = bytes;
   bad[kCaptureHeaderSize + 8] = 0xFF;  // length 0x...FF -> > 1 MiB
   bad[kCaptureHeaderSize + 11] = 0x7F;
-  write_all(path, bad);
   CaptureReader r;
-  ASSERT_TRUE(r.open(path));
+  ASSERT_TRUE(rewrite_and_open(r, path, bad));
   Nanoseconds t;
   std::span<const std::uint8_t> b;
   EXPECT_FALSE(r.next(t, b));
@@ -180,20 +183,17 @@ TEST(Capture, CorruptLengthAndHeaderAreErrors) {
       << r.error();
   bad = bytes;
   bad[8] = 9;  // version
-  write_all(path, bad);
-  Status o = r.open(path);
+  Status o = rewrite_and_open(r, path, bad);
   ASSERT_FALSE(o);
   EXPECT_NE(o.error().message.find("version 9 at byte 8"), std::string::npos) << o.error().message;
   bad = bytes;
   bad[20] = 24;  // precision
-  write_all(path, bad);
-  o = r.open(path);
+  o = rewrite_and_open(r, path, bad);
   ASSERT_FALSE(o);
   EXPECT_NE(o.error().message.find("byte 20"), std::string::npos) << o.error().message;
   bad = bytes;
   bad.resize(50);  // header cut
-  write_all(path, bad);
-  o = r.open(path);
+  o = rewrite_and_open(r, path, bad);
   ASSERT_FALSE(o);
   EXPECT_NE(o.error().message.find("truncated capture header"), std::string::npos) << o.error().message;
   EXPECT_EQ(r.error(), o.error().message);  // next() refuses to read on

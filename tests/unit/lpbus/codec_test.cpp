@@ -31,6 +31,34 @@ std::vector<Got> parse_all(const Bytes& b, lp::HostChecksum cs = lp::HostChecksu
   return out;
 }
 
+// Checks a parsed payload of the given kind against the values EveryCommandRoundTrip encodes.
+void expect_payload(lp::PayloadKind kind, const Bytes& payload, std::uint32_t value,
+                    const std::array<std::uint32_t, 16>& mapping) {
+  switch (kind) {
+    case lp::PayloadKind::kNone:
+    case lp::PayloadKind::kAckNack:
+      EXPECT_TRUE(payload.empty());
+      break;
+    case lp::PayloadKind::kU32:
+      EXPECT_EQ(lp::decode_u32(payload), value);
+      break;
+    case lp::PayloadKind::kString24:
+      EXPECT_EQ(lp::decode_string24(payload), "LPMS-IG1-RS232");
+      break;
+    case lp::PayloadKind::kCanMapping:
+      EXPECT_EQ(lp::decode_can_mapping(payload), mapping);
+      break;
+    case lp::PayloadKind::kImuData: {
+      lp::ImuData d{};
+      ASSERT_TRUE(lp::decode_data(payload, {.mask = 0x11BAB, .precision32 = true}, d));
+      EXPECT_EQ(d.timestamp_ticks, 77u);
+      break;
+    }
+    default:
+      break;
+  }
+}
+
 }  // namespace
 
 TEST(LpbusCodec, WorkedExampleGotoCommandMode) {
@@ -179,19 +207,7 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
     ASSERT_EQ(got.size(), 1u);
     EXPECT_EQ(got[0].id, 1);
     EXPECT_EQ(got[0].cmd, cmd);
-    switch (row.request) {
-      case lp::PayloadKind::kNone:
-        EXPECT_TRUE(got[0].payload.empty());
-        break;
-      case lp::PayloadKind::kU32:
-        EXPECT_EQ(lp::decode_u32(got[0].payload), value);
-        break;
-      case lp::PayloadKind::kCanMapping:
-        EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping);
-        break;
-      default:
-        break;
-    }
+    expect_payload(row.request, got[0].payload, value, mapping);
 
     // Reply.
     std::uint16_t expect_cmd = cmd;
@@ -223,28 +239,7 @@ TEST(LpbusCodec, EveryCommandRoundTrip) {
     got = parse_all(frame_bytes(buf, n));
     ASSERT_EQ(got.size(), 1u);
     EXPECT_EQ(got[0].cmd, expect_cmd);
-    switch (row.reply) {
-      case lp::PayloadKind::kAckNack:
-        EXPECT_TRUE(got[0].payload.empty());
-        break;
-      case lp::PayloadKind::kU32:
-        EXPECT_EQ(lp::decode_u32(got[0].payload), value);
-        break;
-      case lp::PayloadKind::kString24:
-        EXPECT_EQ(lp::decode_string24(got[0].payload), "LPMS-IG1-RS232");
-        break;
-      case lp::PayloadKind::kCanMapping:
-        EXPECT_EQ(lp::decode_can_mapping(got[0].payload), mapping);
-        break;
-      case lp::PayloadKind::kImuData: {
-        lp::ImuData d{};
-        ASSERT_TRUE(lp::decode_data(got[0].payload, {.mask = 0x11BAB, .precision32 = true}, d));
-        EXPECT_EQ(d.timestamp_ticks, 77u);
-        break;
-      }
-      default:
-        break;
-    }
+    expect_payload(row.reply, got[0].payload, value, mapping);
   }
 }
 

@@ -22,26 +22,35 @@ double max_offdiag(const Eigen::Matrix3d& a) {
   return v;
 }
 
-TEST(SimAccuracy, TurntableGyroWithinIssueBounds) {
+// The default simulator set-up running one motion profile with the given seed.
+sim::SimConfig profile_config(sim::ProfileType type, std::uint64_t seed) {
   sim::SimConfig cfg = sim::default_config();
-  cfg.profile.type = sim::ProfileType::kTurntable;
-  cfg.seed = 11;
+  cfg.profile.type = type;
+  cfg.seed = seed;
+  return cfg;
+}
+
+// Largest relative deviation of the estimated scale factors from the true ones.
+double max_scale_error(const Eigen::Vector3d& k, const Eigen::Vector3d& truth) {
+  return (k.cwiseQuotient(truth) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+}
+
+TEST(SimAccuracy, TurntableGyroWithinIssueBounds) {
+  const sim::SimConfig cfg = profile_config(sim::ProfileType::kTurntable, 11);
   const auto run = simrec::record(cfg);
   m::RateTableOptions o;
   o.rates = cfg.profile.turntable_rates;
   const auto r = m::calibrate_rate_table(run.gyr, o);
   ASSERT_TRUE(r.status) << r.status.error().message;
   const double mis = max_offdiag(r.model.T - run.gyr_truth.T);
-  const double scale = (r.model.K.cwiseQuotient(run.gyr_truth.K) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+  const double scale = max_scale_error(r.model.K, run.gyr_truth.K);
   std::printf("turntable: gyro misalignment error %.2e (bound 1e-3), scale error %.2e (bound 5e-4)\n", mis, scale);
   EXPECT_LT(mis, 1e-3);
   EXPECT_LT(scale, 5e-4);
 }
 
 TEST(SimAccuracy, SixFaceAccWithinReportedUncertainty) {
-  sim::SimConfig cfg = sim::default_config();
-  cfg.profile.type = sim::ProfileType::kSixFace;
-  cfg.seed = 12;
+  const sim::SimConfig cfg = profile_config(sim::ProfileType::kSixFace, 12);
   const auto run = simrec::record(cfg);
   m::SixFaceOptions o;
   o.gravity = cfg.gravity;
@@ -59,19 +68,17 @@ TEST(SimAccuracy, SixFaceAccWithinReportedUncertainty) {
 }
 
 TEST(SimAccuracy, MultiPoseGyroWithinIssueBoundsAccAtNoiseLimit) {
-  sim::SimConfig cfg = sim::default_config();
-  cfg.profile.type = sim::ProfileType::kMultiPose;
+  sim::SimConfig cfg = profile_config(sim::ProfileType::kMultiPose, 13);
   cfg.profile.poses = 40;
   cfg.profile.hold_min_s = 4;
   cfg.profile.hold_max_s = 6;
-  cfg.seed = 13;
   const auto run = simrec::record(cfg);
   m::MultiPoseOptions o;
   o.gravity = cfg.gravity;
   const auto r = m::calibrate_multi_pose(run.t, run.acc, run.gyr, o);
   ASSERT_TRUE(r.status) << r.status.error().message;
   const double gmis = max_offdiag(r.gyr.model.T - run.gyr_truth.T);
-  const double gscale = (r.gyr.model.K.cwiseQuotient(run.gyr_truth.K) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+  const double gscale = max_scale_error(r.gyr.model.K, run.gyr_truth.K);
   std::printf("multi-pose: gyro misalignment error %.2e (bound 1e-3), scale error %.2e (bound 5e-4)\n", gmis, gscale);
   EXPECT_LT(gmis, 1e-3);
   EXPECT_LT(gscale, 5e-4);

@@ -234,10 +234,24 @@ std::string write_capture(const std::string& name, bool precision32, std::uint32
   return write_capture_ticks(name, precision32, ticks, raw_dump);
 }
 
-std::vector<std::int64_t> capture_times(const std::vector<std::uint32_t>& ticks, ReadStats* st = nullptr) {
+// Reading options for the capture file at path.
+ReadOptions capture_options(const std::string& path) {
   ReadOptions o;
   o.format = InputFormat::kCapture;
-  o.acc_path = write_capture_ticks("ticks.cap", true, ticks, false);
+  o.acc_path = path;
+  return o;
+}
+
+// A 32-bit data format with the given output mask.
+lpbus::DataFormat format32(std::uint32_t mask) {
+  lpbus::DataFormat fmt;
+  fmt.mask = mask;
+  fmt.precision32 = true;
+  return fmt;
+}
+
+std::vector<std::int64_t> capture_times(const std::vector<std::uint32_t>& ticks, ReadStats* st = nullptr) {
+  const ReadOptions o = capture_options(write_capture_ticks("ticks.cap", true, ticks, false));
   Status status;
   std::vector<std::int64_t> t;
   for (const auto& s : read_all(o, status, st)) t.push_back(s.t_ns / lpbus::kTickNs);
@@ -284,12 +298,9 @@ TEST(CaptureReader, DecodesAndUnwrapsTicks) {
   for (bool p32 : {true, false}) {
     const std::uint32_t start = 0xFFFFFFF0u;  // wraps after 16 frames
     const std::string p = write_capture(p32 ? "c32.cap" : "c16.cap", p32, start, 40, false);
-    ReadOptions o;
-    o.format = InputFormat::kCapture;
-    o.acc_path = p;
     Status status;
     ReadStats st;
-    const auto v = read_all(o, status, &st);
+    const auto v = read_all(capture_options(p), status, &st);
     ASSERT_TRUE(status) << status.error().message;
     ASSERT_EQ(v.size(), 40u);
     EXPECT_EQ(st.frames_bad, 0u);
@@ -305,13 +316,9 @@ TEST(CaptureReader, DecodesAndUnwrapsTicks) {
 
 TEST(CaptureReader, RawDumpNeedsTheDataFormat) {
   const std::string p = write_capture("raw.bin", true, 100, 10, true);
-  ReadOptions o;
-  o.format = InputFormat::kCapture;
-  o.acc_path = p;
+  ReadOptions o = capture_options(p);
   expect_error(o, {p, "data format"});
-  lpbus::DataFormat fmt;
-  fmt.mask = (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw);
-  fmt.precision32 = true;
+  lpbus::DataFormat fmt = format32((1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw));
   o.data_format = fmt;
   Status status;
   const auto v = read_all(o, status);
@@ -360,12 +367,8 @@ TEST(ExternalData, ImuTkXsensRecording) {
 TEST(ExternalData, LpmsCu3RawDump) {
   const fs::path p = fs::path(IMURT_EXTERNAL_DATA_DIR) / "lpms-cu3-capture" / "lpmscu3Sample.dat";
   if (!fs::exists(p)) GTEST_SKIP() << "external data file absent: " << p;
-  ReadOptions o;
-  o.format = InputFormat::kCapture;
-  o.acc_path = p.string();
-  lpbus::DataFormat fmt;
-  fmt.mask = 0x11BAB;
-  fmt.precision32 = true;
+  ReadOptions o = capture_options(p.string());
+  lpbus::DataFormat fmt = format32(0x11BAB);
   o.data_format = fmt;
   ASSERT_EQ(lpbus::data_payload_size(fmt), 120u);
   Status status;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -43,6 +45,34 @@ SessionConfig fast_config(std::uint32_t rate = 100) {
   return c;
 }
 
+// One fake device on a pty, a serial transport to it, a recording sink and the session over both; the device is
+// stopped before the session goes.
+struct Rig {
+  FakeDevice dev;
+  std::unique_ptr<Transport> t;
+  VecSink sink;
+  std::optional<Session> session;
+
+  explicit Rig(const char* name) : dev(link_path(name)) {}
+  Rig(const Rig&) = delete;
+  Rig& operator=(const Rig&) = delete;
+  ~Rig() { dev.stop(); }
+
+  Session& start(const SessionConfig& cfg) {
+    dev.start();
+    t = make_serial_transport(dev.link(), 921600);
+    return session.emplace(*t, cfg, sink);
+  }
+};
+
+// fast_config() at the default rate with a shorter wait for each reply and fewer tries.
+SessionConfig impatient_config(Nanoseconds ack_timeout_ns, int retries) {
+  SessionConfig c = fast_config();
+  c.ack_timeout_ns = ack_timeout_ns;
+  c.retries = retries;
+  return c;
+}
+
 void stream_for(Session& s, Nanoseconds ns) {
   const Nanoseconds end = monotonic_now() + ns;
   while (monotonic_now() < end) {
@@ -53,12 +83,9 @@ void stream_for(Session& s, Nanoseconds ns) {
 }  // namespace
 
 TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
-  FakeDevice dev(link_path("hs"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
+  Rig rig("hs");
   SessionConfig cfg = fast_config(250);
-  Session s(*t, cfg, sink);
+  Session& s = rig.start(cfg);
   int streaming_calls = 0;
   s.on_streaming = [&](const DeviceIdentity& info, const lpbus::DataFormat& f) {
     ++streaming_calls;
@@ -74,15 +101,15 @@ TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
   EXPECT_EQ(s.device().filter_version, "F1");
   EXPECT_EQ(s.stats().state, SessionState::kStreaming);
   stream_for(s, 400'000'000);
-  ASSERT_GT(sink.v.size(), 40u);
+  ASSERT_GT(rig.sink.v.size(), 40u);
   const SessionStats st = s.stats();
   EXPECT_EQ(st.decode_errors, 0u);
   EXPECT_EQ(st.gaps, 0u);
   EXPECT_EQ(st.retries, 0u);
-  EXPECT_EQ(st.samples, sink.v.size());
+  EXPECT_EQ(st.samples, rig.sink.v.size());
   // values: the fake's sample index follows from its tick count (1000 + 2 k at 250 Hz)
-  for (std::size_t i = 0; i < sink.v.size(); ++i) {
-    const ImuSample& x = sink.v[i];
+  for (std::size_t i = 0; i < rig.sink.v.size(); ++i) {
+    const ImuSample& x = rig.sink.v[i];
     const std::uint32_t k = (x.sensor_ticks - 1000) / 2;
     float acc[3], gyr[3];
     imurt::testing::fake_values(k, true, acc, gyr);
@@ -94,26 +121,22 @@ TEST(Session, HandshakeConfiguresTheDeviceAndSamplesArriveInSi) {
     EXPECT_TRUE(x.flags & kFlagGyr);
     EXPECT_LE(x.sensor_time_ns, x.host_time_ns + 1000);  // +1 ns steps keep a burst strictly increasing
     if (i > 0) {
-      EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
-      EXPECT_EQ(x.sensor_ticks, sink.v[i - 1].sensor_ticks + 2);
-      EXPECT_GT(x.sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+      EXPECT_EQ(x.sequence, rig.sink.v[i - 1].sequence + 1);
+      EXPECT_EQ(x.sensor_ticks, rig.sink.v[i - 1].sensor_ticks + 2);
+      EXPECT_GT(x.sensor_time_ns, rig.sink.v[i - 1].sensor_time_ns);
     }
   }
-  dev.stop();
 }
 
 TEST(Session, SixteenBitModeDecodesWithinQuantisation) {
-  FakeDevice dev(link_path("p16"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
+  Rig rig("p16");
   SessionConfig cfg = fast_config(100);
   cfg.format.precision32 = false;
-  Session s(*t, cfg, sink);
+  Session& s = rig.start(cfg);
   ASSERT_TRUE(s.connect());
   stream_for(s, 300'000'000);
-  ASSERT_GT(sink.v.size(), 10u);
-  for (const ImuSample& x : sink.v) {
+  ASSERT_GT(rig.sink.v.size(), 10u);
+  for (const ImuSample& x : rig.sink.v) {
     const std::uint32_t k = (x.sensor_ticks - 1000) / 5;
     float acc[3], gyr[3];
     imurt::testing::fake_values(k, true, acc, gyr);
@@ -123,86 +146,59 @@ TEST(Session, SixteenBitModeDecodesWithinQuantisation) {
     }
     EXPECT_TRUE(x.flags & kFlagRawCounts);
   }
-  dev.stop();
 }
 
 TEST(Session, RetriesUnansweredRequestsAndCountsThem) {
-  FakeDevice dev(link_path("retry"));
-  dev.ignore_requests = 2;
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(), sink);
+  Rig rig("retry");
+  rig.dev.ignore_requests = 2;
+  Session& s = rig.start(fast_config());
   const Status r = s.connect();
   ASSERT_TRUE(r) << r.error().message;
   const SessionStats st = s.stats();
   EXPECT_EQ(st.retries, 2u);
   EXPECT_EQ(st.ack_timeouts, 2u);
-  dev.stop();
 }
 
 TEST(Session, NoAnswerAtAllIsAClearError) {
-  FakeDevice dev(link_path("silent"));
-  dev.answer = false;
-  dev.paused = true;  // not even data frames: wrong baud looks like this
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  SessionConfig cfg = fast_config();
-  cfg.ack_timeout_ns = 40'000'000;
-  cfg.retries = 2;
-  Session s(*t, cfg, sink);
+  Rig rig("silent");
+  rig.dev.answer = false;
+  rig.dev.paused = true;  // not even data frames: wrong baud looks like this
+  Session& s = rig.start(impatient_config(40'000'000, 2));
   const Status r = s.connect();
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().message, "no LPBUS reply on " + dev.link() + " at 921600 baud: wrong port or baud?");
-  EXPECT_EQ(dev.requests_seen.load(), 3);
+  EXPECT_EQ(r.error().message, "no LPBUS reply on " + rig.dev.link() + " at 921600 baud: wrong port or baud?");
+  EXPECT_EQ(rig.dev.requests_seen.load(), 3);
   EXPECT_EQ(s.stats().retries, 2u);
   EXPECT_EQ(s.stats().state, SessionState::kFailed);
-  dev.stop();
 }
 
 TEST(Session, StreamingButDeafDeviceIsNamedAsSuch) {
-  FakeDevice dev(link_path("deaf"));
-  dev.answer = false;  // streams (in its power-up format) but ignores commands
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  SessionConfig cfg = fast_config();
-  cfg.ack_timeout_ns = 60'000'000;
-  cfg.retries = 1;
-  Session s(*t, cfg, sink);
+  Rig rig("deaf");
+  rig.dev.answer = false;  // streams (in its power-up format) but ignores commands
+  Session& s = rig.start(impatient_config(60'000'000, 1));
   const Status r = s.connect();
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("did not acknowledge GOTO_COMMAND_MODE"), std::string::npos) << r.error().message;
-  dev.stop();
 }
 
 TEST(Session, RefusedSettingIsAClearError) {
-  FakeDevice dev(link_path("nack"));
-  dev.nack_rate_above = 100;
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(250), sink);
+  Rig rig("nack");
+  rig.dev.nack_rate_above = 100;
+  Session& s = rig.start(fast_config(250));
   const Status r = s.connect();
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("refused SET_STREAM_FREQ 250 (NACK)"), std::string::npos) << r.error().message;
   EXPECT_EQ(s.stats().nacks, 1u);
-  dev.stop();
 }
 
 TEST(Session, DeviceAlreadyAtTheRateIsNotAskedToSetIt) {
   // The device streams at 100 Hz and would refuse SET_STREAM_FREQ 100: the session reads the rate first and skips it.
-  FakeDevice dev(link_path("samerate"));
-  dev.nack_rate_above = 50;
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(100), sink);
+  Rig rig("samerate");
+  rig.dev.nack_rate_above = 50;
+  Session& s = rig.start(fast_config(100));
   const Status r = s.connect();
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(s.stats().nacks, 0u);
-  dev.stop();
 }
 
 TEST(Session, MissingPortIsAClearError) {
@@ -216,18 +212,15 @@ TEST(Session, MissingPortIsAClearError) {
 }
 
 TEST(Session, GapsAndStallsAreCounted) {
-  FakeDevice dev(link_path("gaps"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(100), sink);
+  Rig rig("gaps");
+  Session& s = rig.start(fast_config(100));
   ASSERT_TRUE(s.connect());
-  dev.skip_every = 10;  // every 10th sample never sent
+  rig.dev.skip_every = 10;  // every 10th sample never sent
   stream_for(s, 500'000'000);
-  dev.skip_every = 0;
-  dev.paused = true;  // stall: 300 ms of silence
+  rig.dev.skip_every = 0;
+  rig.dev.paused = true;  // stall: 300 ms of silence
   stream_for(s, 300'000'000);
-  dev.paused = false;
+  rig.dev.paused = false;
   stream_for(s, 200'000'000);
   const SessionStats st = s.stats();
   EXPECT_GE(st.gaps, 3u);
@@ -235,53 +228,45 @@ TEST(Session, GapsAndStallsAreCounted) {
   EXPECT_EQ(st.reconnects, 0u);
   // every hole in the sequence is a flagged gap of the same size
   std::uint64_t missing = 0;
-  for (std::size_t i = 1; i < sink.v.size(); ++i) {
-    const std::uint32_t d = sink.v[i].sequence - sink.v[i - 1].sequence;
-    EXPECT_EQ(d > 1, (sink.v[i].flags & kFlagGapBefore) != 0) << i;
+  for (std::size_t i = 1; i < rig.sink.v.size(); ++i) {
+    const std::uint32_t d = rig.sink.v[i].sequence - rig.sink.v[i - 1].sequence;
+    EXPECT_EQ(d > 1, (rig.sink.v[i].flags & kFlagGapBefore) != 0) << i;
     missing += d - 1;
   }
   EXPECT_EQ(missing, st.samples_missing);
-  dev.stop();
 }
 
 TEST(Session, SurvivesUnplugAndReappearWithTheGapCounted) {
-  FakeDevice dev(link_path("replug"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(100), sink);
+  Rig rig("replug");
+  Session& s = rig.start(fast_config(100));
   std::thread driver([&] {
     const Status r = s.run(monotonic_now() + 2'500'000'000LL);
     EXPECT_TRUE(r) << r.error().message;
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
-  dev.hangup();
+  rig.dev.hangup();
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
-  dev.reappear();
+  rig.dev.reappear();
   driver.join();
   const SessionStats st = s.stats();
   EXPECT_GE(st.hangups, 1u);
   EXPECT_EQ(st.reconnects, 1u);
   EXPECT_GE(st.open_failures, 1u);  // the link was gone for a while
-  EXPECT_GE(dev.handshakes.load(), 2);
+  EXPECT_GE(rig.dev.handshakes.load(), 2);
   EXPECT_GE(st.gaps, 1u);
   EXPECT_GE(st.samples_missing, 20u);  // ~40 samples at 100 Hz while unplugged
   EXPECT_LE(st.samples_missing, 100u);
   EXPECT_EQ(st.state, SessionState::kStopped);
-  ASSERT_GT(sink.v.size(), 100u);
-  for (std::size_t i = 1; i < sink.v.size(); ++i) {
-    EXPECT_GT(sink.v[i].sequence, sink.v[i - 1].sequence);
-    EXPECT_GT(sink.v[i].sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+  ASSERT_GT(rig.sink.v.size(), 100u);
+  for (std::size_t i = 1; i < rig.sink.v.size(); ++i) {
+    EXPECT_GT(rig.sink.v[i].sequence, rig.sink.v[i - 1].sequence);
+    EXPECT_GT(rig.sink.v[i].sensor_time_ns, rig.sink.v[i - 1].sensor_time_ns);
   }
-  dev.stop();
 }
 
 TEST(Session, StopRequestFromAnotherThreadEndsRun) {
-  FakeDevice dev(link_path("stop"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
-  Session s(*t, fast_config(), sink);
+  Rig rig("stop");
+  Session& s = rig.start(fast_config());
   std::thread driver([&] { EXPECT_TRUE(s.run()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const Nanoseconds t0 = monotonic_now();
@@ -292,78 +277,69 @@ TEST(Session, StopRequestFromAnotherThreadEndsRun) {
   EXPECT_LT(monotonic_now() - t0, 5'000'000'000);
   EXPECT_GT(s.stats().samples, 5u);
   EXPECT_EQ(s.stats().state, SessionState::kStopped);
-  dev.stop();
 }
 
 TEST(Session, ReplayWithoutHandshakeEndsAtEndOfData) {
   // configure == false over a transport that ends: run() returns ok once the data is exhausted.
-  FakeDevice dev(link_path("nohs"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
+  Rig rig("nohs");
   SessionConfig cfg = fast_config();
   cfg.configure = false;
   cfg.reconnect = false;
   cfg.format = lpbus::DataFormat{(1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw), true, false, 100.f};
-  Session s(*t, cfg, sink);
+  Session& s = rig.start(cfg);
   std::thread driver([&] { EXPECT_TRUE(s.run()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  dev.hangup();
+  rig.dev.hangup();
   driver.join();
-  EXPECT_GT(sink.v.size(), 10u);
+  EXPECT_GT(rig.sink.v.size(), 10u);
   EXPECT_EQ(s.stats().decode_errors, 0u);
   // power-up format is degrees: converted to rad/s
-  const ImuSample& x = sink.v.back();
+  const ImuSample& x = rig.sink.v.back();
   float acc[3], gyr[3];
   imurt::testing::fake_values((x.sensor_ticks - 1000) / 5, false, acc, gyr);
   EXPECT_NEAR(x.gyr[0], gyr[0] * kDegToRad, 1e-5);
-  dev.stop();
 }
 
 // Periodic reads (read_period_ns): one read per ~20 ms instead of one per frame at 250 Hz, every sample still
 // arrives once, in order, with its values; a stall is still seen and counted, and streaming resumes after it.
 TEST(Session, PeriodicReadsTakeSeveralFramesPerWakeUpAndLoseNothing) {
-  FakeDevice dev(link_path("periodic"));
-  dev.start();
-  auto t = make_serial_transport(dev.link(), 921600);
-  VecSink sink;
+  Rig rig("periodic");
   SessionConfig cfg = fast_config(250);
   cfg.read_period_ns = 20'000'000;
-  Session s(*t, cfg, sink);
+  Session& s = rig.start(cfg);
   std::uint64_t chunks = 0;
   s.on_chunk = [&](const IoResult& r) { chunks += r.bytes > 0 ? 1 : 0; };
   ASSERT_TRUE(s.connect());
   const Nanoseconds t0 = monotonic_now();
   stream_for(s, 1'000'000'000);
-  dev.paused = true;  // a 0.5 s stall: the session must notice it although it sleeps between reads
+  rig.dev.paused = true;  // a 0.5 s stall: the session must notice it although it sleeps between reads
   stream_for(s, 500'000'000);
-  dev.paused = false;
+  rig.dev.paused = false;
   stream_for(s, 500'000'000);
   const double seconds = static_cast<double>(monotonic_now() - t0) / 1e9;
   const SessionStats st = s.stats();
-  std::printf("%zu samples in %llu reads over %.2f s\n", sink.v.size(), static_cast<unsigned long long>(chunks),
+  std::printf("%zu samples in %llu reads over %.2f s\n", rig.sink.v.size(), static_cast<unsigned long long>(chunks),
               seconds);
-  ASSERT_GT(sink.v.size(), 300u);  // ~1.5 s of streaming at 250 Hz
+  ASSERT_GT(rig.sink.v.size(), 300u);  // ~1.5 s of streaming at 250 Hz
   // ~50 reads per second of streaming (each 20 ms +-5 ms) instead of 250; the stall adds a few wake-ups.
-  EXPECT_LT(static_cast<double>(chunks), 0.5 * static_cast<double>(sink.v.size()));
+  EXPECT_LT(static_cast<double>(chunks), 0.5 * static_cast<double>(rig.sink.v.size()));
   EXPECT_EQ(st.stalls, 1u);
   EXPECT_EQ(st.decode_errors, 0u);
-  EXPECT_EQ(st.samples, sink.v.size());
-  for (std::size_t i = 0; i < sink.v.size(); ++i) {
-    const ImuSample& x = sink.v[i];
+  EXPECT_EQ(st.samples, rig.sink.v.size());
+  for (std::size_t i = 0; i < rig.sink.v.size(); ++i) {
+    const ImuSample& x = rig.sink.v[i];
     float acc[3], gyr[3];
     imurt::testing::fake_values((x.sensor_ticks - 1000) / 2, true, acc, gyr);
     EXPECT_NEAR(x.acc[0], acc[0] * kStandardGravity, 1e-4);
     if (i > 0) {
       // +1, except across the stall (the fake's clock ran on: one gap, its samples counted as missing)
       if (x.flags & kFlagGapBefore) {
-        EXPECT_GT(x.sequence, sink.v[i - 1].sequence + 1);
+        EXPECT_GT(x.sequence, rig.sink.v[i - 1].sequence + 1);
       } else {
-        EXPECT_EQ(x.sequence, sink.v[i - 1].sequence + 1);
+        EXPECT_EQ(x.sequence, rig.sink.v[i - 1].sequence + 1);
       }
-      EXPECT_GT(x.sensor_time_ns, sink.v[i - 1].sensor_time_ns);
+      EXPECT_GT(x.sensor_time_ns, rig.sink.v[i - 1].sensor_time_ns);
     }
   }
   EXPECT_EQ(st.gaps, 1u);
-  dev.stop();
 }
