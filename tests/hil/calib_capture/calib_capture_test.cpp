@@ -33,6 +33,30 @@ Eigen::Vector3d vec3(const YAML::Node& n) {
   return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
 }
 
+// Starts `imurt sim --pty` with sim_args, runs `imurt calib capture --port <its pty>` with cap_args against it, then
+// stops the simulator; rc and out are the capture's exit code and its merged output.
+void run_capture(const std::vector<std::string>& sim_args, const std::vector<std::string>& cap_args, int& rc,
+                 std::string& out) {
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start(sim_args)) << sim.first_line();
+  ASSERT_EQ(sim.pty().rfind("/dev/pts/", 0), 0u) << sim.first_line();
+  std::vector<std::string> argv{IMURT_CLI, "calib", "capture", "--port", sim.pty()};
+  argv.insert(argv.end(), cap_args.begin(), cap_args.end());
+  test::Process cap;
+  ASSERT_TRUE(cap.start(argv, test::Stderr::kMerge));
+  rc = cap.wait(50000);
+  out = cap.out();
+  sim.stop();
+}
+
+// Reading options for the capture file at path.
+readers::ReadOptions capture_options(const std::string& path) {
+  readers::ReadOptions ro;
+  ro.format = readers::InputFormat::kCapture;
+  ro.acc_path = path;
+  return ro;
+}
+
 }  // namespace
 
 TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
@@ -40,25 +64,18 @@ TEST(CalibCaptureHil, SixFaceAgainstTheSimulator) {
   const std::string cfg = dir + "/six.yaml", params = dir + "/truth.yaml", prefix = dir + "/six";
   // 6 faces x 3 s still + 5 rotations x 1 s = 23 s of (real-time) simulated protocol.
   write_text(cfg, "profile: {type: six-face, face_hold_s: 3.0, rotation_s: 1.0}\n");
-  test::SimProcess sim;
-  ASSERT_TRUE(sim.start({"--config", cfg, "--params", params, "--seed", "5", "--duration", "40"})) << sim.first_line();
-  ASSERT_EQ(sim.pty().rfind("/dev/pts/", 0), 0u) << sim.first_line();
-  test::Process cap;
-  ASSERT_TRUE(cap.start({IMURT_CLI, "calib", "capture", "--port", sim.pty(), "--method", "six-face", "-o", prefix,
-                         "--init-static", "1.5", "--hold", "2", "--max-minutes", "1"},
-                        test::Stderr::kMerge));
-  const int rc = cap.wait(50000);
-  const std::string out = cap.out();
-  sim.stop();
+  int rc = -1;
+  std::string out;
+  ASSERT_NO_FATAL_FAILURE(run_capture(
+      {"--config", cfg, "--params", params, "--seed", "5", "--duration", "40"},
+      {"--method", "six-face", "-o", prefix, "--init-static", "1.5", "--hold", "2", "--max-minutes", "1"}, rc, out));
   ASSERT_EQ(rc, 0) << out;
   // It told the user what to do, in order, and saw every face.
   EXPECT_NE(out.find("Place axis -X up"), std::string::npos) << out;
   EXPECT_NE(out.find("face -Z up captured (6 of 6"), std::string::npos) << out;
   EXPECT_NE(out.find("Done: all 6 faces captured"), std::string::npos) << out;
   // The capture reads back.
-  readers::ReadOptions ro;
-  ro.format = readers::InputFormat::kCapture;
-  ro.acc_path = prefix + ".cap";
+  const readers::ReadOptions ro = capture_options(prefix + ".cap");
   std::string err;
   readers::ReadStats st;
   const auto rec = readers::read_recording(ro, &st);
@@ -88,17 +105,12 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   write_text(cfg,
              "profile: {type: multi-pose, initial_static_s: 3.0, poses: 8, hold_min_s: 2.5, hold_max_s: 3.0, "
              "move_min_s: 0.8, move_max_s: 1.2}\n");
-  test::SimProcess sim;
-  ASSERT_TRUE(sim.start({"--config", cfg, "--seed", "11", "--duration", "40"})) << sim.first_line();
-  ASSERT_EQ(sim.pty().rfind("/dev/pts/", 0), 0u) << sim.first_line();
-  test::Process cap;
-  ASSERT_TRUE(
-      cap.start({IMURT_CLI, "calib", "capture", "--port", sim.pty(), "--method", "multi-pose", "-o", prefix,
-                 "--init-static", "2.5", "--hold", "1.6", "--poses", "4", "--no-calibrate", "--max-minutes", "1"},
-                test::Stderr::kMerge));
-  const int rc = cap.wait(50000);
-  const std::string out = cap.out();
-  sim.stop();
+  int rc = -1;
+  std::string out;
+  ASSERT_NO_FATAL_FAILURE(run_capture({"--config", cfg, "--seed", "11", "--duration", "40"},
+                                      {"--method", "multi-pose", "-o", prefix, "--init-static", "2.5", "--hold", "1.6",
+                                       "--poses", "4", "--no-calibrate", "--max-minutes", "1"},
+                                      rc, out));
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("keep it perfectly still for 2.5 s"), std::string::npos) << out;
   EXPECT_NE(out.find("initial rest done"), std::string::npos) << out;
@@ -107,9 +119,7 @@ TEST(CalibCaptureHil, MultiPoseGuidanceAndCapture) {
   EXPECT_NE(out.find("capture only"), std::string::npos) << out;
   std::ifstream f(prefix + ".cap", std::ios::binary);
   EXPECT_TRUE(f.good());
-  readers::ReadOptions ro;
-  ro.format = readers::InputFormat::kCapture;
-  ro.acc_path = prefix + ".cap";
+  const readers::ReadOptions ro = capture_options(prefix + ".cap");
   const auto rec = readers::read_recording(ro);
   ASSERT_TRUE(rec.has_value()) << rec.error().message;
   EXPECT_GT(rec->t_ns.size(), 1000u);
