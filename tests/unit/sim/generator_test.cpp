@@ -19,6 +19,22 @@ SimConfig noiseless(ProfileType type) {
   return c;
 }
 
+// A noiseless multi-pose run with the given initial rest and number of poses.
+SimConfig noiseless_multi_pose(double initial_static_s, int poses) {
+  SimConfig c = noiseless(ProfileType::kMultiPose);
+  c.profile.initial_static_s = initial_static_s;
+  c.profile.poses = poses;
+  return c;
+}
+
+// Gravity direction (up axis) of the six faces, in protocol order.
+const Eigen::Vector3d kFaceUp[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+
+// Start time of hold i of a six-face profile (holds and rotations alternate).
+double hold_start(const SimConfig& c, int i) {
+  return i * (c.profile.face_hold_s + c.profile.rotation_s);
+}
+
 imurt::corrector::TriadModel model_of(const TriadConfig& t) {
   imurt::corrector::TriadModel m;
   m.T = t.T;
@@ -30,9 +46,7 @@ imurt::corrector::TriadModel model_of(const TriadConfig& t) {
 }  // namespace
 
 TEST(SimGenerator, CorrectorOfRawEqualsTruthWithoutNoise) {
-  SimConfig c = noiseless(ProfileType::kMultiPose);
-  c.profile.initial_static_s = 2;
-  c.profile.poses = 5;
+  SimConfig c = noiseless_multi_pose(2, 5);
   const auto acc = model_of(c.acc), gyr = model_of(c.gyr);
   ASSERT_FALSE(acc.T.isIdentity());
   std::uint64_t n = generate(c, 0, [&](const TrueSample& t, const RawSample& r) {
@@ -144,14 +158,13 @@ TEST(SimProfile, SixFaceGivesPlusMinusGOnEachAxis) {
   SimConfig c = noiseless(ProfileType::kSixFace);
   MotionProfile p(c.profile, c.gravity, c.seed);
   ASSERT_NEAR(p.duration(), 6 * c.profile.face_hold_s + 5 * c.profile.rotation_s, 1e-9);
-  const Eigen::Vector3d expect[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   for (int f = 0; f < 6; ++f) {
-    const double t = f * (c.profile.face_hold_s + c.profile.rotation_s) + 0.5 * c.profile.face_hold_s;
+    const double t = hold_start(c, f) + 0.5 * c.profile.face_hold_s;
     TrueMotion m;
     p.at(t, m);
     EXPECT_EQ(m.pose, f);
     EXPECT_TRUE(m.is_static);
-    EXPECT_LT((m.acc - c.gravity * expect[f]).norm(), 1e-9) << "face " << f << ": " << m.acc.transpose();
+    EXPECT_LT((m.acc - c.gravity * kFaceUp[f]).norm(), 1e-9) << "face " << f << ": " << m.acc.transpose();
     EXPECT_EQ(m.gyr.norm(), 0.0);
   }
 }
@@ -162,14 +175,13 @@ TEST(SimProfile, SixFaceCyclesRepeatTheSequence) {
   c.profile.face_cycles = 3;
   MotionProfile p(c.profile, c.gravity, c.seed);
   ASSERT_NEAR(p.duration(), 18 * c.profile.face_hold_s + 17 * c.profile.rotation_s, 1e-9);
-  const Eigen::Vector3d expect[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   for (int i = 0; i < 18; ++i) {
-    const double t = i * (c.profile.face_hold_s + c.profile.rotation_s) + 0.5 * c.profile.face_hold_s;
+    const double t = hold_start(c, i) + 0.5 * c.profile.face_hold_s;
     TrueMotion m;
     p.at(t, m);
     EXPECT_EQ(m.pose, i);
     EXPECT_TRUE(m.is_static);
-    EXPECT_LT((m.acc - c.gravity * expect[i % 6]).norm(), 1e-9) << "hold " << i << ": " << m.acc.transpose();
+    EXPECT_LT((m.acc - c.gravity * kFaceUp[i % 6]).norm(), 1e-9) << "hold " << i << ": " << m.acc.transpose();
     if (i + 1 < 18) {  // mid-rotation to the next face: moving
       p.at(t + 0.5 * c.profile.face_hold_s + 0.5 * c.profile.rotation_s, m);
       EXPECT_FALSE(m.is_static) << "after hold " << i;
@@ -203,9 +215,7 @@ Eigen::Quaterniond integrate(const Eigen::Quaterniond& q0, const std::vector<Eig
 }  // namespace
 
 TEST(SimProfile, MultiPoseAttitudeIntegratesFromOmega) {
-  SimConfig c = noiseless(ProfileType::kMultiPose);
-  c.profile.initial_static_s = 3;
-  c.profile.poses = 40;
+  SimConfig c = noiseless_multi_pose(3, 40);
   c.rate_hz = 200;
   MotionProfile p(c.profile, c.gravity, c.seed);
   // 1 + 2 * poses segments; holds within [hold_min, hold_max], moves within [move_min, move_max].
