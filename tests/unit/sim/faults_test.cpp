@@ -255,21 +255,24 @@ TEST(SimFaults, UndetectableDamageIsExactlyWhatStillParses) {
   EXPECT_EQ(inj.counters().frames_undetectable, undetectable);
 }
 
-TEST(SimRunner, EndlessNeedsPty) {
+// The default device streaming for duration_s into a file of the test folder.
+std::pair<SimConfig, RunOptions> file_run(double duration_s, const char* name) {
   SimConfig c = default_config();
-  c.duration_s = 0;
+  c.duration_s = duration_s;
   RunOptions opt;
-  opt.out_path = tmp_path("endless.bin");
+  opt.out_path = tmp_path(name);
+  return {c, opt};
+}
+
+TEST(SimRunner, EndlessNeedsPty) {
+  const auto [c, opt] = file_run(0, "endless.bin");
   const Expected<RunResult> run = run_simulation(c, opt);
   ASSERT_FALSE(run);
   EXPECT_NE(run.error().message.find("needs --pty"), std::string::npos);
 }
 
 TEST(SimRunner, StopsWhenTheCallersFlagIsSet) {
-  SimConfig c = default_config();
-  c.duration_s = 10;
-  RunOptions opt;
-  opt.out_path = tmp_path("stopped.bin");
+  auto [c, opt] = file_run(10, "stopped.bin");
   const Expected<RunResult> whole = run_simulation(c, opt);
   ASSERT_TRUE(whole) << whole.error().message;
   EXPECT_EQ(whole->samples, 1000u);  // without a flag: the whole duration

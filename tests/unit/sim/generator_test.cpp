@@ -154,14 +154,19 @@ TEST(SimGenerator, SameSeedSameOutputDifferentSeedDifferent) {
   EXPECT_NEAR(a[3 * 1999 + 1], 0.0045723078120793485, 1e-12);
 }
 
+// The true motion in the middle of hold i.
+TrueMotion mid_hold(const MotionProfile& p, const SimConfig& c, int i) {
+  TrueMotion m;
+  p.at(hold_start(c, i) + 0.5 * c.profile.face_hold_s, m);
+  return m;
+}
+
 TEST(SimProfile, SixFaceGivesPlusMinusGOnEachAxis) {
   SimConfig c = noiseless(ProfileType::kSixFace);
   MotionProfile p(c.profile, c.gravity, c.seed);
   ASSERT_NEAR(p.duration(), 6 * c.profile.face_hold_s + 5 * c.profile.rotation_s, 1e-9);
   for (int f = 0; f < 6; ++f) {
-    const double t = hold_start(c, f) + 0.5 * c.profile.face_hold_s;
-    TrueMotion m;
-    p.at(t, m);
+    const TrueMotion m = mid_hold(p, c, f);
     EXPECT_EQ(m.pose, f);
     EXPECT_TRUE(m.is_static);
     EXPECT_LT((m.acc - c.gravity * kFaceUp[f]).norm(), 1e-9) << "face " << f << ": " << m.acc.transpose();
@@ -176,15 +181,14 @@ TEST(SimProfile, SixFaceCyclesRepeatTheSequence) {
   MotionProfile p(c.profile, c.gravity, c.seed);
   ASSERT_NEAR(p.duration(), 18 * c.profile.face_hold_s + 17 * c.profile.rotation_s, 1e-9);
   for (int i = 0; i < 18; ++i) {
-    const double t = hold_start(c, i) + 0.5 * c.profile.face_hold_s;
-    TrueMotion m;
-    p.at(t, m);
+    const TrueMotion m = mid_hold(p, c, i);
     EXPECT_EQ(m.pose, i);
     EXPECT_TRUE(m.is_static);
     EXPECT_LT((m.acc - c.gravity * kFaceUp[i % 6]).norm(), 1e-9) << "hold " << i << ": " << m.acc.transpose();
     if (i + 1 < 18) {  // mid-rotation to the next face: moving
-      p.at(t + 0.5 * c.profile.face_hold_s + 0.5 * c.profile.rotation_s, m);
-      EXPECT_FALSE(m.is_static) << "after hold " << i;
+      TrueMotion r;
+      p.at(hold_start(c, i) + c.profile.face_hold_s + 0.5 * c.profile.rotation_s, r);
+      EXPECT_FALSE(r.is_static) << "after hold " << i;
     }
   }
 }
