@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(n), t_acc, t_acc * 1e9 / static_cast<double>(n), acc.memory_bytes());
   std::printf("curve + fit (6 axes, %zu points): %.1f ms\n", r.curve.points.size(), t_fit * 1e3);
 
-  // Online consumer path: pop from the imurt::ring::SpscRing + convert + accumulate, measured in one thread (the
+  // Online consumer path: pop from the SpscRing + convert + accumulate, measured in one thread (the
   // consumer's work).
   imurt::ring::SpscRing<ImuSample> ring(4096);
   allan::AllanAccumulator online;

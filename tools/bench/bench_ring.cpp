@@ -169,7 +169,7 @@ Percentiles round_trip_once(const Options& o) {
   return percentiles(rtt);
 }
 
-// Ping-pong where the echo thread sleeps on a imurt::ring::Doorbell between messages (futex wake per message).
+// Ping-pong where the echo thread sleeps on a Doorbell between messages (futex wake per message).
 Percentiles round_trip_doorbell_once(const Options& o) {
   imurt::ring::SpscRing<ImuSample> ping(o.capacity), pong(o.capacity);
   imurt::ring::Doorbell bell;
@@ -365,7 +365,7 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "\nRtLoop<FloatCorrector> (raw ring -> a = T K (raw - b) -> consumer ring, producer ringing the "
-      "imurt::ring::Doorbell per "
+      "Doorbell per "
       "sample):\n  %.1f M samples/s; service time per sample (pop to last push, log2-bucket upper bounds) p50 <= "
       "%.0f ns, p99 <= %.0f ns, max %.0f ns (medians of reps)\n",
       median(rt_rate) * 1e-6, median(rt_p50), median(rt_p99), median(rt_max));

@@ -1,4 +1,4 @@
-// imurt::rt::RtLoop<Stage, T>: the real-time loop. One thread pops raw samples from an input ring::SpscRing, applies a
+// imurt::rt::RtLoop<Stage, T>: the real-time loop. One thread pops raw samples from an input SpscRing, applies a
 // stage (a callable `void(T&) noexcept`, e.g. imurt::corrector::FloatCorrector computing a = T K (raw - b)), and pushes
 // the result to every consumer ring (each consumer its own ring: a slow consumer loses samples, counted by its ring,
 // and never blocks the loop or the other consumers).
@@ -6,7 +6,7 @@
 // Threads: the producer (device session) pushes into `input` and rings `input_bell`; the RT thread (owned here) is
 // the input's only consumer and every consumer ring's only producer; any other thread may call publish_stage() (hot
 // swap), stats() and stop(). Per sample the RT thread does no allocation, lock, exception, log or syscall; it sleeps
-// on the input ring::Doorbell (futex, with a timeout so it sees stop()) only when the input is empty.
+// on the input Doorbell (futex, with a timeout so it sees stop()) only when the input is empty.
 // Hot swap: a triple buffer of Stage objects. publish_stage() copies into the spare buffer and exchanges it with the
 // "latest" slot (one atomic exchange); the RT thread picks it up between two samples with one atomic load and, when
 // new, one exchange. The RT thread never waits for the publisher and never sees a half-written stage.
@@ -44,7 +44,7 @@ struct RtLoopConfig {
   int priority = 0;  ///< SCHED_FIFO priority 1..99; 0 = normal scheduling
   int cpu = -1;      ///< CPU to pin the RT thread to; -1 = no pinning
   RealtimeOptions realtime{};
-  /// Longest sleep on the input ring::Doorbell before re-checking the stop flag (bounds stop() latency).
+  /// Longest sleep on the input Doorbell before re-checking the stop flag (bounds stop() latency).
   std::chrono::nanoseconds idle_timeout = std::chrono::milliseconds(50);
   /// Samples processed before consumer Doorbells are rung (bounds consumer latency under load).
   std::size_t max_batch = 32;
@@ -68,9 +68,9 @@ struct RtLoopCounters {
 inline constexpr auto kRtLoopCounters = std::to_array<Counter<RtLoopCounters>>({
     {&RtLoopCounters::processed, "processed", "samples", "samples popped, staged and offered to every consumer",
      "rt loop processed"},
-    {&RtLoopCounters::wakeups, "wakeups", "events", "ring::Doorbell waits that ended because the input was rung",
+    {&RtLoopCounters::wakeups, "wakeups", "events", "Doorbell waits that ended because the input was rung",
      "rt wakeups"},
-    {&RtLoopCounters::idle_timeouts, "idle_timeouts", "events", "ring::Doorbell waits that ended by idle_timeout",
+    {&RtLoopCounters::idle_timeouts, "idle_timeouts", "events", "Doorbell waits that ended by idle_timeout",
      "rt idle timeouts"},
     {&RtLoopCounters::stage_swaps, "stage_swaps", "events", "published stages picked up by the RT thread",
      "rt stage swaps"},
@@ -156,7 +156,7 @@ class RtLoop {
   /// producer, for the loop's whole life; it must not be mixed with start()). Processes one sample exactly as the
   /// loop's own thread does (picks up a published stage, applies it, offers the result to every consumer ring,
   /// counts it in stats()) and rings the consumers' Doorbells. No allocation, lock or syscall beyond the futex wake
-  /// of a consumer that sleeps. The input ring and its ring::Doorbell are not used.
+  /// of a consumer that sleeps. The input ring and its Doorbell are not used.
   void process_inline(const T& raw) noexcept {
     T sample = raw;
     (void)process_one(sample, monotonic_now());

@@ -1,7 +1,7 @@
 // Online Allan statistics while the driver runs: a background thread drains an ring::SpscRing<ImuSample> (it is that
 // ring's ONE consumer) into an AllanAccumulator (gyro x,y,z, acc x,y,z; float SI values as the ring carries them).
 //
-// Usage (the lead's `imurt stream --allan`):
+// Usage (as in `imurt stream --allan`):
 //   imurt::ring::SpscRing<imurt::ImuSample> ring(4096);  imurt::ring::Doorbell bell;  // producer: push, bell.ring()
 //   imurt::pipeline::OnlineAllanThread allan(ring, bell);                      // allocates everything here
 //   allan.start();
