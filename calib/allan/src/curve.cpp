@@ -38,7 +38,7 @@ double chi2_quantile(double edf, double p) {
   return boost::math::quantile(d, p);
 }
 
-Interval chi2_interval(double s2, double edf, double confidence) {
+ConfidenceInterval chi2_interval(double s2, double edf, double confidence) {
   const double a = (1.0 - confidence) / 2.0;
   return {s2 * edf / chi2_quantile(edf, 1.0 - a), s2 * edf / chi2_quantile(edf, a)};
 }
@@ -56,7 +56,7 @@ void update_point(AllanPoint& p, int a, NoiseAlpha alpha, double confidence) {
   p.alpha[a] = alpha;
   p.edf[a] = std::min(edf_overlapping(alpha, static_cast<double>(p.n_phase), static_cast<double>(p.m_level)),
                       static_cast<double>(std::max<std::uint64_t>(p.clusters, 1)));
-  const Interval iv = chi2_interval(p.avar[a], p.edf[a], confidence);
+  const ConfidenceInterval iv = chi2_interval(p.avar[a], p.edf[a], confidence);
   p.lo[a] = iv.lo;
   p.hi[a] = iv.hi;
 }

@@ -244,7 +244,7 @@ AxisFit fit_axis(AllanCurve& curve, int ax, const FitConfig& cfg) {
     pe.present = true;
     pe.edf = edf_eff;
     pe.value = param_from_coef(t, c);
-    const Interval iv = chi2_interval(c, std::max(edf_eff, 0.5), cfg.confidence);
+    const ConfidenceInterval iv = chi2_interval(c, std::max(edf_eff, 0.5), cfg.confidence);
     pe.lo = param_from_coef(t, iv.lo);
     pe.hi = param_from_coef(t, iv.hi);
     pe.determinable = edf_eff >= cfg.min_edf;
@@ -293,7 +293,7 @@ ParamEstimate combine(const std::array<const ParamEstimate*, 3>& axes, Term t, d
     const double c = csum / 3.0;
     r.edf = csum * csum / vsum;
     r.value = param_from_coef(t, c);
-    const Interval iv = chi2_interval(c, r.edf, confidence);
+    const ConfidenceInterval iv = chi2_interval(c, r.edf, confidence);
     r.lo = param_from_coef(t, iv.lo);
     r.hi = param_from_coef(t, iv.hi);
     r.tau_lo = std::min({axes[0]->tau_lo, axes[1]->tau_lo, axes[2]->tau_lo});

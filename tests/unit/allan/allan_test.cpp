@@ -41,7 +41,7 @@ TEST(AllanStats, Sp1065EdfAndChiSquare) {
   EXPECT_NEAR(chi2_quantile(2, 0.5), 2 * std::log(2.0), 1e-9);  // exponential median
   EXPECT_GT(chi2_quantile(2.5, 0.5), chi2_quantile(2, 0.5));    // fractional dof
   EXPECT_LT(chi2_quantile(2.5, 0.5), chi2_quantile(3, 0.5));
-  const Interval iv = chi2_interval(1.0, 10, 0.95);
+  const ConfidenceInterval iv = chi2_interval(1.0, 10, 0.95);
   EXPECT_NEAR(iv.lo, 10 / 20.4832, 1e-4);
   EXPECT_NEAR(iv.hi, 10 / 3.24697, 1e-3);
   // Every alpha gives at least one degree of freedom even at the largest cluster.

@@ -25,10 +25,10 @@ double edf_overlapping(NoiseAlpha alpha, double n_phase, double m) noexcept;
 double chi2_quantile(double edf, double p);
 
 /// Two-sided interval on a variance-like estimate s2 with edf degrees of freedom.
-struct Interval {
+struct ConfidenceInterval {
   double lo = 0, hi = 0;
 };
-Interval chi2_interval(double s2, double edf, double confidence = 0.95);
+ConfidenceInterval chi2_interval(double s2, double edf, double confidence = 0.95);
 
 struct AllanPoint {
   double tau = 0;                         ///< s
