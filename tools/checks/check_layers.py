@@ -10,19 +10,15 @@ comma-separated, imurt::<name> for project components). For every component it c
   2. each project component it links is included by at least one of its files (no component links what it does
      not include);
   3. its folder, include path and CMake name agree: <layer>/<name>/include/imurt/<name>/ (core: imurt/core/);
-  4. the project links form no cycle, and the layer order holds (driver < calib, firmware_sim < tools).
+  4. the project links form no cycle.
+The layer order itself (which layer may link which) is the CMake assertion's (imurt_check_layers in
+cmake/ImurtHelpers.cmake): with 1., an include that crosses a layer needs a link the configure refuses.
 Prints one line per violation, naming the file and the include, and exits 1 if there is any.
 """
 import os
 import re
 import sys
 
-ALLOWED = {
-    "driver": {"driver"},
-    "calib": {"calib", "driver"},
-    "firmware_sim": {"firmware_sim", "driver"},
-    "tools": {"tools", "calib", "firmware_sim", "driver"},
-}
 INCLUDE = re.compile(r'^\s*#\s*include\s+"imurt/([a-z_0-9]+)/[^"]+"', re.M)
 
 
@@ -50,9 +46,6 @@ def main(argv):
     errors = []
     for name, c in sorted(comps.items()):
         root = os.path.join(src, c["folder"])
-        if c["layer"] not in ALLOWED:
-            errors.append(f"{c['folder']}: layer {c['layer']!r} is not one of {sorted(ALLOWED)}")
-            continue
         if os.path.basename(c["folder"]) != name:
             errors.append(f"{c['folder']}: folder name differs from the component name {name!r}")
         inc_dir = os.path.join(root, "include", "imurt", name)
@@ -61,9 +54,6 @@ def main(argv):
         for other in sorted(c["links"]):
             if other not in comps:
                 errors.append(f"{c['folder']}: links imurt::{other}, which is no component")
-            elif comps[other]["layer"] not in ALLOWED[c["layer"]]:
-                errors.append(f"{c['folder']}: links imurt::{other} ({comps[other]['layer']}/): "
-                              f"{c['layer']}/ may link only {sorted(ALLOWED[c['layer']])}")
         used = set()
         for dirpath, _, files in os.walk(root):
             for fn in sorted(files):
