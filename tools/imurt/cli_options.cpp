@@ -14,6 +14,14 @@ void add_port_option(CLI::App& cmd, std::string& port, const std::string& help) 
   cmd.add_option("--port", port, help)->required();
 }
 
+void add_latency_timer_option(CLI::App& cmd, int& ms) {
+  cmd.add_option("--latency-timer", ms,
+                 "USB-serial (FTDI) latency timer to set at open, ms, 1..255; 0: leave it as it is. Devices without "
+                 "one are left alone")
+      ->check(CLI::Range(0, 255))
+      ->capture_default_str();
+}
+
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate, const std::string& rate_help) {
   cmd.add_option("--baud", baud, "Baud rate")->capture_default_str();
   cmd.add_option("--rate", rate, rate_help)->capture_default_str();

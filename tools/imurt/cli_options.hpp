@@ -16,6 +16,8 @@ namespace imurt::cli {
 
 /// --port, required.
 void add_port_option(CLI::App& cmd, std::string& port, const std::string& help);
+/// --latency-timer MS (0..255, default shown; 0 leaves the adapter's timer alone).
+void add_latency_timer_option(CLI::App& cmd, int& ms);
 /// --baud and --rate (stream rate, Hz), defaults shown.
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate,
                            const std::string& rate_help = "Stream rate, Hz");

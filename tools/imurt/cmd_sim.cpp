@@ -14,7 +14,7 @@ namespace {
 
 struct SimArgs {
   bool pty = false, dump_config = false, drop_xonxoff = false;
-  std::string link, out, config, truth, motion, params, fault_log, profile, mask;
+  std::string link, connect, out, config, truth, motion, params, fault_log, profile, mask;
   double rate = 0, duration = -1;
   std::uint64_t seed = 0;
   std::uint32_t start_ticks = 0;
@@ -74,14 +74,16 @@ void run(const SimArgs& a, const CLI::App& cmd) {
     std::fputs(yaml.c_str(), stdout);
     return;
   }
-  if (a.pty == !a.out.empty()) fail("give exactly one of --pty or --out FILE");
+  if (static_cast<int>(a.pty) + static_cast<int>(!a.connect.empty()) + static_cast<int>(!a.out.empty()) != 1)
+    fail("give exactly one of --pty, --connect SOCKET or --out FILE");
   if (!a.link.empty() && !a.pty) fail("--link needs --pty");
   if (!a.params.empty()) {
     std::FILE* p = std::fopen(a.params.c_str(), "w");
     if (!p || std::fputs(yaml.c_str(), p) < 0 || std::fclose(p) != 0) fail(a.params + ": cannot write the parameters");
   }
   sim::RunOptions opt;
-  opt.pty = a.pty;
+  opt.pty = a.pty || !a.connect.empty();
+  opt.connect_path = a.connect;
   opt.link_path = a.link;
   opt.out_path = a.out;
   opt.truth_path = a.truth;
@@ -112,6 +114,10 @@ void register_sim(CLI::App& app) {
       "See docs/simulator.md for the YAML reference.");
   cmd->add_flag("--pty", a->pty, "Serve on a pseudo-terminal, paced in real time; prints 'pty: /dev/pts/N' first");
   cmd->add_option("--link", a->link, "With --pty: keep a stable symlink PATH to the current slave");
+  cmd->add_option("--connect", a->connect,
+                  "Serve on the Unix stream socket SOCKET (connect to a listening peer, e.g. QEMU's usb-serial "
+                  "chardev), paced in real time; prints 'connected: SOCKET' first. With --disconnect-after the "
+                  "socket closes and reconnects: the guest's USB device unplugs and comes back");
   cmd->add_option("--out", a->out, "Write the device's byte stream to FILE as fast as possible");
   cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)");
   cmd->add_option("--duration", a->duration,

@@ -29,6 +29,7 @@ namespace {
 struct StreamOptions {
   std::string port;
   std::uint32_t baud = 921600;
+  int latency_timer_ms = 1;  ///< --latency-timer
   std::uint32_t rate = 100;
   std::string calib;
   std::string csv = "-";
@@ -146,7 +147,7 @@ void run_stream(const StreamOptions& o) {
     if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
     if (!watch.open(o.calib, err)) fail(err);
   }
-  auto transport = transport::make_serial_transport(o.port, o.baud);
+  auto transport = transport::make_serial_transport(o.port, transport::SerialOptions{o.baud, o.latency_timer_ms});
   ImuPipeline p(*transport, cfg);
   const Nanoseconds t0 = monotonic_now();
   const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
@@ -155,6 +156,9 @@ void run_stream(const StreamOptions& o) {
     fail(r.error().message);
   }
   if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  if (!transport->open_note().empty())
+    std::fprintf(stderr, "imurt stream: %s: %.*s\n", o.port.c_str(), static_cast<int>(transport->open_note().size()),
+                 transport->open_note().data());
   const DeviceIdentity& dev = p.session().device();
   std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
                dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
@@ -263,7 +267,10 @@ void run_stream(const StreamOptions& o) {
 void register_stream(CLI::App& app) {
   auto o = std::make_shared<StreamOptions>();
   CLI::App* c = app.add_subcommand("stream", "Configure the device and stream corrected samples as EuRoC CSV");
-  add_port_option(*c, o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)");
+  add_port_option(*c, o->port,
+                  "Serial port or pty (e.g. /dev/ttyUSB0, /dev/serial/by-id/..., usb:SERIAL for the adapter with that "
+                  "USB serial number, or the simulator's link)");
+  add_latency_timer_option(*c, o->latency_timer_ms);
   add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "

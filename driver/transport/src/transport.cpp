@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <libserialport.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
@@ -164,89 +165,150 @@ std::string errno_text(int e) {
 
 }  // namespace
 
-// ---- termios ----------------------------------------------------------------------------------------------------
+// ---- what both serial transports share ----------------------------------------------------------------------
 
-TermiosTransport::TermiosTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
-TermiosTransport::~TermiosTransport() {
-  close();
+std::string open_error(const std::string& path, int err) {
+  std::string m = "cannot open " + path + ": " + errno_text(err);
+  switch (err) {
+    case ENOENT:
+      return "serial port " + path + " does not exist";
+    case EACCES:
+    case EPERM:
+      return m + " (add the user to the dialout group, or see the udev rule in docs/daemon.md)";
+    case EBUSY:
+      return m + " (another program has it open)";
+    case ENXIO:
+    case ENODEV:
+      return m + " (no device behind it: unplugged?)";
+    default:
+      return m;
+  }
 }
 
-Status TermiosTransport::open() {
-  close();
-  const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) {
-    const int e = errno;
-    return fail("cannot open " + path_ + ": " + errno_text(e), e);
+namespace {
+
+std::string tty_sysfs_name(const std::string& path) {
+  std::string target = path;
+  if (char* real = ::realpath(path.c_str(), nullptr)) {
+    target = real;
+    std::free(real);
   }
+  const auto slash = target.rfind('/');
+  return slash == std::string::npos ? target : target.substr(slash + 1);
+}
+
+bool read_int_file(const std::string& file, int& value) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  char buf[32] = {};
+  const ssize_t n = ::read(fd, buf, sizeof buf - 1);
+  ::close(fd);
+  if (n <= 0) return false;
+  char* end = nullptr;
+  const long v = std::strtol(buf, &end, 10);
+  if (end == buf) return false;
+  value = static_cast<int>(v);
+  return true;
+}
+
+}  // namespace
+
+LatencyTimer apply_latency_timer(const std::string& path, int ms) {
+  LatencyTimer t;
+  const std::string attr = "/sys/class/tty/" + tty_sysfs_name(path) + "/device/latency_timer";
+  if (!read_int_file(attr, t.before_ms)) return t;  // no such attribute: not a USB-serial bridge with a timer
+  t.present = true;
+  t.after_ms = t.before_ms;
+  if (ms <= 0 || t.before_ms == ms) return t;
+  const int fd = ::open(attr.c_str(), O_WRONLY | O_CLOEXEC);
+  const std::string text = std::to_string(ms);
+  if (fd < 0 || ::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
+    t.error = attr + ": " + errno_text(errno);
+    if (fd >= 0) ::close(fd);
+    return t;
+  }
+  ::close(fd);
+  if (!read_int_file(attr, t.after_ms) || t.after_ms != ms)
+    t.error = attr + ": reads " + std::to_string(t.after_ms) + " after writing " + text;
+  return t;
+}
+
+std::string describe(const LatencyTimer& t, int wanted_ms) {
+  if (!t.present) return {};
+  std::string s = "FTDI latency timer ";
+  if (!t.error.empty())
+    return s + std::to_string(t.before_ms) + " ms (cannot set " + std::to_string(wanted_ms) + " ms: " + t.error + ")";
+  if (t.after_ms != t.before_ms)
+    return s + std::to_string(t.before_ms) + " ms -> " + std::to_string(t.after_ms) + " ms";
+  return s + std::to_string(t.after_ms) + " ms";
+}
+
+namespace {
+
+// The part of open() both transports share, once fd is open and its baud set: raw 8N1 without flow control,
+// VMIN = 0 / VTIME = 1, DTR and RTS up, the blocking read descriptor, exclusive use, the latency timer, the input
+// flushed. On failure fd is left open (the caller closes it) and rfd is -1.
+Status finish_tty_open(int fd, const std::string& path, const SerialOptions& opt, int& rfd, std::string& note) {
+  rfd = -1;
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
     const int e = errno;
-    ::close(fd);
-    return fail(path_ + " is not a terminal device (tcgetattr: " + errno_text(e) + ")", e);
+    return fail(path + " is not a terminal device (tcgetattr: " + errno_text(e) + ")", e);
   }
-  ::cfmakeraw(&tio);
+  ::cfmakeraw(&tio);  // leaves the speed bits: set by the caller (libserialport may have used termios2)
   tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);  // the real capture lost 0x11/0x13 to XON/XOFF
   tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE | CRTSCTS);
   tio.c_cflag |= CS8 | CLOCAL | CREAD;
-  // VMIN=0, VTIME=1: a blocking read (rfd_) returns as soon as one byte is there, or 0 after 100 ms. On the
-  // non-blocking descriptor (fd_) an empty line still reads EAGAIN (VTIME > 0), so there read() == 0 is a hang-up.
+  // VMIN=0, VTIME=1: a blocking read (rfd) returns as soon as one byte is there, or 0 after 100 ms. On the
+  // non-blocking descriptor (fd) an empty line still reads EAGAIN (VTIME > 0), so there read() == 0 is a hang-up.
   tio.c_cc[VMIN] = 0;
-  tio.c_cc[VTIME] = static_cast<cc_t>(kVtimeNs / 100'000'000);
-  const speed_t sp = to_speed(baud_);
-  if (sp == 0) {
-    ::close(fd);
-    return fail("unsupported baud " + std::to_string(baud_) + " for " + path_ +
-                " (termios supports 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)");
-  }
-  ::cfsetispeed(&tio, sp);
-  ::cfsetospeed(&tio, sp);
+  tio.c_cc[VTIME] = static_cast<cc_t>(kTtyVtimeNs / 100'000'000);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
     const int e = errno;
-    ::close(fd);
-    return fail("cannot configure " + path_ + " (tcsetattr: " + errno_text(e) + ")", e);
+    return fail("cannot configure " + path + " (tcsetattr: " + errno_text(e) + ")", e);
   }
-  // A second, blocking descriptor of the same tty for reads that may wait a whole VTIME (see read()). CLOCAL is set,
-  // so opening it does not wait for a carrier.
-  const int rfd = ::open(path_.c_str(), O_RDONLY | O_NOCTTY | O_CLOEXEC);
+  int lines = TIOCM_DTR | TIOCM_RTS;
+  (void)::ioctl(fd, TIOCMBIS, &lines);  // a pty has no modem lines (EINVAL/ENOTTY): nothing to raise
+  // A second, blocking descriptor of the same tty for reads that may wait a whole VTIME (see tty_read()). CLOCAL is
+  // set, so opening it does not wait for a carrier. Before TIOCEXCL, which would refuse it to a non-root user.
+  rfd = ::open(path.c_str(), O_RDONLY | O_NOCTTY | O_CLOEXEC);
   if (rfd < 0) {
     const int e = errno;
-    ::close(fd);
-    return fail("cannot open " + path_ + " for blocking reads: " + errno_text(e), e);
+    return fail(open_error(path, e) + " (blocking read descriptor)", e);
   }
+  (void)::ioctl(fd, TIOCEXCL);  // further opens fail with EBUSY (root excepted)
+  note = describe(apply_latency_timer(path, opt.latency_timer_ms), opt.latency_timer_ms);
   ::tcflush(fd, TCIFLUSH);  // stale bytes from before we opened are not this session's
-  fd_ = fd;
-  rfd_ = rfd;
-  drained_ = true;
   return {};
 }
 
 // Two ways to wait for bytes:
 //  - a wait of about one VTIME or more (>= 90 ms; the session's poll interval is 100 ms) with the line drained:
-//    ONE blocking read() on rfd_, which returns as soon as a byte arrives (VMIN = 0, VTIME = 1) or after 100 ms
+//    ONE blocking read() on rfd, which returns as soon as a byte arrives (VMIN = 0, VTIME = 1) or after 100 ms
 //    with 0. That is one syscall per frame at 400 Hz instead of poll() + read(). A 0 is a timeout unless poll()
 //    then reports a hang-up (a hung-up tty also reads 0);
 //  - a shorter wait (ACK deadlines, the end of a run): poll() until the deadline, then read what is there.
-IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
-  if (fd_ < 0 || rfd_ < 0) return fd_read(fd_, buf, deadline_ns, drained_);
+IoResult tty_read(int fd, int rfd, bool& drained, std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
+  if (fd < 0 || rfd < 0) return fd_read(fd, buf, deadline_ns, drained);
   const Nanoseconds left = deadline_ns - monotonic_now();
-  if (!drained_ || left < kVtimeNs - kVtimeNs / 10) {  // a wait of >= 90 ms may end up to 10 ms late
+  if (!drained || left < kTtyVtimeNs - kTtyVtimeNs / 10) {  // a wait of >= 90 ms may end up to 10 ms late
     bool wait_first = true;  // the read descriptor blocks: never read before poll() says there is something
-    const IoResult r = fd_read(rfd_, buf, deadline_ns, wait_first);
-    if (r.ok()) drained_ = wait_first;
+    const IoResult r = fd_read(rfd, buf, deadline_ns, wait_first);
+    if (r.ok()) drained = wait_first;
     return r;
   }
   IoResult r;
   bool retried = false;
   for (;;) {
-    const ssize_t n = ::read(rfd_, buf.data(), buf.size());
-    if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained_);
+    const ssize_t n = ::read(rfd, buf.data(), buf.size());
+    if (n > 0) return got_bytes(static_cast<std::size_t>(n), buf.size(), drained);
     if (n < 0 && errno == EINTR) {
       // A signal (stop request): report a timeout so the caller re-checks its flags.
       return ended(r, IoStatus::kTimeout);
     }
     if (n < 0) return failed(r, errno);
     // n == 0: VTIME passed without a byte, or the tty hung up (a hung-up tty polls POLLIN | POLLHUP and reads 0).
-    pollfd p{rfd_, POLLIN, 0};
+    pollfd p{rfd, POLLIN, 0};
     const int pr = ::poll(&p, 1, 0);
     if (pr > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0)
       return ended(r, IoStatus::kEof, (p.revents & POLLNVAL) ? EBADF : EIO);
@@ -258,24 +320,66 @@ IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadlin
   }
 }
 
+void close_fd(int& fd) noexcept {
+  if (fd >= 0) ::close(fd);
+  fd = -1;
+}
+
+}  // namespace
+
+// ---- termios ----------------------------------------------------------------------------------------------------
+
+TermiosTransport::TermiosTransport(std::string path, const SerialOptions& opt) : path_(std::move(path)), opt_(opt) {}
+TermiosTransport::~TermiosTransport() {
+  close();
+}
+
+Status TermiosTransport::open() {
+  close();
+  const speed_t sp = to_speed(opt_.baud);
+  if (sp == 0) {
+    return fail("unsupported baud " + std::to_string(opt_.baud) + " for " + path_ +
+                " (termios supports 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)");
+  }
+  const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    return fail(open_error(path_, e), e);
+  }
+  termios tio{};
+  if (::tcgetattr(fd, &tio) == 0) {
+    ::cfsetispeed(&tio, sp);
+    ::cfsetospeed(&tio, sp);
+    (void)::tcsetattr(fd, TCSANOW, &tio);  // a failure shows in finish_tty_open's tcsetattr
+  }
+  int rfd = -1;
+  if (Status s = finish_tty_open(fd, path_, opt_, rfd, note_); !s) {
+    ::close(fd);
+    return s;
+  }
+  fd_ = fd;
+  rfd_ = rfd;
+  drained_ = true;
+  return {};
+}
+
+IoResult TermiosTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
+  return tty_read(fd_, rfd_, drained_, buf, deadline_ns);
+}
+
 IoResult TermiosTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
   return fd_write(fd_, bytes, deadline_ns);
 }
 
 void TermiosTransport::close() noexcept {
-  if (rfd_ >= 0) {
-    ::close(rfd_);
-    rfd_ = -1;
-  }
-  if (fd_ >= 0) {
-    ::close(fd_);
-    fd_ = -1;
-  }
+  close_fd(rfd_);
+  close_fd(fd_);
 }
 
 // ---- libserialport ----------------------------------------------------------------------------------------------
 
-SerialPortTransport::SerialPortTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+SerialPortTransport::SerialPortTransport(std::string path, const SerialOptions& opt)
+    : path_(std::move(path)), opt_(opt) {}
 SerialPortTransport::~SerialPortTransport() {
   close();
 }
@@ -292,11 +396,23 @@ std::string sp_error_text() {
 
 Status SerialPortTransport::open() {
   close();
+  // libserialport finds the port by its node's name in /sys/class/tty: resolve a stable link (/dev/serial/by-id/...,
+  // a udev /dev/imu) to the node first.
+  std::string node = path_;
+  if (char* real = ::realpath(path_.c_str(), nullptr)) {
+    node = real;
+    std::free(real);
+  }
   sp_port* port = nullptr;
-  if (sp_get_port_by_name(path_.c_str(), &port) != SP_OK || port == nullptr) {
+  if (sp_get_port_by_name(node.c_str(), &port) != SP_OK || port == nullptr) {
     struct stat st {};
-    if (::stat(path_.c_str(), &st) != 0) return fail("serial port " + path_ + " does not exist", ENOENT);
+    if (::stat(path_.c_str(), &st) != 0) return fail(open_error(path_, ENOENT), ENOENT);
     return fail("libserialport cannot use " + path_ + ": " + sp_error_text() + " (a pty? use the termios transport)");
+  }
+  if (sp_open(port, SP_MODE_READ_WRITE) != SP_OK) {
+    const int e = sp_last_error_code();  // the errno of the failed open(2) on Linux
+    sp_free_port(port);
+    return fail(open_error(path_, e), e);
   }
   // libserialport reports the OS error of a failed call through sp_last_error_code() (errno on Linux).
   auto port_fail = [&](const char* what) -> Status {
@@ -306,13 +422,7 @@ Status SerialPortTransport::open() {
     sp_free_port(port);
     return s;
   };
-  if (sp_open(port, SP_MODE_READ_WRITE) != SP_OK) {
-    const int e = errno;
-    Status s = fail("cannot open " + path_ + ": " + sp_error_text(), e);
-    sp_free_port(port);
-    return s;
-  }
-  if (sp_set_baudrate(port, static_cast<int>(baud_)) != SP_OK) return port_fail("set the baud rate");
+  if (sp_set_baudrate(port, static_cast<int>(opt_.baud)) != SP_OK) return port_fail("set the baud rate");
   if (sp_set_bits(port, 8) != SP_OK) return port_fail("set 8 data bits");
   if (sp_set_parity(port, SP_PARITY_NONE) != SP_OK) return port_fail("set no parity");
   if (sp_set_stopbits(port, 1) != SP_OK) return port_fail("set 1 stop bit");
@@ -320,21 +430,23 @@ Status SerialPortTransport::open() {
   if (sp_set_xon_xoff(port, SP_XONXOFF_DISABLED) != SP_OK) return port_fail("disable XON/XOFF");
   int fd = -1;
   if (sp_get_port_handle(port, &fd) != SP_OK || fd < 0) return port_fail("get the file descriptor");
-  termios tio{};  // libserialport leaves VMIN=0: make read() == 0 mean hang-up only, as in TermiosTransport
-  if (::tcgetattr(fd, &tio) != 0) return port_fail("read the line settings");
-  tio.c_cc[VMIN] = 1;
-  tio.c_cc[VTIME] = 0;
-  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return port_fail("set VMIN");
   const int fl = ::fcntl(fd, F_GETFL);
   if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) return port_fail("make the port non-blocking");
-  sp_flush(port, SP_BUF_INPUT);
+  int rfd = -1;
+  if (Status s = finish_tty_open(fd, path_, opt_, rfd, note_); !s) {
+    sp_close(port);
+    sp_free_port(port);
+    return s;
+  }
   port_ = port;
   fd_ = fd;
+  rfd_ = rfd;
+  drained_ = true;
   return {};
 }
 
 IoResult SerialPortTransport::read(std::span<std::uint8_t> buf, Nanoseconds deadline_ns) noexcept {
-  return fd_read(fd_, buf, deadline_ns, drained_);
+  return tty_read(fd_, rfd_, drained_, buf, deadline_ns);
 }
 
 IoResult SerialPortTransport::write(std::span<const std::uint8_t> bytes, Nanoseconds deadline_ns) noexcept {
@@ -342,6 +454,7 @@ IoResult SerialPortTransport::write(std::span<const std::uint8_t> bytes, Nanosec
 }
 
 void SerialPortTransport::close() noexcept {
+  close_fd(rfd_);
   if (port_ != nullptr) {
     auto* p = static_cast<sp_port*>(port_);
     sp_close(p);
@@ -402,21 +515,37 @@ TransportKind resolve_transport_kind(const std::string& path, TransportKind requ
   return TransportKind::kSerialPort;
 }
 
+Expected<std::string> resolve_port_name(const std::string& port) {
+  constexpr std::string_view kUsb = "usb:";
+  if (port.rfind(kUsb, 0) != 0) return port;
+  const std::string serial = port.substr(kUsb.size());
+  if (serial.empty()) return fail("--port usb: needs a USB serial number after the colon (imurt ports lists them)");
+  const auto ports = list_serial_ports();
+  if (!ports) return fail(ports.error());
+  for (const PortInfo& p : *ports)
+    if (p.usb_vid >= 0 && p.serial == serial) return p.name;
+  return fail("no USB serial port with serial number " + serial + " is plugged in (imurt ports lists them)", ENOENT);
+}
+
 namespace {
-// kAuto decides at every open(): a simulator's stable symlink may not exist yet, or point to a new pty after a
-// reconnect.
-class AutoSerialTransport final : public Transport {
+// A port by name, resolved at every open(): "usb:SERIAL" may come back as another ttyUSBn after an unplug, and with
+// kAuto a simulator's stable symlink may not exist yet, or point to a new pty after a reconnect.
+class PortTransport final : public Transport {
  public:
-  AutoSerialTransport(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+  PortTransport(std::string port, const SerialOptions& opt, TransportKind kind)
+      : port_(std::move(port)), opt_(opt), requested_(kind) {}
   Status open() override {
-    const TransportKind k = resolve_transport_kind(path_, TransportKind::kAuto);
-    if (!impl_ || k != kind_) {
+    Expected<std::string> path = resolve_port_name(port_);
+    if (!path) return fail(std::move(path).error());
+    const TransportKind k = resolve_transport_kind(*path, requested_);
+    if (!impl_ || k != kind_ || *path != path_) {
       impl_.reset();
       if (k == TransportKind::kTermios)
-        impl_ = std::make_unique<TermiosTransport>(path_, baud_);
+        impl_ = std::make_unique<TermiosTransport>(*path, opt_);
       else
-        impl_ = std::make_unique<SerialPortTransport>(path_, baud_);
+        impl_ = std::make_unique<SerialPortTransport>(*path, opt_);
       kind_ = k;
+      path_ = *path;
     }
     return impl_->open();
   }
@@ -432,26 +561,29 @@ class AutoSerialTransport final : public Transport {
     if (impl_) impl_->close();
   }
   bool is_open() const noexcept override { return impl_ && impl_->is_open(); }
-  std::string_view name() const noexcept override { return path_; }
+  std::string_view name() const noexcept override { return port_; }
+  std::string_view open_note() const noexcept override { return impl_ ? impl_->open_note() : std::string_view(); }
 
  private:
-  std::string path_;
-  std::uint32_t baud_;
+  std::string port_, path_;
+  SerialOptions opt_;
+  TransportKind requested_;
   TransportKind kind_ = TransportKind::kAuto;
   std::unique_ptr<Transport> impl_;
 };
 }  // namespace
 
-std::unique_ptr<Transport> make_serial_transport(const std::string& path, std::uint32_t baud, TransportKind kind) {
-  switch (kind) {
-    case TransportKind::kTermios:
-      return std::make_unique<TermiosTransport>(path, baud);
-    case TransportKind::kSerialPort:
-      return std::make_unique<SerialPortTransport>(path, baud);
-    case TransportKind::kAuto:
-      break;
+std::unique_ptr<Transport> make_serial_transport(const std::string& port, const SerialOptions& opt,
+                                                 TransportKind kind) {
+  if (port.rfind("usb:", 0) != 0) {
+    if (kind == TransportKind::kTermios) return std::make_unique<TermiosTransport>(port, opt);
+    if (kind == TransportKind::kSerialPort) return std::make_unique<SerialPortTransport>(port, opt);
   }
-  return std::make_unique<AutoSerialTransport>(path, baud);
+  return std::make_unique<PortTransport>(port, opt, kind);
+}
+
+std::unique_ptr<Transport> make_serial_transport(const std::string& port, std::uint32_t baud, TransportKind kind) {
+  return make_serial_transport(port, SerialOptions{baud}, kind);
 }
 
 }  // namespace imurt::transport

@@ -2,7 +2,9 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -85,6 +87,40 @@ Status update_symlink(const std::string& link, const std::string& target) {
   return {};
 }
 
+// ---- Unix socket client ---------------------------------------------------------------------------------------
+
+Status SocketLink::open(const std::string& path) {
+  close();
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (path.empty() || path.size() >= sizeof addr.sun_path)
+    return fail("--connect " + path + ": a socket path must have 1 to " + std::to_string(sizeof addr.sun_path - 1) +
+                " characters");
+  std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return errno_fail("socket(AF_UNIX)");
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    Unexpected u = errno_fail("--connect " + path + ": cannot connect");
+    ::close(fd);
+    return u;
+  }
+  // Non-blocking after the connect: a peer that stops reading fills the socket and the rest is dropped, as a
+  // UART with nobody reading would.
+  const int fl = ::fcntl(fd, F_GETFL);
+  if (fl < 0 || ::fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) {
+    Unexpected u = errno_fail("--connect " + path + ": fcntl(O_NONBLOCK)");
+    ::close(fd);
+    return u;
+  }
+  fd_ = fd;
+  return {};
+}
+
+void SocketLink::close() noexcept {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
 // ---- Truth writer -----------------------------------------------------------------------------------------------
 
 WireTruthWriter::~WireTruthWriter() {
@@ -162,13 +198,15 @@ Status finish(const SimConfig& cfg, const RunOptions& opt, Outputs& o, const Run
 std::size_t write_some(int fd, const std::uint8_t* p, std::size_t n) {
   std::size_t done = 0;
   while (done < n) {
-    const ssize_t w = ::write(fd, p + done, n - done);
+    // send() with MSG_NOSIGNAL on a socket: a peer that went away is EPIPE, not a SIGPIPE that ends the run.
+    ssize_t w = ::send(fd, p + done, n - done, MSG_NOSIGNAL);
+    if (w < 0 && errno == ENOTSOCK) w = ::write(fd, p + done, n - done);
     if (w > 0) {
       done += static_cast<std::size_t>(w);
       continue;
     }
     if (w < 0 && errno == EINTR) continue;
-    break;  // EAGAIN (full), EIO (no slave open): the rest is lost
+    break;  // EAGAIN (full), EIO (no slave open), EPIPE (peer gone): the rest is lost
   }
   return done;
 }
@@ -248,21 +286,32 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
     return res;
   }
 
-  // ---- Pty: real-time pacing at the stream rate.
+  // ---- Pty or socket: real-time pacing at the stream rate.
   Pty pty;
+  SocketLink sock;
+  const bool on_socket = !opt.connect_path.empty();
+  auto link_fd = [&] { return on_socket ? sock.fd() : pty.fd(); };
   auto bring_up = [&]() -> Status {
-    if (Status s = pty.open(); !s) return s;
-    if (!opt.link_path.empty()) {
-      if (Status s = update_symlink(opt.link_path, pty.slave_path()); !s) return s;
+    if (on_socket) {
+      if (Status s = sock.open(opt.connect_path); !s) return s;
+    } else {
+      if (Status s = pty.open(); !s) return s;
+      if (!opt.link_path.empty()) {
+        if (Status s = update_symlink(opt.link_path, pty.slave_path()); !s) return s;
+      }
     }
     if (opt.info) {
-      std::fprintf(opt.info, "pty: %s\n", pty.slave_path().c_str());
+      if (on_socket)
+        std::fprintf(opt.info, "connected: %s\n", opt.connect_path.c_str());
+      else
+        std::fprintf(opt.info, "pty: %s\n", pty.slave_path().c_str());
       std::fflush(opt.info);
     }
     return {};
   };
   auto take_down = [&]() {
     pty.close();
+    sock.close();
     if (!opt.link_path.empty()) ::unlink(opt.link_path.c_str());
   };
   if (Status s = bring_up(); !s) return fail(std::move(s).error());
@@ -272,7 +321,7 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
   auto service_input = [&](double real_t) {
     // Reads whatever the host sent and answers it.
     for (;;) {
-      const ssize_t r = ::read(pty.fd(), inbuf.data(), inbuf.size());
+      const ssize_t r = ::read(link_fd(), inbuf.data(), inbuf.size());
       if (r <= 0) break;
       replies.clear();
       dev.receive(std::span<const std::uint8_t>(inbuf.data(), static_cast<std::size_t>(r)), replies);
@@ -286,7 +335,7 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
         inj.process(std::span<const std::uint8_t>(replies.data() + pos, n), real_t, false, out);
         pos += n;
       }
-      res.bytes_written += write_some(pty.fd(), out.data(), out.size());
+      res.bytes_written += write_some(link_fd(), out.data(), out.size());
       if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
     }
   };
@@ -304,13 +353,14 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts_abs, nullptr);
         continue;
       }
-      pollfd pfd{pty.fd(), POLLIN, 0};
+      pollfd pfd{link_fd(), POLLIN, 0};
       const timespec rel = to_timespec(deadline - now);
       const int pr = ppoll(&pfd, 1, &rel, nullptr);
-      if (pr > 0 && (pfd.revents & POLLIN)) {
+      if (pr > 0 && (pfd.revents & POLLIN) && (pfd.revents & POLLHUP) == 0) {
         service_input(static_cast<double>(monotonic_now() - t_start) * 1e-9);
       } else if (pr > 0) {
-        // POLLHUP: no slave open. Nothing to read until the next sample; sleep to the deadline.
+        // POLLHUP: no slave open (pty) or the peer closed (socket). Nothing to read until the next sample; sleep to
+        // the deadline.
         const timespec ts_abs = to_timespec(deadline);
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts_abs, nullptr);
       }
@@ -340,7 +390,7 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
     FrameFate fate{};
     out.clear();
     if (produce(real_t, out, fate)) {
-      const std::size_t w = write_some(pty.fd(), out.data(), out.size());
+      const std::size_t w = write_some(link_fd(), out.data(), out.size());
       res.bytes_written += w;
       if (w < out.size() && (fate == FrameFate::kIntact || fate == FrameFate::kCorrupted)) {
         inj.mark_unsent(fate);

@@ -41,9 +41,11 @@ struct SessionConfig {
   Nanoseconds stall_timeout_ns = 250'000'000;      ///< no data frame for this long: one stall counted
   Nanoseconds reconnect_after_ns = 2'000'000'000;  ///< no data frame for this long: reconnect
   Nanoseconds backoff_initial_ns = 50'000'000;     ///< first wait before reopening after a hang-up
-  Nanoseconds backoff_max_ns = 2'000'000'000;      ///< backoff doubles up to this
-  Nanoseconds give_up_after_ns = 0;                ///< stop reconnecting after this long disconnected; 0: never
-  bool reconnect = true;                           ///< false: a hang-up / end of data ends run()
+  /// Backoff doubles up to this. Short, so that a device that comes back is streaming again well within 1 s
+  /// (a reopen of an absent port is one failed open(2): cheap to retry four times a second).
+  Nanoseconds backoff_max_ns = 250'000'000;
+  Nanoseconds give_up_after_ns = 0;  ///< stop reconnecting after this long disconnected; 0: never
+  bool reconnect = true;             ///< false: a hang-up / end of data ends run()
   /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
   /// transport wait for each frame with a single blocking read() (transport.cpp).
   Nanoseconds poll_interval_ns = 100'000'000;

@@ -1,5 +1,5 @@
-// Runs a simulated IG1 on a transport: a pseudo-terminal paced in real time (absolute-deadline sleeps), or a file
-// written as fast as possible. Writes the truth files and the fault log. Runs on the calling thread.
+// Runs a simulated IG1 on a transport: a pseudo-terminal (or a Unix socket) paced in real time (absolute-deadline
+// sleeps), or a file written as fast as possible. Writes the truth files and the fault log. Runs on the calling thread.
 #pragma once
 
 #include <atomic>
@@ -15,7 +15,8 @@
 namespace imurt::sim {
 
 struct RunOptions {
-  bool pty = false;            ///< pty transport (else file)
+  bool pty = false;            ///< live, paced transport: a pty, or connect_path when set (else a file)
+  std::string connect_path;    ///< live: a Unix stream socket to connect to instead of a pty (QEMU's chardev)
   std::string link_path;       ///< pty: stable symlink to the current slave (re-pointed after a reappear)
   std::string out_path;        ///< file transport: the device's byte stream
   std::string truth_path;      ///< CSV: every data frame's ticks, decoded SI acc/gyr raw, sent/intact
@@ -53,6 +54,22 @@ class Pty {
  private:
   int fd_ = -1;
   std::string slave_;
+};
+
+/// A Unix stream socket connected to a listening peer (`imurt sim --connect`: QEMU's usb-serial chardev, whose
+/// device disappears from the guest when this end closes and comes back when it reconnects). Non-blocking.
+class SocketLink {
+ public:
+  SocketLink() = default;
+  ~SocketLink() { close(); }
+  SocketLink(const SocketLink&) = delete;
+  SocketLink& operator=(const SocketLink&) = delete;
+  [[nodiscard]] Status open(const std::string& path);
+  void close() noexcept;
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+
+ private:
+  int fd_ = -1;
 };
 
 /// Points link at target atomically (symlink to a temporary name, then rename). Refuses to replace a non-link.
