@@ -5,10 +5,13 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdio>
@@ -244,4 +247,51 @@ TEST(HilSim, BadArgumentsFailWithAClearMessage) {
   // --out and --pty together: exits 1 with an error on stderr and no 'pty:' line.
   EXPECT_FALSE(sim.start({"--out", "/tmp/x"}));
   EXPECT_EQ(sim.stop(0), 1);
+}
+
+// `imurt sim --connect SOCKET`: the simulator as the client of a listening Unix socket (QEMU's usb-serial chardev in
+// the VM tier): it answers commands and streams there; --disconnect-after closes the socket (the guest's adapter
+// unplugs) and --reappear-after connects again (it is plugged back, powered up).
+TEST(HilSim, ServesAListeningSocketAndReconnectsAfterAnUnplug) {
+  const std::string dir = tmp_dir(), path = dir + "/usb.sock";
+  ::unlink(path.c_str());
+  const int srv = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(srv, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
+  ASSERT_EQ(::bind(srv, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0) << std::strerror(errno);
+  ASSERT_EQ(::listen(srv, 2), 0);
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start_on_socket(
+      path, {"--rate", "100", "--duration", "0", "--disconnect-after", "0.8", "--reappear-after", "0.3"}))
+      << sim.first_line();
+  EXPECT_EQ(sim.first_line(), "connected: " + path);
+  const int c1 = ::accept4(srv, nullptr, nullptr, SOCK_CLOEXEC);
+  ASSERT_GE(c1, 0);
+  lpbus::Parser p;
+  EXPECT_EQ(transact(c1, p, Command::kGotoCommandMode).command, 0);
+  EXPECT_EQ(lpbus::decode_string24(transact(c1, p, Command::kGetSensorModel).payload), "LPMS-IG1-SIM");
+  EXPECT_EQ(transact(c1, p, Command::kGotoStreamMode).command, 0);
+  std::vector<Rx> got;
+  EXPECT_FALSE(read_frames(c1, p, got, 3000)) << "the simulator should close the socket after 0.8 s";
+  ::close(c1);
+  EXPECT_GT(std::count_if(got.begin(), got.end(), [](const Rx& r) { return r.command == 9; }), 20);
+  // Plugged back: a new connection; the device powered up streaming, as at the start.
+  const int c2 = ::accept4(srv, nullptr, nullptr, SOCK_CLOEXEC);
+  ASSERT_GE(c2, 0);
+  EXPECT_EQ(sim.read_line(3000), "connected: " + path);
+  std::vector<Rx> again;
+  lpbus::Parser p2;
+  (void)read_frames(c2, p2, again, 300);
+  EXPECT_GT(std::count_if(again.begin(), again.end(), [](const Rx& r) { return r.command == 9; }), 5);
+  ::close(c2);
+  ::close(srv);
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+}
+
+TEST(HilSim, OneLiveOrFileTransportAtATime) {
+  const auto r = test::run_cli({"sim", "--pty", "--connect", "/tmp/x.sock", "--duration", "1"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("give exactly one of --pty, --connect SOCKET or --out FILE"), std::string::npos) << r.err;
 }

@@ -203,3 +203,54 @@ TEST(TransportSelection, SupportedBauds) {
   EXPECT_TRUE(is_supported_baud(9600));
   EXPECT_FALSE(is_supported_baud(1234));
 }
+
+TEST(SerialTransports, OpenErrorsReadTheSameForBothAndSayWhy) {
+  EXPECT_EQ(open_error("/dev/ttyUSB3", ENOENT), "serial port /dev/ttyUSB3 does not exist");
+  EXPECT_EQ(open_error("/dev/ttyUSB3", EACCES),
+            "cannot open /dev/ttyUSB3: Permission denied (add the user to the dialout group, or see the udev rule in "
+            "docs/daemon.md)");
+  EXPECT_EQ(open_error("/dev/ttyUSB3", EBUSY),
+            "cannot open /dev/ttyUSB3: Device or resource busy (another program has it open)");
+  EXPECT_EQ(open_error("/dev/ttyUSB3", ENODEV),
+            "cannot open /dev/ttyUSB3: No such device (no device behind it: unplugged?)");
+  // Both implementations give the same message for a missing port.
+  TermiosTransport t("/dev/ttyUSB-imurt-gone", 921600);
+  SerialPortTransport s("/dev/ttyUSB-imurt-gone", 921600);
+  const Status a = t.open(), b = s.open();
+  ASSERT_FALSE(a);
+  ASSERT_FALSE(b);
+  EXPECT_EQ(a.error().message, b.error().message);
+  EXPECT_EQ(a.error().code, b.error().code);
+}
+
+TEST(SerialTransports, APtyHasNoLatencyTimerAndIsLeftAlone) {
+  PtyPair pty;
+  const LatencyTimer lt = apply_latency_timer(pty.path, 1);
+  EXPECT_FALSE(lt.present);
+  EXPECT_EQ(describe(lt, 1), "");
+  TermiosTransport t(pty.path, SerialOptions{921600, 1});
+  ASSERT_TRUE(t.open());
+  EXPECT_EQ(t.open_note(), "");
+  // What describe() says of a timer, as the CLI prints it.
+  EXPECT_EQ(describe(LatencyTimer{true, 16, 1, ""}, 1), "FTDI latency timer 16 ms -> 1 ms");
+  EXPECT_EQ(describe(LatencyTimer{true, 1, 1, ""}, 1), "FTDI latency timer 1 ms");
+  EXPECT_EQ(describe(LatencyTimer{true, 16, 16, "latency_timer: Permission denied"}, 1),
+            "FTDI latency timer 16 ms (cannot set 1 ms: latency_timer: Permission denied)");
+}
+
+TEST(SerialTransports, UsbSerialNumberNamesAreResolvedAtOpenAndAbsentWhenUnplugged) {
+  const auto plain = resolve_port_name("/dev/ttyUSB0");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(*plain, "/dev/ttyUSB0");
+  const auto empty = resolve_port_name("usb:");
+  ASSERT_FALSE(empty);
+  EXPECT_NE(empty.error().message.find("needs a USB serial number"), std::string::npos) << empty.error().message;
+  // No such adapter here: "absent", so a session keeps retrying until it is plugged in.
+  auto t = make_serial_transport("usb:IMURT-NOT-PLUGGED", 921600);
+  const Status o = t->open();
+  ASSERT_FALSE(o);
+  EXPECT_TRUE(is_absent(o.error())) << o.error().message;
+  EXPECT_EQ(o.error().message,
+            "no USB serial port with serial number IMURT-NOT-PLUGGED is plugged in (imurt ports lists them)");
+  EXPECT_EQ(t->name(), "usb:IMURT-NOT-PLUGGED");
+}

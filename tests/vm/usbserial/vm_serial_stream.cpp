@@ -7,11 +7,15 @@
 //     gets every output sample (raw ImuSample records, this build's layout), the stats file "name value" lines: every
 //     session counter, "note <open note>", and the guest-monotonic times at which NODE disappeared ("node_gone NS") and
 //     came back ("node_back NS"), polled every 2 ms.
+//   vm_serial_stream --rtt N --port P [--transport ...] [--latency-timer MS]
+//     command round trips (GET_FIRMWARE_INFO -> its reply) in command mode: "rtt_us p50 p90 p99 max" and the note.
 //   vm_serial_stream --open-only --port P [--transport ...] [--hold S]
 //     opens the port, prints the open error (exit 1) or "opened" and "note <open note>" (exit 0), keeping it open
 //     S seconds.
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -22,6 +26,7 @@
 #include <vector>
 
 #include "imurt/core/counters.hpp"
+#include "imurt/lpbus/lpbus.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/transport/transport.hpp"
 
@@ -38,6 +43,7 @@ struct Args {
   int latency_timer_ms = 1;
   std::uint64_t stop_after_hangups = 0;
   bool open_only = false;
+  int rtt = 0;
 };
 
 [[noreturn]] void usage(const std::string& why) {
@@ -81,6 +87,8 @@ Args parse(int argc, char** argv) {
       a.stats = value();
     } else if (k == "--watch") {
       a.watch = value();
+    } else if (k == "--rtt") {
+      a.rtt = std::stoi(value());
     } else if (k == "--open-only") {
       a.open_only = true;
     } else {
@@ -88,7 +96,7 @@ Args parse(int argc, char** argv) {
     }
   }
   if (a.port.empty()) usage("--port is required");
-  if (!a.open_only && (a.samples.empty() || a.stats.empty())) usage("--samples and --stats are required");
+  if (!a.open_only && a.rtt == 0 && (a.samples.empty() || a.stats.empty())) usage("--samples and --stats are required");
   return a;
 }
 
@@ -102,6 +110,54 @@ int open_only(const Args& a) {
   std::printf("opened\nnote %.*s\n", static_cast<int>(t->open_note().size()), t->open_note().data());
   std::fflush(stdout);
   std::this_thread::sleep_for(std::chrono::duration<double>(a.hold));
+  return 0;
+}
+
+// Sends one LPBUS request and waits for the reply with the same command; the round trip in ns, or -1.
+Nanoseconds round_trip(transport::Transport& t, lpbus::Parser& parser, lpbus::Command cmd, Nanoseconds timeout_ns) {
+  std::array<std::uint8_t, lpbus::kMaxFrameSize> out{};
+  const std::size_t n = lpbus::encode(1, static_cast<std::uint16_t>(cmd), {}, out);
+  const Nanoseconds sent = monotonic_now();
+  if (!t.write(std::span<const std::uint8_t>(out.data(), n), sent + timeout_ns).ok()) return -1;
+  std::array<std::uint8_t, 4096> in{};
+  Nanoseconds got = -1;
+  while (got < 0 && monotonic_now() < sent + timeout_ns) {
+    const transport::IoResult r = t.read(in, sent + timeout_ns);
+    if (!r.ok()) continue;
+    parser.feed(std::span<const std::uint8_t>(in.data(), r.bytes), r.host_time_ns, [&](const lpbus::Frame& f) {
+      if (f.command == static_cast<std::uint16_t>(cmd)) got = f.host_time_ns;
+    });
+  }
+  return got < 0 ? -1 : got - sent;
+}
+
+int rtt(const Args& a) {
+  auto t = transport::make_serial_transport(a.port, transport::SerialOptions{921600, a.latency_timer_ms}, a.kind);
+  if (const Status s = t->open(); !s) {
+    std::printf("%s\n", s.error().message.c_str());
+    return 1;
+  }
+  lpbus::Parser parser;
+  (void)round_trip(*t, parser, lpbus::Command::kGotoCommandMode, 500'000'000);  // stops the stream
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::array<std::uint8_t, 4096> drain{};
+  while (t->read(drain, monotonic_now() + 20'000'000).ok()) {
+  }
+  std::vector<Nanoseconds> v;
+  for (int i = 0; i < a.rtt; ++i) {
+    const Nanoseconds r = round_trip(*t, parser, lpbus::Command::kGetFirmwareInfo, 500'000'000);
+    if (r < 0) {
+      std::printf("no reply to request %d\n", i);
+      return 1;
+    }
+    v.push_back(r);
+  }
+  std::sort(v.begin(), v.end());
+  auto pct = [&](double q) {
+    return static_cast<double>(v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]) * 1e-3;
+  };
+  std::printf("rtt_us %.0f %.0f %.0f %.0f\nnote %.*s\n", pct(0.5), pct(0.9), pct(0.99), pct(1.0),
+              static_cast<int>(t->open_note().size()), t->open_note().data());
   return 0;
 }
 
@@ -193,5 +249,6 @@ int stream(const Args& a) {
 
 int main(int argc, char** argv) {
   const Args a = parse(argc, argv);
+  if (a.rtt > 0) return rtt(a);
   return a.open_only ? open_only(a) : stream(a);
 }
