@@ -11,6 +11,7 @@ endif()
 
 option(IMURT_WERROR "Treat warnings in project code as errors" ON)
 option(IMURT_BUILD_BENCHMARKS "Build the benchmark executables under tools/bench" ON)
+option(IMURT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; project code gets -fsanitize=fuzzer-no-link)" OFF)
 set(IMURT_SANITIZE "" CACHE STRING "Sanitizers for project code: '', 'address,undefined' or 'thread'")
 include(CTest)
 

@@ -11,6 +11,9 @@ function(imurt_project_options target)
                                              -fno-sanitize-recover=all)
     target_link_options(${target} PRIVATE -fsanitize=${IMURT_SANITIZE})
   endif()
+  if(IMURT_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()
 
 # imurt_add_component(NAME name DEPS dep...): library imurt_<name>, alias imurt::<name>, from ./src/*.cpp and ./include.

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command: builds and runs the whole suite (unit, replay, hil, external tiers) in release and under
-# ASan+UBSan, the VM tier (usbserial) in release, the threaded tests under TSan, and the style checks
+# ASan+UBSan, the VM tier (usbserial) in release, a short libFuzzer run of each fuzz target, the threaded tests
+# under TSan, and the style checks
 # (clang-format, clang-tidy: tools/checks/style.sh).
 # Exit status is non-zero when anything fails.
 set -euo pipefail
@@ -26,5 +27,10 @@ echo "=== style: clang-format + clang-tidy (.clang-tidy)" >&2
 echo "=== [release] ctest -L accuracy" >&2
 ctest --preset release -L accuracy
 run asan "$tiers"
+# libFuzzer targets (tests/fuzz): a short run of each from its committed seeds (docs/reliability.md)
+echo "=== [fuzz] libFuzzer targets" >&2
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs" --target fuzz_targets
+ctest --preset fuzz -L fuzz -j "$jobs"
 run tsan threaded threaded_tests  # only the threaded tests are built and run under TSan
 echo "all test passes green"

@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config git libeigen3-dev libserialport-dev linux-libc-dev libgtest-dev libgmock-dev
       libbenchmark-dev libyaml-cpp-dev libcli11-dev libceres-dev libboost-dev libreaderwriterqueue-dev
-      python3 clang-format-14 clang-tidy-14
+      python3 clang-format-14 clang-tidy-14 clang-14 libclang-rt-14-dev
       qemu-system-x86 linux-image-amd64 busybox-static kmod cpio udev)  # the VM tier (tests/vm)
 missing=()
 for p in "${pkgs[@]}"; do

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -47,6 +48,7 @@ class FakeDevice {
   std::atomic<int> handshakes{0};  ///< GOTO_STREAM_MODE received
   std::atomic<std::uint32_t> frames_sent{0};
   std::atomic<std::uint32_t> skip_every{0};  ///< drop every Nth sample (gap injection), 0: none
+  std::atomic<std::uint32_t> nan_every{0};   ///< every Nth sample's acc x is NaN (a corrupt frame, valid checksum)
 
   explicit FakeDevice(std::string link) : link_(std::move(link)) { create_pty(); }
   ~FakeDevice() {
@@ -218,6 +220,8 @@ class FakeDevice {
       d.value[lpbus::kGyrIRaw][static_cast<std::size_t>(i)] = gyr[i];
     }
     d.value[lpbus::kTemperature][0] = 25.f;
+    const std::uint32_t nan = nan_every.load();
+    if (nan > 0 && k % nan == nan - 1) d.value[lpbus::kAccRaw][0] = std::numeric_limits<float>::quiet_NaN();
     std::uint8_t out[lpbus::kMaxEncodedFrame];
     const std::size_t n = lpbus::encode_data_frame(1, d, fmt_, out);
     send(out, n);

@@ -385,12 +385,16 @@ Status read_capture(const ReadOptions& opt, const std::function<bool(const Timed
       s.has_gyr = (smp.flags & kFlagGyr) != 0;
       s.acc = {smp.acc[0], smp.acc[1], smp.acc[2]};
       s.gyr = {smp.gyr[0], smp.gyr[1], smp.gyr[2]};
+      if ((s.has_acc && !s.acc.allFinite()) || (s.has_gyr && !s.gyr.allFinite())) {
+        ++st.non_finite;  // float32 bits that are NaN/inf: a corrupt frame the checksum let through, not a value
+        return;
+      }
       ++st.samples;
       if (!on_sample(s)) stop = true;
     });
   }
   const auto& ps = parser.stats();
-  st.frames_bad += ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch;
+  st.frames_bad += ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch + st.non_finite;
   if (!cr.error().empty()) return fail(cr.error());
   if (st.samples == 0 && size_mismatch > 0) {
     return fail(opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <utility>
@@ -256,6 +257,14 @@ Status Session::connect() {
 
 // ---- streaming --------------------------------------------------------------------------------------------------
 
+namespace {
+bool all_finite(const ImuSample& s) noexcept {
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(s.acc[a]) || !std::isfinite(s.gyr[a])) return false;
+  return true;
+}
+}  // namespace
+
 void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept {
   parser_.feed(bytes, host_time_ns, [&](const lpbus::Frame& f) {
     if (f.command != static_cast<std::uint16_t>(lpbus::Command::kGetImuData)) {
@@ -269,6 +278,10 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
     }
     ImuSample s{};
     lpbus::to_sample(data, cfg_.format, cfg_.gyro, s);
+    if (!all_finite(s)) {
+      ++local_.non_finite;  // NaN/inf float32 bits: a corrupt frame the 16-bit checksum let through, not a value
+      return;
+    }
     s.host_time_ns = f.host_time_ns;
     const lpbus::TickUnwrapper::Result ticks = unwrap_.update(data.timestamp_ticks);
     const clock::MappedTime m = clock_.map(ticks.ticks, ticks.reset, f.host_time_ns);

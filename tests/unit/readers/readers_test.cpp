@@ -180,9 +180,10 @@ TEST(EurocReader, ErrorsNameLineAndColumn) {
 
 namespace {
 
-// Writes a capture of one frame per entry of `ticks`: acc raw + gyro I raw.
+// Writes a capture of one frame per entry of `ticks`: acc raw + gyro I raw (frame nan_at with a NaN acc x and
+// frame inf_at with an infinite gyro z, valid frames on the wire).
 std::string write_capture_ticks(const std::string& name, bool precision32, const std::vector<std::uint32_t>& ticks,
-                                bool raw_dump) {
+                                bool raw_dump, int nan_at = -1, int inf_at = -1) {
   const int n = static_cast<int>(ticks.size());
   lpbus::DataFormat fmt;
   fmt.mask = (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw);
@@ -210,6 +211,8 @@ std::string write_capture_ticks(const std::string& name, bool precision32, const
       d.value[lpbus::kAccRaw][static_cast<std::size_t>(k)] = 0.001f * static_cast<float>(i + k);  // g
       d.value[lpbus::kGyrIRaw][static_cast<std::size_t>(k)] = 1.5f * static_cast<float>(k - i);   // deg/s
     }
+    if (i == nan_at) d.value[lpbus::kAccRaw][0] = std::numeric_limits<float>::quiet_NaN();
+    if (i == inf_at) d.value[lpbus::kGyrIRaw][2] = std::numeric_limits<float>::infinity();
     const std::size_t np = lpbus::encode_data(d, fmt, payload);
     EXPECT_EQ(np, lpbus::data_payload_size(fmt));
     const std::size_t nf = lpbus::encode(1, static_cast<std::uint16_t>(lpbus::Command::kGetImuData),
@@ -292,6 +295,21 @@ TEST(CaptureReader, TicksOfAResetFromAHighCountAndOutOfOrderTicks) {
   EXPECT_EQ(capture_times({1000u, 1005u, 995u, 1010u}, &so), want_ooo);
   EXPECT_EQ(so.ticks_out_of_order, 1u);
   EXPECT_EQ(so.sensor_resets, 0u);
+}
+
+// A float32 payload can carry NaN/inf bits that pass the 16-bit checksum: such a frame is no measurement. It is
+// dropped and counted (frames_bad, non_finite), the frames around it are read.
+TEST(CaptureReader, NonFiniteValuesAreDroppedAndCounted) {
+  const ReadOptions o = capture_options(write_capture_ticks("nan.cap", true, {10u, 15u, 20u, 25u, 30u}, false, 1, 3));
+  ReadStats st;
+  Status status;
+  const auto got = read_all(o, status, &st);
+  ASSERT_TRUE(status) << status.error().message;
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(st.non_finite, 2u);
+  EXPECT_EQ(st.frames_bad, 2u);
+  EXPECT_EQ(got[1].t_ns, 20 * lpbus::kTickNs);
+  for (const auto& s : got) EXPECT_TRUE(s.acc.allFinite() && s.gyr.allFinite());
 }
 
 TEST(CaptureReader, DecodesAndUnwrapsTicks) {

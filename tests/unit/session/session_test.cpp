@@ -236,6 +236,25 @@ TEST(Session, GapsAndStallsAreCounted) {
   EXPECT_EQ(missing, st.samples_missing);
 }
 
+// A float32 frame whose values are NaN/inf passes the checksum but is no measurement: dropped, counted, and the
+// sample it would have been shows as a gap.
+TEST(Session, NonFiniteFramesAreDroppedCountedAndLeaveAGap) {
+  Rig rig("nan");
+  Session& s = rig.start(fast_config(100));
+  ASSERT_TRUE(s.connect());
+  rig.dev.nan_every = 7;
+  stream_for(s, 600'000'000);
+  const SessionStats st = s.stats();
+  EXPECT_GE(st.non_finite, 5u);
+  EXPECT_EQ(st.decode_errors, 0u);
+  ASSERT_GT(rig.sink.v.size(), 30u);
+  for (const ImuSample& x : rig.sink.v)
+    for (int a = 0; a < 3; ++a) EXPECT_TRUE(std::isfinite(x.acc[a]) && std::isfinite(x.gyr[a]));
+  // every dropped frame is one missing sample (the last one may still be waiting for its successor)
+  EXPECT_GE(st.samples_missing + 1, st.non_finite);
+  EXPECT_LE(st.samples_missing, st.non_finite);
+}
+
 TEST(Session, SurvivesUnplugAndReappearWithTheGapCounted) {
   Rig rig("replug");
   Session& s = rig.start(fast_config(100));

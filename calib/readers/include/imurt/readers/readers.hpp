@@ -47,7 +47,8 @@ struct ReadOptions {
 struct ReadStats {
   std::uint64_t samples = 0;
   std::uint64_t lines_skipped = 0;       ///< comment/header lines
-  std::uint64_t frames_bad = 0;          ///< capture: frames dropped by the parser (bad checksum, ...)
+  std::uint64_t frames_bad = 0;          ///< capture: frames dropped (bad checksum, ..., non_finite included)
+  std::uint64_t non_finite = 0;          ///< capture: data frames with NaN/inf values, dropped
   std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
   std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
 };

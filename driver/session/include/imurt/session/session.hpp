@@ -74,6 +74,7 @@ struct SessionCounters {
   std::uint64_t samples = 0;
   std::uint64_t other_frames = 0;
   std::uint64_t decode_errors = 0;
+  std::uint64_t non_finite = 0;
   std::uint64_t gaps = 0;
   std::uint64_t samples_missing = 0;
   std::uint64_t sensor_resets = 0;
@@ -99,6 +100,8 @@ inline constexpr auto kSessionCounters = join(
         {&SessionCounters::bytes_read, "bytes_read", "bytes", "bytes read from the transport"},
         {&SessionCounters::decode_errors, "decode_errors", "frames",
          "data frames whose payload size does not fit the configured format"},
+        {&SessionCounters::non_finite, "non_finite", "frames",
+         "data frames with NaN/inf values (bits the checksum let through): dropped"},
         {&SessionCounters::other_frames, "other_frames", "frames", "non-data frames while streaming (late replies)"},
         {&SessionCounters::gaps, "gaps", "events", "gaps in the sensor time (samples flagged kFlagGapBefore)"},
         {&SessionCounters::samples_missing, "samples_missing", "samples", "samples missing in those gaps"},
