@@ -1,0 +1,52 @@
+// imurtd's configuration (docs/daemon.md, "Configuration"): the IMUs, each with its own pipeline, topics and
+// real-time settings, the DDS publication settings and the local socket. Read from a YAML file (every error names
+// file:line:column and the key) or made from the one-IMU command line; validated whole before anything starts
+// (each calibration file is loaded and checked for its corrector). Control-path code (allocates).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "imurt/core/expected.hpp"
+#include "imurt/ros2/dds.hpp"
+
+namespace imurt::daemon {
+
+/// White-noise densities (Allan N) per axis x, y, z: the covariances' source when known.
+struct NoiseDensity {
+  std::array<double, 3> gyro{};   ///< rad/s/sqrt(Hz)
+  std::array<double, 3> accel{};  ///< m/s^2/sqrt(Hz)
+};
+
+struct ImuConfig {
+  std::string key;  ///< where it was configured ("imus[0]" in FILE, or "--port"), for messages
+  std::string port;
+  std::uint32_t baud = 921600;
+  std::uint32_t rate_hz = 100;
+  std::string calibration;  ///< calibration YAML; empty: identity
+  std::string ros_namespace = "imu";
+  std::string frame_id = "imu_link";
+  int rt_priority = 80;               ///< SCHED_FIFO priority of the RT loop; 0: normal scheduling
+  int cpu = -1;                       ///< pin the driver and RT threads; -1: no pinning
+  std::optional<NoiseDensity> noise;  ///< absent: from the live Allan estimate once determinable
+  bool live_allan = true;             ///< accumulate Allan statistics on a background thread (diagnostics)
+};
+
+struct DaemonConfig {
+  std::string source;  ///< the file, or "command line"
+  std::vector<ImuConfig> imus;
+  ros2::DdsSettings dds;
+  std::string socket_path = "/run/imurt/imurt.sock";  ///< empty: no local socket
+};
+
+/// Reads and validates a configuration file.
+[[nodiscard]] Expected<DaemonConfig> load_config(const std::string& path);
+/// Parses and validates configuration text; source names it in messages.
+[[nodiscard]] Expected<DaemonConfig> parse_config(const std::string& text, const std::string& source);
+/// Checks a configuration made elsewhere (the command line): ranges, names, unique namespaces, calibration files.
+[[nodiscard]] Status validate(const DaemonConfig& cfg);
+
+}  // namespace imurt::daemon

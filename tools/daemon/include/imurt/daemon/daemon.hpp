@@ -1,0 +1,48 @@
+// imurtd's run loop (docs/daemon.md): one ImuPipeline per configured IMU (driver -> RT corrector -> output ring), a
+// publisher thread per IMU that drains that ring into DDS (the RT thread never touches DDS; a slow DDS costs dropped
+// publications, counted, never an RT overrun), live Allan statistics per IMU, and the control thread (the caller's):
+// start-up and retries of IMUs that are not there (one failing never stops another), diagnostics at 1 Hz, SIGHUP
+// calibration reloads, the systemd notifications (READY after the first sample, WATCHDOG while data flows, STATUS).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "imurt/core/counters.hpp"
+#include "imurt/core/expected.hpp"
+#include "imurt/daemon/config.hpp"
+
+namespace imurt::daemon {
+
+/// A publisher thread's counters (meanings: kPublisherCounters).
+struct PublisherCounters {
+  std::uint64_t published = 0;
+  std::uint64_t publish_failed = 0;
+  std::uint64_t allan_dropped = 0;
+  std::uint64_t stamps_clamped = 0;
+};
+
+inline constexpr auto kPublisherCounters = std::to_array<Counter<PublisherCounters>>({
+    {&PublisherCounters::published, "published", "samples", "samples written to DDS (rt/<ns>/data_raw)"},
+    {&PublisherCounters::publish_failed, "publish_failed", "samples",
+     "samples DDS refused (dropped publications; the output ring's overflows are output_dropped)"},
+    {&PublisherCounters::allan_dropped, "allan_dropped", "samples", "samples the live Allan ring refused"},
+    {&PublisherCounters::stamps_clamped, "stamps_clamped", "samples",
+     "stamps moved forward by 1 ns to never go backwards (sensor reset, reconnect)"},
+});
+constexpr const auto& counter_table(const PublisherCounters*) noexcept {
+  return kPublisherCounters;
+}
+
+struct RunHooks {
+  const std::atomic<bool>* stop = nullptr;  ///< set: stop every IMU, flush, return
+  std::function<bool()> take_reload;        ///< true once per SIGHUP: reload every IMU's calibration
+};
+
+/// Runs the daemon until *hooks.stop. The error: DDS could not start (nothing else is fatal: an IMU that fails is
+/// retried and reported in the diagnostics).
+[[nodiscard]] Status run(const DaemonConfig& cfg, const RunHooks& hooks);
+
+}  // namespace imurt::daemon

@@ -1,0 +1,214 @@
+// imurtd's configuration (config.hpp).
+#include "imurt/daemon/config.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/text/yaml.hpp"
+#include "imurt/transport/transport.hpp"
+
+namespace imurt::daemon {
+
+namespace {
+
+// Fails for one field of one IMU: where it was configured (file:line:column: key, or the flag) and what is wrong.
+using FailAt = std::function<Unexpected(const std::string& field, const std::string& what)>;
+
+// A ROS name segment list: letters, digits, '_' and '/', no segment starting with a digit, no "//".
+bool valid_ros_name(const std::string& s, bool allow_slash) {
+  bool segment_start = true;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c == '/') {
+      if (!allow_slash || segment_start) return false;
+      segment_start = true;
+      continue;
+    }
+    const bool alpha = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+    const bool digit = c >= '0' && c <= '9';
+    if (!alpha && !(digit && !segment_start)) return false;
+    segment_start = false;
+  }
+  return !s.empty() && !segment_start;
+}
+
+Status check_imu(const ImuConfig& imu, const FailAt& at) {
+  if (imu.port.empty()) return at("port", "expected the serial port (e.g. /dev/ttyUSB0)");
+  if (!transport::is_supported_baud(imu.baud))
+    return at("baud", std::to_string(imu.baud) +
+                          ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
+  if (imu.rate_hz == 0 || imu.rate_hz > 1000) return at("rate", std::to_string(imu.rate_hz) + ": expected 1..1000 Hz");
+  if (imu.rt_priority < 0 || imu.rt_priority > 99)
+    return at("rt_priority", std::to_string(imu.rt_priority) + ": expected 0..99");
+  if (imu.cpu < -1) return at("cpu", std::to_string(imu.cpu) + ": expected a CPU number, or -1 for none");
+  std::string ns = imu.ros_namespace;
+  while (!ns.empty() && ns.front() == '/') ns.erase(0, 1);
+  if (!valid_ros_name(ns, true))
+    return at("namespace", "'" + imu.ros_namespace + "': expected a ROS name (letters, digits, '_', '/')");
+  if (imu.frame_id.empty()) return at("frame_id", "expected a non-empty frame id");
+  if (imu.noise) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!(imu.noise->gyro[i] > 0) || !(imu.noise->accel[i] > 0))
+        return at("noise", "expected positive white-noise densities (Allan N) for gyro and accel");
+    }
+  }
+  if (!imu.calibration.empty()) {
+    pipeline::ImuPipelineConfig pc;
+    pc.session.stream_rate_hz = imu.rate_hz;
+    const auto loaded =
+        pipeline::load_calibration_for(imu.calibration, pc.corrector, pipeline::wire_scales(pc.session));
+    if (!loaded) return at("calibration", loaded.error().message);
+  }
+  return {};
+}
+
+Status check_unique_namespaces(const DaemonConfig& cfg,
+                               const std::function<Unexpected(std::size_t, const std::string&)>& at) {
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < cfg.imus.size(); ++i) {
+    if (!seen.insert(ros2::dds_topic(cfg.imus[i].ros_namespace, "")).second)
+      return at(i, "'" + cfg.imus[i].ros_namespace + "' is used by another IMU: expected one namespace per IMU");
+  }
+  return {};
+}
+
+Status read_noise(const text::YamlReader& y, const YAML::Node& node, const std::string& key,
+                  std::optional<NoiseDensity>& out) {
+  NoiseDensity n;
+  if (Status s = y.read_map(node, key,
+                            {y.numbers_field("gyro", {n.gyro.data(), 3}, "[N_x, N_y, N_z] in rad/s/sqrt(Hz)"),
+                             y.numbers_field("accel", {n.accel.data(), 3}, "[N_x, N_y, N_z] in m/s^2/sqrt(Hz)")},
+                            "a map {gyro, accel}");
+      !s)
+    return s;
+  out = n;
+  return {};
+}
+
+Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::string& key, ImuConfig& imu) {
+  imu.key = key;
+  const text::YamlField can{"can", [&](const YAML::Node& v, const std::string& k) -> Status {
+                              return y.fail(v, k, "CAN interfaces are not supported yet: expected port");
+                            }};
+  const text::YamlField noise{
+      "noise", [&](const YAML::Node& v, const std::string& k) { return read_noise(y, v, k, imu.noise); }};
+  const text::YamlField cpu{"cpu", [&](const YAML::Node& v, const std::string& k) -> Status {
+                              const auto n = y.number(v, k);
+                              if (!n) return fail(n.error());
+                              if (*n != std::floor(*n) || *n < -1 || *n > 4095)
+                                return y.fail(v, k, "expected a CPU number, or -1 for none");
+                              imu.cpu = static_cast<int>(*n);
+                              return {};
+                            }};
+  if (Status s =
+          y.read_map(node, key,
+                     {y.string_field("port", imu.port, "the serial port (e.g. /dev/ttyUSB0)"), can,
+                      y.unsigned_field("baud", imu.baud, 4'000'000), y.unsigned_field("rate", imu.rate_hz, 1000),
+                      y.string_field("calibration", imu.calibration), y.string_field("namespace", imu.ros_namespace),
+                      y.string_field("frame_id", imu.frame_id), y.unsigned_field("rt_priority", imu.rt_priority, 99),
+                      cpu, noise, y.boolean_field("live_allan", imu.live_allan)},
+                     "a map with port, rate, calibration, namespace, frame_id, ...");
+      !s)
+    return s;
+  // The checks across fields, at the field's own line (or the IMU's when the field is absent).
+  return check_imu(imu, [&](const std::string& field, const std::string& what) {
+    const std::string k = text::child(key, field);
+    const YAML::Node at = node[field] ? node[field] : node;
+    return y.fail(at, k, what);
+  });
+}
+
+Status read_publication(const text::YamlReader& y, const YAML::Node& node, const std::string& key,
+                        ros2::DdsSettings& dds) {
+  bool have_domain = false;
+  std::uint32_t domain = 0;
+  const text::YamlField domain_field{"domain_id", [&](const YAML::Node& v, const std::string& k) {
+                                       have_domain = true;
+                                       return text::into(domain, y.unsigned_integer(v, k, 232));
+                                     }};
+  const text::YamlField network{"network", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                  const auto s = y.string(v, k);
+                                  if (!s) return fail(s.error());
+                                  if (s->empty() || s->find_first_of("<>\"&' ") != std::string::npos)
+                                    return y.fail(v, k, "expected loopback, auto, or an interface name or address");
+                                  dds.network = *s;
+                                  return {};
+                                }};
+  const text::YamlField depth{"depth", [&](const YAML::Node& v, const std::string& k) -> Status {
+                                if (Status s = text::into(dds.depth, y.unsigned_integer(v, k, 100000)); !s) return s;
+                                if (dds.depth == 0) return y.fail(v, k, "expected a history depth >= 1");
+                                return {};
+                              }};
+  if (Status s = y.read_map(node, key, {domain_field, network, depth}, "a map {domain_id, network, depth}"); !s)
+    return s;
+  if (have_domain) dds.domain_id = static_cast<int>(domain);
+  return {};
+}
+
+}  // namespace
+
+Expected<DaemonConfig> parse_config(const std::string& text, const std::string& source) {
+  auto reader = text::YamlReader::load_string(text, source);
+  if (!reader) return fail(reader.error());
+  const text::YamlReader& y = *reader;
+  DaemonConfig cfg;
+  cfg.source = source;
+  std::vector<YAML::Node> imu_nodes;
+  const text::YamlField imus{"imus", [&](const YAML::Node& v, const std::string& k) -> Status {
+                               if (!v.IsSequence() || v.size() == 0)
+                                 return y.fail(v, k, "expected a sequence of one or more IMUs");
+                               for (std::size_t i = 0; i < v.size(); ++i) {
+                                 ImuConfig imu;
+                                 if (Status s = read_imu(y, v[i], text::element(k, i), imu); !s) return s;
+                                 cfg.imus.push_back(std::move(imu));
+                                 imu_nodes.push_back(v[i]);
+                               }
+                               return {};
+                             }};
+  const text::YamlField publication{
+      "publication", [&](const YAML::Node& v, const std::string& k) { return read_publication(y, v, k, cfg.dds); }};
+  if (Status s = y.read_map(y.root(), "", {imus, publication, y.string_field("socket", cfg.socket_path)},
+                            "a map with imus, publication, socket");
+      !s)
+    return fail(s.error());
+  if (cfg.imus.empty()) return y.fail(y.root(), "imus", "missing, expected a sequence of one or more IMUs");
+  if (Status s = check_unique_namespaces(cfg,
+                                         [&](std::size_t i, const std::string& what) {
+                                           const YAML::Node& n = imu_nodes[i];
+                                           return y.fail(n["namespace"] ? n["namespace"] : n,
+                                                         text::child(text::element("imus", i), "namespace"), what);
+                                         });
+      !s)
+    return fail(s.error());
+  return cfg;
+}
+
+Expected<DaemonConfig> load_config(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return fail(path + ": cannot open for reading: " + std::strerror(errno), errno);
+  std::ostringstream text;
+  text << f.rdbuf();
+  return parse_config(text.str(), path);
+}
+
+Status validate(const DaemonConfig& cfg) {
+  if (cfg.imus.empty()) return fail(cfg.source + ": no IMU configured");
+  for (const ImuConfig& imu : cfg.imus) {
+    if (Status s = check_imu(imu, [&](const std::string& field,
+                                      const std::string& what) { return fail(imu.key + " " + field + ": " + what); });
+        !s)
+      return s;
+  }
+  return check_unique_namespaces(
+      cfg, [&](std::size_t i, const std::string& what) { return fail(cfg.imus[i].key + " namespace: " + what); });
+}
+
+}  // namespace imurt::daemon

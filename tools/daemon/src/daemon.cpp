@@ -1,0 +1,384 @@
+// imurtd's run loop (daemon.hpp).
+#include "imurt/daemon/daemon.hpp"
+
+#include <systemd/sd-daemon.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "imurt/allan/analysis.hpp"
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/daemon/stamp.hpp"
+#include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/online_allan.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/ring/doorbell.hpp"
+#include "imurt/ring/spsc_ring.hpp"
+#include "imurt/ros2/dds.hpp"
+#include "imurt/text/format.hpp"
+#include "imurt/transport/transport.hpp"
+
+namespace imurt::daemon {
+
+namespace {
+
+constexpr Nanoseconds kSecond = 1'000'000'000;
+constexpr Nanoseconds kRetryPeriod = 2 * kSecond;   // between attempts to open an IMU that is not there
+constexpr Nanoseconds kAllanPeriod = 10 * kSecond;  // between live Allan estimates (a fit costs a few ms)
+constexpr std::size_t kAllanRing = 16384;
+constexpr const char* kAxis[6] = {"gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"};
+
+void log(const std::string& line) {
+  std::fprintf(stderr, "imurtd: %s\n", line.c_str());
+  std::fflush(stderr);
+}
+
+std::string num(double v) {
+  return text::format("%.6g", v);
+}
+
+// One IMU: its pipeline, its publisher thread, its live Allan thread, its calibration.
+class ImuUnit {
+ public:
+  ImuUnit(const ImuConfig& cfg, ros2::ImuWriter writer, Nanoseconds realtime_offset)
+      : cfg_(cfg),
+        topic_(ros2::dds_topic(cfg.ros_namespace, "data_raw")),
+        writer_(writer),
+        clock_(realtime_offset),
+        reloader_(initial_calibration(cfg), corrector::CorrectorKind::kFloat, pipeline::wire_scales(session(cfg))) {
+    for (auto& v : variance_) v.store(-1.0, std::memory_order_relaxed);
+    if (cfg.noise) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        set_variance(i, cfg.noise->gyro[i]);
+        set_variance(3 + i, cfg.noise->accel[i]);
+      }
+      noise_source_ = "configuration (" + cfg.key + ".noise)";
+    }
+  }
+  ~ImuUnit() { stop(); }
+  ImuUnit(const ImuUnit&) = delete;
+  ImuUnit& operator=(const ImuUnit&) = delete;
+
+  [[nodiscard]] const ImuConfig& config() const noexcept { return cfg_; }
+  [[nodiscard]] bool running() const noexcept { return pipe_ != nullptr; }
+  [[nodiscard]] std::uint64_t samples() const noexcept { return pipe_ ? pipe_->stats().session.samples : 0; }
+
+  // Control thread: opens and starts the IMU when it is not running and its retry time has come.
+  void try_start(Nanoseconds now) {
+    if (pipe_ || now < next_attempt_) return;
+    next_attempt_ = now + kRetryPeriod;
+    pipeline::ImuPipelineConfig pc;
+    pc.session = session(cfg_);
+    pc.rt.priority = cfg_.rt_priority;
+    pc.rt.cpu = cfg_.cpu;
+    pc.driver_cpu = cfg_.cpu;
+    pc.calibration = reloader_.current().cal;
+    transport_ = transport::make_serial_transport(cfg_.port, cfg_.baud);
+    auto p = std::make_unique<pipeline::ImuPipeline>(*transport_, pc);
+    if (const Status s = p->start(); !s) {
+      if (s.error().message != error_) log(cfg_.key + " " + cfg_.port + ": " + s.error().message + " (retrying)");
+      error_ = s.error().message;
+      p.reset();
+      transport_.reset();
+      return;
+    }
+    error_.clear();
+    if (!p->realtime_warning().empty()) log(cfg_.key + ": warning: " + p->realtime_warning());
+    identity_ = p->session().device();
+    log(cfg_.key + " " + cfg_.port + ": " + identity_.model + ", firmware " + identity_.firmware + ", serial " +
+        identity_.serial + "; " + std::to_string(cfg_.rate_hz) + " Hz on " + topic_);
+    pipe_ = std::move(p);
+    if (cfg_.live_allan) {
+      allan_ring_ = std::make_unique<ring::SpscRing<ImuSample>>(kAllanRing);
+      allan_ = std::make_unique<pipeline::OnlineAllanThread>(*allan_ring_, allan_bell_);
+      allan_->start();
+    }
+    publish_stop_.store(false, std::memory_order_relaxed);
+    publisher_ = std::thread([this] { publish_loop(); });
+  }
+
+  // Control thread: stops the pipeline (its RT loop drains into the output ring), then the publisher once it has
+  // written everything, then the Allan thread.
+  void stop() {
+    if (!pipe_) return;
+    pipe_->stop();
+    publish_stop_.store(true, std::memory_order_release);
+    pipe_->output_bell().ring();
+    if (publisher_.joinable()) publisher_.join();
+    if (allan_) allan_->stop();
+  }
+
+  // Control thread (SIGHUP).
+  void reload() {
+    const pipeline::ReloadResult r = reloader_.reload();
+    if (r.status == pipeline::ReloadStatus::kReloaded && pipe_) pipe_->publish_calibration(reloader_.current().cal);
+    const char* what = r.status == pipeline::ReloadStatus::kRejected ? "error: " : "";
+    log(cfg_.key + ": " + what + r.message);
+  }
+
+  // Control thread, every few seconds: the live Allan estimate, and the covariances from it when the configuration
+  // gives none.
+  void update_allan() {
+    if (!allan_) return;
+    const allan::AllanResult est = allan_->estimate(cfg_.rate_hz);
+    allan_text_.clear();
+    bool all_n = true;
+    std::array<double, 6> n{};
+    for (std::size_t a = 0; a < 6; ++a) {
+      const allan::ParamEstimate& pn = est.fits[a].p[allan::kTermN];
+      const allan::ParamEstimate& pk = est.fits[a].p[allan::kTermK];
+      const char* unit = a < 3 ? "rad/s/sqrt(Hz)" : "m/s^2/sqrt(Hz)";
+      const char* kunit = a < 3 ? "rad/s^2/sqrt(Hz)" : "m/s^3/sqrt(Hz)";
+      allan_text_.push_back({std::string("allan_") + kAxis[a] + "_N",
+                             pn.determinable ? num(pn.value) + " [" + num(pn.lo) + ", " + num(pn.hi) + "] " + unit
+                                             : "not determinable yet"});
+      allan_text_.push_back({std::string("allan_") + kAxis[a] + "_K",
+                             pk.determinable ? num(pk.value) + " [" + num(pk.lo) + ", " + num(pk.hi) + "] " + kunit
+                                             : "not determinable yet"});
+      all_n = all_n && pn.determinable && pn.value > 0;
+      n[a] = pn.value;
+    }
+    allan_samples_ = est.samples;
+    if (!cfg_.noise && all_n) {
+      for (std::size_t a = 0; a < 6; ++a) set_variance(a, n[a]);
+      noise_source_ = "live Allan N after " + std::to_string(est.samples) + " samples";
+    }
+  }
+
+  // Control thread, 1 Hz: one DiagnosticStatus.
+  ros2::DiagnosticStatus diagnostics(Nanoseconds now) {
+    ros2::DiagnosticStatus d;
+    d.name = "imurtd: " + cfg_.key + " " + ros2::dds_topic(cfg_.ros_namespace, "").substr(3);
+    d.hardware_id = identity_.empty() ? cfg_.port : identity_.hardware_id();
+    auto kv = [&](std::string k, std::string v) { d.values.push_back({std::move(k), std::move(v)}); };
+    kv("port", cfg_.port);
+    kv("topic", topic_);
+    kv("frame_id", cfg_.frame_id);
+    kv("configured_rate_hz", std::to_string(cfg_.rate_hz));
+    const pipeline::LoadedCalibration& cal = reloader_.current();
+    kv("calibration_file", cal.path.empty() ? "none (identity)" : cal.path);
+    kv("calibration_date", cal.date);
+    kv("calibration_loaded_at", cal.loaded_at);
+    kv("calibration_age_days", calibration_age_days(cal.date));
+    kv("calib_reloads_ok", std::to_string(reloader_.reloads_ok()));
+    kv("calib_reloads_rejected", std::to_string(reloader_.reloads_rejected()));
+    kv("covariance_source", noise_source_.empty() ? "unknown (covariance[0] = -1)" : noise_source_);
+    if (!pipe_) {
+      d.level = ros2::Level::kError;
+      d.message = "not connected: " + error_;
+      return d;
+    }
+    const pipeline::ImuPipelineStats st = pipe_->stats();
+    const PublisherCounters pub = counters_.snapshot();
+    const double dt = prev_time_ > 0 ? static_cast<double>(now - prev_time_) / 1e9 : 0;
+    const std::uint64_t new_samples = st.session.samples - prev_samples_;
+    const double rate = dt > 0 ? static_cast<double>(new_samples) / dt : 0;
+    const std::uint64_t drops = st.output_dropped + st.session.ring_overflows + pub.publish_failed;
+    const std::uint64_t new_drops = drops - prev_drops_;
+    prev_time_ = now;
+    prev_samples_ = st.session.samples;
+    prev_drops_ = drops;
+    kv("rate_hz", num(rate));
+    kv("state", session::to_string(st.session.state));
+    for_each_counter(st.session,
+                     [&](const CounterInfo& c, std::uint64_t v) { kv(std::string(c.name), std::to_string(v)); });
+    const pipeline::PipelineCounters& own = st;
+    for_each_counter(own, [&](const CounterInfo& c, std::uint64_t v) { kv(std::string(c.name), std::to_string(v)); });
+    for_each_counter(
+        st.rt, [&](const CounterInfo& c, std::uint64_t v) { kv("rt_" + std::string(c.name), std::to_string(v)); });
+    for_each_counter(pub, [&](const CounterInfo& c, std::uint64_t v) { kv(std::string(c.name), std::to_string(v)); });
+    if (allan_) {
+      for_each_counter(allan_->counters(), [&](const CounterInfo& c, std::uint64_t v) {
+        kv("allan_" + std::string(c.name), std::to_string(v));
+      });
+      for (const ros2::KeyValue& a : allan_text_) d.values.push_back(a);
+    }
+    if (pipe_->finished()) {
+      d.level = ros2::Level::kError;
+      d.message = "stream ended: " + pipe_->error();
+    } else if (st.session.state != session::SessionState::kStreaming) {
+      d.level = ros2::Level::kError;
+      d.message = std::string("device ") + session::to_string(st.session.state);
+    } else if (new_samples == 0) {
+      d.level = ros2::Level::kStale;
+      d.message = "no data in the last " + num(dt) + " s";
+    } else if (new_drops > 0) {
+      d.level = ros2::Level::kWarn;
+      d.message = std::to_string(new_drops) + " samples dropped in the last " + num(dt) + " s";
+    } else if (noise_source_.empty()) {
+      d.level = ros2::Level::kWarn;
+      d.message =
+          "noise unknown: covariance[0] = -1 until the live Allan N is determinable (or set " + cfg_.key + ".noise)";
+    } else {
+      d.level = ros2::Level::kOk;
+      d.message = "streaming at " + num(rate) + " Hz";
+    }
+    return d;
+  }
+
+ private:
+  static session::SessionConfig session(const ImuConfig& cfg) {
+    session::SessionConfig s;
+    s.stream_rate_hz = cfg.rate_hz;
+    s.baud = cfg.baud;
+    return s;
+  }
+  static pipeline::LoadedCalibration initial_calibration(const ImuConfig& cfg) {
+    pipeline::LoadedCalibration l;
+    if (!cfg.calibration.empty()) {
+      // validated with the configuration; a file changed since then is reported and the identity used until SIGHUP
+      auto loaded = pipeline::load_calibration_for(cfg.calibration, corrector::CorrectorKind::kFloat,
+                                                   pipeline::wire_scales(session(cfg)));
+      if (loaded) return std::move(*loaded);
+      log(cfg.key + ": error: " + loaded.error().message + " (identity until a reload succeeds)");
+      l.path = cfg.calibration;
+    }
+    l.loaded_at = calib_file::utc_now_iso8601();
+    return l;
+  }
+  static std::string calibration_age_days(const std::string& date) {
+    std::tm tm{};
+    if (date.empty() || ::strptime(date.c_str(), "%Y-%m-%dT%H:%M:%SZ", &tm) == nullptr) return "unknown";
+    const double age = std::difftime(std::time(nullptr), ::timegm(&tm)) / 86400.0;
+    return text::format("%.1f", age);
+  }
+  // Per-sample variance of axis a: N^2 x rate (the discrete white noise of N at the sample interval).
+  void set_variance(std::size_t a, double density) noexcept {
+    variance_[a].store(density * density * static_cast<double>(cfg_.rate_hz), std::memory_order_relaxed);
+  }
+
+  // Publisher thread: the output ring's one consumer.
+  void publish_loop() {
+    ring::SpscRing<ImuSample>& out = pipe_->output();
+    ring::Doorbell& bell = pipe_->output_bell();
+    ros2::ImuMessage m;
+    m.frame_id = &cfg_.frame_id;
+    PublisherCounters c;
+    ImuSample s;
+    for (;;) {
+      const std::uint32_t seen = bell.epoch();
+      bool any = false;
+      while (out.try_pop(s)) {
+        any = true;
+        m.stamp_ns = clock_.stamp(s.sensor_time_ns);
+        for (std::size_t i = 0; i < 3; ++i) {
+          m.angular_velocity[i] = s.gyr[i];
+          m.linear_acceleration[i] = s.acc[i];
+          m.angular_velocity_covariance[4 * i] = variance_[i].load(std::memory_order_relaxed);
+          m.linear_acceleration_covariance[4 * i] = variance_[3 + i].load(std::memory_order_relaxed);
+        }
+        // Unknown noise: "no estimate" by REP-145's convention ([0] = -1, the rest 0), never a zero matrix.
+        if (m.angular_velocity_covariance[0] < 0) m.angular_velocity_covariance = {-1, 0, 0, 0, 0, 0, 0, 0, 0};
+        if (m.linear_acceleration_covariance[0] < 0) m.linear_acceleration_covariance = {-1, 0, 0, 0, 0, 0, 0, 0, 0};
+        if (writer_.write(m)) {
+          ++c.published;
+        } else {
+          ++c.publish_failed;
+        }
+        if (allan_ring_ && !allan_ring_->try_push(s)) ++c.allan_dropped;
+      }
+      if (any) {
+        c.stamps_clamped = clock_.clamped();
+        counters_.publish(c);
+        if (allan_ring_) allan_bell_.ring();
+        continue;
+      }
+      if (publish_stop_.load(std::memory_order_acquire)) break;  // the pipeline has stopped and the ring is empty
+      (void)bell.wait_for(seen, std::chrono::milliseconds(50));
+    }
+  }
+
+  ImuConfig cfg_;
+  std::string topic_;
+  ros2::ImuWriter writer_;
+  StampClock clock_;  // publisher thread
+  pipeline::CalibrationReloader reloader_;
+  std::array<std::atomic<double>, 6> variance_{};  // gyro x,y,z, accel x,y,z; < 0: unknown
+  std::string noise_source_;                       // control thread
+  std::unique_ptr<transport::Transport> transport_;
+  std::unique_ptr<pipeline::ImuPipeline> pipe_;
+  std::unique_ptr<ring::SpscRing<ImuSample>> allan_ring_;
+  ring::Doorbell allan_bell_;
+  std::unique_ptr<pipeline::OnlineAllanThread> allan_;
+  std::vector<ros2::KeyValue> allan_text_;
+  std::uint64_t allan_samples_ = 0;
+  std::thread publisher_;
+  std::atomic<bool> publish_stop_{false};
+  PublishedCounters<PublisherCounters> counters_;
+  DeviceIdentity identity_;
+  std::string error_;
+  Nanoseconds next_attempt_ = 0;
+  Nanoseconds prev_time_ = 0;
+  std::uint64_t prev_samples_ = 0, prev_drops_ = 0;
+};
+
+}  // namespace
+
+Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
+  auto participant = ros2::Participant::create(cfg.dds);
+  if (!participant) return fail(participant.error());
+  ros2::Participant& dds = **participant;
+  auto diag_writer = dds.diagnostics_writer();
+  if (!diag_writer) return fail(diag_writer.error());
+  log("DDS domain " + std::to_string(dds.domain()) + ", network " + dds.network());
+  const Nanoseconds offset = realtime_offset_now();
+  std::vector<std::unique_ptr<ImuUnit>> units;
+  for (const ImuConfig& imu : cfg.imus) {
+    auto w = dds.imu_writer(ros2::dds_topic(imu.ros_namespace, "data_raw"));
+    if (!w) return fail(w.error());
+    units.push_back(std::make_unique<ImuUnit>(imu, *w, offset));
+  }
+  std::uint64_t watchdog_usec = 0;
+  const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+  bool ready = false;
+  std::vector<std::uint64_t> seen(units.size(), 0);
+  Nanoseconds next_diag = monotonic_now() + kSecond;
+  Nanoseconds next_allan = monotonic_now() + kAllanPeriod;
+  while (!hooks.stop->load(std::memory_order_relaxed)) {
+    const Nanoseconds now = monotonic_now();
+    for (auto& u : units) u->try_start(now);
+    if (hooks.take_reload && hooks.take_reload()) {
+      for (auto& u : units) u->reload();
+    }
+    if (!ready) {
+      for (auto& u : units) ready = ready || u->samples() > 0;
+      if (ready) (void)sd_notify(0, "READY=1\nSTATUS=streaming");  // no systemd: nothing to tell
+    }
+    if (now >= next_allan) {
+      next_allan = now + kAllanPeriod;
+      for (auto& u : units) u->update_allan();
+    }
+    if (now >= next_diag) {
+      next_diag += kSecond;
+      if (next_diag < now) next_diag = now + kSecond;
+      std::vector<ros2::DiagnosticStatus> status;
+      bool flowing = false;
+      std::string summary;
+      for (std::size_t i = 0; i < units.size(); ++i) {
+        status.push_back(units[i]->diagnostics(now));
+        const std::uint64_t n = units[i]->samples();
+        flowing = flowing || n > seen[i];
+        seen[i] = n;
+        summary += (i ? "; " : "") + units[i]->config().ros_namespace + " " + ros2::to_string(status.back().level) +
+                   " " + status.back().message;
+      }
+      if (const Status s = diag_writer->write(realtime_offset_now() + now, status); !s) log(s.error().message);
+      // The watchdog is fed only while samples arrive: a daemon whose every IMU went silent gets restarted.
+      const std::string note = "STATUS=" + summary + (watchdog && flowing ? "\nWATCHDOG=1" : "");
+      (void)sd_notify(0, note.c_str());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  (void)sd_notify(0, "STOPPING=1");
+  for (auto& u : units) u->stop();
+  log("stopped");
+  return {};
+}
+
+}  // namespace imurt::daemon

@@ -1,0 +1,75 @@
+// imurtd: the daemon that owns the IMUs and publishes them to ROS 2 over DDS (docs/daemon.md). Thin: options,
+// signals, the configuration, then imurt::daemon::run.
+//   imurtd --config FILE | imurtd --check-config FILE | imurtd --port DEV [--rate HZ] [--calib FILE] [--namespace NS]
+//   [--frame-id ID] [--rt-priority P]
+// Exit: 0 after SIGINT/SIGTERM, or for a valid --check-config; 1 for a bad configuration (the error names the file,
+// line and key, or the flag) or when DDS cannot start; nothing is started before the configuration is valid.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "imurt/daemon/config.hpp"
+#include "imurt/daemon/daemon.hpp"
+#include "signals.hpp"
+
+namespace {
+
+int error_exit(const std::string& what) {
+  std::fprintf(stderr, "imurtd: error: %s\n", what.c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace imurt;
+  CLI::App app{"imurtd: IMU daemon publishing calibrated samples and diagnostics to ROS 2 over DDS"};
+  app.set_version_flag("--version", "imurtd 0.1.0");
+  std::string config, check;
+  daemon::ImuConfig one;
+  one.key = "command line";
+  auto* cfg_opt = app.add_option("--config", config, "YAML configuration (docs/daemon.md)");
+  auto* check_opt =
+      app.add_option("--check-config", check, "Validate a configuration (calibration files included), exit");
+  auto* port_opt = app.add_option("--port", one.port, "One IMU without a file: its serial port or pty");
+  app.add_option("--rate", one.rate_hz, "Stream rate, Hz")->capture_default_str();
+  app.add_option("--calib", one.calibration, "Calibration YAML (SIGHUP re-reads it)");
+  app.add_option("--namespace", one.ros_namespace, "ROS namespace of the topics")->capture_default_str();
+  app.add_option("--frame-id", one.frame_id, "header.frame_id")->capture_default_str();
+  app.add_option("--rt-priority", one.rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal)")
+      ->capture_default_str();
+  cfg_opt->excludes(check_opt)->excludes(port_opt);
+  check_opt->excludes(port_opt);
+  app.footer("Signals: SIGTERM/SIGINT stop (exit 0); SIGHUP re-reads every IMU's calibration file.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    Expected<daemon::DaemonConfig> cfg = daemon::DaemonConfig{};
+    if (!check.empty() || !config.empty()) {
+      cfg = daemon::load_config(check.empty() ? config : check);
+    } else if (!one.port.empty()) {
+      daemon::DaemonConfig c;
+      c.source = "command line";
+      c.imus.push_back(one);
+      if (const Status s = daemon::validate(c); !s) return error_exit(s.error().message);
+      cfg = std::move(c);
+    } else {
+      return error_exit("expected --config FILE, --check-config FILE or --port DEV (see --help)");
+    }
+    if (!cfg) return error_exit(cfg.error().message);
+    if (!check.empty()) {
+      std::printf("%s: valid (%zu IMU%s)\n", check.c_str(), cfg->imus.size(), cfg->imus.size() == 1 ? "" : "s");
+      return 0;
+    }
+    cli::install_signal_handlers({.reload = true, .ignore_sigpipe = true});
+    const daemon::RunHooks hooks{&cli::stop_flag(), [] { return cli::take_reload_request(); }};
+    if (const Status s = daemon::run(*cfg, hooks); !s) return error_exit(s.error().message);
+  } catch (const std::exception& e) {
+    return error_exit(e.what());
+  }
+  return 0;
+}
