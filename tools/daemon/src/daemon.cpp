@@ -98,6 +98,11 @@ class ImuUnit {
       allan_ring_ = std::make_unique<ring::SpscRing<ImuSample>>(kAllanRing);
       allan_ = std::make_unique<pipeline::OnlineAllanThread>(*allan_ring_, allan_bell_);
       allan_->start();
+      allan_text_.clear();
+      for (const char* axis : kAxis) {
+        allan_text_.push_back({std::string("allan_") + axis + "_N", "no estimate yet"});
+        allan_text_.push_back({std::string("allan_") + axis + "_K", "no estimate yet"});
+      }
     }
     publish_stop_.store(false, std::memory_order_relaxed);
     publisher_ = std::thread([this] { publish_loop(); });

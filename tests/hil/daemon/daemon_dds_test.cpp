@@ -1,0 +1,402 @@
+// hil: imurtd as a process on `imurt sim --pty`, its publications read by Cyclone DDS readers in this test (the same
+// idlc-generated types). Everything on loopback: the test's participant has its own loopback-only configuration
+// (127.0.0.1, no multicast, peer 127.0.0.1), the daemon runs without CYCLONEDDS_URI and must use its loopback-only
+// default (checked in its log), both in a domain of this test's own (ROS_DOMAIN_ID from the pid).
+// Checked: every sample once and in order (a contiguous run of the simulator's frames, --truth), with the
+// calibration applied, strictly increasing stamps near CLOCK_REALTIME, the frame id, covariances N^2 x rate from the
+// configuration, orientation_covariance[0] = -1; a best-effort reader gets an ordered subsequence; rt/diagnostics
+// carries one status per IMU with the hardware id and every declared counter; sd_notify READY/STATUS/WATCHDOG to a
+// fake NOTIFY_SOCKET; SIGTERM exits 0. No timing is asserted: every wait polls with a generous deadline.
+#include <dds/dds.h>
+#include <gtest/gtest.h>
+#include <ros2_msgs.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/core/counters.hpp"
+#include "imurt/daemon/daemon.hpp"
+#include "imurt/pipeline/online_allan.hpp"
+#include "imurt/pipeline/pipeline.hpp"
+#include "imurt/ros2/type_hash.hpp"
+#include "imurt/session/session.hpp"
+#include "sample_calibration.hpp"
+#include "sim_process.hpp"
+#include "temp_files.hpp"
+#include "wire_truth.hpp"
+
+using namespace imurt;
+
+namespace {
+
+constexpr const char* kLoopbackXml =
+    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<MaxAutoParticipantIndex>64</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
+    "</Domain></CycloneDDS>";
+
+std::int64_t realtime_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
+struct Received {
+  std::int64_t stamp = 0;
+  std::string frame_id;
+  double gyr[3]{}, acc[3]{};
+  double gyr_cov[9]{}, acc_cov[9]{}, ori_cov0 = 0;
+};
+
+struct DiagSeen {
+  int level = -1;
+  std::string hardware_id, message;
+  std::set<std::string> keys;
+};
+
+// The test's side of DDS: a participant in its own loopback-only domain, readers of the daemon's topics.
+class Subscriber {
+ public:
+  explicit Subscriber(std::uint32_t domain) {
+    domain_ = dds_create_domain(domain, kLoopbackXml);
+    participant_ = dds_create_participant(domain, nullptr, nullptr);
+  }
+  ~Subscriber() {
+    if (participant_ > 0) dds_delete(participant_);
+    if (domain_ > 0) dds_delete(domain_);
+  }
+  Subscriber(const Subscriber&) = delete;
+  Subscriber& operator=(const Subscriber&) = delete;
+  [[nodiscard]] bool ok() const { return domain_ > 0 && participant_ > 0; }
+  [[nodiscard]] dds_entity_t participant() const { return participant_; }
+
+  dds_entity_t reader(const dds_topic_descriptor_t* desc, const char* topic, bool reliable) {
+    const dds_entity_t t = dds_create_topic(participant_, desc, topic, nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    if (reliable) {
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+    } else {
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);  // rclcpp::SensorDataQoS
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 5);
+    }
+    const dds_entity_t r = dds_create_reader(participant_, t, q, nullptr);
+    dds_delete_qos(q);
+    return r;
+  }
+
+ private:
+  dds_entity_t domain_ = 0, participant_ = 0;
+};
+
+void take_imu(dds_entity_t reader, std::vector<Received>& out) {
+  for (;;) {
+    void* samples[64] = {};
+    dds_sample_info_t infos[64];
+    const dds_return_t n = dds_take(reader, samples, infos, 64, 64);
+    if (n <= 0) return;
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
+      Received r;
+      r.stamp = static_cast<std::int64_t>(m->header.stamp.sec) * 1'000'000'000LL + m->header.stamp.nanosec;
+      r.frame_id = m->header.frame_id;
+      r.gyr[0] = m->angular_velocity.x, r.gyr[1] = m->angular_velocity.y, r.gyr[2] = m->angular_velocity.z;
+      r.acc[0] = m->linear_acceleration.x, r.acc[1] = m->linear_acceleration.y, r.acc[2] = m->linear_acceleration.z;
+      std::copy(std::begin(m->angular_velocity_covariance), std::end(m->angular_velocity_covariance), r.gyr_cov);
+      std::copy(std::begin(m->linear_acceleration_covariance), std::end(m->linear_acceleration_covariance), r.acc_cov);
+      r.ori_cov0 = m->orientation_covariance[0];
+      out.push_back(r);
+    }
+    dds_return_loan(reader, samples, n);
+  }
+}
+
+void take_diag(dds_entity_t reader, std::vector<DiagSeen>& out) {
+  for (;;) {
+    void* samples[8] = {};
+    dds_sample_info_t infos[8];
+    const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
+    if (n <= 0) return;
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* a = static_cast<const diagnostic_msgs_msg_dds__DiagnosticArray_*>(samples[i]);
+      for (std::uint32_t k = 0; k < a->status._length; ++k) {
+        const auto& s = a->status._buffer[k];
+        DiagSeen d;
+        d.level = s.level;
+        d.hardware_id = s.hardware_id;
+        d.message = s.message;
+        for (std::uint32_t j = 0; j < s.values._length; ++j) d.keys.insert(s.values._buffer[j].key);
+        out.push_back(d);
+      }
+    }
+    dds_return_loan(reader, samples, n);
+  }
+}
+
+// A fake systemd notification socket (AF_UNIX datagrams): everything the daemon sends, in order.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path) : path_(path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    ::unlink(path.c_str());
+    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+  }
+  ~NotifySocket() {
+    ::close(fd_);
+    ::unlink(path_.c_str());
+  }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  [[nodiscard]] bool bound() const { return bound_; }
+  void drain(std::vector<std::string>& out) const {
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) return;
+      out.emplace_back(buf, static_cast<std::size_t>(n));
+    }
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  bool bound_ = false;
+};
+
+bool has_message(const std::vector<std::string>& notes, const std::string& needle) {
+  return std::any_of(notes.begin(), notes.end(),
+                     [&](const std::string& n) { return n.find(needle) != std::string::npos; });
+}
+
+bool near(double got, double want) {
+  return std::fabs(got - want) <= 1e-5 * (1.0 + std::fabs(want));
+}
+
+// The corrected sample the daemon must publish for a simulator frame: a = T K (raw - b) per triad.
+bool matches(const Received& r, const corrector::ImuCalibration& cal, const test::WireTruthRow& t) {
+  const Eigen::Vector3d a = cal.acc.apply({t.acc[0], t.acc[1], t.acc[2]});
+  const Eigen::Vector3d g = cal.gyr.apply({t.gyr[0], t.gyr[1], t.gyr[2]});
+  for (int i = 0; i < 3; ++i)
+    if (!near(r.acc[i], a[i]) || !near(r.gyr[i], g[i])) return false;
+  return true;
+}
+
+// Index in frames of each received sample, matched in order from `from` (-1: no frame matches).
+std::vector<long> match_in_order(const std::vector<Received>& rx, const std::vector<test::WireTruthRow>& frames,
+                                 const corrector::ImuCalibration& cal) {
+  std::vector<long> idx;
+  std::size_t from = 0;
+  for (const Received& r : rx) {
+    long found = -1;
+    for (std::size_t k = from; k < frames.size(); ++k) {
+      if (matches(r, cal, frames[k])) {
+        found = static_cast<long>(k);
+        from = k + 1;
+        break;
+      }
+    }
+    idx.push_back(found);
+  }
+  return idx;
+}
+
+template <class S>
+void expect_counter_keys(const std::set<std::string>& keys, const std::string& prefix) {
+  for_each_counter(S{}, [&](const CounterInfo& c, std::uint64_t) {
+    EXPECT_EQ(keys.count(prefix + std::string(c.name)), 1u) << "diagnostics lack counter " << prefix << c.name;
+  });
+}
+
+}  // namespace
+
+TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNotify) {
+  const std::string dir = test::temp_path("hil_daemon_dds", "");
+  const std::string link = dir + "/ig1", truth = dir + "/truth.csv", cal_path = dir + "/cal.yaml";
+  const std::string cfg_path = dir + "/imurtd.yaml";
+  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
+  ::unsetenv("CYCLONEDDS_URI");  // the daemon must choose loopback by itself
+  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  NotifySocket notify(dir + "/notify.sock");
+  ASSERT_TRUE(notify.bound());
+  ::setenv("NOTIFY_SOCKET", (dir + "/notify.sock").c_str(), 1);
+  ::setenv("WATCHDOG_USEC", "5000000", 1);
+
+  const corrector::ImuCalibration cal = test::full_calibration();
+  calib_file::CalibrationFile file;
+  file.acc = calib_file::TriadCalibration{};
+  file.acc->model = cal.acc;
+  file.gyr = calib_file::TriadCalibration{};
+  file.gyr->model = cal.gyr;
+  file.gyr->raw_unit = calib_file::RawUnit::kRadPerSecond;
+  file.gyr->output_unit = calib_file::OutputUnit::kRadPerSecond;
+  file.method = "six-face";
+  file.date = "2026-12-01T00:00:00Z";
+  ASSERT_TRUE(calib_file::save_calibration(cal_path, file));
+  const double gyro_n = 2.0e-4, accel_n = 1.5e-3;
+  const int rate = 100;
+  test::write_text(cfg_path, "imus:\n  - port: " + link + "\n    rate: " + std::to_string(rate) +
+                                 "\n    calibration: " + cal_path +
+                                 "\n    namespace: test_imu\n    frame_id: test_link\n    rt_priority: 0\n"
+                                 "    noise:\n      gyro: [2.0e-4, 2.0e-4, 2.0e-4]\n"
+                                 "      accel: [1.5e-3, 1.5e-3, 1.5e-3]\n");
+
+  Subscriber sub(domain);
+  ASSERT_TRUE(sub.ok());
+  const dds_entity_t reliable = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/test_imu/data_raw", true);
+  const dds_entity_t best_effort = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/test_imu/data_raw", false);
+  const dds_entity_t diag = sub.reader(&diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", true);
+  ASSERT_GT(reliable, 0);
+  ASSERT_GT(best_effort, 0);
+  ASSERT_GT(diag, 0);
+
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--profile", "static", "--seed", "31", "--rate", std::to_string(rate),
+                         "--duration", "0", "--truth", truth}))
+      << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--config", cfg_path}, test::Stderr::kPipe));
+  ASSERT_NE(daemon.wait_for_text("network loopback", true, 60000), std::string::npos) << daemon.err();
+
+  std::vector<Received> rx, rx_be;
+  std::vector<DiagSeen> diags;
+  std::vector<std::string> notes;
+  std::vector<std::int64_t> lag;  // receive time - stamp, ns
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (rx.size() < 400 && std::chrono::steady_clock::now() < deadline && daemon.running()) {
+    const std::size_t before = rx.size();
+    take_imu(reliable, rx);
+    const std::int64_t now = realtime_ns();
+    for (std::size_t i = before; i < rx.size(); ++i) lag.push_back(now - rx[i].stamp);
+    take_imu(best_effort, rx_be);
+    take_diag(diag, diags);
+    notify.drain(notes);
+    daemon.pump(10);
+  }
+  ASSERT_GE(rx.size(), 400u) << daemon.err();
+  // Diagnostics come at 1 Hz: wait for one with the counters (the first may come before the device is streaming).
+  while (std::chrono::steady_clock::now() < deadline &&
+         std::none_of(diags.begin(), diags.end(), [](const DiagSeen& d) { return d.keys.count("samples") > 0; })) {
+    take_imu(reliable, rx);
+    take_imu(best_effort, rx_be);
+    take_diag(diag, diags);
+    daemon.pump(50);
+  }
+  // Writer USER_DATA: the ROS 2 type hashes the Jazzy rmws parse (the daemon's publications as discovered here,
+  // while it runs).
+  std::set<std::string> user_data;
+  const dds_entity_t pubs = dds_create_reader(sub.participant(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  for (int i = 0; i < 50 && user_data.size() < 2; ++i) {
+    void* samples[16] = {};
+    dds_sample_info_t infos[16];
+    const dds_return_t n = dds_read(pubs, samples, infos, 16, 16);
+    for (dds_return_t k = 0; k < n; ++k) {
+      const auto* ep = static_cast<const dds_builtintopic_endpoint_t*>(samples[k]);
+      void* ud = nullptr;
+      size_t sz = 0;
+      if (infos[k].valid_data && dds_qget_userdata(ep->qos, &ud, &sz) && ud != nullptr) {
+        user_data.insert(std::string(ep->topic_name) + " " + std::string(static_cast<const char*>(ud), sz));
+        dds_free(ud);
+      }
+    }
+    if (n > 0) dds_return_loan(pubs, samples, n);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const bool imu_hash = user_data.count("rt/test_imu/data_raw " + ros2::type_hash_user_data(ros2::kImuTypeHash)) == 1;
+  const bool diag_hash =
+      user_data.count("rt/diagnostics " + ros2::type_hash_user_data(ros2::kDiagnosticArrayTypeHash)) == 1;
+
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  // The publications written before the daemon ended.
+  for (int i = 0; i < 20; ++i) {
+    take_imu(reliable, rx);
+    take_imu(best_effort, rx_be);
+    take_diag(diag, diags);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  notify.drain(notes);
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+  ::unsetenv("NOTIFY_SOCKET");
+  ::unsetenv("WATCHDOG_USEC");
+
+  // Every sample once, in order: a contiguous run of the simulator's frames, the calibration applied.
+  std::vector<test::WireTruthRow> frames;
+  for (const auto& r : test::read_wire_truth(truth))
+    if (r.sent && r.intact) frames.push_back(r);
+  ASSERT_GT(frames.size(), rx.size());
+  const std::vector<long> idx = match_in_order(rx, frames, cal);
+  ASSERT_NE(idx.front(), -1) << "the first sample is no calibrated simulator frame";
+  std::size_t unmatched = 0, skipped = 0;
+  for (std::size_t i = 0; i < idx.size(); ++i) {
+    if (idx[i] < 0) ++unmatched;
+    if (i > 0 && idx[i] >= 0 && idx[i - 1] >= 0 && idx[i] != idx[i - 1] + 1) ++skipped;
+  }
+  EXPECT_EQ(unmatched, 0u);
+  EXPECT_EQ(skipped, 0u) << "a reliable reader must get every sample once, in order";
+
+  // Stamps: strictly increasing, on CLOCK_REALTIME (received within 5 s of the stamp), one frame id, covariances.
+  const double gv = gyro_n * gyro_n * rate, av = accel_n * accel_n * rate;
+  for (std::size_t i = 0; i < rx.size(); ++i) {
+    if (i > 0) {
+      ASSERT_GT(rx[i].stamp, rx[i - 1].stamp) << i;
+    }
+    ASSERT_EQ(rx[i].frame_id, "test_link");
+    ASSERT_EQ(rx[i].ori_cov0, -1.0);
+    for (int k = 0; k < 9; ++k) {
+      const bool diagonal = k % 4 == 0;
+      ASSERT_NEAR(rx[i].gyr_cov[k], diagonal ? gv : 0.0, 1e-12 * gv) << k;
+      ASSERT_NEAR(rx[i].acc_cov[k], diagonal ? av : 0.0, 1e-12 * av) << k;
+    }
+  }
+  ASSERT_FALSE(lag.empty());
+  for (const std::int64_t l : lag) {
+    EXPECT_GT(l, -100'000'000);  // a stamp is never in the future (beyond the clocks' read jitter)
+    EXPECT_LT(l, 5'000'000'000);
+  }
+
+  // Best effort: served by the reliable writer, an ordered subsequence of the same frames.
+  ASSERT_GT(rx_be.size(), 100u);
+  const std::vector<long> idx_be = match_in_order(rx_be, frames, cal);
+  EXPECT_EQ(std::count(idx_be.begin(), idx_be.end(), -1L), 0);
+  for (std::size_t i = 1; i < rx_be.size(); ++i) ASSERT_GT(rx_be[i].stamp, rx_be[i - 1].stamp);
+
+  // Diagnostics: this IMU's status with its hardware id and every declared counter, OK once streaming.
+  auto streaming = std::find_if(diags.begin(), diags.end(), [](const DiagSeen& d) { return d.keys.count("samples"); });
+  ASSERT_NE(streaming, diags.end());
+  EXPECT_EQ(streaming->hardware_id, "LPMS-IG1-SIM SIM0000001");
+  expect_counter_keys<session::SessionCounters>(streaming->keys, "");
+  expect_counter_keys<pipeline::PipelineCounters>(streaming->keys, "");
+  expect_counter_keys<rt::RtLoopCounters>(streaming->keys, "rt_");
+  expect_counter_keys<daemon::PublisherCounters>(streaming->keys, "");
+  expect_counter_keys<pipeline::OnlineAllanCounters>(streaming->keys, "allan_");
+  EXPECT_TRUE(streaming->keys.count("allan_gyro_x_N"));
+  EXPECT_TRUE(streaming->keys.count("calibration_file"));
+  EXPECT_TRUE(std::any_of(diags.begin(), diags.end(), [](const DiagSeen& d) { return d.level == 0; }))
+      << "no OK status while streaming";
+
+  EXPECT_TRUE(imu_hash) << "rt/test_imu/data_raw USER_DATA";
+  EXPECT_TRUE(diag_hash) << "rt/diagnostics USER_DATA";
+
+  // systemd notifications.
+  EXPECT_TRUE(has_message(notes, "READY=1"));
+  EXPECT_TRUE(has_message(notes, "WATCHDOG=1"));
+  EXPECT_TRUE(has_message(notes, "STATUS=test_imu OK"));
+  EXPECT_TRUE(has_message(notes, "STOPPING=1"));
+  std::filesystem::remove_all(dir);
+}
