@@ -110,11 +110,11 @@ Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::st
                             }};
   if (Status s =
           y.read_map(node, key,
-                     {y.string_field("port", imu.port, "the serial port (e.g. /dev/ttyUSB0)"), can,
-                      y.unsigned_field("baud", imu.baud, 4'000'000), y.unsigned_field("rate", imu.rate_hz, 1000),
-                      y.string_field("calibration", imu.calibration), y.string_field("namespace", imu.ros_namespace),
-                      y.string_field("frame_id", imu.frame_id), y.unsigned_field("rt_priority", imu.rt_priority, 99),
-                      cpu, noise, y.boolean_field("live_allan", imu.live_allan)},
+                     {y.string_field("port", imu.port), can, y.unsigned_field("baud", imu.baud, 4'000'000),
+                      y.unsigned_field("rate", imu.rate_hz, 1000), y.string_field("calibration", imu.calibration),
+                      y.string_field("namespace", imu.ros_namespace), y.string_field("frame_id", imu.frame_id),
+                      y.unsigned_field("rt_priority", imu.rt_priority, 99), cpu, noise,
+                      y.boolean_field("live_allan", imu.live_allan)},
                      "a map with port, rate, calibration, namespace, frame_id, ...");
       !s)
     return s;

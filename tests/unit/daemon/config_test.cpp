@@ -1,0 +1,144 @@
+// imurtd's configuration: the values read, and each error naming source:line:column and the key.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "imurt/calib_file/calib_file.hpp"
+#include "imurt/daemon/config.hpp"
+#include "temp_files.hpp"
+
+using namespace imurt;
+
+namespace {
+
+std::string error_of(const std::string& yaml) {
+  const auto c = daemon::parse_config(yaml, "cfg.yaml");
+  return c ? std::string("(accepted)") : c.error().message;
+}
+
+}  // namespace
+
+TEST(DaemonConfig, ReadsEveryKey) {
+  const auto c = daemon::parse_config(R"(imus:
+  - port: /dev/imu
+    rate: 400
+    baud: 460800
+    namespace: robot/imu_front
+    frame_id: imu_front_link
+    rt_priority: 70
+    cpu: 1
+    live_allan: false
+    noise: {gyro: [1.0e-4, 2.0e-4, 3.0e-4], accel: [1.0e-3, 2.0e-3, 3.0e-3]}
+  - port: /dev/ttyUSB1
+    namespace: imu_rear
+publication: {domain_id: 7, network: eth0, depth: 20}
+socket: /tmp/x.sock
+)",
+                                      "cfg.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  ASSERT_EQ(c->imus.size(), 2u);
+  const daemon::ImuConfig& a = c->imus[0];
+  EXPECT_EQ(a.key, "imus[0]");
+  EXPECT_EQ(a.port, "/dev/imu");
+  EXPECT_EQ(a.rate_hz, 400u);
+  EXPECT_EQ(a.baud, 460800u);
+  EXPECT_EQ(a.ros_namespace, "robot/imu_front");
+  EXPECT_EQ(a.frame_id, "imu_front_link");
+  EXPECT_EQ(a.rt_priority, 70);
+  EXPECT_EQ(a.cpu, 1);
+  EXPECT_FALSE(a.live_allan);
+  ASSERT_TRUE(a.noise.has_value());
+  EXPECT_DOUBLE_EQ(a.noise->gyro[1], 2.0e-4);
+  EXPECT_DOUBLE_EQ(a.noise->accel[2], 3.0e-3);
+  const daemon::ImuConfig& b = c->imus[1];
+  EXPECT_EQ(b.rate_hz, 100u);  // documented defaults
+  EXPECT_EQ(b.frame_id, "imu_link");
+  EXPECT_EQ(b.rt_priority, 80);
+  EXPECT_EQ(b.cpu, -1);
+  EXPECT_FALSE(b.noise.has_value());
+  EXPECT_EQ(c->dds.domain_id, 7);
+  EXPECT_EQ(c->dds.network, "eth0");
+  EXPECT_EQ(c->dds.depth, 20u);
+  EXPECT_EQ(c->socket_path, "/tmp/x.sock");
+}
+
+TEST(DaemonConfig, DefaultsAreLoopbackAndTheRosDomain) {
+  const auto c = daemon::parse_config("imus:\n  - port: /dev/imu\n", "cfg.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->dds.network, "loopback");
+  EXPECT_EQ(c->dds.domain_id, -1);
+  EXPECT_EQ(c->imus[0].ros_namespace, "imu");
+  EXPECT_EQ(c->socket_path, "/run/imurt/imurt.sock");
+}
+
+TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
+  EXPECT_EQ(error_of("imus:\n  - port: /dev/imu\n    rat: 100\n").rfind("cfg.yaml:3:5: imus[0].rat: unknown key", 0),
+            0u)
+      << error_of("imus:\n  - port: /dev/imu\n    rat: 100\n");
+  EXPECT_EQ(error_of("imus:\n  - rate: 100\n").rfind("cfg.yaml:2:5: imus[0].port: expected the serial port", 0), 0u)
+      << error_of("imus:\n  - rate: 100\n");
+  EXPECT_EQ(error_of("imus:\n  - port: /dev/imu\n    rate: 5000\n").rfind("cfg.yaml:3:11: imus[0].rate:", 0), 0u)
+      << error_of("imus:\n  - port: /dev/imu\n    rate: 5000\n");
+  EXPECT_EQ(
+      error_of("imus:\n  - port: /dev/imu\n    rate: 0\n").rfind("cfg.yaml:3:11: imus[0].rate: 0: expected 1..1000", 0),
+      0u)
+      << error_of("imus:\n  - port: /dev/imu\n    rate: 0\n");
+  EXPECT_EQ(error_of("imus: []\n").rfind("cfg.yaml:1:7: imus: expected a sequence of one or more IMUs", 0), 0u)
+      << error_of("imus: []\n");
+  EXPECT_EQ(error_of("publication: {network: loopback}\n").rfind("cfg.yaml", 0), 0u);
+  EXPECT_NE(error_of("publication: {network: loopback}\n").find("imus: missing"), std::string::npos)
+      << error_of("publication: {network: loopback}\n");
+  const std::string ns = error_of("imus:\n  - port: /dev/a\n  - port: /dev/b\n    namespace: imu\n");
+  EXPECT_EQ(ns.rfind("cfg.yaml:4:16: imus[1].namespace: 'imu' is used by another IMU", 0), 0u) << ns;
+  const std::string bad_ns = error_of("imus:\n  - port: /dev/a\n    namespace: 1imu\n");
+  EXPECT_EQ(bad_ns.rfind("cfg.yaml:3:16: imus[0].namespace: '1imu': expected a ROS name", 0), 0u) << bad_ns;
+  const std::string can = error_of("imus:\n  - can: can0\n");
+  EXPECT_EQ(can.rfind("cfg.yaml:2:10: imus[0].can: CAN interfaces are not supported yet", 0), 0u) << can;
+  const std::string nan = error_of("imus:\n  - port: /dev/a\n    noise: {gyro: [.nan, 1, 1], accel: [1, 1, 1]}\n");
+  EXPECT_EQ(nan.rfind("cfg.yaml:3:", 0), 0u) << nan;
+  EXPECT_NE(nan.find("imus[0].noise.gyro[0]"), std::string::npos) << nan;
+  const std::string neg = error_of("imus:\n  - port: /dev/a\n    noise: {gyro: [-1, 1, 1], accel: [1, 1, 1]}\n");
+  EXPECT_EQ(neg.rfind("cfg.yaml:3:12: imus[0].noise: expected positive", 0), 0u) << neg;
+  const std::string dom = error_of("imus:\n  - port: /dev/a\npublication: {domain_id: 300}\n");
+  EXPECT_EQ(dom.rfind("cfg.yaml:3:26: publication.domain_id:", 0), 0u) << dom;
+  const std::string net = error_of("imus:\n  - port: /dev/a\npublication: {network: \"a<b\"}\n");
+  EXPECT_EQ(net.rfind("cfg.yaml:3:24: publication.network: expected loopback, auto", 0), 0u) << net;
+  const std::string top = error_of("imus:\n  - port: /dev/a\nsockets: /x\n");
+  EXPECT_EQ(top.rfind("cfg.yaml:3:1: sockets: unknown key", 0), 0u) << top;
+}
+
+TEST(DaemonConfig, ACalibrationFileIsLoadedAndItsErrorNamedAtTheKey) {
+  const std::string missing = error_of("imus:\n  - port: /dev/a\n    calibration: /nonexistent/cal.yaml\n");
+  EXPECT_EQ(missing.rfind("cfg.yaml:3:18: imus[0].calibration: /nonexistent/cal.yaml", 0), 0u) << missing;
+  // A file with a NaN: the calibration's own file:line:key inside the configuration's.
+  const std::string path = test::temp_path("unit_daemon_config", "bad_cal.yaml");
+  test::write_text(path,
+                   "imurt_calibration: 1\nconvention: \"a = T K (raw - b)\"\ndate: 2026-12-01T00:00:00Z\n"
+                   "method: six-face\naccelerometer:\n  raw_unit: m/s^2\n"
+                   "  output_unit: m/s^2\n  T: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n  K: [1, .nan, 1]\n"
+                   "  b: [0, 0, 0]\n");
+  const std::string bad = error_of("imus:\n  - port: /dev/a\n    calibration: " + path + "\n");
+  EXPECT_EQ(bad.rfind("cfg.yaml:3:18: imus[0].calibration: " + path + ":9:", 0), 0u) << bad;
+  EXPECT_NE(bad.find("accelerometer.K"), std::string::npos) << bad;
+}
+
+TEST(DaemonConfig, LoadConfigNamesAMissingFile) {
+  const auto c = daemon::load_config("/nonexistent/imurtd.yaml");
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().message.rfind("/nonexistent/imurtd.yaml: cannot open for reading", 0), 0u) << c.error().message;
+}
+
+TEST(DaemonConfig, TheCommandLineFormIsValidatedWithTheFlagNamed) {
+  daemon::DaemonConfig c;
+  c.source = "command line";
+  daemon::ImuConfig imu;
+  imu.key = "command line";
+  imu.port = "/dev/imu";
+  imu.rate_hz = 2000;
+  c.imus.push_back(imu);
+  const Status s = daemon::validate(c);
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().message, "command line rate: 2000: expected 1..1000 Hz");
+  c.imus[0].rate_hz = 100;
+  EXPECT_TRUE(daemon::validate(c));
+}
