@@ -14,5 +14,7 @@ void register_ports(CLI::App& app);            // cmd_ports.cpp
 void register_calib(CLI::App& app);            // cmd_calib.cpp: six-face, multi-pose; calls register_calib_capture
 void register_calib_capture(CLI::App& calib);  // cmd_calib_capture.cpp: `imurt calib capture` (guided capture)
 void register_allan(CLI::App& app);            // cmd_allan.cpp
+void register_echo(CLI::App& app);             // cmd_echo.cpp: imurtd's samples as CSV
+void register_monitor(CLI::App& app);          // cmd_monitor.cpp: imurtd's terminal view
 
 }  // namespace imurt::cli

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   imurt::cli::register_ports(app);
   imurt::cli::register_calib(app);
   imurt::cli::register_allan(app);
+  imurt::cli::register_echo(app);
+  imurt::cli::register_monitor(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

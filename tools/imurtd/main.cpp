@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
   using namespace imurt;
   CLI::App app{"imurtd: IMU daemon publishing calibrated samples and diagnostics to ROS 2 over DDS"};
   app.set_version_flag("--version", "imurtd 0.1.0");
-  std::string config, check;
+  std::string config, check, socket = "/run/imurt/imurt.sock";
   daemon::ImuConfig one;
   one.key = "command line";
   auto* cfg_opt = app.add_option("--config", config, "YAML configuration (docs/daemon.md)");
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--calib", one.calibration, "Calibration YAML (SIGHUP re-reads it)");
   app.add_option("--namespace", one.ros_namespace, "ROS namespace of the topics")->capture_default_str();
   app.add_option("--frame-id", one.frame_id, "header.frame_id")->capture_default_str();
+  app.add_option("--socket", socket, "Local socket of the one-IMU form (empty: none)")->capture_default_str();
   app.add_option("--rt-priority", one.rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal)")
       ->capture_default_str();
   cfg_opt->excludes(check_opt)->excludes(port_opt);
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
       daemon::DaemonConfig c;
       c.source = "command line";
       c.imus.push_back(one);
+      c.socket_path = socket;
       if (const Status s = daemon::validate(c); !s) return error_exit(s.error().message);
       cfg = std::move(c);
     } else {

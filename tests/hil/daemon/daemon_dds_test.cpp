@@ -255,7 +255,8 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
                                  "\n    calibration: " + cal_path +
                                  "\n    namespace: test_imu\n    frame_id: test_link\n    rt_priority: 0\n"
                                  "    noise:\n      gyro: [2.0e-4, 2.0e-4, 2.0e-4]\n"
-                                 "      accel: [1.5e-3, 1.5e-3, 1.5e-3]\n");
+                                 "      accel: [1.5e-3, 1.5e-3, 1.5e-3]\nsocket: " +
+                                 dir + "/imurt.sock\n");
 
   Subscriber sub(domain);
   ASSERT_TRUE(sub.ok());
@@ -398,5 +399,70 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
   EXPECT_TRUE(has_message(notes, "WATCHDOG=1"));
   EXPECT_TRUE(has_message(notes, "STATUS=test_imu OK"));
   EXPECT_TRUE(has_message(notes, "STOPPING=1"));
+  std::filesystem::remove_all(dir);
+}
+
+// The local socket: `imurt echo` prints the published samples as CSV (the simulator's frames, in order), `imurt
+// monitor` one view per diagnostics round.
+TEST(HilDaemonDds, LocalSocketClientsEchoAndMonitor) {
+  const std::string dir = test::temp_path("hil_daemon_socket", "");
+  const std::string link = dir + "/ig1", truth = dir + "/truth.csv", sock = dir + "/imurt.sock";
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(120 + static_cast<std::uint32_t>(::getpid() % 100)).c_str(), 1);
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start(
+      {"--link", link, "--profile", "static", "--seed", "32", "--rate", "100", "--duration", "0", "--truth", truth}))
+      << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--port", link, "--rt-priority", "0", "--namespace", "sock_imu", "--socket", sock},
+                           test::Stderr::kPipe));
+  ASSERT_NE(daemon.wait_for_text("local socket " + sock, true, 60000), std::string::npos) << daemon.err();
+  ASSERT_NE(daemon.wait_for_text("SIM0000001", true, 60000), std::string::npos) << daemon.err();
+
+  test::Process echo;
+  ASSERT_TRUE(echo.start({IMURT_CLI, "echo", "--socket", sock, "--count", "200"}, test::Stderr::kPipe));
+  EXPECT_EQ(echo.wait(60000), 0) << echo.err();
+  test::Process monitor;
+  ASSERT_TRUE(monitor.start({IMURT_CLI, "monitor", "--socket", sock, "--rounds", "1"}, test::Stderr::kPipe));
+  EXPECT_EQ(monitor.wait(60000), 0) << monitor.err();
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+
+  std::vector<Received> rows;
+  std::vector<unsigned> seqs;
+  std::size_t pos = 0;
+  const std::string& out = echo.out();
+  ASSERT_EQ(out.rfind("#stamp [ns],namespace,seq,", 0), 0u) << out.substr(0, 200);
+  while ((pos = out.find('\n', pos)) != std::string::npos && pos + 1 < out.size()) {
+    const std::size_t end = out.find('\n', pos + 1);
+    const std::string line = out.substr(pos + 1, end - pos - 1);
+    pos = end;
+    Received r;
+    long long stamp = 0;
+    unsigned seq = 0;
+    char ns[32] = {};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%31[^,],%u,%lf,%lf,%lf,%lf,%lf,%lf", &stamp, ns, &seq, &r.gyr[0],
+                          &r.gyr[1], &r.gyr[2], &r.acc[0], &r.acc[1], &r.acc[2]),
+              9)
+        << line;
+    EXPECT_STREQ(ns, "sock_imu");
+    r.stamp = stamp;
+    rows.push_back(r);
+    seqs.push_back(seq);
+  }
+  ASSERT_EQ(rows.size(), 200u);
+  std::vector<test::WireTruthRow> frames;
+  for (const auto& r : test::read_wire_truth(truth))
+    if (r.sent && r.intact) frames.push_back(r);
+  const std::vector<long> idx = match_in_order(rows, frames, corrector::ImuCalibration{});
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_GE(idx[i], 0) << i;
+    ASSERT_EQ(idx[i], idx[i - 1] + 1) << i;
+    ASSERT_EQ(seqs[i], seqs[i - 1] + 1) << i;
+    ASSERT_GT(rows[i].stamp, rows[i - 1].stamp) << i;
+  }
+  EXPECT_NE(monitor.out().find("sock_imu"), std::string::npos) << monitor.out();
+  EXPECT_NE(monitor.out().find("rate "), std::string::npos) << monitor.out();
+  EXPECT_NE(monitor.out().find("samples "), std::string::npos) << monitor.out();
   std::filesystem::remove_all(dir);
 }

@@ -14,6 +14,8 @@
 
 #include "imurt/allan/analysis.hpp"
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/daemon/json_lines.hpp"
+#include "imurt/daemon/local_socket.hpp"
 #include "imurt/daemon/stamp.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
 #include "imurt/pipeline/online_allan.hpp"
@@ -32,7 +34,14 @@ constexpr Nanoseconds kSecond = 1'000'000'000;
 constexpr Nanoseconds kRetryPeriod = 2 * kSecond;   // between attempts to open an IMU that is not there
 constexpr Nanoseconds kAllanPeriod = 10 * kSecond;  // between live Allan estimates (a fit costs a few ms)
 constexpr std::size_t kAllanRing = 16384;
+constexpr std::size_t kSocketRing = 4096;
 constexpr const char* kAxis[6] = {"gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"};
+
+// A published sample as the local socket sends it.
+struct StampedSample {
+  ImuSample sample;
+  Nanoseconds stamp_ns = 0;
+};
 
 void log(const std::string& line) {
   std::fprintf(stderr, "imurtd: %s\n", line.c_str());
@@ -46,13 +55,14 @@ std::string num(double v) {
 // One IMU: its pipeline, its publisher thread, its live Allan thread, its calibration.
 class ImuUnit {
  public:
-  ImuUnit(const ImuConfig& cfg, ros2::ImuWriter writer, Nanoseconds realtime_offset)
+  ImuUnit(const ImuConfig& cfg, ros2::ImuWriter writer, Nanoseconds realtime_offset, bool socket)
       : cfg_(cfg),
         topic_(ros2::dds_topic(cfg.ros_namespace, "data_raw")),
         writer_(writer),
         clock_(realtime_offset),
         reloader_(initial_calibration(cfg), corrector::CorrectorKind::kFloat, pipeline::wire_scales(session(cfg))) {
     for (auto& v : variance_) v.store(-1.0, std::memory_order_relaxed);
+    if (socket) socket_ring_ = std::make_unique<ring::SpscRing<StampedSample>>(kSocketRing);
     if (cfg.noise) {
       for (std::size_t i = 0; i < 3; ++i) {
         set_variance(i, cfg.noise->gyro[i]);
@@ -117,6 +127,23 @@ class ImuUnit {
     pipe_->output_bell().ring();
     if (publisher_.joinable()) publisher_.join();
     if (allan_) allan_->stop();
+  }
+
+  // Control thread: the samples published since the last call, as the local socket's lines.
+  void socket_lines(std::string& out) {
+    if (!socket_ring_) return;
+    StampedSample ss;
+    ImuLine l;
+    l.ros_namespace = cfg_.ros_namespace;
+    while (socket_ring_->try_pop(ss)) {
+      l.seq = ss.sample.sequence;
+      l.stamp_ns = ss.stamp_ns;
+      for (std::size_t i = 0; i < 3; ++i) {
+        l.gyr[i] = ss.sample.gyr[i];
+        l.acc[i] = ss.sample.acc[i];
+      }
+      out += format_imu_line(l);
+    }
   }
 
   // Control thread (SIGHUP).
@@ -218,8 +245,9 @@ class ImuUnit {
       d.message = std::to_string(new_drops) + " samples dropped in the last " + num(dt) + " s";
     } else if (noise_source_.empty()) {
       d.level = ros2::Level::kWarn;
-      d.message =
-          "noise unknown: covariance[0] = -1 until the live Allan N is determinable (or set " + cfg_.key + ".noise)";
+      d.message = "noise unknown: covariance[0] = -1 until the live Allan N is determinable (or configure " +
+                  (cfg_.key.rfind("imus[", 0) == 0 ? cfg_.key + ".noise" : std::string("noise in a --config file")) +
+                  ")";
     } else {
       d.level = ros2::Level::kOk;
       d.message = "streaming at " + num(rate) + " Hz";
@@ -287,6 +315,7 @@ class ImuUnit {
           ++c.publish_failed;
         }
         if (allan_ring_ && !allan_ring_->try_push(s)) ++c.allan_dropped;
+        if (socket_ring_ && !socket_ring_->try_push({s, m.stamp_ns})) ++c.socket_dropped;
       }
       if (any) {
         c.stamps_clamped = clock_.clamped();
@@ -311,6 +340,7 @@ class ImuUnit {
   std::unique_ptr<ring::SpscRing<ImuSample>> allan_ring_;
   ring::Doorbell allan_bell_;
   std::unique_ptr<pipeline::OnlineAllanThread> allan_;
+  std::unique_ptr<ring::SpscRing<StampedSample>> socket_ring_;  // publisher thread -> control thread
   std::vector<ros2::KeyValue> allan_text_;
   std::uint64_t allan_samples_ = 0;
   std::thread publisher_;
@@ -332,12 +362,20 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
   auto diag_writer = dds.diagnostics_writer();
   if (!diag_writer) return fail(diag_writer.error());
   log("DDS domain " + std::to_string(dds.domain()) + ", network " + dds.network());
+  LocalSocket socket;
+  bool socket_on = false;
+  if (!cfg.socket_path.empty()) {
+    const Status s = socket.open(cfg.socket_path);
+    socket_on = s.has_value();
+    log(socket_on ? "local socket " + cfg.socket_path
+                  : "warning: " + s.error().message + ": no local socket (set socket: in the configuration)");
+  }
   const Nanoseconds offset = realtime_offset_now();
   std::vector<std::unique_ptr<ImuUnit>> units;
   for (const ImuConfig& imu : cfg.imus) {
     auto w = dds.imu_writer(ros2::dds_topic(imu.ros_namespace, "data_raw"));
     if (!w) return fail(w.error());
-    units.push_back(std::make_unique<ImuUnit>(imu, *w, offset));
+    units.push_back(std::make_unique<ImuUnit>(imu, *w, offset, socket_on));
   }
   std::uint64_t watchdog_usec = 0;
   const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
@@ -355,6 +393,8 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
       for (auto& u : units) ready = ready || u->samples() > 0;
       if (ready) (void)sd_notify(0, "READY=1\nSTATUS=streaming");  // no systemd: nothing to tell
     }
+    std::string lines;
+    for (auto& u : units) u->socket_lines(lines);
     if (now >= next_allan) {
       next_allan = now + kAllanPeriod;
       for (auto& u : units) u->update_allan();
@@ -367,6 +407,7 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
       std::string summary;
       for (std::size_t i = 0; i < units.size(); ++i) {
         status.push_back(units[i]->diagnostics(now));
+        lines += format_diag_line(units[i]->config().ros_namespace, status.back());
         const std::uint64_t n = units[i]->samples();
         flowing = flowing || n > seen[i];
         seen[i] = n;
@@ -378,6 +419,7 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
       const std::string note = "STATUS=" + summary + (watchdog && flowing ? "\nWATCHDOG=1" : "");
       (void)sd_notify(0, note.c_str());
     }
+    if (!lines.empty()) socket.broadcast(lines);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   (void)sd_notify(0, "STOPPING=1");

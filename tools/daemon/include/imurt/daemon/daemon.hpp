@@ -2,7 +2,8 @@
 // publisher thread per IMU that drains that ring into DDS (the RT thread never touches DDS; a slow DDS costs dropped
 // publications, counted, never an RT overrun), live Allan statistics per IMU, and the control thread (the caller's):
 // start-up and retries of IMUs that are not there (one failing never stops another), diagnostics at 1 Hz, SIGHUP
-// calibration reloads, the systemd notifications (READY after the first sample, WATCHDOG while data flows, STATUS).
+// calibration reloads, the local socket's JSON lines, the systemd notifications (READY after the first sample,
+// WATCHDOG while data flows, STATUS).
 #pragma once
 
 #include <atomic>
@@ -22,6 +23,7 @@ struct PublisherCounters {
   std::uint64_t publish_failed = 0;
   std::uint64_t allan_dropped = 0;
   std::uint64_t stamps_clamped = 0;
+  std::uint64_t socket_dropped = 0;
 };
 
 inline constexpr auto kPublisherCounters = std::to_array<Counter<PublisherCounters>>({
@@ -31,6 +33,8 @@ inline constexpr auto kPublisherCounters = std::to_array<Counter<PublisherCounte
     {&PublisherCounters::allan_dropped, "allan_dropped", "samples", "samples the live Allan ring refused"},
     {&PublisherCounters::stamps_clamped, "stamps_clamped", "samples",
      "stamps moved forward by 1 ns to never go backwards (sensor reset, reconnect)"},
+    {&PublisherCounters::socket_dropped, "socket_dropped", "samples",
+     "samples the local socket's ring refused (the control thread fell behind)"},
 });
 constexpr const auto& counter_table(const PublisherCounters*) noexcept {
   return kPublisherCounters;
