@@ -217,6 +217,51 @@ std::vector<long> match_in_order(const std::vector<Received>& rx, const std::vec
   return idx;
 }
 
+// Writes cal as a calibration file (both triads in SI units).
+bool write_calibration(const std::string& path, const corrector::ImuCalibration& cal, const std::string& date) {
+  calib_file::CalibrationFile file;
+  file.acc = calib_file::TriadCalibration{};
+  file.acc->model = cal.acc;
+  file.gyr = calib_file::TriadCalibration{};
+  file.gyr->model = cal.gyr;
+  file.gyr->raw_unit = calib_file::RawUnit::kRadPerSecond;
+  file.gyr->output_unit = calib_file::OutputUnit::kRadPerSecond;
+  file.method = "six-face";
+  file.date = date;
+  return calib_file::save_calibration(path, file).has_value();
+}
+
+// The rows of `imurt echo`'s CSV output (the header line skipped): samples and their sequence numbers.
+void parse_echo(const std::string& out, const std::string& ns, std::vector<Received>& rows,
+                std::vector<unsigned>& seqs) {
+  std::size_t pos = out.find('\n');
+  while (pos != std::string::npos && pos + 1 < out.size()) {
+    const std::size_t end = out.find('\n', pos + 1);
+    if (end == std::string::npos) break;  // a partial last line
+    const std::string line = out.substr(pos + 1, end - pos - 1);
+    pos = end;
+    Received r;
+    long long stamp = 0;
+    unsigned seq = 0;
+    char name[32] = {};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%31[^,],%u,%lf,%lf,%lf,%lf,%lf,%lf", &stamp, name, &seq, &r.gyr[0],
+                          &r.gyr[1], &r.gyr[2], &r.acc[0], &r.acc[1], &r.acc[2]),
+              9)
+        << line;
+    ASSERT_EQ(ns, name);
+    r.stamp = stamp;
+    rows.push_back(r);
+    seqs.push_back(seq);
+  }
+}
+
+std::vector<test::WireTruthRow> intact_frames(const std::string& truth) {
+  std::vector<test::WireTruthRow> frames;
+  for (const auto& r : test::read_wire_truth(truth))
+    if (r.sent && r.intact) frames.push_back(r);
+  return frames;
+}
+
 template <class S>
 void expect_counter_keys(const std::set<std::string>& keys, const std::string& prefix) {
   for_each_counter(S{}, [&](const CounterInfo& c, std::uint64_t) {
@@ -239,16 +284,7 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
   ::setenv("WATCHDOG_USEC", "5000000", 1);
 
   const corrector::ImuCalibration cal = test::full_calibration();
-  calib_file::CalibrationFile file;
-  file.acc = calib_file::TriadCalibration{};
-  file.acc->model = cal.acc;
-  file.gyr = calib_file::TriadCalibration{};
-  file.gyr->model = cal.gyr;
-  file.gyr->raw_unit = calib_file::RawUnit::kRadPerSecond;
-  file.gyr->output_unit = calib_file::OutputUnit::kRadPerSecond;
-  file.method = "six-face";
-  file.date = "2026-12-01T00:00:00Z";
-  ASSERT_TRUE(calib_file::save_calibration(cal_path, file));
+  ASSERT_TRUE(write_calibration(cal_path, cal, "2026-12-01T00:00:00Z"));
   const double gyro_n = 2.0e-4, accel_n = 1.5e-3;
   const int rate = 100;
   test::write_text(cfg_path, "imus:\n  - port: " + link + "\n    rate: " + std::to_string(rate) +
@@ -337,9 +373,7 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
   ::unsetenv("WATCHDOG_USEC");
 
   // Every sample once, in order: a contiguous run of the simulator's frames, the calibration applied.
-  std::vector<test::WireTruthRow> frames;
-  for (const auto& r : test::read_wire_truth(truth))
-    if (r.sent && r.intact) frames.push_back(r);
+  const std::vector<test::WireTruthRow> frames = intact_frames(truth);
   ASSERT_GT(frames.size(), rx.size());
   const std::vector<long> idx = match_in_order(rx, frames, cal);
   ASSERT_NE(idx.front(), -1) << "the first sample is no calibrated simulator frame";
@@ -428,32 +462,12 @@ TEST(HilDaemonDds, LocalSocketClientsEchoAndMonitor) {
   EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
   EXPECT_EQ(sim.stop(SIGTERM), 0);
 
+  ASSERT_EQ(echo.out().rfind("#stamp [ns],namespace,seq,", 0), 0u) << echo.out().substr(0, 200);
   std::vector<Received> rows;
   std::vector<unsigned> seqs;
-  std::size_t pos = 0;
-  const std::string& out = echo.out();
-  ASSERT_EQ(out.rfind("#stamp [ns],namespace,seq,", 0), 0u) << out.substr(0, 200);
-  while ((pos = out.find('\n', pos)) != std::string::npos && pos + 1 < out.size()) {
-    const std::size_t end = out.find('\n', pos + 1);
-    const std::string line = out.substr(pos + 1, end - pos - 1);
-    pos = end;
-    Received r;
-    long long stamp = 0;
-    unsigned seq = 0;
-    char ns[32] = {};
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%31[^,],%u,%lf,%lf,%lf,%lf,%lf,%lf", &stamp, ns, &seq, &r.gyr[0],
-                          &r.gyr[1], &r.gyr[2], &r.acc[0], &r.acc[1], &r.acc[2]),
-              9)
-        << line;
-    EXPECT_STREQ(ns, "sock_imu");
-    r.stamp = stamp;
-    rows.push_back(r);
-    seqs.push_back(seq);
-  }
+  parse_echo(echo.out(), "sock_imu", rows, seqs);
   ASSERT_EQ(rows.size(), 200u);
-  std::vector<test::WireTruthRow> frames;
-  for (const auto& r : test::read_wire_truth(truth))
-    if (r.sent && r.intact) frames.push_back(r);
+  const std::vector<test::WireTruthRow> frames = intact_frames(truth);
   const std::vector<long> idx = match_in_order(rows, frames, corrector::ImuCalibration{});
   for (std::size_t i = 1; i < rows.size(); ++i) {
     ASSERT_GE(idx[i], 0) << i;
@@ -464,5 +478,77 @@ TEST(HilDaemonDds, LocalSocketClientsEchoAndMonitor) {
   EXPECT_NE(monitor.out().find("sock_imu"), std::string::npos) << monitor.out();
   EXPECT_NE(monitor.out().find("rate "), std::string::npos) << monitor.out();
   EXPECT_NE(monitor.out().find("samples "), std::string::npos) << monitor.out();
+  std::filesystem::remove_all(dir);
+}
+
+// SIGHUP while a client reads: the calibration changes from one sample to the next, and no sample is lost (the
+// sequence numbers and the simulator's frames run on without a gap across the reload).
+TEST(HilDaemonDds, SighupReloadsTheCalibrationWithoutLosingASample) {
+  const std::string dir = test::temp_path("hil_daemon_sighup", "");
+  const std::string link = dir + "/ig1", truth = dir + "/truth.csv", sock = dir + "/imurt.sock",
+                    cal = dir + "/cal.yaml";
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(120 + static_cast<std::uint32_t>(::getpid() % 100)).c_str(), 1);
+  corrector::ImuCalibration c1;
+  c1.acc.b << 0.1, -0.2, 0.3;
+  c1.gyr.b << 0.001, -0.002, 0.003;
+  const corrector::ImuCalibration c2 = test::full_calibration();
+  ASSERT_TRUE(write_calibration(cal, c1, "2026-12-01T00:00:00Z"));
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start(
+      {"--link", link, "--profile", "static", "--seed", "33", "--rate", "100", "--duration", "0", "--truth", truth}))
+      << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start(
+      {IMURTD, "--port", link, "--rt-priority", "0", "--namespace", "hup_imu", "--calib", cal, "--socket", sock},
+      test::Stderr::kPipe));
+  ASSERT_NE(daemon.wait_for_text("SIM0000001", true, 60000), std::string::npos) << daemon.err();
+  test::Process echo;
+  ASSERT_TRUE(echo.start({IMURT_CLI, "echo", "--socket", sock}, test::Stderr::kPipe));
+  auto pump_until_rows = [&](std::size_t lines) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < end && echo.running() &&
+           static_cast<std::size_t>(std::count(echo.out().begin(), echo.out().end(), '\n')) < lines) {
+      echo.pump(20);
+      daemon.pump(5);
+    }
+  };
+  pump_until_rows(150);
+  ASSERT_TRUE(write_calibration(cal, c2, "2026-12-02T00:00:00Z"));
+  ASSERT_TRUE(daemon.signal(SIGHUP));
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < end && daemon.err().find("calibration reloaded") == std::string::npos) {
+    daemon.pump(20);
+    echo.pump(5);
+  }
+  ASSERT_NE(daemon.err().find("calibration reloaded"), std::string::npos) << daemon.err();
+  pump_until_rows(static_cast<std::size_t>(std::count(echo.out().begin(), echo.out().end(), '\n')) + 150);
+  EXPECT_EQ(echo.stop(SIGTERM, 60000), 0) << echo.err();
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+
+  std::vector<Received> rows;
+  std::vector<unsigned> seqs;
+  parse_echo(echo.out(), "hup_imu", rows, seqs);
+  ASSERT_GT(rows.size(), 250u);
+  const std::vector<test::WireTruthRow> frames = intact_frames(truth);
+  // Each row: c1 or c2 applied to the frame after the previous row's.
+  std::size_t k = 0, c1_rows = 0, c2_rows = 0, back_to_c1 = 0;
+  for (; k < frames.size() && !matches(rows[0], c1, frames[k]); ++k) {
+  }
+  ASSERT_LT(k, frames.size()) << "the first row is no c1-calibrated simulator frame";
+  for (std::size_t i = 0; i < rows.size(); ++i, ++k) {
+    ASSERT_LT(k, frames.size());
+    if (i > 0) {
+      ASSERT_EQ(seqs[i], seqs[i - 1] + 1) << "a sample lost at row " << i;
+    }
+    const bool is1 = matches(rows[i], c1, frames[k]), is2 = matches(rows[i], c2, frames[k]);
+    ASSERT_TRUE(is1 || is2) << "row " << i << " is neither calibration applied to the next frame";
+    if (is1 && c2_rows > 0) ++back_to_c1;
+    ++(is2 ? c2_rows : c1_rows);
+  }
+  EXPECT_GT(c1_rows, 100u);
+  EXPECT_GT(c2_rows, 100u);
+  EXPECT_EQ(back_to_c1, 0u);
   std::filesystem::remove_all(dir);
 }
