@@ -1,6 +1,7 @@
 // imurtd's configuration: the values read, and each error naming source:line:column and the key.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 
 #include "imurt/calib_file/calib_file.hpp"
@@ -120,6 +121,20 @@ TEST(DaemonConfig, ACalibrationFileIsLoadedAndItsErrorNamedAtTheKey) {
   const std::string bad = error_of("imus:\n  - port: /dev/a\n    calibration: " + path + "\n");
   EXPECT_EQ(bad.rfind("cfg.yaml:3:18: imus[0].calibration: " + path + ":9:", 0), 0u) << bad;
   EXPECT_NE(bad.find("accelerometer.K"), std::string::npos) << bad;
+}
+
+// The installed example stays valid (its calibration file is the robot's: left out here).
+TEST(DaemonConfig, TheExampleConfigurationIsValid) {
+  std::ifstream f(std::string(IMURT_SOURCE_DIR) + "/tools/imurtd/imurtd.example.yaml");
+  std::string text, line;
+  while (std::getline(f, line))
+    if (line.find("calibration:") == std::string::npos) text += line + "\n";
+  ASSERT_FALSE(text.empty());
+  const auto c = daemon::parse_config(text, "imurtd.example.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->dds.network, "loopback");
+  ASSERT_EQ(c->imus.size(), 1u);
+  EXPECT_TRUE(c->imus[0].noise.has_value());
 }
 
 TEST(DaemonConfig, LoadConfigNamesAMissingFile) {
