@@ -202,8 +202,12 @@ Expected<DaemonConfig> load_config(const std::string& path) {
 Status validate(const DaemonConfig& cfg) {
   if (cfg.imus.empty()) return fail(cfg.source + ": no IMU configured");
   for (const ImuConfig& imu : cfg.imus) {
-    if (Status s = check_imu(imu, [&](const std::string& field,
-                                      const std::string& what) { return fail(imu.key + " " + field + ": " + what); });
+    if (Status s = check_imu(imu,
+                             [&](const std::string& field, const std::string& what) {
+                               std::string msg = imu.key;
+                               msg.append(" ").append(field).append(": ").append(what);
+                               return fail(std::move(msg));
+                             });
         !s)
       return s;
   }
