@@ -101,50 +101,46 @@ class Subscriber {
   dds_entity_t domain_ = 0, participant_ = 0;
 };
 
-void take_imu(dds_entity_t reader, std::vector<Received>& out) {
+// Takes every sample the reader holds, fn(const Msg&) for each one with data.
+template <class Msg, class Fn>
+void take_all(dds_entity_t reader, Fn&& fn) {
   for (;;) {
     void* samples[64] = {};
     dds_sample_info_t infos[64];
     const dds_return_t n = dds_take(reader, samples, infos, 64, 64);
     if (n <= 0) return;
-    for (dds_return_t i = 0; i < n; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
-      Received r;
-      r.stamp = static_cast<std::int64_t>(m->header.stamp.sec) * 1'000'000'000LL + m->header.stamp.nanosec;
-      r.frame_id = m->header.frame_id;
-      r.gyr[0] = m->angular_velocity.x, r.gyr[1] = m->angular_velocity.y, r.gyr[2] = m->angular_velocity.z;
-      r.acc[0] = m->linear_acceleration.x, r.acc[1] = m->linear_acceleration.y, r.acc[2] = m->linear_acceleration.z;
-      std::copy(std::begin(m->angular_velocity_covariance), std::end(m->angular_velocity_covariance), r.gyr_cov);
-      std::copy(std::begin(m->linear_acceleration_covariance), std::end(m->linear_acceleration_covariance), r.acc_cov);
-      r.ori_cov0 = m->orientation_covariance[0];
-      out.push_back(r);
-    }
+    for (dds_return_t i = 0; i < n; ++i)
+      if (infos[i].valid_data) fn(*static_cast<const Msg*>(samples[i]));
     dds_return_loan(reader, samples, n);
   }
 }
 
+void take_imu(dds_entity_t reader, std::vector<Received>& out) {
+  take_all<sensor_msgs_msg_dds__Imu_>(reader, [&](const sensor_msgs_msg_dds__Imu_& m) {
+    Received r;
+    r.stamp = static_cast<std::int64_t>(m.header.stamp.sec) * 1'000'000'000LL + m.header.stamp.nanosec;
+    r.frame_id = m.header.frame_id;
+    r.gyr[0] = m.angular_velocity.x, r.gyr[1] = m.angular_velocity.y, r.gyr[2] = m.angular_velocity.z;
+    r.acc[0] = m.linear_acceleration.x, r.acc[1] = m.linear_acceleration.y, r.acc[2] = m.linear_acceleration.z;
+    std::copy(std::begin(m.angular_velocity_covariance), std::end(m.angular_velocity_covariance), r.gyr_cov);
+    std::copy(std::begin(m.linear_acceleration_covariance), std::end(m.linear_acceleration_covariance), r.acc_cov);
+    r.ori_cov0 = m.orientation_covariance[0];
+    out.push_back(r);
+  });
+}
+
 void take_diag(dds_entity_t reader, std::vector<DiagSeen>& out) {
-  for (;;) {
-    void* samples[8] = {};
-    dds_sample_info_t infos[8];
-    const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
-    if (n <= 0) return;
-    for (dds_return_t i = 0; i < n; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* a = static_cast<const diagnostic_msgs_msg_dds__DiagnosticArray_*>(samples[i]);
-      for (std::uint32_t k = 0; k < a->status._length; ++k) {
-        const auto& s = a->status._buffer[k];
-        DiagSeen d;
-        d.level = s.level;
-        d.hardware_id = s.hardware_id;
-        d.message = s.message;
-        for (std::uint32_t j = 0; j < s.values._length; ++j) d.keys.insert(s.values._buffer[j].key);
-        out.push_back(d);
-      }
+  take_all<diagnostic_msgs_msg_dds__DiagnosticArray_>(reader, [&](const diagnostic_msgs_msg_dds__DiagnosticArray_& a) {
+    for (std::uint32_t k = 0; k < a.status._length; ++k) {
+      const auto& s = a.status._buffer[k];
+      DiagSeen d;
+      d.level = s.level;
+      d.hardware_id = s.hardware_id;
+      d.message = s.message;
+      for (std::uint32_t j = 0; j < s.values._length; ++j) d.keys.insert(s.values._buffer[j].key);
+      out.push_back(d);
     }
-    dds_return_loan(reader, samples, n);
-  }
+  });
 }
 
 // A fake systemd notification socket (AF_UNIX datagrams): everything the daemon sends, in order.

@@ -73,39 +73,35 @@ TEST(DaemonConfig, DefaultsAreLoopbackAndTheRosDomain) {
 }
 
 TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
-  EXPECT_EQ(error_of("imus:\n  - port: /dev/imu\n    rat: 100\n").rfind("cfg.yaml:3:5: imus[0].rat: unknown key", 0),
-            0u)
-      << error_of("imus:\n  - port: /dev/imu\n    rat: 100\n");
-  EXPECT_EQ(error_of("imus:\n  - rate: 100\n").rfind("cfg.yaml:2:5: imus[0].port: expected the serial port", 0), 0u)
-      << error_of("imus:\n  - rate: 100\n");
-  EXPECT_EQ(error_of("imus:\n  - port: /dev/imu\n    rate: 5000\n").rfind("cfg.yaml:3:11: imus[0].rate:", 0), 0u)
-      << error_of("imus:\n  - port: /dev/imu\n    rate: 5000\n");
-  EXPECT_EQ(
-      error_of("imus:\n  - port: /dev/imu\n    rate: 0\n").rfind("cfg.yaml:3:11: imus[0].rate: 0: expected 1..1000", 0),
-      0u)
-      << error_of("imus:\n  - port: /dev/imu\n    rate: 0\n");
-  EXPECT_EQ(error_of("imus: []\n").rfind("cfg.yaml:1:7: imus: expected a sequence of one or more IMUs", 0), 0u)
-      << error_of("imus: []\n");
-  EXPECT_EQ(error_of("publication: {network: loopback}\n").rfind("cfg.yaml", 0), 0u);
-  EXPECT_NE(error_of("publication: {network: loopback}\n").find("imus: missing"), std::string::npos)
-      << error_of("publication: {network: loopback}\n");
-  const std::string ns = error_of("imus:\n  - port: /dev/a\n  - port: /dev/b\n    namespace: imu\n");
-  EXPECT_EQ(ns.rfind("cfg.yaml:4:16: imus[1].namespace: 'imu' is used by another IMU", 0), 0u) << ns;
-  const std::string bad_ns = error_of("imus:\n  - port: /dev/a\n    namespace: 1imu\n");
-  EXPECT_EQ(bad_ns.rfind("cfg.yaml:3:16: imus[0].namespace: '1imu': expected a ROS name", 0), 0u) << bad_ns;
-  const std::string can = error_of("imus:\n  - can: can0\n");
-  EXPECT_EQ(can.rfind("cfg.yaml:2:10: imus[0].can: CAN interfaces are not supported yet", 0), 0u) << can;
-  const std::string nan = error_of("imus:\n  - port: /dev/a\n    noise: {gyro: [.nan, 1, 1], accel: [1, 1, 1]}\n");
-  EXPECT_EQ(nan.rfind("cfg.yaml:3:", 0), 0u) << nan;
-  EXPECT_NE(nan.find("imus[0].noise.gyro[0]"), std::string::npos) << nan;
-  const std::string neg = error_of("imus:\n  - port: /dev/a\n    noise: {gyro: [-1, 1, 1], accel: [1, 1, 1]}\n");
-  EXPECT_EQ(neg.rfind("cfg.yaml:3:12: imus[0].noise: expected positive", 0), 0u) << neg;
-  const std::string dom = error_of("imus:\n  - port: /dev/a\npublication: {domain_id: 300}\n");
-  EXPECT_EQ(dom.rfind("cfg.yaml:3:26: publication.domain_id:", 0), 0u) << dom;
-  const std::string net = error_of("imus:\n  - port: /dev/a\npublication: {network: \"a<b\"}\n");
-  EXPECT_EQ(net.rfind("cfg.yaml:3:24: publication.network: expected loopback, auto", 0), 0u) << net;
-  const std::string top = error_of("imus:\n  - port: /dev/a\nsockets: /x\n");
-  EXPECT_EQ(top.rfind("cfg.yaml:3:1: sockets: unknown key", 0), 0u) << top;
+  struct Case {
+    const char* yaml;
+    const char* starts_with;  // file:line:column: key: what
+  };
+  const Case cases[] = {
+      {"imus:\n  - port: /dev/imu\n    rat: 100\n", "cfg.yaml:3:5: imus[0].rat: unknown key"},
+      {"imus:\n  - rate: 100\n", "cfg.yaml:2:5: imus[0].port: expected the serial port"},
+      {"imus:\n  - port: /dev/imu\n    rate: 5000\n", "cfg.yaml:3:11: imus[0].rate:"},
+      {"imus:\n  - port: /dev/imu\n    rate: 0\n", "cfg.yaml:3:11: imus[0].rate: 0: expected 1..1000"},
+      {"imus: []\n", "cfg.yaml:1:7: imus: expected a sequence of one or more IMUs"},
+      {"publication: {network: loopback}\n", "cfg.yaml:1:1: imus: missing"},
+      {"imus:\n  - port: /dev/a\n  - port: /dev/b\n    namespace: imu\n",
+       "cfg.yaml:4:16: imus[1].namespace: 'imu' is used by another IMU"},
+      {"imus:\n  - port: /dev/a\n    namespace: 1imu\n",
+       "cfg.yaml:3:16: imus[0].namespace: '1imu': expected a ROS name"},
+      {"imus:\n  - can: can0\n", "cfg.yaml:2:10: imus[0].can: CAN interfaces are not supported yet"},
+      {"imus:\n  - port: /dev/a\n    noise: {gyro: [.nan, 1, 1], accel: [1, 1, 1]}\n",
+       "cfg.yaml:3:20: imus[0].noise.gyro[0]:"},
+      {"imus:\n  - port: /dev/a\n    noise: {gyro: [-1, 1, 1], accel: [1, 1, 1]}\n",
+       "cfg.yaml:3:12: imus[0].noise: expected positive"},
+      {"imus:\n  - port: /dev/a\npublication: {domain_id: 300}\n", "cfg.yaml:3:26: publication.domain_id:"},
+      {"imus:\n  - port: /dev/a\npublication: {network: \"a<b\"}\n",
+       "cfg.yaml:3:24: publication.network: expected loopback, auto"},
+      {"imus:\n  - port: /dev/a\nsockets: /x\n", "cfg.yaml:3:1: sockets: unknown key"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of(c.yaml);
+    EXPECT_EQ(e.rfind(c.starts_with, 0), 0u) << c.yaml << "\n-> " << e;
+  }
 }
 
 TEST(DaemonConfig, ACalibrationFileIsLoadedAndItsErrorNamedAtTheKey) {

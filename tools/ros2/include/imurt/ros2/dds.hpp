@@ -65,29 +65,35 @@ struct DiagnosticStatus {
 
 class Participant;
 
-/// A reliable keep-last writer of sensor_msgs/Imu on one topic.
-class ImuWriter {
+/// A DDS writer of the participant (deleted with it): its handle, for tests and tools.
+class Writer {
  public:
-  /// false when DDS refused the sample (counted by the caller as a dropped publication). Allocates nothing itself.
-  [[nodiscard]] bool write(const ImuMessage& m) const noexcept;
   [[nodiscard]] std::int32_t handle() const noexcept { return writer_; }
 
- private:
-  friend class Participant;
-  explicit ImuWriter(std::int32_t w) : writer_(w) {}
+ protected:
+  explicit Writer(std::int32_t w) : writer_(w) {}
   std::int32_t writer_ = 0;
 };
 
-/// A reliable keep-last writer of diagnostic_msgs/DiagnosticArray on rt/diagnostics.
-class DiagnosticsWriter {
+/// A reliable keep-last writer of sensor_msgs/Imu on one topic.
+class ImuWriter : public Writer {
  public:
-  [[nodiscard]] Status write(Nanoseconds stamp_ns, const std::vector<DiagnosticStatus>& status) const;
-  [[nodiscard]] std::int32_t handle() const noexcept { return writer_; }
+  /// false when DDS refused the sample (counted by the caller as a dropped publication). Allocates nothing itself.
+  [[nodiscard]] bool write(const ImuMessage& m) const noexcept;
 
  private:
   friend class Participant;
-  explicit DiagnosticsWriter(std::int32_t w) : writer_(w) {}
-  std::int32_t writer_ = 0;
+  using Writer::Writer;
+};
+
+/// A reliable keep-last writer of diagnostic_msgs/DiagnosticArray on rt/diagnostics.
+class DiagnosticsWriter : public Writer {
+ public:
+  [[nodiscard]] Status write(Nanoseconds stamp_ns, const std::vector<DiagnosticStatus>& status) const;
+
+ private:
+  friend class Participant;
+  using Writer::Writer;
 };
 
 /// A DDS participant in the ROS domain (see the top of this file). Deleting it deletes its writers.
