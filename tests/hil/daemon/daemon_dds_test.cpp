@@ -62,7 +62,7 @@ struct Received {
 
 struct DiagSeen {
   int level = -1;
-  std::string hardware_id, message;
+  std::string name, hardware_id, message;
   std::set<std::string> keys;
 };
 
@@ -135,6 +135,7 @@ void take_diag(dds_entity_t reader, std::vector<DiagSeen>& out) {
       const auto& s = a.status._buffer[k];
       DiagSeen d;
       d.level = s.level;
+      d.name = s.name;
       d.hardware_id = s.hardware_id;
       d.message = s.message;
       for (std::uint32_t j = 0; j < s.values._length; ++j) d.keys.insert(s.values._buffer[j].key);
@@ -546,5 +547,81 @@ TEST(HilDaemonDds, SighupReloadsTheCalibrationWithoutLosingASample) {
   EXPECT_GT(c1_rows, 100u);
   EXPECT_GT(c2_rows, 100u);
   EXPECT_EQ(back_to_c1, 0u);
+  std::filesystem::remove_all(dir);
+}
+
+// Two IMUs in one daemon; the second is unplugged for 3 s and comes back: its status goes from OK to ERROR or STALE
+// and back to OK, its stamps keep increasing across the reconnect, and the first IMU streams on, OK, throughout.
+TEST(HilDaemonDds, TwoImusOneUnpluggedTheOtherStreamsOn) {
+  const std::string dir = test::temp_path("hil_daemon_two", "");
+  const std::string link_a = dir + "/ig1a", link_b = dir + "/ig1b", cfg_path = dir + "/imurtd.yaml";
+  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  const std::string noise = "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n";
+  test::write_text(cfg_path, "imus:\n  - port: " + link_a + "\n    namespace: imu_a\n    rt_priority: 0\n" + noise +
+                                 "  - port: " + link_b + "\n    namespace: imu_b\n    rt_priority: 0\n" + noise +
+                                 "socket: \"\"\n");
+  Subscriber sub(domain);
+  ASSERT_TRUE(sub.ok());
+  const dds_entity_t ra = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/imu_a/data_raw", true);
+  const dds_entity_t rb = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/imu_b/data_raw", true);
+  const dds_entity_t diag = sub.reader(&diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", true);
+  test::SimProcess sim_a, sim_b;
+  ASSERT_TRUE(sim_a.start({"--link", link_a, "--seed", "34", "--rate", "100", "--duration", "0"}))
+      << sim_a.first_line();
+  ASSERT_TRUE(sim_b.start({"--link", link_b, "--seed", "35", "--rate", "100", "--duration", "0", "--disconnect-after",
+                           "4", "--reappear-after", "3"}))
+      << sim_b.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--config", cfg_path}, test::Stderr::kPipe));
+
+  std::vector<Received> a, b;
+  std::vector<DiagSeen> diags;
+  // B's phases from its statuses: 0 not yet OK, 1 OK, 2 not OK after OK (unplugged), 3 OK again.
+  int phase = 0;
+  std::size_t a_at_unplug = 0, a_at_back = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (phase < 3 && std::chrono::steady_clock::now() < deadline && daemon.running()) {
+    take_imu(ra, a);
+    take_imu(rb, b);
+    const std::size_t before = diags.size();
+    take_diag(diag, diags);
+    for (std::size_t i = before; i < diags.size(); ++i) {
+      if (diags[i].name.find("imu_b") == std::string::npos) continue;
+      const bool ok = diags[i].level == 0;
+      if ((phase == 0 && ok) || (phase == 2 && ok)) ++phase;
+      if (phase == 1 && (diags[i].level == 2 || diags[i].level == 3)) {
+        ++phase;
+        a_at_unplug = a.size();
+      }
+      if (phase == 3) a_at_back = a.size();
+    }
+    daemon.pump(10);
+    sim_b.pump(1);
+  }
+  ASSERT_EQ(phase, 3) << "imu_b: OK, then ERROR/STALE while unplugged, then OK again\n" << daemon.err();
+  for (int i = 0; i < 100; ++i) {  // a little more of both after the reconnect
+    take_imu(ra, a);
+    take_imu(rb, b);
+    daemon.pump(10);
+  }
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim_a.stop(SIGTERM), 0);
+  EXPECT_EQ(sim_b.stop(SIGTERM), 0);
+
+  EXPECT_GT(a_at_back - a_at_unplug, 100u) << "imu_a must stream on while imu_b is unplugged";
+  bool a_ok = false;
+  for (const DiagSeen& d : diags) {
+    if (d.name.find("imu_a") == std::string::npos) continue;
+    if (a_ok) {
+      EXPECT_EQ(d.level, 0) << d.message;
+    }
+    a_ok = a_ok || d.level == 0;
+  }
+  EXPECT_TRUE(a_ok);
+  ASSERT_GT(b.size(), 200u);
+  for (std::size_t i = 1; i < b.size(); ++i) ASSERT_GT(b[i].stamp, b[i - 1].stamp) << "imu_b stamp " << i;
+  for (std::size_t i = 1; i < a.size(); ++i) ASSERT_GT(a[i].stamp, a[i - 1].stamp) << "imu_a stamp " << i;
   std::filesystem::remove_all(dir);
 }
