@@ -9,3 +9,6 @@ foreach(src ${bench_srcs})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   imurt_project_options(${name})
 endforeach()
+# bench_daemon runs the simulator and imurtd as processes.
+target_compile_definitions(bench_daemon PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>" IMURTD="$<TARGET_FILE:imurtd>")
+add_dependencies(bench_daemon imurt imurtd)

@@ -1,0 +1,183 @@
+// imurtd end to end: `imurt sim --pty` (one or two) -> imurtd (process) -> a Cyclone DDS reader in this process, all
+// on loopback (this process: an explicit loopback-only configuration; imurtd: its loopback default). Prints the
+// sample -> subscriber latency (receipt on CLOCK_REALTIME minus header.stamp, the acquisition time the daemon
+// publishes: the driver's mapped sensor time; so it includes the wire time of the frame and the pty) as p50/p99/max,
+// the daemon's CPU (utime + stime from /proc over the measured window, in % of one core, per IMU too) and its RSS.
+//
+//   bench_daemon [--rate HZ] [--seconds S] [--imus 1|2] [--warmup S]
+//
+// A figure, not a test (docs/daemon.md, "Figures"). The processes are stopped with SIGTERM at the end.
+#include <dds/dds.h>
+#include <ros2_msgs.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sim_process.hpp"
+#include "temp_files.hpp"
+
+namespace {
+
+constexpr const char* kLoopbackXml =
+    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<MaxAutoParticipantIndex>64</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
+    "</Domain></CycloneDDS>";
+
+std::int64_t realtime_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
+// utime + stime of a process, in clock ticks.
+long long cpu_ticks(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::size_t close = s.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::istringstream in(s.substr(close + 2));
+  std::string field;
+  long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && in >> field; ++i) {
+    if (i == 14) utime = std::atoll(field.c_str());
+    if (i == 15) stime = std::atoll(field.c_str());
+  }
+  return utime + stime;
+}
+
+long rss_kib(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::atol(line.c_str() + 6);
+  return -1;
+}
+
+double percentile(std::vector<std::int64_t> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return static_cast<double>(v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double rate = 500, seconds = 20, warmup = 3;
+  int imus = 1;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--rate") rate = std::atof(argv[i + 1]);
+    if (a == "--seconds") seconds = std::atof(argv[i + 1]);
+    if (a == "--imus") imus = std::atoi(argv[i + 1]);
+    if (a == "--warmup") warmup = std::atof(argv[i + 1]);
+  }
+  if (imus < 1 || imus > 2 || rate <= 0 || seconds <= 0) {
+    std::fprintf(stderr, "usage: bench_daemon [--rate HZ] [--seconds S] [--imus 1|2] [--warmup S]\n");
+    return 2;
+  }
+  const std::string dir = imurt::test::temp_path("bench_daemon", "");
+  const std::uint32_t domain = 200 + static_cast<std::uint32_t>(::getpid() % 30);
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  std::string cfg = "imus:\n";
+  for (int k = 0; k < imus; ++k)
+    cfg += "  - port: " + dir + "/ig1_" + std::to_string(k) + "\n    rate: " + std::to_string(static_cast<int>(rate)) +
+           "\n    namespace: bench_" + std::to_string(k) +
+           "\n    rt_priority: 0\n    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n";
+  cfg += "socket: \"\"\n";
+  imurt::test::write_text(dir + "/imurtd.yaml", cfg);
+
+  const dds_entity_t dom = dds_create_domain(domain, kLoopbackXml);
+  const dds_entity_t part = dds_create_participant(domain, nullptr, nullptr);
+  std::vector<dds_entity_t> readers;
+  for (int k = 0; k < imus; ++k) {
+    const std::string topic = "rt/bench_" + std::to_string(k) + "/data_raw";
+    const dds_entity_t t = dds_create_topic(part, &sensor_msgs_msg_dds__Imu__desc, topic.c_str(), nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+    readers.push_back(dds_create_reader(part, t, q, nullptr));
+    dds_delete_qos(q);
+  }
+  const dds_entity_t ws = dds_create_waitset(part);
+  for (const dds_entity_t r : readers) {
+    const dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
+    dds_waitset_attach(ws, rc, r);
+  }
+
+  std::vector<std::unique_ptr<imurt::test::SimProcess>> sims;
+  for (int k = 0; k < imus; ++k) {
+    sims.push_back(std::make_unique<imurt::test::SimProcess>());
+    if (!sims.back()->start({"--link", dir + "/ig1_" + std::to_string(k), "--seed", std::to_string(40 + k), "--rate",
+                             std::to_string(rate), "--duration", "0"})) {
+      std::fprintf(stderr, "bench_daemon: simulator did not start: %s\n", sims.back()->first_line().c_str());
+      return 1;
+    }
+  }
+  imurt::test::Process daemon;
+  if (!daemon.start({IMURTD, "--config", dir + "/imurtd.yaml"}, imurt::test::Stderr::kPipe)) return 1;
+  const auto t_start = std::chrono::steady_clock::now();
+  const auto t_measure = t_start + std::chrono::duration<double>(warmup);
+  const auto t_end = t_measure + std::chrono::duration<double>(seconds);
+  std::vector<std::int64_t> lat;
+  std::uint64_t received = 0;
+  long long cpu0 = -1;
+  bool measuring = false;
+  while (std::chrono::steady_clock::now() < t_end && daemon.running()) {
+    if (!measuring && std::chrono::steady_clock::now() >= t_measure) {
+      measuring = true;
+      cpu0 = cpu_ticks(daemon.pid());
+    }
+    dds_attach_t hits[2];
+    (void)dds_waitset_wait(ws, hits, 2, DDS_MSECS(100));
+    for (const dds_entity_t r : readers) {
+      void* samples[64] = {};
+      dds_sample_info_t infos[64];
+      const dds_return_t n = dds_take(r, samples, infos, 64, 64);
+      const std::int64_t now = realtime_ns();
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
+        const std::int64_t stamp =
+            static_cast<std::int64_t>(m->header.stamp.sec) * 1'000'000'000LL + m->header.stamp.nanosec;
+        if (measuring) {
+          lat.push_back(now - stamp);
+          ++received;
+        }
+      }
+      if (n > 0) dds_return_loan(r, samples, n);
+    }
+    daemon.pump(0);
+  }
+  const long long cpu1 = cpu_ticks(daemon.pid());
+  const long rss = rss_kib(daemon.pid());
+  const int code = daemon.stop(SIGTERM, 30000);
+  for (auto& s : sims) (void)s->stop(SIGTERM);
+  dds_delete(part);
+  dds_delete(dom);
+  const double cpu_pct = 100.0 * static_cast<double>(cpu1 - cpu0) / static_cast<double>(sysconf(_SC_CLK_TCK)) / seconds;
+  std::printf(
+      "bench_daemon: %d IMU(s) at %.0f Hz, %.0f s measured after %.0f s warm-up, one reliable DDS reader per "
+      "topic on loopback\n",
+      imus, rate, seconds, warmup);
+  std::printf("  received        %llu samples (%.1f Hz per IMU)\n", static_cast<unsigned long long>(received),
+              static_cast<double>(received) / seconds / imus);
+  std::printf("  latency (us)    p50 %.0f   p99 %.0f   max %.0f   (receipt CLOCK_REALTIME - header.stamp)\n",
+              percentile(lat, 0.5) / 1e3, percentile(lat, 0.99) / 1e3, percentile(lat, 1.0) / 1e3);
+  std::printf("  daemon CPU      %.2f %% of one core (%.2f %% per IMU), utime+stime over the window\n", cpu_pct,
+              cpu_pct / imus);
+  std::printf("  daemon RSS      %ld KiB at the end\n", rss);
+  std::printf("  daemon exit     %d\n", code);
+  return 0;
+}
