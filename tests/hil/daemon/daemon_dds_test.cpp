@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -64,6 +65,7 @@ struct DiagSeen {
   int level = -1;
   std::string name, hardware_id, message;
   std::set<std::string> keys;
+  std::map<std::string, std::string> values;
 };
 
 // The test's side of DDS: a participant in its own loopback-only domain, readers of the daemon's topics.
@@ -82,10 +84,15 @@ class Subscriber {
   [[nodiscard]] bool ok() const { return domain_ > 0 && participant_ > 0; }
   [[nodiscard]] dds_entity_t participant() const { return participant_; }
 
-  dds_entity_t reader(const dds_topic_descriptor_t* desc, const char* topic, bool reliable) {
+  /// stuck: a reliable reader with ROS's default QoS (keep last 10) that is never read: a subscriber that stopped
+  /// spinning.
+  dds_entity_t reader(const dds_topic_descriptor_t* desc, const char* topic, bool reliable, bool stuck = false) {
     const dds_entity_t t = dds_create_topic(participant_, desc, topic, nullptr, nullptr);
     dds_qos_t* q = dds_create_qos();
-    if (reliable) {
+    if (stuck) {
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+    } else if (reliable) {
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
     } else {
@@ -138,7 +145,10 @@ void take_diag(dds_entity_t reader, std::vector<DiagSeen>& out) {
       d.name = s.name;
       d.hardware_id = s.hardware_id;
       d.message = s.message;
-      for (std::uint32_t j = 0; j < s.values._length; ++j) d.keys.insert(s.values._buffer[j].key);
+      for (std::uint32_t j = 0; j < s.values._length; ++j) {
+        d.keys.insert(s.values._buffer[j].key);
+        d.values[s.values._buffer[j].key] = s.values._buffer[j].value;
+      }
       out.push_back(d);
     }
   });
@@ -623,5 +633,61 @@ TEST(HilDaemonDds, TwoImusOneUnpluggedTheOtherStreamsOn) {
   ASSERT_GT(b.size(), 200u);
   for (std::size_t i = 1; i < b.size(); ++i) ASSERT_GT(b[i].stamp, b[i - 1].stamp) << "imu_b stamp " << i;
   for (std::size_t i = 1; i < a.size(); ++i) ASSERT_GT(a[i].stamp, a[i - 1].stamp) << "imu_a stamp " << i;
+  std::filesystem::remove_all(dir);
+}
+
+// A reliable subscriber that stops reading costs the real-time loop nothing: after seconds of it, no sample was
+// dropped anywhere in the daemon (raw ring, output ring, DDS writes), and a second reader got every sample.
+TEST(HilDaemonDds, ASubscriberThatStopsReadingCostsTheRtLoopNothing) {
+  const std::string dir = test::temp_path("hil_daemon_stuck", "");
+  const std::string link = dir + "/ig1", cfg_path = dir + "/imurtd.yaml";
+  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  test::write_text(cfg_path, "imus:\n  - port: " + link +
+                                 "\n    rate: 200\n    namespace: stuck_imu\n    rt_priority: 0\n"
+                                 "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n"
+                                 "socket: \"\"\n");
+  Subscriber sub(domain);
+  ASSERT_TRUE(sub.ok());
+  const dds_entity_t stuck = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/stuck_imu/data_raw", true, true);
+  const dds_entity_t live = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/stuck_imu/data_raw", true);
+  const dds_entity_t diag = sub.reader(&diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", true);
+  ASSERT_GT(stuck, 0);
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--seed", "36", "--rate", "200", "--duration", "0"})) << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--config", cfg_path}, test::Stderr::kPipe));
+  std::vector<Received> rx;
+  std::vector<DiagSeen> diags;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(40);
+  while (rx.size() < 1200 && std::chrono::steady_clock::now() < deadline && daemon.running()) {
+    take_imu(live, rx);
+    take_diag(diag, diags);
+    daemon.pump(10);
+  }
+  ASSERT_GE(rx.size(), 1200u) << daemon.err();
+  // The next status after this point covers the stuck reader's whole life.
+  const std::size_t before = diags.size();
+  while (std::chrono::steady_clock::now() < deadline && diags.size() == before) {
+    take_imu(live, rx);
+    take_diag(diag, diags);
+    daemon.pump(10);
+  }
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+  ASSERT_GT(diags.size(), before);
+  const DiagSeen& last = diags.back();
+  ASSERT_TRUE(last.values.count("published")) << last.message;
+  EXPECT_GT(std::stoull(last.values.at("published")), 1000u);
+  for (const char* key : {"ring_overflows", "output_dropped", "publish_failed"})
+    EXPECT_EQ(last.values.at(key), "0") << key;
+  // The live reader: every sample, 5 ms apart (200 Hz), none missing.
+  for (std::size_t i = 1; i < rx.size(); ++i) ASSERT_LT(rx[i].stamp - rx[i - 1].stamp, 7'500'000) << i;
+  void* held[16] = {};
+  dds_sample_info_t infos[16];
+  const dds_return_t n = dds_read(stuck, held, infos, 16, 16);
+  EXPECT_GT(n, 0) << "the stuck reader was matched and holds samples";
+  if (n > 0) dds_return_loan(stuck, held, n);
   std::filesystem::remove_all(dir);
 }
