@@ -4,7 +4,7 @@ set -euo pipefail
 pkgs=(cmake g++ make pkg-config git libeigen3-dev libserialport-dev linux-libc-dev libgtest-dev libgmock-dev
       libbenchmark-dev libyaml-cpp-dev libcli11-dev libceres-dev libboost-dev libreaderwriterqueue-dev
       python3 clang-format-14 clang-tidy-14
-      cyclonedds-dev cyclonedds-tools libsystemd-dev)
+      cyclonedds-dev cyclonedds-tools libsystemd-dev libfastrtps-dev fastddsgen)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "imu_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/core/counters.hpp"
 #include "imurt/daemon/daemon.hpp"
@@ -39,27 +40,14 @@
 #include "wire_truth.hpp"
 
 using namespace imurt;
+using test::intact_frames;
+using test::kLoopbackXml;
+using test::match_in_order;
+using test::matches;
+using test::realtime_ns;
+using test::Received;
 
 namespace {
-
-constexpr const char* kLoopbackXml =
-    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<MaxAutoParticipantIndex>64</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
-    "</Domain></CycloneDDS>";
-
-std::int64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-
-struct Received {
-  std::int64_t stamp = 0;
-  std::string frame_id;
-  double gyr[3]{}, acc[3]{};
-  double gyr_cov[9]{}, acc_cov[9]{}, ori_cov0 = 0;
-};
 
 struct DiagSeen {
   int level = -1;
@@ -192,38 +180,6 @@ bool has_message(const std::vector<std::string>& notes, const std::string& needl
                      [&](const std::string& n) { return n.find(needle) != std::string::npos; });
 }
 
-bool near(double got, double want) {
-  return std::fabs(got - want) <= 1e-5 * (1.0 + std::fabs(want));
-}
-
-// The corrected sample the daemon must publish for a simulator frame: a = T K (raw - b) per triad.
-bool matches(const Received& r, const corrector::ImuCalibration& cal, const test::WireTruthRow& t) {
-  const Eigen::Vector3d a = cal.acc.apply({t.acc[0], t.acc[1], t.acc[2]});
-  const Eigen::Vector3d g = cal.gyr.apply({t.gyr[0], t.gyr[1], t.gyr[2]});
-  for (int i = 0; i < 3; ++i)
-    if (!near(r.acc[i], a[i]) || !near(r.gyr[i], g[i])) return false;
-  return true;
-}
-
-// Index in frames of each received sample, matched in order from `from` (-1: no frame matches).
-std::vector<long> match_in_order(const std::vector<Received>& rx, const std::vector<test::WireTruthRow>& frames,
-                                 const corrector::ImuCalibration& cal) {
-  std::vector<long> idx;
-  std::size_t from = 0;
-  for (const Received& r : rx) {
-    long found = -1;
-    for (std::size_t k = from; k < frames.size(); ++k) {
-      if (matches(r, cal, frames[k])) {
-        found = static_cast<long>(k);
-        from = k + 1;
-        break;
-      }
-    }
-    idx.push_back(found);
-  }
-  return idx;
-}
-
 // Writes cal as a calibration file (both triads in SI units).
 bool write_calibration(const std::string& path, const corrector::ImuCalibration& cal, const std::string& date) {
   calib_file::CalibrationFile file;
@@ -260,13 +216,6 @@ void parse_echo(const std::string& out, const std::string& ns, std::vector<Recei
     rows.push_back(r);
     seqs.push_back(seq);
   }
-}
-
-std::vector<test::WireTruthRow> intact_frames(const std::string& truth) {
-  std::vector<test::WireTruthRow> frames;
-  for (const auto& r : test::read_wire_truth(truth))
-    if (r.sent && r.intact) frames.push_back(r);
-  return frames;
 }
 
 template <class S>
