@@ -231,9 +231,7 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
   const std::string dir = test::temp_path("hil_daemon_dds", "");
   const std::string link = dir + "/ig1", truth = dir + "/truth.csv", cal_path = dir + "/cal.yaml";
   const std::string cfg_path = dir + "/imurtd.yaml";
-  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
-  ::unsetenv("CYCLONEDDS_URI");  // the daemon must choose loopback by itself
-  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  const std::uint32_t domain = test::use_test_domain();
   NotifySocket notify(dir + "/notify.sock");
   ASSERT_TRUE(notify.bound());
   ::setenv("NOTIFY_SOCKET", (dir + "/notify.sock").c_str(), 1);
@@ -241,14 +239,12 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
 
   const corrector::ImuCalibration cal = test::full_calibration();
   ASSERT_TRUE(write_calibration(cal_path, cal, "2026-12-01T00:00:00Z"));
-  const double gyro_n = 2.0e-4, accel_n = 1.5e-3;
   const int rate = 100;
-  test::write_text(cfg_path, "imus:\n  - port: " + link + "\n    rate: " + std::to_string(rate) +
-                                 "\n    calibration: " + cal_path +
-                                 "\n    namespace: test_imu\n    frame_id: test_link\n    rt_priority: 0\n"
-                                 "    noise:\n      gyro: [2.0e-4, 2.0e-4, 2.0e-4]\n"
-                                 "      accel: [1.5e-3, 1.5e-3, 1.5e-3]\nsocket: " +
-                                 dir + "/imurt.sock\n");
+  test::write_text(cfg_path, "imus:\n" +
+                                 test::imu_entry(link, "test_imu",
+                                                 "    rate: " + std::to_string(rate) +
+                                                     "\n    calibration: " + cal_path + "\n    frame_id: test_link\n") +
+                                 "socket: " + dir + "/imurt.sock\n");
 
   Subscriber sub(domain);
   ASSERT_TRUE(sub.ok());
@@ -342,7 +338,7 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
   EXPECT_EQ(skipped, 0u) << "a reliable reader must get every sample once, in order";
 
   // Stamps: strictly increasing, on CLOCK_REALTIME (received within 5 s of the stamp), one frame id, covariances.
-  const double gv = gyro_n * gyro_n * rate, av = accel_n * accel_n * rate;
+  const double gv = test::kGyroN * test::kGyroN * rate, av = test::kAccelN * test::kAccelN * rate;
   for (std::size_t i = 0; i < rx.size(); ++i) {
     if (i > 0) {
       ASSERT_GT(rx[i].stamp, rx[i - 1].stamp) << i;
@@ -397,8 +393,7 @@ TEST(HilDaemonDds, EverySampleOnceInOrderWithStampsCovariancesDiagnosticsAndNoti
 TEST(HilDaemonDds, LocalSocketClientsEchoAndMonitor) {
   const std::string dir = test::temp_path("hil_daemon_socket", "");
   const std::string link = dir + "/ig1", truth = dir + "/truth.csv", sock = dir + "/imurt.sock";
-  ::unsetenv("CYCLONEDDS_URI");
-  ::setenv("ROS_DOMAIN_ID", std::to_string(120 + static_cast<std::uint32_t>(::getpid() % 100)).c_str(), 1);
+  (void)test::use_test_domain();
   test::SimProcess sim;
   ASSERT_TRUE(sim.start(
       {"--link", link, "--profile", "static", "--seed", "32", "--rate", "100", "--duration", "0", "--truth", truth}))
@@ -443,8 +438,7 @@ TEST(HilDaemonDds, SighupReloadsTheCalibrationWithoutLosingASample) {
   const std::string dir = test::temp_path("hil_daemon_sighup", "");
   const std::string link = dir + "/ig1", truth = dir + "/truth.csv", sock = dir + "/imurt.sock",
                     cal = dir + "/cal.yaml";
-  ::unsetenv("CYCLONEDDS_URI");
-  ::setenv("ROS_DOMAIN_ID", std::to_string(120 + static_cast<std::uint32_t>(::getpid() % 100)).c_str(), 1);
+  (void)test::use_test_domain();
   corrector::ImuCalibration c1;
   c1.acc.b << 0.1, -0.2, 0.3;
   c1.gyr.b << 0.001, -0.002, 0.003;
@@ -514,13 +508,9 @@ TEST(HilDaemonDds, SighupReloadsTheCalibrationWithoutLosingASample) {
 TEST(HilDaemonDds, TwoImusOneUnpluggedTheOtherStreamsOn) {
   const std::string dir = test::temp_path("hil_daemon_two", "");
   const std::string link_a = dir + "/ig1a", link_b = dir + "/ig1b", cfg_path = dir + "/imurtd.yaml";
-  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
-  ::unsetenv("CYCLONEDDS_URI");
-  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
-  const std::string noise = "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n";
-  test::write_text(cfg_path, "imus:\n  - port: " + link_a + "\n    namespace: imu_a\n    rt_priority: 0\n" + noise +
-                                 "  - port: " + link_b + "\n    namespace: imu_b\n    rt_priority: 0\n" + noise +
-                                 "socket: \"\"\n");
+  const std::uint32_t domain = test::use_test_domain();
+  test::write_text(cfg_path,
+                   "imus:\n" + test::imu_entry(link_a, "imu_a") + test::imu_entry(link_b, "imu_b") + "socket: \"\"\n");
   Subscriber sub(domain);
   ASSERT_TRUE(sub.ok());
   const dds_entity_t ra = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/imu_a/data_raw", true);
@@ -590,13 +580,8 @@ TEST(HilDaemonDds, TwoImusOneUnpluggedTheOtherStreamsOn) {
 TEST(HilDaemonDds, ASubscriberThatStopsReadingCostsTheRtLoopNothing) {
   const std::string dir = test::temp_path("hil_daemon_stuck", "");
   const std::string link = dir + "/ig1", cfg_path = dir + "/imurtd.yaml";
-  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
-  ::unsetenv("CYCLONEDDS_URI");
-  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
-  test::write_text(cfg_path, "imus:\n  - port: " + link +
-                                 "\n    rate: 200\n    namespace: stuck_imu\n    rt_priority: 0\n"
-                                 "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n"
-                                 "socket: \"\"\n");
+  const std::uint32_t domain = test::use_test_domain();
+  test::write_text(cfg_path, "imus:\n" + test::imu_entry(link, "stuck_imu", "    rate: 200\n") + "socket: \"\"\n");
   Subscriber sub(domain);
   ASSERT_TRUE(sub.ok());
   const dds_entity_t stuck = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/stuck_imu/data_raw", true, true);

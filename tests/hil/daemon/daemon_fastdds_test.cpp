@@ -112,13 +112,9 @@ void take(fdds::DataReader* r, std::vector<test::Received>& out) {
 TEST(HilDaemonFastDds, AFastDdsReaderGetsEverySampleReliableAndBestEffort) {
   const std::string dir = test::temp_path("hil_daemon_fastdds", "");
   const std::string link = dir + "/ig1", truth = dir + "/truth.csv", cfg_path = dir + "/imurtd.yaml";
-  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
-  ::unsetenv("CYCLONEDDS_URI");
-  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
-  test::write_text(cfg_path, "imus:\n  - port: " + link +
-                                 "\n    namespace: fdds_imu\n    frame_id: fdds_link\n    rt_priority: 0\n"
-                                 "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n"
-                                 "socket: \"\"\n");
+  const std::uint32_t domain = test::use_test_domain();
+  test::write_text(cfg_path,
+                   "imus:\n" + test::imu_entry(link, "fdds_imu", "    frame_id: fdds_link\n") + "socket: \"\"\n");
   FastSubscriber sub(domain);
   ASSERT_TRUE(sub.ok());
   fdds::DataReader* reliable = sub.reader("rt/fdds_imu/data_raw", true);
@@ -145,7 +141,7 @@ TEST(HilDaemonFastDds, AFastDdsReaderGetsEverySampleReliableAndBestEffort) {
 
   const std::vector<test::WireTruthRow> frames = test::intact_frames(truth);
   const std::vector<long> idx = test::match_in_order(rx, frames, corrector::ImuCalibration{});
-  const double gv = 2.0e-4 * 2.0e-4 * 100, av = 1.5e-3 * 1.5e-3 * 100;
+  const double gv = test::kGyroN * test::kGyroN * 100, av = test::kAccelN * test::kAccelN * 100;
   for (std::size_t i = 0; i < rx.size(); ++i) {
     ASSERT_GE(idx[i], 0) << i;
     if (i > 0) {

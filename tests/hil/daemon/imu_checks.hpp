@@ -3,7 +3,9 @@
 // matched in order).
 #pragma once
 
+#include <stdlib.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
@@ -21,6 +23,24 @@ inline constexpr const char* kLoopbackXml =
     "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
     "<MaxAutoParticipantIndex>64</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
     "</Domain></CycloneDDS>";
+
+/// The daemon's environment for a test: no CYCLONEDDS_URI (it must choose loopback by itself) and a ROS domain of
+/// this test process's own (from its pid), which the test's own participant joins too. Returns the domain.
+inline std::uint32_t use_test_domain() {
+  const std::uint32_t domain = 120 + static_cast<std::uint32_t>(::getpid() % 100);
+  ::unsetenv("CYCLONEDDS_URI");
+  ::setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  return domain;
+}
+
+/// The white noise the tests configure (gyro N = 2e-4 rad/s/sqrt(Hz), accel N = 1.5e-3 m/s^2/sqrt(Hz)).
+inline constexpr double kGyroN = 2.0e-4, kAccelN = 1.5e-3;
+
+/// One entry of a configuration's imus: the port, the namespace, normal scheduling, the test noise, and more lines.
+inline std::string imu_entry(const std::string& port, const std::string& ns, const std::string& more = "") {
+  return "  - port: " + port + "\n    namespace: " + ns + "\n    rt_priority: 0\n" + more +
+         "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n";
+}
 
 inline std::int64_t realtime_ns() {
   timespec ts{};
