@@ -10,6 +10,11 @@ imus:
     noise:                      # white-noise densities (Allan N, e.g. from `imurt allan`): the covariances
       gyro: [1.7e-4, 1.7e-4, 1.7e-4]      # rad/s/sqrt(Hz)
       accel: [1.2e-3, 1.2e-3, 1.2e-3]     # m/s^2/sqrt(Hz)
+    # recording:                # rolling raw capture, replayable by `imurt replay`
+    #   directory: /var/lib/imurt         # the unit's StateDirectory
+    #   max_file_bytes: 67108864
+    #   max_file_seconds: 3600
+    #   max_files: 24
 publication:
   network: loopback             # loopback (default), auto, or the robot network's interface (eth0 / 192.168.1.10)
   # domain_id: 0                # default: ROS_DOMAIN_ID, else 0

@@ -625,3 +625,48 @@ TEST(HilDaemonDds, ASubscriberThatStopsReadingCostsTheRtLoopNothing) {
   if (n > 0) dds_return_loan(stuck, held, n);
   std::filesystem::remove_all(dir);
 }
+
+// Rolling raw capture: files rotate (here every second), only the newest max_files stay, and each one replays
+// through `imurt replay` into the samples it holds.
+TEST(HilDaemonDds, RollingCaptureRotatesKeepsTheNewestAndReplays) {
+  const std::string dir = test::temp_path("hil_daemon_rec", "");
+  const std::string link = dir + "/ig1", rec = dir + "/rec", cfg_path = dir + "/imurtd.yaml";
+  std::filesystem::create_directories(rec);
+  (void)test::use_test_domain();
+  test::write_text(cfg_path,
+                   "imus:\n" +
+                       test::imu_entry(link, "rec/imu",
+                                       "    recording: {directory: " + rec +
+                                           ", max_file_bytes: 1000000, max_file_seconds: 1, max_files: 3}\n") +
+                       "socket: \"\"\n");
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start({"--link", link, "--seed", "38", "--rate", "100", "--duration", "0"})) << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--config", cfg_path}, test::Stderr::kPipe));
+  ASSERT_NE(daemon.wait_for_text("SIM0000001", true, 60000), std::string::npos) << daemon.err();
+  auto files = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::directory_iterator(rec)) names.push_back(e.path().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  // Wait until the fifth file exists (four rotations: the first two are gone by then).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline && daemon.running() &&
+         (files().empty() || files().back().find("-000004.cap") == std::string::npos))
+    daemon.pump(100);
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+  const std::vector<std::string> kept = files();
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_NE(kept.front().find("/rec_imu-"), std::string::npos) << kept.front();
+  EXPECT_NE(kept.front().find("-000002.cap"), std::string::npos) << kept.front();
+  // A full middle file: about one second of samples at 100 Hz.
+  test::Process replay;
+  ASSERT_TRUE(replay.start({IMURT_CLI, "replay", kept[1]}, test::Stderr::kPipe));
+  EXPECT_EQ(replay.wait(60000), 0) << replay.err();
+  const auto rows = std::count(replay.out().begin(), replay.out().end(), '\n');
+  EXPECT_GT(rows, 60) << replay.err();
+  EXPECT_LT(rows, 160) << replay.err();
+  std::filesystem::remove_all(dir);
+}

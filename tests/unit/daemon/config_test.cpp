@@ -29,6 +29,7 @@ TEST(DaemonConfig, ReadsEveryKey) {
     rt_priority: 70
     cpu: 1
     live_allan: false
+    recording: {directory: /tmp, max_file_bytes: 10000, max_file_seconds: 60, max_files: 5}
     noise: {gyro: [1.0e-4, 2.0e-4, 3.0e-4], accel: [1.0e-3, 2.0e-3, 3.0e-3]}
   - port: /dev/ttyUSB1
     namespace: imu_rear
@@ -48,6 +49,10 @@ socket: /tmp/x.sock
   EXPECT_EQ(a.rt_priority, 70);
   EXPECT_EQ(a.cpu, 1);
   EXPECT_FALSE(a.live_allan);
+  EXPECT_EQ(a.recording.directory, "/tmp");
+  EXPECT_EQ(a.recording.max_file_bytes, 10000u);
+  EXPECT_EQ(a.recording.max_file_seconds, 60.0);
+  EXPECT_EQ(a.recording.max_files, 5u);
   ASSERT_TRUE(a.noise.has_value());
   EXPECT_DOUBLE_EQ(a.noise->gyro[1], 2.0e-4);
   EXPECT_DOUBLE_EQ(a.noise->accel[2], 3.0e-3);
@@ -57,6 +62,7 @@ socket: /tmp/x.sock
   EXPECT_EQ(b.rt_priority, 80);
   EXPECT_EQ(b.cpu, -1);
   EXPECT_FALSE(b.noise.has_value());
+  EXPECT_TRUE(b.recording.directory.empty());
   EXPECT_EQ(c->dds.domain_id, 7);
   EXPECT_EQ(c->dds.network, "eth0");
   EXPECT_EQ(c->dds.depth, 20u);
@@ -97,6 +103,12 @@ TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
       {"imus:\n  - port: /dev/a\npublication: {network: \"a<b\"}\n",
        "cfg.yaml:3:24: publication.network: expected loopback, auto"},
       {"imus:\n  - port: /dev/a\nsockets: /x\n", "cfg.yaml:3:1: sockets: unknown key"},
+      {"imus:\n  - port: /dev/a\n    recording: {directory: /nonexistent/rec}\n",
+       "cfg.yaml:3:16: imus[0].recording: directory /nonexistent/rec does not exist"},
+      {"imus:\n  - port: /dev/a\n    recording: {directory: /tmp, max_files: 0}\n",
+       "cfg.yaml:3:16: imus[0].recording: expected max_file_bytes >= 4096"},
+      {"imus:\n  - port: /dev/a\n    recording: {max_files: 3}\n",
+       "cfg.yaml:3:16: imus[0].recording.directory: missing"},
   };
   for (const Case& c : cases) {
     const std::string e = error_of(c.yaml);

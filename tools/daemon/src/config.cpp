@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -60,6 +61,13 @@ Status check_imu(const ImuConfig& imu, const FailAt& at) {
         return at("noise", "expected positive white-noise densities (Allan N) for gyro and accel");
     }
   }
+  if (!imu.recording.directory.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(imu.recording.directory, ec))
+      return at("recording", "directory " + imu.recording.directory + " does not exist");
+    if (imu.recording.max_file_bytes < 4096 || !(imu.recording.max_file_seconds > 0) || imu.recording.max_files == 0)
+      return at("recording", "expected max_file_bytes >= 4096, max_file_seconds > 0 and max_files >= 1");
+  }
   if (!imu.calibration.empty()) {
     pipeline::ImuPipelineConfig pc;
     pc.session.stream_rate_hz = imu.rate_hz;
@@ -93,6 +101,15 @@ Status read_noise(const text::YamlReader& y, const YAML::Node& node, const std::
   return {};
 }
 
+Status read_recording(const text::YamlReader& y, const YAML::Node& node, const std::string& key, RecordingConfig& r) {
+  return y.read_map(
+      node, key,
+      {y.string_field("directory", r.directory, "an existing directory"),
+       y.unsigned_field("max_file_bytes", r.max_file_bytes, std::uint64_t{1} << 40),
+       y.number_field("max_file_seconds", r.max_file_seconds), y.unsigned_field("max_files", r.max_files, 100000)},
+      "a map {directory, max_file_bytes, max_file_seconds, max_files}");
+}
+
 Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::string& key, ImuConfig& imu) {
   imu.key = key;
   const text::YamlField can{"can", [&](const YAML::Node& v, const std::string& k) -> Status {
@@ -108,13 +125,15 @@ Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::st
                               imu.cpu = static_cast<int>(*n);
                               return {};
                             }};
+  const text::YamlField recording{
+      "recording", [&](const YAML::Node& v, const std::string& k) { return read_recording(y, v, k, imu.recording); }};
   if (Status s =
           y.read_map(node, key,
                      {y.string_field("port", imu.port), can, y.unsigned_field("baud", imu.baud, 4'000'000),
                       y.unsigned_field("rate", imu.rate_hz, 1000), y.string_field("calibration", imu.calibration),
                       y.string_field("namespace", imu.ros_namespace), y.string_field("frame_id", imu.frame_id),
                       y.unsigned_field("rt_priority", imu.rt_priority, 99), cpu, noise,
-                      y.boolean_field("live_allan", imu.live_allan)},
+                      y.boolean_field("live_allan", imu.live_allan), recording},
                      "a map with port, rate, calibration, namespace, frame_id, ...");
       !s)
     return s;

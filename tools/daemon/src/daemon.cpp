@@ -3,6 +3,7 @@
 
 #include <systemd/sd-daemon.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/daemon/json_lines.hpp"
 #include "imurt/daemon/local_socket.hpp"
+#include "imurt/daemon/rolling_capture.hpp"
 #include "imurt/daemon/stamp.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
 #include "imurt/pipeline/online_allan.hpp"
@@ -90,11 +92,28 @@ class ImuUnit {
     pc.driver_cpu = cfg_.cpu;
     pc.calibration = reloader_.current().cal;
     transport_ = transport::make_serial_transport(cfg_.port, cfg_.baud);
-    auto p = std::make_unique<pipeline::ImuPipeline>(*transport_, pc);
+    transport::Transport* source = transport_.get();
+    if (!cfg_.recording.directory.empty()) {
+      std::string stem = cfg_.ros_namespace;
+      std::replace(stem.begin(), stem.end(), '/', '_');
+      recorder_ = std::make_unique<RollingCapture>(*transport_, cfg_.recording, stem);
+      source = recorder_.get();
+    }
+    auto p = std::make_unique<pipeline::ImuPipeline>(*source, pc);
+    if (recorder_) {
+      p->session().on_streaming = [this](const DeviceIdentity& dev, const lpbus::DataFormat& format) {
+        capture::CaptureInfo info;
+        info.format = format;
+        info.stream_rate_hz = cfg_.rate_hz;
+        info.device = dev;
+        recorder_->start(info);
+      };
+    }
     if (const Status s = p->start(); !s) {
       if (s.error().message != error_) log(cfg_.key + " " + cfg_.port + ": " + s.error().message + " (retrying)");
       error_ = s.error().message;
       p.reset();
+      recorder_.reset();
       transport_.reset();
       return;
     }
@@ -200,6 +219,7 @@ class ImuUnit {
     kv("calibration_age_days", calibration_age_days(cal.date));
     kv("calib_reloads_ok", std::to_string(reloader_.reloads_ok()));
     kv("calib_reloads_rejected", std::to_string(reloader_.reloads_rejected()));
+    kv("recording", recorder_ ? recorder_->status() : std::string("off"));
     kv("covariance_source", noise_source_.empty() ? "unknown (covariance[0] = -1)" : noise_source_);
     if (!pipe_) {
       d.level = ros2::Level::kError;
@@ -336,6 +356,7 @@ class ImuUnit {
   std::array<std::atomic<double>, 6> variance_{};  // gyro x,y,z, accel x,y,z; < 0: unknown
   std::string noise_source_;                       // control thread
   std::unique_ptr<transport::Transport> transport_;
+  std::unique_ptr<RollingCapture> recorder_;  // between transport_ and the pipeline, when recording
   std::unique_ptr<pipeline::ImuPipeline> pipe_;
   std::unique_ptr<ring::SpscRing<ImuSample>> allan_ring_;
   ring::Doorbell allan_bell_;

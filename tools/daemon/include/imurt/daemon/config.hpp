@@ -21,6 +21,14 @@ struct NoiseDensity {
   std::array<double, 3> accel{};  ///< m/s^2/sqrt(Hz)
 };
 
+/// Rolling raw capture of one IMU (rolling_capture.hpp).
+struct RecordingConfig {
+  std::string directory;                     ///< existing directory; empty: no recording
+  std::uint64_t max_file_bytes = 64u << 20;  ///< start a new file after this many bytes
+  double max_file_seconds = 3600;            ///< ... or after this long
+  std::uint32_t max_files = 24;              ///< keep this many files of this IMU (the oldest are deleted)
+};
+
 struct ImuConfig {
   std::string key;  ///< where it was configured ("imus[0]" in FILE, or "--port"), for messages
   std::string port;
@@ -33,6 +41,7 @@ struct ImuConfig {
   int cpu = -1;                       ///< pin the driver and RT threads; -1: no pinning
   std::optional<NoiseDensity> noise;  ///< absent: from the live Allan estimate once determinable
   bool live_allan = true;             ///< accumulate Allan statistics on a background thread (diagnostics)
+  RecordingConfig recording;          ///< directory empty: no recording
 };
 
 struct DaemonConfig {
