@@ -4,7 +4,8 @@
 # /bin/sh -c, stdout and stderr into SCRATCH/<id>.out and SCRATCH/<id>.err, and answers "done <id> <exit status>".
 # Its first line is "ready <kernel release>". The host ends it by closing the port or sending "0 exit".
 scratch=$1
-export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp LC_ALL=C.UTF-8
+# SYSTEMD_IGNORE_CHROOT: udevadm and udevd refuse to act in a chroot; here the chroot is the whole guest system.
+export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp LC_ALL=C.UTF-8 SYSTEMD_IGNORE_CHROOT=1
 port=
 for n in /sys/class/virtio-ports/*/name; do
   [ "$(cat "$n" 2>/dev/null)" = imurt.ctl ] && port=/dev/$(basename "$(dirname "$n")")

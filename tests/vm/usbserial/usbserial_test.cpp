@@ -17,6 +17,9 @@
 #include "vm.hpp"
 #include "wire_truth.hpp"
 
+#ifndef IMURT_UDEV_RULE
+#error "IMURT_UDEV_RULE: the daemon's udev rule example (tests/vm/usbserial/CMakeLists.txt)"
+#endif
 #ifndef IMURT_VM_STREAM
 #error "IMURT_VM_STREAM: the vm_serial_stream program (tests/vm/usbserial/CMakeLists.txt)"
 #endif
@@ -37,7 +40,7 @@ class VmEnvironment : public ::testing::Environment {
     // The USB host controller and the FTDI driver from the kernel's own modules, and udev (the host's) for the
     // /dev/serial/by-id names and permissions, as on a robot computer.
     const auto r = vm_.run(
-        "modprobe xhci_pci && modprobe ftdi_sio && export SYSTEMD_IGNORE_CHROOT=1 && "
+        "modprobe xhci_pci && modprobe ftdi_sio && "
         "/lib/systemd/systemd-udevd --daemon && udevadm trigger && udevadm settle");
     ASSERT_EQ(r.status, 0) << r.out << r.err;
     g_vm = &vm_;
@@ -285,6 +288,43 @@ TEST(UsbSerial, OpenErrorsReadTheSameThroughLibserialportAndTermios) {
     ASSERT_EQ(g_vm->run("kill $(cat " + pid + ") && sleep 0.3").status, 0);
   }
   EXPECT_NE(sim.proc.stop(), -1);
+}
+
+// The daemon's udev rule (tools/imurtd/systemd/99-imurt.rules) with this adapter's serial number, installed in the
+// guest's /run/udev/rules.d: at plug-in it makes /dev/imu and sets the FTDI latency timer to 1 ms; the driver opens
+// /dev/imu and streams.
+TEST(UsbSerial, TheDaemonsUdevRuleNamesTheImuAndSetsTheLatencyTimer) {
+  const std::string rule = test::Vm::read_file(IMURT_UDEV_RULE);
+  ASSERT_NE(rule.find("REPLACE-WITH-USB-SERIAL"), std::string::npos) << IMURT_UDEV_RULE;
+  std::string ours = rule;
+  for (std::size_t p; (p = ours.find("REPLACE-WITH-USB-SERIAL")) != std::string::npos;)
+    ours.replace(p, std::strlen("REPLACE-WITH-USB-SERIAL"), kSerial);
+  const std::string staged = g_vm->scratch() + "/99-imurt.rules";
+  {
+    std::FILE* f = std::fopen(staged.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    ASSERT_EQ(std::fwrite(ours.data(), 1, ours.size(), f), ours.size());
+    ASSERT_EQ(std::fclose(f), 0);
+  }
+  ASSERT_EQ(g_vm->run("mkdir -p /run/udev/rules.d && cp " + staged + " /run/udev/rules.d/ && udevadm control --reload")
+                .status,
+            0);
+  HostSim sim("udev", {"--rate", "200", "--duration", "5", "--seed", "8"});  // plugged in now: the rule applies
+  ASSERT_TRUE(sim.started) << sim.proc.first_line();
+  ASSERT_EQ(wait_for_device().status, 0);
+  const auto r = g_vm->run(
+      "udevadm settle && readlink /dev/imu && stat -c '%G %a' /dev/ttyUSB0 && "
+      "cat /sys/bus/usb-serial/devices/ttyUSB0/latency_timer");
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_EQ(r.out, "ttyUSB0\ndialout 660\n1\n");
+  const GuestRun g = guest_stream("udev", "/dev/imu", "--transport auto --rate 200 --stop-after-hangups 1", 30);
+  EXPECT_EQ(sim.proc.wait(30000), 0);
+  ASSERT_EQ(g.run.status, 0) << g.run.out << g.run.err;
+  const test::MatchReport m = test::match(test::read_wire_truth(sim.truth), g.samples, 16);
+  EXPECT_GT(m.matched, 200u);
+  EXPECT_EQ(m.unknown + m.intact_missed + m.value_mismatch, 0u);
+  EXPECT_EQ(g.stats.at("note"), "FTDI latency timer 1 ms") << "udev set it already";
+  ASSERT_EQ(g_vm->run("rm /run/udev/rules.d/99-imurt.rules && udevadm control --reload").status, 0);
 }
 
 int main(int argc, char** argv) {
