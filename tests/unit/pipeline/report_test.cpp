@@ -114,6 +114,7 @@ TEST(Report, LabelsAreTheOnesTheCliPrints) {
                                              "bytes in frames",
                                              "bytes read",
                                              "decode errors",
+                                             "non-finite frames",
                                              "other frames",
                                              "gaps",
                                              "samples missing",

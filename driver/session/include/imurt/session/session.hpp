@@ -101,7 +101,7 @@ inline constexpr auto kSessionCounters = join(
         {&SessionCounters::decode_errors, "decode_errors", "frames",
          "data frames whose payload size does not fit the configured format"},
         {&SessionCounters::non_finite, "non_finite", "frames",
-         "data frames with NaN/inf values (bits the checksum let through): dropped"},
+         "data frames with NaN/inf values (bits the checksum let through): dropped", "non-finite frames"},
         {&SessionCounters::other_frames, "other_frames", "frames", "non-data frames while streaming (late replies)"},
         {&SessionCounters::gaps, "gaps", "events", "gaps in the sensor time (samples flagged kFlagGapBefore)"},
         {&SessionCounters::samples_missing, "samples_missing", "samples", "samples missing in those gaps"},
