@@ -1,10 +1,13 @@
 // imurt sim: the simulated IG1 on a pty (real time) or into a file (as fast as possible). Logic: imurt::sim.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 
+#include "can_options.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "imurt/sim/can_runner.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/runner.hpp"
 #include "signals.hpp"
@@ -21,12 +24,67 @@ struct SimArgs {
   int precision = 0;
   int face_cycles = 1;
   double acc_noise = -1, acc_rw = -1, gyro_noise = -1, gyro_rw = -1;
+  // the CAN output
+  std::string candump, can_iface, can_log_iface = "can0";
+  CanFlags can;
+  std::uint32_t can_heartbeat = 1;
+  double can_drop_rate = 0, can_error_every = 0, can_jitter = 0;
+  int can_foreign_node = 0;
   double bit_error_rate = -1, drop_rate = -1, garbage_every = -1, stall = -1, stall_every = -1, disconnect_after = -1,
          reappear_after = -1, clock_drift_ppm = 0;
 };
 
 [[noreturn]] void fail(const std::string& what) {
   fail_command("imurt sim", what);
+}
+
+std::string text_of(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// The IG1-CAN output of the same model: a candump -L log, or frames on a SocketCAN interface.
+void run_can(const SimArgs& a, const sim::SimConfig& cfg, const std::string& yaml) {
+  if (a.pty || !a.out.empty() || !a.link.empty()) fail("--candump / --can replace --pty, --out and --link");
+  if (!a.candump.empty() && !a.can_iface.empty()) fail("give one of --candump FILE or --can IFACE");
+  const double whole = std::round(cfg.rate_hz);
+  if (whole < 1 || whole > 1000 || whole != cfg.rate_hz)
+    fail("--rate " + text_of(cfg.rate_hz) + ": the CAN output needs a whole rate of 1..1000 Hz");
+  auto can = can_config(a.can, static_cast<std::uint32_t>(whole));
+  if (!can) fail(can.error().message);
+  if (a.can_foreign_node < 0 || a.can_foreign_node > 127)
+    fail("--can-foreign-node " + std::to_string(a.can_foreign_node) + ": expected 1..127 (0: none)");
+  if (!a.params.empty()) {
+    std::FILE* p = std::fopen(a.params.c_str(), "w");
+    if (!p || std::fputs(yaml.c_str(), p) < 0 || std::fclose(p) != 0) fail(a.params + ": cannot write the parameters");
+  }
+  sim::CanRunOptions opt;
+  opt.can = *can;
+  opt.candump_path = a.candump;
+  opt.iface = a.can_iface;
+  opt.log_iface = a.can_log_iface;
+  opt.heartbeat_code = a.can_heartbeat;
+  opt.faults.drop_rate = a.can_drop_rate;
+  opt.faults.error_every_s = a.can_error_every;
+  opt.faults.foreign_node = static_cast<std::uint8_t>(a.can_foreign_node);
+  opt.jitter_s = a.can_jitter;
+  opt.truth_path = a.truth;
+  opt.motion_path = a.motion;
+  opt.stop = &stop_flag();
+  install_signal_handlers({.ignore_sigpipe = true});
+  std::fprintf(stderr, "imurt sim: CAN output: %s\n", describe(*can).c_str());
+  const Expected<sim::CanRunResult> run = sim::run_can_simulation(cfg, opt);
+  if (!run) fail(run.error().message);
+  const sim::CanRunResult& r = *run;
+  std::fprintf(stderr,
+               "imurt sim: %llu samples, %llu cycles intact, %llu frames sent (%llu dropped, %llu unsent; %llu "
+               "heartbeats, %llu error frames, %llu foreign) in %.3f s\n",
+               static_cast<unsigned long long>(r.samples), static_cast<unsigned long long>(r.cycles_intact),
+               static_cast<unsigned long long>(r.frames_sent), static_cast<unsigned long long>(r.frames_dropped),
+               static_cast<unsigned long long>(r.frames_unsent), static_cast<unsigned long long>(r.heartbeats),
+               static_cast<unsigned long long>(r.error_frames), static_cast<unsigned long long>(r.foreign_frames),
+               r.elapsed_s);
 }
 
 void run(const SimArgs& a, const CLI::App& cmd) {
@@ -74,7 +132,11 @@ void run(const SimArgs& a, const CLI::App& cmd) {
     std::fputs(yaml.c_str(), stdout);
     return;
   }
-  if (a.pty == !a.out.empty()) fail("give exactly one of --pty or --out FILE");
+  if (!a.candump.empty() || !a.can_iface.empty()) {
+    run_can(a, cfg, yaml);
+    return;
+  }
+  if (a.pty == !a.out.empty()) fail("give exactly one of --pty or --out FILE (or --candump FILE / --can IFACE)");
   if (!a.link.empty() && !a.pty) fail("--link needs --pty");
   if (!a.params.empty()) {
     std::FILE* p = std::fopen(a.params.c_str(), "w");
@@ -142,6 +204,19 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--clock-drift-ppm", a->clock_drift_ppm, "Sensor clock runs fast (+) or slow (-) by P ppm");
   cmd->add_option("--fault-log", a->fault_log, "Write the fault counters (YAML) to FILE at exit");
   cmd->add_flag("--dump-config", a->dump_config, "Print the effective configuration (YAML) and exit");
+  cmd->add_option("--candump", a->candump,
+                  "IG1-CAN output: write the CAN frames of the same model as a candump -L log to FILE (as fast as "
+                  "possible); --truth then has one row per cycle (docs/can.md)");
+  cmd->add_option("--can", a->can_iface, "IG1-CAN output: send the CAN frames on this SocketCAN interface in real time");
+  add_can_options(*cmd, a->can);
+  cmd->add_option("--can-iface-name", a->can_log_iface, "Interface name on the candump log's lines (default can0)");
+  cmd->add_option("--can-heartbeat", a->can_heartbeat,
+                  "Heartbeat period code (SET_CAN_HEARTBEAT): 0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s (default 1)");
+  cmd->add_option("--can-drop-rate", a->can_drop_rate, "Probability per CAN data frame of not being sent");
+  cmd->add_option("--can-error-every", a->can_error_every,
+                  "An error frame (bus error, error passive, lost arbitration in turn) every S seconds");
+  cmd->add_option("--can-foreign-node", a->can_foreign_node, "Also send every cycle as this other node id (1..127)");
+  cmd->add_option("--can-jitter", a->can_jitter, "candump log: receive delay uniform in [0, S] per cycle");
   cmd->callback([a, cmd] { run(*a, *cmd); });
 }
 

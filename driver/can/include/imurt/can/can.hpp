@@ -32,6 +32,8 @@ struct Frame {
 
 inline constexpr std::uint32_t kSffMask = 0x7FF;
 inline constexpr std::uint32_t kEffMask = 0x1FFFFFFF;
+inline constexpr std::uint32_t kErrFlag = 0x20000000;  ///< CAN_ERR_FLAG (as it appears in a log's 8-digit id)
+inline constexpr std::uint32_t kErrMask = 0x1FFFFFFF;  ///< CAN_ERR_MASK
 
 /// Error-frame classes (the id bits of an error frame, linux/can/error.h CAN_ERR_*; can_source static_asserts them
 /// against the kernel header).

@@ -17,9 +17,6 @@
 
 namespace imurt::can {
 
-inline constexpr std::uint32_t kErrFlag = 0x20000000;  ///< CAN_ERR_FLAG as it appears in a log's 8-digit id
-inline constexpr std::uint32_t kErrMask = 0x1FFFFFFF;  ///< CAN_ERR_MASK
-
 /// What parse_line found.
 enum class LineStatus : std::uint8_t {
   kFrame,         ///< a classic frame (out, iface filled)

@@ -78,6 +78,9 @@ class Device {
   [[nodiscard]] const DeviceCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const lpbus::ParserStats& parser_stats() const noexcept { return parser_.stats(); }
   [[nodiscard]] lpbus::DataFormat format() const noexcept;
+  /// Every output of the transmit mask for the latest sample, in wire units (float, before any 16-bit rounding),
+  /// filled in stream and command mode alike: the CAN output's source (can_runner.hpp), one model for both links.
+  [[nodiscard]] const lpbus::ImuData& last_data() const noexcept { return data_; }
   /// Timestamp the next sample at sensor time t would carry.
   [[nodiscard]] std::uint32_t ticks_at(double t) const noexcept;
   /// u32 of GET_SENSOR_STATUS: bit 0 command mode, bit 1 gyro calibration running.

@@ -67,6 +67,7 @@ class WireTruthWriter {
   /// undetectable: the frame was corrupted but still parses as a valid frame (FaultInjector::last_undetectable()).
   void write(const WireTruth& t, FrameFate fate, std::uint64_t power_cycle, bool undetectable = false);
   [[nodiscard]] Status close();
+  [[nodiscard]] bool is_open() const noexcept { return f_ != nullptr; }
 
  private:
   std::FILE* f_ = nullptr;
