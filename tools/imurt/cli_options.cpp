@@ -10,8 +10,9 @@ void fail_command(const std::string& command, const std::string& what) {
   throw CLI::RuntimeError(1);
 }
 
-void add_port_option(CLI::App& cmd, std::string& port, const std::string& help) {
-  cmd.add_option("--port", port, help)->required();
+void add_port_option(CLI::App& cmd, std::string& port, const std::string& help, bool required) {
+  CLI::Option* o = cmd.add_option("--port", port, help);
+  if (required) o->required();
 }
 
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate, const std::string& rate_help) {

@@ -14,8 +14,8 @@ namespace imurt::cli {
 /// Prints "COMMAND: error: WHAT" to stderr, then fails the subcommand with exit code 1.
 [[noreturn]] void fail_command(const std::string& command, const std::string& what);
 
-/// --port, required.
-void add_port_option(CLI::App& cmd, std::string& port, const std::string& help);
+/// --port, required unless `required` is false (a command that also takes --can IFACE checks "one of" itself).
+void add_port_option(CLI::App& cmd, std::string& port, const std::string& help, bool required = true);
 /// --baud and --rate (stream rate, Hz), defaults shown.
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate,
                            const std::string& rate_help = "Stream rate, Hz");

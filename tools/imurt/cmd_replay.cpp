@@ -5,9 +5,12 @@
 #include <memory>
 #include <string>
 
+#include "can_options.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/can_source/link.hpp"
+#include "imurt/pipeline/can_pipeline.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
 #include "imurt/transport/replay.hpp"
@@ -19,7 +22,8 @@ namespace imurt::cli {
 
 namespace {
 struct ReplayOptions {
-  std::string capture, mask, calib, csv = "-", gyro = "auto", angles;
+  std::string capture, mask, calib, csv = "-", gyro = "auto", angles, format = "capture";
+  CanFlags can;
   int precision = 0;
   std::uint32_t rate = 0;
   double gyr_scale16 = 0;
@@ -30,9 +34,55 @@ struct ReplayOptions {
   fail_command("imurt replay", what);
 }
 
+// A candump -L log of an IG1-CAN through the CAN decoder, the same corrector and the same EuRoC CSV writer.
+void run_replay_candump(const ReplayOptions& o) {
+  using namespace imurt::pipeline;
+  if (!o.mask.empty() || o.precision != 0 || !o.angles.empty() || o.gyr_scale16 > 0 || o.gyro != "auto")
+    fail("--mask, --precision, --angles, --gyro-scale16 and --gyro are LPBUS settings: a candump log takes "
+         "--can-precision, --can-mapping, --can-scales and --gyro-unit");
+  const auto can = can_config(o.can, o.rate != 0 ? o.rate : 100);
+  if (!can) fail(can.error().message);
+  CanPipelineConfig cfg;
+  cfg.source.can = *can;
+  cfg.source.reconnect = false;
+  if (!o.calib.empty()) {
+    auto cal = calib_file::load_calibration(o.calib);
+    if (!cal) fail(cal.error().message);
+    cfg.calibration = *cal;
+  }
+  can_source::CandumpReplayLink link(o.capture, o.pace);
+  CsvOutput csv;
+  if (!csv.open(o.csv)) fail(o.csv + ": cannot create: " + std::strerror(errno));
+  FILE* out = csv.file();
+  std::fprintf(out, "%s\n", kEurocCsvHeader);
+  install_signal_handlers();
+  char line[256];
+  InlineCanPipeline p(link, cfg, [&](const ImuSample& s) {
+    const std::size_t n = format_euroc_line(s, line, sizeof line);
+    std::fwrite(line, 1, n, out);
+    if (stop_signal_received()) p.request_stop();
+  });
+  const Status r = p.run();
+  csv.close();
+  const can_source::CanSourceCounters st = p.source().stats();
+  // Which channels fed acc and gyro, always: the CSV has no room for it.
+  std::fprintf(stderr, "imurt replay: %s: candump log, %s\n", o.capture.c_str(), describe(*can).c_str());
+  if (o.stats) std::fputs(summary(st, nullptr, "imurt replay:   ").c_str(), stderr);
+  if (!r) fail(r.error().message);
+  if (st.decoder.samples == 0)
+    fail(o.capture + ": no complete cycle of " + describe(*can) + " (" + std::to_string(st.decoder.frames) +
+         " frames, " + std::to_string(st.decoder.foreign_node) + " of other nodes, " +
+         std::to_string(st.decoder.other_id) + " of other ids): wrong --can-mode, --can-node-id or --can-start-id?");
+}
+
 void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   if (const Status in_ok = check_input_file(o.capture); !in_ok) fail(in_ok.error().message);
+  if (o.format == "candump") {
+    run_replay_candump(o);
+    return;
+  }
+  if (o.format != "capture") fail("--format '" + o.format + "': expected capture (imurt record, raw dumps) or candump");
   transport::ReplayTransport probe(o.capture);
   if (const Status opened = probe.open(); !opened) fail(opened.error().message);
   const bool raw = probe.is_raw_dump();
@@ -104,12 +154,20 @@ void run_replay(const ReplayOptions& o) {
 void register_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptions>();
   CLI::App* c = app.add_subcommand("replay", "Decode a capture or raw LPBUS dump into corrected EuRoC CSV");
-  c->add_option("capture", o->capture, "Capture file (imurt record) or raw byte dump")->required();
+  c->add_option("capture", o->capture, "Capture file (imurt record), raw byte dump, or candump -L log (--format candump)")
+      ->required();
+  c->add_option("--format", o->format,
+                "capture: an imurt capture or raw LPBUS dump; candump: a candump -L log of an IG1-CAN (imurt record "
+                "--can, can-utils' candump -L, imurt sim --candump), decoded with the --can-* flags")
+      ->capture_default_str();
+  add_can_options(*c, o->can);
   c->add_option("--mask", o->mask, "Transmit mask, hex (required for raw dumps; overrides the capture header)");
   c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")->check(CLI::IsMember({16, 32}));
   c->add_option("--angles", o->angles, "Angle unit of the data: deg or rad (raw dumps default to deg)")
       ->check(CLI::IsMember({"deg", "rad"}));
-  c->add_option("--rate", o->rate, "Stream rate for gap detection (default: from the header, else learned)");
+  c->add_option("--rate", o->rate,
+                "Stream rate for gap detection (default: from the header, else learned; candump: the cycle rate, "
+                "default 100)");
   c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode");
   c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
   c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");

@@ -10,12 +10,15 @@
 #include <string>
 #include <utility>
 
+#include "can_options.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/corrector/fixed_corrector.hpp"
+#include "imurt/can_source/link.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/can_pipeline.hpp"
 #include "imurt/pipeline/online_allan.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
@@ -28,6 +31,8 @@ namespace imurt::cli {
 namespace {
 struct StreamOptions {
   std::string port;
+  std::string can_iface;  ///< --can IFACE: an IG1-CAN on SocketCAN instead of --port
+  CanFlags can;
   std::uint32_t baud = 921600;
   std::uint32_t rate = 100;
   std::string calib;
@@ -94,70 +99,31 @@ class FileWatch {
   fail_command("imurt stream", what);
 }
 
-void run_stream(const StreamOptions& o) {
+std::uint64_t samples_of(const pipeline::ImuPipelineStats& st) {
+  return st.session.samples;
+}
+std::uint64_t samples_of(const pipeline::CanPipelineStats& st) {
+  return st.source.decoder.samples;
+}
+std::string live_of(const pipeline::ImuPipelineStats& st, double rate) {
+  return pipeline::live_line(st.session, st.output_dropped, rate);
+}
+std::string live_of(const pipeline::CanPipelineStats& st, double rate) {
+  return pipeline::live_line(st.source, st.output_dropped, rate);
+}
+std::string summary_of(const pipeline::ImuPipelineStats& st) {
+  return pipeline::summary(st.session, &st, "imurt stream:   ");
+}
+std::string summary_of(const pipeline::CanPipelineStats& st) {
+  return pipeline::summary(st.source, &st, "imurt stream:   ");
+}
+
+// The consumer loop of either pipeline: CSV rows, live line, Allan estimates, calibration reloads, the end.
+template <class P>
+void consume(P& p, const StreamOptions& o, CsvOutput& csv, pipeline::CalibrationReloader& reloader, FileWatch& watch,
+             Nanoseconds t0, Nanoseconds end) {
   using namespace imurt::pipeline;
-  std::string err;
-  ImuPipelineConfig cfg;
-  const auto mask = parse_mask(o.mask);
-  if (!mask) fail(mask.error().message);
-  const auto gyro = parse_gyro(o.gyro);
-  if (!gyro) fail(gyro.error().message);
-  if (!transport::is_supported_baud(o.baud))
-    fail("--baud " + std::to_string(o.baud) +
-         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
-  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
-  cfg.session.format.mask = *mask;
-  cfg.session.format.precision32 = o.precision == 32;
-  cfg.session.format.radians = true;
-  cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
-  cfg.session.gyro = *gyro;
-  cfg.session.stream_rate_hz = o.rate;
-  cfg.session.baud = o.baud;
-  cfg.rt.priority = o.rt_priority;
-  cfg.rt.cpu = o.cpu;
-  cfg.driver_cpu = o.cpu;
-  cfg.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
-  cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
-  if (o.corrector == "fixed") {
-    if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
-    cfg.corrector = corrector::CorrectorKind::kFixed;
-  } else if (o.corrector != "float") {
-    fail("--corrector " + o.corrector + ": expected float or fixed");
-  }
-  // The start-up file passes the same checks as every reload (SIGHUP) later.
-  LoadedCalibration initial;
-  if (!o.calib.empty()) {
-    auto loaded = load_calibration_for(o.calib, cfg.corrector, wire_scales(cfg.session));
-    if (!loaded) fail(loaded.error().message);
-    initial = std::move(*loaded);
-  } else {
-    if (const Status fits = check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session)); !fits)
-      fail("--corrector " + o.corrector + ": " + fits.error().message);
-    initial.loaded_at = calib_file::utc_now_iso8601();
-  }
-  cfg.calibration = initial.cal;
-  CalibrationReloader reloader(std::move(initial), cfg.corrector, wire_scales(cfg.session));
-  CsvOutput csv;
-  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
   FILE* out = csv.file();
-  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
-  FileWatch watch;
-  if (o.calib_watch) {
-    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
-    if (!watch.open(o.calib, err)) fail(err);
-  }
-  auto transport = transport::make_serial_transport(o.port, o.baud);
-  ImuPipeline p(*transport, cfg);
-  const Nanoseconds t0 = monotonic_now();
-  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  if (const Status r = p.start(end); !r) {
-    csv.close();
-    fail(r.error().message);
-  }
-  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
-  const DeviceIdentity& dev = p.session().device();
-  std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
-               dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   // Live Allan statistics: this (normal-priority) consumer thread forwards every corrected sample into the
   // accumulator's own ring; the accumulator runs on its own background thread (calib/allan/online.hpp).
@@ -190,12 +156,12 @@ void run_stream(const StreamOptions& o) {
     if (any && csv.is_stdout()) std::fflush(out);
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
-      const ImuPipelineStats st = p.stats();
+      const auto st = p.stats();
       const double rate =
-          static_cast<double>(st.session.samples - last_samples) * 1e9 / static_cast<double>(now - last_report);
-      last_samples = st.session.samples;
+          static_cast<double>(samples_of(st) - last_samples) * 1e9 / static_cast<double>(now - last_report);
+      last_samples = samples_of(st);
       last_report = now;
-      std::fprintf(stderr, "\r%s   ", live_line(st.session, st.output_dropped, rate).c_str());
+      std::fprintf(stderr, "\r%s   ", live_of(st, rate).c_str());
     }
     if (allan && now - last_allan >= static_cast<Nanoseconds>(o.allan_every * 1e9)) {
       last_allan = now;
@@ -247,23 +213,143 @@ void run_stream(const StreamOptions& o) {
                  allan::summary_text(allan->estimate(o.rate)).c_str());
   }
   csv.close();
-  const ImuPipelineStats st = p.stats();
+  const auto st = p.stats();
   const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
   std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",
-               static_cast<unsigned long long>(st.session.samples), secs,
-               secs > 0 ? static_cast<double>(st.session.samples) / secs : 0.0);
-  std::fputs(summary(st.session, &st, "imurt stream:   ").c_str(), stderr);
+               static_cast<unsigned long long>(samples_of(st)), secs,
+               secs > 0 ? static_cast<double>(samples_of(st)) / secs : 0.0);
+  std::fputs(summary_of(st).c_str(), stderr);
   std::fprintf(stderr, "imurt stream:   %-26s %llu\nimurt stream:   %-26s %llu\n", "calib reloads ok",
                static_cast<unsigned long long>(reloader.reloads_ok()), "calib reloads rejected",
                static_cast<unsigned long long>(reloader.reloads_rejected()));
   if (!p.error().empty()) fail(p.error());
+}
+
+// Calibration at start-up (the same checks as every reload later), then the reloader.
+pipeline::CalibrationReloader make_reloader(const StreamOptions& o, corrector::CorrectorKind kind,
+                                            const corrector::WireScales& scales, corrector::ImuCalibration& cal) {
+  using namespace imurt::pipeline;
+  LoadedCalibration initial;
+  if (!o.calib.empty()) {
+    auto loaded = load_calibration_for(o.calib, kind, scales);
+    if (!loaded) fail(loaded.error().message);
+    initial = std::move(*loaded);
+  } else {
+    if (const Status fits = check_for_corrector(initial.cal, kind, scales); !fits)
+      fail("--corrector " + o.corrector + ": " + fits.error().message);
+    initial.loaded_at = calib_file::utc_now_iso8601();
+  }
+  cal = initial.cal;
+  return CalibrationReloader(std::move(initial), kind, scales);
+}
+
+// An IG1-CAN on a SocketCAN interface: the CAN source (reconnecting) in the same pipeline and consumer loop.
+void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg, const std::string& calib_watch_err) {
+  using namespace imurt::pipeline;
+  const auto can = can_config(o.can, o.rate);
+  if (!can) fail(can.error().message);
+  cfg.source.can = *can;
+  if (cfg.corrector == corrector::CorrectorKind::kFixed && can->precision != can::Precision::k16)
+    fail("--corrector fixed works on the 16-bit wire counts: add --can-precision 16");
+  CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(*can), cfg.calibration);
+  CsvOutput csv;
+  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
+  install_signal_handlers({.reload = true});
+  FileWatch watch;
+  if (o.calib_watch) {
+    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
+    std::string err = calib_watch_err;
+    if (!watch.open(o.calib, err)) fail(err);
+  }
+  can_source::SocketCanLink link(o.can_iface, can_source::SocketCanOptions{can_source::node_ids(*can), true, 0});
+  CanPipeline p(link, cfg);
+  const Nanoseconds t0 = monotonic_now();
+  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  if (const Status r = p.start(end); !r) {
+    csv.close();
+    fail(r.error().message);
+  }
+  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  std::fprintf(stderr, "imurt stream: %s: %s\n", o.can_iface.c_str(), describe(*can).c_str());
+  consume(p, o, csv, reloader, watch, t0, end);
+}
+
+void run_stream(const StreamOptions& o) {
+  using namespace imurt::pipeline;
+  std::string err;
+  if (o.port.empty() == o.can_iface.empty()) fail("give exactly one of --port PORT (LPBUS) or --can IFACE (IG1-CAN)");
+  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
+  PipelineConfig common;
+  common.rt.priority = o.rt_priority;
+  common.rt.cpu = o.cpu;
+  common.driver_cpu = o.cpu;
+  common.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
+  corrector::CorrectorKind kind = corrector::CorrectorKind::kFloat;
+  if (o.corrector == "fixed") {
+    kind = corrector::CorrectorKind::kFixed;
+  } else if (o.corrector != "float") {
+    fail("--corrector " + o.corrector + ": expected float or fixed");
+  }
+  if (!o.can_iface.empty()) {
+    CanPipelineConfig cfg;
+    static_cast<PipelineConfig&>(cfg) = common;
+    cfg.corrector = kind;
+    run_stream_can(o, cfg, err);
+    return;
+  }
+  ImuPipelineConfig cfg;
+  static_cast<PipelineConfig&>(cfg) = common;
+  cfg.corrector = kind;
+  const auto mask = parse_mask(o.mask);
+  if (!mask) fail(mask.error().message);
+  const auto gyro = parse_gyro(o.gyro);
+  if (!gyro) fail(gyro.error().message);
+  if (!transport::is_supported_baud(o.baud))
+    fail("--baud " + std::to_string(o.baud) +
+         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
+  cfg.session.format.mask = *mask;
+  cfg.session.format.precision32 = o.precision == 32;
+  cfg.session.format.radians = true;
+  cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
+  cfg.session.gyro = *gyro;
+  cfg.session.stream_rate_hz = o.rate;
+  cfg.session.baud = o.baud;
+  cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
+  if (kind == corrector::CorrectorKind::kFixed && o.precision != 16)
+    fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
+  CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(cfg.session), cfg.calibration);
+  CsvOutput csv;
+  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
+  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
+  FileWatch watch;
+  if (o.calib_watch) {
+    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
+    if (!watch.open(o.calib, err)) fail(err);
+  }
+  auto transport = transport::make_serial_transport(o.port, o.baud);
+  ImuPipeline p(*transport, cfg);
+  const Nanoseconds t0 = monotonic_now();
+  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  if (const Status r = p.start(end); !r) {
+    csv.close();
+    fail(r.error().message);
+  }
+  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  const DeviceIdentity& dev = p.session().device();
+  std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
+               dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
+  consume(p, o, csv, reloader, watch, t0, end);
 }
 }  // namespace
 
 void register_stream(CLI::App& app) {
   auto o = std::make_shared<StreamOptions>();
   CLI::App* c = app.add_subcommand("stream", "Configure the device and stream corrected samples as EuRoC CSV");
-  add_port_option(*c, o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)");
+  add_port_option(*c, o->port, "Serial port or pty (e.g. /dev/ttyUSB0, or the simulator's link)", false);
+  c->add_option("--can", o->can_iface,
+                "IG1-CAN on this SocketCAN interface (e.g. can0, vcan0) instead of --port: the device is configured "
+                "over its serial port beforehand; --can-* say what it sends (docs/can.md)");
+  add_can_options(*c, o->can);
   add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "
