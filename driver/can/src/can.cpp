@@ -295,6 +295,7 @@ void Decoder::restart() noexcept {
   next_ = 0;
   discarding_ = false;
   synced_ = false;
+  highest_ = -1;
   broken_since_ = 0;
   have_last_ = false;
   last_rx_ = 0;
@@ -403,6 +404,7 @@ bool Decoder::feed(const Frame& f, ImuSample& out) noexcept {
   cycle_rx_ = f.rx_time_ns;
   if (next_ < kFramesPerCycle) return false;
   next_ = 0;
+  highest_ = -1;
   finish(out);
   return true;
 }

@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <array>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -71,6 +72,11 @@ Expected<CanRunResult> run_can_simulation(const SimConfig& cfg_in, const CanRunO
   if (fc.foreign_node > 127 || (fc.foreign_node != 0 && fc.foreign_node == opt.can.node_id))
     return fail("--can-foreign-node " + std::to_string(fc.foreign_node) + ": expected 1..127, not the node id " +
                 std::to_string(opt.can.node_id));
+  if (fc.foreign_node != 0 && opt.can.mode == can::Mode::kSequential &&
+      std::abs(static_cast<int>(fc.foreign_node) - static_cast<int>(opt.can.node_id)) < can::kFramesPerCycle)
+    return fail("--can-foreign-node " + std::to_string(fc.foreign_node) + ": in sequential mode its ids (start id + " +
+                std::to_string(fc.foreign_node) + " .. + 3) overlap those of node " + std::to_string(opt.can.node_id) +
+                ": expected a node id at least 4 apart");
   if (!(opt.jitter_s >= 0) || !std::isfinite(opt.jitter_s)) return fail("--can-jitter: expected seconds >= 0");
   if (std::fabs(cfg_in.rate_hz - opt.can.rate_hz) > 1e-9)
     return fail("--rate " + std::to_string(cfg_in.rate_hz) + ": the CAN output needs a whole rate of 1..1000 Hz");

@@ -1,7 +1,6 @@
 // Input-taking commands (allan, replay, calib six-face / multi-pose) on a missing or unreadable input: the message
 // names the file and the reason (errno text) and the exit code is non-zero.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -10,33 +9,16 @@
 #include <string>
 #include <vector>
 
-#ifndef IMURT_CLI
-#error "needs IMURT_CLI, the path of the imurt executable"
-#endif
+#include "cli_run.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using imurt::test::CliRun;
 
-// Arguments are test-made paths and flags (no quotes or spaces), joined for the shell.
 CliRun run(const std::vector<std::string>& args) {
-  std::string cmd = IMURT_CLI;
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1 </dev/null";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-  return r;
+  return imurt::test::run_cli(args);
 }
 
 class CliInputs : public ::testing::Test {

@@ -235,7 +235,7 @@ class Decoder {
   int next_ = 0;             // frame index expected next
   bool discarding_ = false;  // a broken cycle: wait for the next frame 0
   bool synced_ = false;      // a frame 0 was seen since the start / restart()
-  int highest_ = 0;          // highest frame index seen in this cycle
+  int highest_ = -1;         // highest frame index seen in this cycle (-1: none yet)
   std::uint64_t broken_since_ = 0;
   bool have_last_ = false;
   std::int64_t index_ = 0;

@@ -1,0 +1,80 @@
+// The --can-* flags refuse bad values naming the flag and the accepted range (exit 1, docs/errors.md); the
+// SocketCAN paths fail with the interface and errno when the interface cannot be opened.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "cli_run.hpp"
+#include "temp_files.hpp"
+
+namespace {
+
+struct Bad {
+  std::vector<std::string> flags;
+  const char* says;
+};
+
+}  // namespace
+
+TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
+  const std::string log = imurt::test::temp_path("can_cli", "a.log");
+  ASSERT_EQ(imurt::test::run_cli({"sim", "--candump", log, "--duration", "0.1"}).exit_code, 0);
+  const std::vector<Bad> bad = {
+      {{"--can-mode", "j1939"}, "--can-mode 'j1939': expected canopen or sequential"},
+      {{"--can-node-id", "0"}, "--can-node-id '0': expected 1..127"},
+      {{"--can-node-id", "128"}, "--can-node-id '128': expected 1..127"},
+      {{"--can-node-id", "x"}, "--can-node-id 'x': expected 1..127"},
+      {{"--can-start-id", "0x800"}, "--can-start-id '0x800': expected 0..0x7FF"},
+      {{"--can-mode", "sequential", "--can-start-id", "0x7FE"}, "--can-start-id 2046 with node id 1"},
+      {{"--can-precision", "24"}, "--can-precision '24': expected 16 or 32"},
+      {{"--can-mapping", "1,2,99"}, "--can-mapping '1,2,99': channel 3 '99': expected an IG1 code 0..45"},
+      {{"--can-precision", "32", "--can-mapping", "1,2,3,7,8,9,0,0,45"}, "channel 9 (temperature) does not travel"},
+      {{"--can-mapping", "44,45"}, "--can-mapping: maps no complete acc or gyro triad"},
+      {{"--can-scales", "acc=0"}, "--can-scales 'acc=0': expected KEY=VALUE with a finite VALUE > 0"},
+      {{"--can-scales", "acc=inf"}, "--can-scales 'acc=inf'"},
+      {{"--can-scales", "spin=2"}, "unknown key 'spin'"},
+      {{"--gyro-unit", "grad"}, "--gyro-unit 'grad': expected deg or rad"},
+      {{"--rate", "2000"}, "--rate 2000"},
+  };
+  for (const Bad& b : bad) {
+    for (const char* cmd : {"replay", "sim"}) {
+      std::vector<std::string> args = {cmd};
+      if (std::string(cmd) == "replay") {
+        args.insert(args.end(), {log, "--format", "candump"});
+      } else {
+        args.insert(args.end(), {"--candump", imurt::test::temp_path("can_cli", "b.log"), "--duration", "0.1"});
+      }
+      args.insert(args.end(), b.flags.begin(), b.flags.end());
+      const imurt::test::CliRun r = imurt::test::run_cli(args);
+      EXPECT_EQ(r.exit_code, 1) << cmd << " " << b.flags[0] << ": " << r.output;
+      EXPECT_NE(r.output.find(b.says), std::string::npos) << cmd << ": " << r.output;
+    }
+  }
+  const imurt::test::CliRun fd = imurt::test::run_cli({"sim", "--candump", log, "--duration", "0.1", "--can-mode",
+                                                       "sequential", "--can-foreign-node", "2"});
+  EXPECT_EQ(fd.exit_code, 1);
+  EXPECT_NE(fd.output.find("overlap"), std::string::npos) << fd.output;
+  const imurt::test::CliRun both = imurt::test::run_cli({"stream", "--port", "/dev/null", "--can", "vcan0"});
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.output.find("exactly one of --port"), std::string::npos) << both.output;
+  const imurt::test::CliRun fmt = imurt::test::run_cli({"replay", log, "--format", "asc"});
+  EXPECT_EQ(fmt.exit_code, 1);
+  EXPECT_NE(fmt.output.find("--format 'asc': expected capture"), std::string::npos) << fmt.output;
+}
+
+TEST(CanCli, SocketCanFailuresNameTheInterfaceAndTheReason) {
+  // Here (no AF_CAN) the socket itself fails; on a kernel with CAN the interface does not exist. Either way the
+  // message names the interface and the errno text, and the command fails.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"stream", "--can", "imurtnone0", "--duration", "0.2"},
+        std::vector<std::string>{"record", "--can", "imurtnone0", "-o", imurt::test::temp_path("can_cli", "r.log")},
+        std::vector<std::string>{"sim", "--can", "imurtnone0", "--duration", "0.2"}}) {
+    const imurt::test::CliRun r = imurt::test::run_cli(args);
+    EXPECT_EQ(r.exit_code, 1) << args[0] << ": " << r.output;
+    EXPECT_NE(r.output.find("imurtnone0: "), std::string::npos) << r.output;
+    const bool no_af = r.output.find("Address family not supported") != std::string::npos;
+    const bool no_dev = r.output.find("no such CAN interface: No such device") != std::string::npos;
+    EXPECT_TRUE(no_af || no_dev) << r.output;
+  }
+}
