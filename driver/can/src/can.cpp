@@ -296,10 +296,6 @@ void Decoder::restart() noexcept {
   discarding_ = false;
   synced_ = false;
   highest_ = -1;
-  broken_since_ = 0;
-  have_last_ = false;
-  last_rx_ = 0;
-  clock_.reset();
 }
 
 void Decoder::break_cycle() noexcept {

@@ -213,7 +213,8 @@ class Decoder {
   /// Feeds one frame. Returns true when it completed a sample (then *out holds it; sequence counts samples from 0,
   /// advancing by 1 + missing as the serial session's does). No allocation.
   bool feed(const Frame& f, ImuSample& out) noexcept;
-  /// Forgets a partial cycle and the time model (after a reconnect); counters and heartbeat stay.
+  /// Forgets a partial cycle (after a reconnect: the next cycle starts at a frame 0, unnoticed mid-cycle frames are
+  /// no fault). The time model continues: the receive times count the cycles lost in the outage (a gap).
   void restart() noexcept;
 
   [[nodiscard]] const DecoderCounters& counters() const noexcept { return c_; }

@@ -2,8 +2,8 @@
 // transport. connect() opens the link; stream() reads frames in batches, feeds can::Decoder (cycle assembly, the
 // index x period clock model through clock::ClockMapper) and hands every sample to the sink. A live link that goes
 // down (interface down, removed) is closed and reopened with backoff, like the serial unplug path; the decoder
-// then restarts its cycle and time model (the sample index continues from the receive times). A replay ends at the
-// end of its log. Configuration stays on the serial port: the source only listens.
+// then restarts its cycle assembly, and the sample index continues from the receive times (the outage is a gap).
+// A replay ends at the end of its log. Configuration stays on the serial port: the source only listens.
 // Thread context: connect()/stream() on the driver thread; stats() and request_stop() from any thread. After
 // connect(), no allocation, lock, exception or log per frame.
 #pragma once
