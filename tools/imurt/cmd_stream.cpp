@@ -33,6 +33,8 @@ struct StreamOptions {
   std::string port;
   std::string can_iface;  ///< --can IFACE: an IG1-CAN on SocketCAN instead of --port
   CanFlags can;
+  bool set_can_output = false;  ///< --port with --set-can-output: write the --can-* settings to the device
+  std::uint32_t can_heartbeat = 1, can_bitrate = 500;
   std::uint32_t baud = 921600;
   std::uint32_t rate = 100;
   std::string calib;
@@ -317,6 +319,25 @@ void run_stream(const StreamOptions& o) {
   cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
   if (kind == corrector::CorrectorKind::kFixed && o.precision != 16)
     fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
+  if (o.set_can_output) {
+    const auto can = can_config(o.can, o.rate);
+    if (!can) fail(can.error().message);
+    if (o.can_heartbeat != 0 && o.can_heartbeat != 1 && o.can_heartbeat != 2 && o.can_heartbeat != 5 &&
+        o.can_heartbeat != 10)
+      fail("--can-heartbeat " + std::to_string(o.can_heartbeat) + ": expected 0, 1, 2, 5 or 10");
+    if (o.can_bitrate != 125 && o.can_bitrate != 250 && o.can_bitrate != 500 && o.can_bitrate != 800 &&
+        o.can_bitrate != 1000)
+      fail("--can-bitrate " + std::to_string(o.can_bitrate) + ": expected 125, 250, 500, 800 or 1000 (kbit/s)");
+    session::CanOutputSettings out;
+    out.mode = static_cast<std::uint32_t>(can->mode);
+    out.start_id = can->start_id;
+    out.precision = static_cast<std::uint32_t>(can->precision);
+    out.baud_kbps = o.can_bitrate;
+    out.heartbeat = o.can_heartbeat;
+    for (std::size_t i = 0; i < out.mapping.size(); ++i) out.mapping[i] = can->mapping[i];
+    out.node_id = can->node_id;
+    cfg.session.can_output = out;
+  }
   CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(cfg.session), cfg.calibration);
   CsvOutput csv;
   if (!csv.open(o.csv)) fail("cannot create " + o.csv);
@@ -350,6 +371,12 @@ void register_stream(CLI::App& app) {
                 "IG1-CAN on this SocketCAN interface (e.g. can0, vcan0) instead of --port: the device is configured "
                 "over its serial port beforehand; --can-* say what it sends (docs/can.md)");
   add_can_options(*c, o->can);
+  c->add_flag("--set-can-output", o->set_can_output,
+              "With --port: also write the --can-* settings, --can-heartbeat and --can-bitrate into the device's CAN "
+              "output registers during the handshake (LPBUS 110-121; the node id is the device's IMU id, checked)");
+  c->add_option("--can-heartbeat", o->can_heartbeat, "With --set-can-output: heartbeat code 0, 1, 2, 5, 10")
+      ->capture_default_str();
+  c->add_option("--can-bitrate", o->can_bitrate, "With --set-can-output: CAN bit rate, kbit/s")->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "

@@ -87,11 +87,13 @@ SessionStats Session::stats() const noexcept {
 // ---- handshake --------------------------------------------------------------------------------------------------
 
 Session::Reply Session::request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply,
-                                std::size_t& reply_len) {
-  std::array<std::uint8_t, lpbus::frame_size(8)> out{};
-  const std::size_t n = value ? lpbus::encode_command_u32(cfg_.sensor_id, cmd, *value, out)
-                              : lpbus::encode_command(cfg_.sensor_id, cmd, out);
-  const bool is_get = !value && cmd != lpbus::Command::kGotoCommandMode && cmd != lpbus::Command::kGotoStreamMode;
+                                std::size_t& reply_len, const std::array<std::uint32_t, 16>* mapping) {
+  std::array<std::uint8_t, lpbus::frame_size(64)> out{};
+  const std::size_t n = mapping ? lpbus::encode_command_can_mapping(cfg_.sensor_id, *mapping, out)
+                        : value ? lpbus::encode_command_u32(cfg_.sensor_id, cmd, *value, out)
+                                : lpbus::encode_command(cfg_.sensor_id, cmd, out);
+  const bool is_get =
+      !value && !mapping && cmd != lpbus::Command::kGotoCommandMode && cmd != lpbus::Command::kGotoStreamMode;
   for (int attempt = 0; attempt <= cfg_.retries; ++attempt) {
     if (attempt > 0) ++local_.retries;
     const Nanoseconds deadline = monotonic_now() + cfg_.ack_timeout_ns;
@@ -219,11 +221,51 @@ Status Session::handshake() {
                   " tries");
     return fail_io(r, s.cmd);
   }
+  if (cfg_.can_output) {
+    if (Status can = configure_can_output(where); !can) return can;
+  }
   len = 0;
   r = request(lpbus::Command::kGotoStreamMode, nullptr, buf, len);
   if (r == Reply::kTimeout || r == Reply::kNack)
     return fail(std::string(r == Reply::kNack ? "device refused" : "no ACK for") + " GOTO_STREAM_MODE on " + where);
   if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoStreamMode);
+  return {};
+}
+
+// The CAN output registers (LPBUS 110-121), in command mode; GET_IMU_ID checks the node id the listener expects.
+Status Session::configure_can_output(const std::string& where) {
+  const CanOutputSettings& c = *cfg_.can_output;
+  std::uint8_t buf[64];
+  std::size_t len = sizeof buf;
+  Reply r = request(lpbus::Command::kGetImuId, nullptr, buf, len);
+  if (r == Reply::kValue) {
+    const auto id = lpbus::decode_u32(std::span<const std::uint8_t>(buf, len));
+    if (id && *id != c.node_id)
+      return fail("device on " + where + " has IMU id " + std::to_string(*id) + " (its CAN node id), not " +
+                  std::to_string(c.node_id) + ": give --can-node-id " + std::to_string(*id));
+  }
+  struct Set {
+    lpbus::Command cmd;
+    std::uint32_t value;
+  } sets[] = {{lpbus::Command::kSetCanMode, c.mode},
+              {lpbus::Command::kSetCanStartId, c.start_id},
+              {lpbus::Command::kSetCanDataPrecision, c.precision},
+              {lpbus::Command::kSetCanBaudrate, c.baud_kbps},
+              {lpbus::Command::kSetCanHeartbeat, c.heartbeat},
+              {lpbus::Command::kSetCanMapping, 0}};
+  for (auto& s : sets) {
+    len = 0;
+    const bool is_mapping = s.cmd == lpbus::Command::kSetCanMapping;
+    r = request(s.cmd, is_mapping ? nullptr : &s.value, buf, len, is_mapping ? &c.mapping : nullptr);
+    if (r == Reply::kAck) continue;
+    char value[16] = "";
+    if (!is_mapping) std::snprintf(value, sizeof value, " %u", s.value);
+    std::string what = cmd_name(s.cmd);
+    what.append(value);
+    if (r == Reply::kNack) return fail("device on " + where + " refused " + what + " (NACK)");
+    if (r == Reply::kTimeout) return fail("no ACK for " + what + " from " + where);
+    return fail((r == Reply::kHangup ? "device hung up during " : "I/O error during ") + what + " on " + where);
+  }
   return {};
 }
 

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -28,6 +29,19 @@ namespace imurt::session {
 /// Default transmit mask: acc raw + gyro I raw + temperature.
 inline constexpr std::uint32_t kDefaultMask =
     (1u << lpbus::kAccRaw) | (1u << lpbus::kGyrIRaw) | (1u << lpbus::kTemperature);
+
+/// The IG1-CAN's CAN output registers, written over the serial port during the handshake (configuration stays on
+/// the serial port: docs/can.md). The CAN node id is the device's IMU id (SET_IMU_ID), which the session leaves as
+/// it is and reads back (GET_IMU_ID) so a mismatch with the CAN listener's node id is reported.
+struct CanOutputSettings {
+  std::uint32_t mode = 0;                   ///< SET_CAN_MODE (116): 0 CANopen, 1 sequential
+  std::uint32_t start_id = 0x514;           ///< SET_CAN_START_ID (110)
+  std::uint32_t precision = 0;              ///< SET_CAN_DATA_PRECISION (114): 0 16-bit, 1 32-bit
+  std::uint32_t baud_kbps = 500;            ///< SET_CAN_BAUDRATE (112): 125, 250, 500, 800, 1000
+  std::uint32_t heartbeat = 1;              ///< SET_CAN_HEARTBEAT (120): 0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s
+  std::array<std::uint32_t, 16> mapping{};  ///< SET_CAN_MAPPING (118): IG1 channel codes 0..45
+  std::uint32_t node_id = 1;                ///< expected GET_IMU_ID (33); the session fails when it differs
+};
 
 struct SessionConfig {
   std::uint16_t sensor_id = 1;  ///< id written into host frames (the sensor's default id)
@@ -53,6 +67,8 @@ struct SessionConfig {
   /// data comes (a stall) it waits for the next byte as in the default mode. At most poll_interval_ns.
   Nanoseconds read_period_ns = 0;
   clock::ClockMapperConfig clock{};  ///< stream_rate_hz is filled from stream_rate_hz
+  /// Set: the handshake also writes the CAN output registers (an IG1-CAN configured over its serial port).
+  std::optional<CanOutputSettings> can_output;
 };
 
 enum class SessionState : std::uint8_t {
@@ -168,8 +184,10 @@ class Session final : public SampleSource {
 
  private:
   enum class Reply : std::uint8_t { kAck, kNack, kValue, kTimeout, kHangup, kIoError };
-  Reply request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply, std::size_t& reply_len);
+  Reply request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply, std::size_t& reply_len,
+                const std::array<std::uint32_t, 16>* mapping = nullptr);
   Status handshake();
+  Status configure_can_output(const std::string& where);
   void process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept;
   void publish() noexcept;
   void set_state(SessionState s) noexcept;
