@@ -11,7 +11,7 @@ namespace imurt::test {
 
 /// The four frames of one cycle carrying `values` (wire units per channel), received at rx_ns + j * 100 us.
 inline std::array<can::Frame, can::kFramesPerCycle> can_cycle(const can::CanConfig& cfg,
-                                                               const can::ChannelValues& values, Nanoseconds rx_ns) {
+                                                              const can::ChannelValues& values, Nanoseconds rx_ns) {
   std::array<can::Frame, can::kFramesPerCycle> f{};
   can::encode_cycle(values, cfg, f);
   for (int j = 0; j < can::kFramesPerCycle; ++j) f[static_cast<std::size_t>(j)].rx_time_ns = rx_ns + j * 100'000;

@@ -75,8 +75,8 @@ inline int vcan_add(const std::string& name) {
   Request r = link_request(RTM_NEWLINK, NLM_F_CREATE | NLM_F_EXCL, name);
   rtattr* info = add_attr(r, IFLA_LINKINFO, nullptr, 0);
   add_attr(r, IFLA_INFO_KIND, "vcan", 4);
-  info->rta_len = static_cast<unsigned short>(reinterpret_cast<char*>(&r) + r.nh.nlmsg_len -
-                                              reinterpret_cast<char*>(info));
+  info->rta_len =
+      static_cast<unsigned short>(reinterpret_cast<char*>(&r) + r.nh.nlmsg_len - reinterpret_cast<char*>(info));
   const int e = talk(r);
   return e == EEXIST ? 0 : e;
 }

@@ -54,7 +54,8 @@ void decode(benchmark::State& state, can::Mode mode, can::Precision precision, b
     benchmark::DoNotOptimize(s);
     if (++i == frames.size()) i = 0;
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["samples"] = static_cast<double>(samples);
 }
 
@@ -88,7 +89,8 @@ void BM_CandumpParseLine(benchmark::State& state) {
     benchmark::DoNotOptimize(can::parse_line(lines[i], f, iface));
     if (++i == lines.size()) i = 0;
   }
-  state.counters["lines_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["lines_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CandumpParseLine);
 

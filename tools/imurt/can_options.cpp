@@ -21,14 +21,16 @@ bool parse_uint(const std::string& text, std::uint32_t& out) {
 }  // namespace
 
 void add_can_options(CLI::App& cmd, CanFlags& f) {
-  cmd.add_option("--can-mode", f.mode, "CAN output mode: canopen (TPDO1-4 at 0x180/0x280/0x380/0x480 + node id) or "
-                                       "sequential (start id + node id .. + 3)")
+  cmd.add_option("--can-mode", f.mode,
+                 "CAN output mode: canopen (TPDO1-4 at 0x180/0x280/0x380/0x480 + node id) or "
+                 "sequential (start id + node id .. + 3)")
       ->capture_default_str();
   cmd.add_option("--can-node-id", f.node_id, "CAN node id (the IMU id), 1..127")->capture_default_str();
   cmd.add_option("--can-start-id", f.start_id, "Sequential mode: the start id (0x-hex or decimal), 0..0x7FF")
       ->capture_default_str();
-  cmd.add_option("--can-precision", f.precision, "CAN data precision: 16 (int16, 4 channels per frame) or 32 "
-                                                 "(float32, 2 per frame, channels 1-8 only)")
+  cmd.add_option("--can-precision", f.precision,
+                 "CAN data precision: 16 (int16, 4 channels per frame) or 32 "
+                 "(float32, 2 per frame, channels 1-8 only)")
       ->capture_default_str();
   cmd.add_option("--can-mapping", f.mapping,
                  "Channel mapping C1,...,C16 (IG1 codes 0-45, fewer than 16 fill with 0; default 1,2,3,7,8,9,45: acc "

@@ -72,7 +72,8 @@ void run_record_can(const RecordOptions& o) {
   link.close();
   const std::uint64_t lines = log.lines();
   if (const Status s = log.close(); !s) fail(s.error().message);
-  std::fprintf(stderr, "imurt record: %llu frames recorded into %s (interface down %llu times, reopened %llu, %llu "
+  std::fprintf(stderr,
+               "imurt record: %llu frames recorded into %s (interface down %llu times, reopened %llu, %llu "
                "read errors)\n",
                static_cast<unsigned long long>(lines), o.output.c_str(), static_cast<unsigned long long>(downs),
                static_cast<unsigned long long>(reopens), static_cast<unsigned long long>(errors));

@@ -38,8 +38,9 @@ struct ReplayOptions {
 void run_replay_candump(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   if (!o.mask.empty() || o.precision != 0 || !o.angles.empty() || o.gyr_scale16 > 0 || o.gyro != "auto")
-    fail("--mask, --precision, --angles, --gyro-scale16 and --gyro are LPBUS settings: a candump log takes "
-         "--can-precision, --can-mapping, --can-scales and --gyro-unit");
+    fail(
+        "--mask, --precision, --angles, --gyro-scale16 and --gyro are LPBUS settings: a candump log takes "
+        "--can-precision, --can-mapping, --can-scales and --gyro-unit");
   const auto can = can_config(o.can, o.rate != 0 ? o.rate : 100);
   if (!can) fail(can.error().message);
   CanPipelineConfig cfg;
@@ -154,7 +155,8 @@ void run_replay(const ReplayOptions& o) {
 void register_replay(CLI::App& app) {
   auto o = std::make_shared<ReplayOptions>();
   CLI::App* c = app.add_subcommand("replay", "Decode a capture or raw LPBUS dump into corrected EuRoC CSV");
-  c->add_option("capture", o->capture, "Capture file (imurt record), raw byte dump, or candump -L log (--format candump)")
+  c->add_option("capture", o->capture,
+                "Capture file (imurt record), raw byte dump, or candump -L log (--format candump)")
       ->required();
   c->add_option("--format", o->format,
                 "capture: an imurt capture or raw LPBUS dump; candump: a candump -L log of an IG1-CAN (imurt record "

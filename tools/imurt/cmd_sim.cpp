@@ -207,7 +207,8 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--candump", a->candump,
                   "IG1-CAN output: write the CAN frames of the same model as a candump -L log to FILE (as fast as "
                   "possible); --truth then has one row per cycle (docs/can.md)");
-  cmd->add_option("--can", a->can_iface, "IG1-CAN output: send the CAN frames on this SocketCAN interface in real time");
+  cmd->add_option("--can", a->can_iface,
+                  "IG1-CAN output: send the CAN frames on this SocketCAN interface in real time");
   add_can_options(*cmd, a->can);
   cmd->add_option("--can-iface-name", a->can_log_iface, "Interface name on the candump log's lines (default can0)");
   cmd->add_option("--can-heartbeat", a->can_heartbeat,

@@ -38,16 +38,29 @@ constexpr std::array<Range, 16> kRanges = {{
 }};
 
 constexpr std::array<std::string_view, lpbus::kOutputCount> kKeys = {
-    "acc_raw",      "acc_calibrated", "gyro_i_raw",       "gyro_ii_raw", "gyro_i_bias", "gyro_ii_bias",
-    "gyro_i_align", "gyro_ii_align",  "mag_raw",          "mag_calibrated",
-    "angular_velocity", "quaternion", "euler",            "linear_acc",  "pressure",    "",
+    "acc_raw",     "acc_calibrated", "gyro_i_raw",       "gyro_ii_raw",
+    "gyro_i_bias", "gyro_ii_bias",   "gyro_i_align",     "gyro_ii_align",
+    "mag_raw",     "mag_calibrated", "angular_velocity", "quaternion",
+    "euler",       "linear_acc",     "pressure",         "",
     "temperature"};
 
-constexpr std::array<std::string_view, lpbus::kOutputCount> kNames = {
-    "acc raw",        "acc calibrated",   "gyro I raw",        "gyro II raw",       "gyro I bias-calibrated",
-    "gyro II bias-calibrated", "gyro I alignment-calibrated", "gyro II alignment-calibrated", "mag raw",
-    "mag calibrated", "angular velocity", "quaternion",        "Euler angles",      "linear acceleration",
-    "pressure",       "altitude",         "temperature"};
+constexpr std::array<std::string_view, lpbus::kOutputCount> kNames = {"acc raw",
+                                                                      "acc calibrated",
+                                                                      "gyro I raw",
+                                                                      "gyro II raw",
+                                                                      "gyro I bias-calibrated",
+                                                                      "gyro II bias-calibrated",
+                                                                      "gyro I alignment-calibrated",
+                                                                      "gyro II alignment-calibrated",
+                                                                      "mag raw",
+                                                                      "mag calibrated",
+                                                                      "angular velocity",
+                                                                      "quaternion",
+                                                                      "Euler angles",
+                                                                      "linear acceleration",
+                                                                      "pressure",
+                                                                      "altitude",
+                                                                      "temperature"};
 
 bool is_gyro_ii(int output) noexcept {
   return output == lpbus::kGyrIIRaw || output == lpbus::kGyrIIBiasCalibrated || output == lpbus::kGyrIIAlignCalibrated;
@@ -110,7 +123,8 @@ Scales16 default_scales16(GyroUnit unit) noexcept {
   fmt.precision32 = false;
   fmt.radians = unit == GyroUnit::kRad;
   Scales16 s{};
-  for (int b = 0; b < static_cast<int>(lpbus::kOutputCount); ++b) s[static_cast<std::size_t>(b)] = lpbus::scale16(b, fmt);
+  for (int b = 0; b < static_cast<int>(lpbus::kOutputCount); ++b)
+    s[static_cast<std::size_t>(b)] = lpbus::scale16(b, fmt);
   return s;
 }
 
@@ -120,8 +134,7 @@ std::string_view scale_key(int output) noexcept {
 }
 
 Status validate(const CanConfig& cfg) {
-  if (cfg.node_id < 1 || cfg.node_id > 127)
-    return fail(cfg_text("--can-node-id", cfg.node_id) + ": expected 1..127");
+  if (cfg.node_id < 1 || cfg.node_id > 127) return fail(cfg_text("--can-node-id", cfg.node_id) + ": expected 1..127");
   if (cfg.mode == Mode::kSequential && cfg.start_id + cfg.node_id + kFramesPerCycle - 1 > kSffMask) {
     return fail(cfg_text("--can-start-id", cfg.start_id) + " with node id " + std::to_string(cfg.node_id) +
                 ": the last frame id exceeds 0x7FF (expected start id + node id + 3 <= 0x7FF)");
@@ -156,8 +169,7 @@ Expected<std::array<std::uint8_t, kChannels>> parse_mapping(std::string_view tex
   while (pos <= text.size()) {
     const std::size_t comma = std::min(text.find(',', pos), text.size());
     const std::string_view item = text.substr(pos, comma - pos);
-    if (c >= kChannels)
-      return fail("--can-mapping '" + std::string(text) + "': more than 16 channels");
+    if (c >= kChannels) return fail("--can-mapping '" + std::string(text) + "': more than 16 channels");
     unsigned v = 0;
     const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
     if (item.empty() || ec != std::errc() || end != item.data() + item.size() || v > kMaxCode)
@@ -233,9 +245,10 @@ Feeds derive_feeds(const CanConfig& cfg) noexcept {
     auto& w = where[static_cast<std::size_t>(ci.output)][static_cast<std::size_t>(ci.component)];
     if (w < 0) w = static_cast<std::int8_t>(c);  // the first channel carrying it
   }
-  auto triad = [&](int output) { return where[static_cast<std::size_t>(output)][2] >= 0 &&
-                                        where[static_cast<std::size_t>(output)][1] >= 0 &&
-                                        where[static_cast<std::size_t>(output)][0] >= 0; };
+  auto triad = [&](int output) {
+    return where[static_cast<std::size_t>(output)][2] >= 0 && where[static_cast<std::size_t>(output)][1] >= 0 &&
+           where[static_cast<std::size_t>(output)][0] >= 0;
+  };
   Feeds f;
   for (int o : {lpbus::kAccCalibrated, lpbus::kAccRaw}) {
     if (triad(o)) {

@@ -155,10 +155,9 @@ LineStatus parse_line(std::string_view line, Frame& out, std::string_view& iface
 std::size_t format_line(const Frame& f, Nanoseconds realtime_ns, std::string_view iface, char* buf,
                         std::size_t size) noexcept {
   if (iface.size() > 15 || iface.empty() || realtime_ns < 0 || size < kMaxLineSize) return 0;
-  const int head = std::snprintf(buf, size, "(%010lld.%06lld) %.*s ",
-                                 static_cast<long long>(realtime_ns / 1'000'000'000LL),
-                                 static_cast<long long>(realtime_ns % 1'000'000'000LL / 1000),
-                                 static_cast<int>(iface.size()), iface.data());
+  const int head = std::snprintf(
+      buf, size, "(%010lld.%06lld) %.*s ", static_cast<long long>(realtime_ns / 1'000'000'000LL),
+      static_cast<long long>(realtime_ns % 1'000'000'000LL / 1000), static_cast<int>(iface.size()), iface.data());
   if (head < 0) return 0;
   std::size_t n = static_cast<std::size_t>(head);
   auto put_id = [&](std::uint32_t id, int digits) {

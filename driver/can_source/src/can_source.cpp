@@ -42,7 +42,8 @@ bool CanSource::reopen(Nanoseconds end_time_ns) {
   Nanoseconds backoff = cfg_.backoff_initial_ns;
   while (!stop_requested()) {
     const Nanoseconds wake = monotonic_now() + backoff;
-    while (!stop_requested() && monotonic_now() < wake) sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
+    while (!stop_requested() && monotonic_now() < wake)
+      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
     if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
     if (link_.open()) {
       ++local_.reconnects;

@@ -61,12 +61,14 @@ const char* to_string(LinkStatus s) noexcept {
 
 std::vector<std::uint32_t> node_ids(const can::CanConfig& cfg) {
   std::vector<std::uint32_t> ids;
+  ids.reserve(can::kFramesPerCycle + 1);
   for (int j = 0; j < can::kFramesPerCycle; ++j) ids.push_back(can::frame_id(cfg, j));
   ids.push_back(can::heartbeat_id(cfg));
   return ids;
 }
 
-SocketCanLink::SocketCanLink(std::string iface, SocketCanOptions opt) : iface_(std::move(iface)), opt_(std::move(opt)) {}
+SocketCanLink::SocketCanLink(std::string iface, SocketCanOptions opt)
+    : iface_(std::move(iface)), opt_(std::move(opt)) {}
 
 Status SocketCanLink::open() {
   close();
@@ -91,7 +93,8 @@ Status SocketCanLink::open() {
   if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) return bail("no such CAN interface");
   if (!opt_.ids.empty()) {
     std::vector<can_filter> filters;
-    for (std::uint32_t id : opt_.ids) filters.push_back({id & CAN_SFF_MASK, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+    for (std::uint32_t id : opt_.ids)
+      filters.push_back({id & CAN_SFF_MASK, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
     if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
                      static_cast<socklen_t>(filters.size() * sizeof(can_filter))) < 0)
       return bail("CAN_RAW_FILTER");

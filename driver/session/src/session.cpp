@@ -253,18 +253,20 @@ Status Session::configure_can_output(const std::string& where) {
               {lpbus::Command::kSetCanBaudrate, c.baud_kbps},
               {lpbus::Command::kSetCanHeartbeat, c.heartbeat},
               {lpbus::Command::kSetCanMapping, 0}};
+  auto refused = [&where](Reply why, lpbus::Command cmd, const std::uint32_t* value) -> Status {
+    char v[16] = "";
+    if (value != nullptr) std::snprintf(v, sizeof v, " %u", *value);
+    const std::string what = cmd_name(cmd) + v;
+    if (why == Reply::kNack) return fail("device on " + where + " refused " + what + " (NACK)");
+    if (why == Reply::kTimeout) return fail("no ACK for " + what + " from " + where);
+    return fail((why == Reply::kHangup ? "device hung up during " : "I/O error during ") + what + " on " + where);
+  };
   for (auto& s : sets) {
     len = 0;
     const bool is_mapping = s.cmd == lpbus::Command::kSetCanMapping;
     r = request(s.cmd, is_mapping ? nullptr : &s.value, buf, len, is_mapping ? &c.mapping : nullptr);
     if (r == Reply::kAck) continue;
-    char value[16] = "";
-    if (!is_mapping) std::snprintf(value, sizeof value, " %u", s.value);
-    std::string what = cmd_name(s.cmd);
-    what.append(value);
-    if (r == Reply::kNack) return fail("device on " + where + " refused " + what + " (NACK)");
-    if (r == Reply::kTimeout) return fail("no ACK for " + what + " from " + where);
-    return fail((r == Reply::kHangup ? "device hung up during " : "I/O error during ") + what + " on " + where);
+    return refused(r, s.cmd, is_mapping ? nullptr : &s.value);
   }
   return {};
 }

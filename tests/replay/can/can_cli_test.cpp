@@ -51,8 +51,8 @@ TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
       EXPECT_NE(r.output.find(b.says), std::string::npos) << cmd << ": " << r.output;
     }
   }
-  const imurt::test::CliRun fd = imurt::test::run_cli({"sim", "--candump", log, "--duration", "0.1", "--can-mode",
-                                                       "sequential", "--can-foreign-node", "2"});
+  const imurt::test::CliRun fd = imurt::test::run_cli(
+      {"sim", "--candump", log, "--duration", "0.1", "--can-mode", "sequential", "--can-foreign-node", "2"});
   EXPECT_EQ(fd.exit_code, 1);
   EXPECT_NE(fd.output.find("overlap"), std::string::npos) << fd.output;
   const imurt::test::CliRun both = imurt::test::run_cli({"stream", "--port", "/dev/null", "--can", "vcan0"});

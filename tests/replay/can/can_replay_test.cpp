@@ -143,7 +143,8 @@ TEST(CanReplay, RecordFormatRoundTripsThroughTheWriter) {
     EXPECT_EQ((*back)[i].data, (*frames)[i].data);
     EXPECT_EQ((*back)[i].rx_time_ns, (*frames)[i].rx_time_ns);
   }
-  EXPECT_EQ(replay(log, fixture_config()).samples.size(), replay(kFixtures + "seq32_canutils.log", fixture_config()).samples.size());
+  EXPECT_EQ(replay(log, fixture_config()).samples.size(),
+            replay(kFixtures + "seq32_canutils.log", fixture_config()).samples.size());
 }
 
 // `imurt sim --candump` -> `imurt replay --format candump`: the CSV has every sent sample once, in order, with the
@@ -161,8 +162,8 @@ TEST_P(CanSimReplay, EverySampleOnceInOrderAsTheTruthSays) {
   const std::string log = test::temp_path("can_sim_replay", std::string(c.name) + ".log");
   const std::string truth = test::temp_path("can_sim_replay", std::string(c.name) + "_truth.csv");
   const std::string csv = test::temp_path("can_sim_replay", std::string(c.name) + ".csv");
-  std::vector<std::string> sim = {"sim", "--candump", log, "--truth", truth, "--duration", "3", "--rate", "200",
-                                  "--profile", "static", "--seed", "5"};
+  std::vector<std::string> sim = {"sim",    "--candump", log,         "--truth", truth,    "--duration", "3",
+                                  "--rate", "200",       "--profile", "static",  "--seed", "5"};
   sim.insert(sim.end(), c.flags.begin(), c.flags.end());
   sim.insert(sim.end(), c.faults.begin(), c.faults.end());
   const test::CliRun s = test::run_cli(sim);
@@ -214,18 +215,18 @@ TEST_P(CanSimReplay, EverySampleOnceInOrderAsTheTruthSays) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Modes, CanSimReplay,
-    ::testing::Values(SimCase{"canopen16", {}, {}},
-                      SimCase{"sequential32",
-                              {"--can-mode", "sequential", "--can-node-id", "9", "--can-precision", "32"},
-                              {}},
-                      SimCase{"canopen16_rad",
-                              {"--can-node-id", "127", "--gyro-unit", "rad", "--can-scales", "gyro=1000",
-                               "--can-mapping", "0,1,2,3,0,7,8,9,45"},
-                              {"--can-jitter", "0.001"}},
-                      SimCase{"faults",
-                              {"--can-mode", "sequential", "--can-start-id", "0x300"},
-                              {"--can-drop-rate", "0.02", "--can-error-every", "0.1", "--can-foreign-node", "20",
-                               "--can-heartbeat", "0"}}),
-    [](const ::testing::TestParamInfo<SimCase>& i) { return std::string(i.param.name); });
+INSTANTIATE_TEST_SUITE_P(Modes, CanSimReplay,
+                         ::testing::Values(SimCase{"canopen16", {}, {}},
+                                           SimCase{"sequential32",
+                                                   {"--can-mode", "sequential", "--can-node-id", "9", "--can-precision",
+                                                    "32"},
+                                                   {}},
+                                           SimCase{"canopen16_rad",
+                                                   {"--can-node-id", "127", "--gyro-unit", "rad", "--can-scales",
+                                                    "gyro=1000", "--can-mapping", "0,1,2,3,0,7,8,9,45"},
+                                                   {"--can-jitter", "0.001"}},
+                                           SimCase{"faults",
+                                                   {"--can-mode", "sequential", "--can-start-id", "0x300"},
+                                                   {"--can-drop-rate", "0.02", "--can-error-every", "0.1",
+                                                    "--can-foreign-node", "20", "--can-heartbeat", "0"}}),
+                         [](const ::testing::TestParamInfo<SimCase>& i) { return std::string(i.param.name); });

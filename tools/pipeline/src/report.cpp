@@ -71,12 +71,12 @@ std::string summary(const can_source::CanSourceCounters& s, const PipelineStats*
 
 std::string live_line(const can_source::CanSourceCounters& s, std::uint64_t extra_drops, double rate_hz) {
   char b[256];
+  const std::uint64_t drops = s.ring_overflows + extra_drops;
   const can::DecoderCounters& d = s.decoder;
   std::snprintf(b, sizeof b,
                 "rate %6.1f Hz | samples %llu | drops %llu | broken cycles %llu | gaps %llu (%llu missing) | "
                 "error frames %llu | reconnects %llu",
-                rate_hz, static_cast<unsigned long long>(d.samples),
-                static_cast<unsigned long long>(s.ring_overflows + extra_drops),
+                rate_hz, static_cast<unsigned long long>(d.samples), static_cast<unsigned long long>(drops),
                 static_cast<unsigned long long>(d.incomplete_cycles), static_cast<unsigned long long>(d.gaps),
                 static_cast<unsigned long long>(d.samples_missing), static_cast<unsigned long long>(d.error_frames),
                 static_cast<unsigned long long>(s.reconnects));

@@ -56,10 +56,10 @@ enum class Mode : std::uint8_t { kCanOpen = 0, kSequential = 1 };  ///< the SET_
 enum class Precision : std::uint8_t { k16 = 0, k32 = 1 };          ///< the SET_CAN_DATA_PRECISION values
 enum class GyroUnit : std::uint8_t { kDeg, kRad };                 ///< float/16-bit unit of angles (SET_DEGRAD_OUTPUT)
 
-inline constexpr int kChannels = 16;         ///< entries of the CAN mapping
-inline constexpr int kFramesPerCycle = 4;    ///< TPDO1..4, or StartID + node .. + 3
-inline constexpr int kMaxCode = 45;          ///< highest IG1 channel code (temperature)
-inline constexpr int kFloatChannels = 8;     ///< 32-bit: channels 1..8 travel (2 per frame)
+inline constexpr int kChannels = 16;       ///< entries of the CAN mapping
+inline constexpr int kFramesPerCycle = 4;  ///< TPDO1..4, or StartID + node .. + 3
+inline constexpr int kMaxCode = 45;        ///< highest IG1 channel code (temperature)
+inline constexpr int kFloatChannels = 8;   ///< 32-bit: channels 1..8 travel (2 per frame)
 inline constexpr std::uint32_t kDefaultStartId = 0x514;
 inline constexpr std::uint32_t kHeartbeatBase = 0x700;
 inline constexpr std::array<std::uint32_t, kFramesPerCycle> kTpdoBase = {0x180, 0x280, 0x380, 0x480};

@@ -24,12 +24,12 @@ namespace imurt::can_source {
 
 struct CanSourceConfig {
   can::CanConfig can{};
-  bool reconnect = true;                           ///< false: a link that goes down ends stream()
-  Nanoseconds stall_timeout_ns = 250'000'000;      ///< no sample for this long: one stall counted
-  Nanoseconds backoff_initial_ns = 50'000'000;     ///< first wait before reopening
-  Nanoseconds backoff_max_ns = 1'000'000'000;      ///< backoff doubles up to this
-  Nanoseconds give_up_after_ns = 0;                ///< stop reconnecting after this long down; 0: never
-  Nanoseconds poll_interval_ns = 100'000'000;      ///< longest single read wait (stop requests are seen this fast)
+  bool reconnect = true;                        ///< false: a link that goes down ends stream()
+  Nanoseconds stall_timeout_ns = 250'000'000;   ///< no sample for this long: one stall counted
+  Nanoseconds backoff_initial_ns = 50'000'000;  ///< first wait before reopening
+  Nanoseconds backoff_max_ns = 1'000'000'000;   ///< backoff doubles up to this
+  Nanoseconds give_up_after_ns = 0;             ///< stop reconnecting after this long down; 0: never
+  Nanoseconds poll_interval_ns = 100'000'000;   ///< longest single read wait (stop requests are seen this fast)
 };
 
 /// The source's own counters; the decoder's are nested (meanings: kCanSourceCounters).
@@ -44,18 +44,18 @@ struct CanSourceCounters {
   std::uint64_t ring_overflows = 0;
 };
 
-inline constexpr auto kCanSourceCounters = join(
-    nested<&CanSourceCounters::decoder>(),
-    std::to_array<Counter<CanSourceCounters>>({
-        {&CanSourceCounters::reads, "reads", "calls", "link reads that returned frames"},
-        {&CanSourceCounters::link_downs, "link_downs", "events", "interface down or removed (or end of the log)"},
-        {&CanSourceCounters::reconnects, "reconnects", "events", "successful reopens after the link went down"},
-        {&CanSourceCounters::open_failures, "open_failures", "events", "reopen attempts that failed"},
-        {&CanSourceCounters::io_errors, "io_errors", "events", "reads failing with an error other than down"},
-        {&CanSourceCounters::stalls, "stalls", "events", "no sample for longer than stall_timeout"},
-        {&CanSourceCounters::ring_overflows, "ring_overflows", "samples", "samples the sink refused (raw ring full)",
-         "raw ring overflows"},
-    }));
+inline constexpr auto kCanSourceCounters =
+    join(nested<&CanSourceCounters::decoder>(),
+         std::to_array<Counter<CanSourceCounters>>({
+             {&CanSourceCounters::reads, "reads", "calls", "link reads that returned frames"},
+             {&CanSourceCounters::link_downs, "link_downs", "events", "interface down or removed (or end of the log)"},
+             {&CanSourceCounters::reconnects, "reconnects", "events", "successful reopens after the link went down"},
+             {&CanSourceCounters::open_failures, "open_failures", "events", "reopen attempts that failed"},
+             {&CanSourceCounters::io_errors, "io_errors", "events", "reads failing with an error other than down"},
+             {&CanSourceCounters::stalls, "stalls", "events", "no sample for longer than stall_timeout"},
+             {&CanSourceCounters::ring_overflows, "ring_overflows", "samples",
+              "samples the sink refused (raw ring full)", "raw ring overflows"},
+         }));
 constexpr const auto& counter_table(const CanSourceCounters*) noexcept {
   return kCanSourceCounters;
 }

@@ -25,8 +25,8 @@ struct CanFaults {
 
 struct CanRunOptions {
   can::CanConfig can{};
-  std::string candump_path;     ///< write a candump -L log here (as fast as possible) ...
-  std::string iface;            ///< ... or send on this SocketCAN interface (real time)
+  std::string candump_path;        ///< write a candump -L log here (as fast as possible) ...
+  std::string iface;               ///< ... or send on this SocketCAN interface (real time)
   std::string log_iface = "can0";  ///< interface name on the log's lines
   /// Heartbeat period code as SET_CAN_HEARTBEAT takes it: 0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s.
   std::uint32_t heartbeat_code = 1;
