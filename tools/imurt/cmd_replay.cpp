@@ -34,6 +34,27 @@ struct ReplayOptions {
   fail_command("imurt replay", what);
 }
 
+// Runs an inline pipeline P over input into EuRoC CSV (path, "-" for stdout); after(p) reads its counters.
+template <class P, class Input, class Config, class After>
+Status decode_to_csv(Input& input, const Config& cfg, const std::string& path, After&& after) {
+  using namespace imurt::pipeline;
+  CsvOutput csv;
+  if (!csv.open(path)) fail(path + ": cannot create: " + std::strerror(errno));
+  FILE* out = csv.file();
+  std::fprintf(out, "%s\n", kEurocCsvHeader);
+  install_signal_handlers();
+  char line[256];
+  P p(input, cfg, [&](const ImuSample& s) {
+    const std::size_t n = format_euroc_line(s, line, sizeof line);
+    std::fwrite(line, 1, n, out);
+    if (stop_signal_received()) p.request_stop();
+  });
+  const Status r = p.run();
+  csv.close();
+  after(p);
+  return r;
+}
+
 // A candump -L log of an IG1-CAN through the CAN decoder, the same corrector and the same EuRoC CSV writer.
 void run_replay_candump(const ReplayOptions& o) {
   using namespace imurt::pipeline;
@@ -52,20 +73,9 @@ void run_replay_candump(const ReplayOptions& o) {
     cfg.calibration = *cal;
   }
   can_source::CandumpReplayLink link(o.capture, o.pace);
-  CsvOutput csv;
-  if (!csv.open(o.csv)) fail(o.csv + ": cannot create: " + std::strerror(errno));
-  FILE* out = csv.file();
-  std::fprintf(out, "%s\n", kEurocCsvHeader);
-  install_signal_handlers();
-  char line[256];
-  InlineCanPipeline p(link, cfg, [&](const ImuSample& s) {
-    const std::size_t n = format_euroc_line(s, line, sizeof line);
-    std::fwrite(line, 1, n, out);
-    if (stop_signal_received()) p.request_stop();
-  });
-  const Status r = p.run();
-  csv.close();
-  const can_source::CanSourceCounters st = p.source().stats();
+  can_source::CanSourceCounters st;
+  const Status r =
+      decode_to_csv<InlineCanPipeline>(link, cfg, o.csv, [&](const InlineCanPipeline& p) { st = p.source().stats(); });
   // Which channels fed acc and gyro, always: the CSV has no room for it.
   std::fprintf(stderr, "imurt replay: %s: candump log, %s\n", o.capture.c_str(), describe(*can).c_str());
   if (o.stats) std::fputs(summary(st, nullptr, "imurt replay:   ").c_str(), stderr);
@@ -116,21 +126,10 @@ void run_replay(const ReplayOptions& o) {
     if (!cal) fail(cal.error().message);
     cfg.calibration = *cal;
   }
-  CsvOutput csv;
-  if (!csv.open(o.csv)) fail(o.csv + ": cannot create: " + std::strerror(errno));
-  FILE* out = csv.file();
-  std::fprintf(out, "%s\n", kEurocCsvHeader);
-  install_signal_handlers();
   transport::ReplayTransport t(o.capture, transport::ReplayTransport::Options{o.pace, 921600});
-  char line[256];
-  InlineImuPipeline p(t, cfg, [&](const ImuSample& s) {
-    const std::size_t n = format_euroc_line(s, line, sizeof line);
-    std::fwrite(line, 1, n, out);
-    if (stop_signal_received()) p.request_stop();
-  });
-  const Status r = p.run();
-  csv.close();
-  const session::SessionStats st = p.session().stats();
+  session::SessionStats st;
+  const Status r =
+      decode_to_csv<InlineImuPipeline>(t, cfg, o.csv, [&](const InlineImuPipeline& p) { st = p.session().stats(); });
   if (o.stats) {
     std::fprintf(stderr, "imurt replay: %s: %s, mask 0x%X, %d-bit, %s, %u Hz%s%s\n", o.capture.c_str(),
                  raw ? "raw dump" : "capture", cfg.session.format.mask, cfg.session.format.precision32 ? 32 : 16,

@@ -227,6 +227,33 @@ void consume(P& p, const StreamOptions& o, CsvOutput& csv, pipeline::Calibration
   if (!p.error().empty()) fail(p.error());
 }
 
+// The CSV output, the signal handlers and the --calib-watch watch of either pipeline.
+void open_outputs(const StreamOptions& o, CsvOutput& csv, FileWatch& watch) {
+  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
+  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
+  if (o.calib_watch) {
+    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
+    std::string err;
+    if (!watch.open(o.calib, err)) fail(err);
+  }
+}
+
+// Starts either pipeline, prints its warning and the banner (banner(p): after start, when the device is known), then
+// runs the consumer loop.
+template <class P, class Banner>
+void start_and_consume(P& p, const StreamOptions& o, CsvOutput& csv, pipeline::CalibrationReloader& reloader,
+                       FileWatch& watch, Banner&& banner) {
+  const Nanoseconds t0 = monotonic_now();
+  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  if (const Status r = p.start(end); !r) {
+    csv.close();
+    fail(r.error().message);
+  }
+  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  std::fprintf(stderr, "imurt stream: %s\n", banner(p).c_str());
+  consume(p, o, csv, reloader, watch, t0, end);
+}
+
 // Calibration at start-up (the same checks as every reload later), then the reloader.
 pipeline::CalibrationReloader make_reloader(const StreamOptions& o, corrector::CorrectorKind kind,
                                             const corrector::WireScales& scales, corrector::ImuCalibration& cal) {
@@ -246,7 +273,7 @@ pipeline::CalibrationReloader make_reloader(const StreamOptions& o, corrector::C
 }
 
 // An IG1-CAN on a SocketCAN interface: the CAN source (reconnecting) in the same pipeline and consumer loop.
-void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg, const std::string& calib_watch_err) {
+void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg) {
   using namespace imurt::pipeline;
   const auto can = can_config(o.can, o.rate);
   if (!can) fail(can.error().message);
@@ -255,30 +282,15 @@ void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg, con
     fail("--corrector fixed works on the 16-bit wire counts: add --can-precision 16");
   CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(*can), cfg.calibration);
   CsvOutput csv;
-  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
-  install_signal_handlers({.reload = true});
   FileWatch watch;
-  if (o.calib_watch) {
-    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
-    std::string err = calib_watch_err;
-    if (!watch.open(o.calib, err)) fail(err);
-  }
+  open_outputs(o, csv, watch);
   can_source::SocketCanLink link(o.can_iface, can_source::SocketCanOptions{can_source::node_ids(*can), true, 0});
   CanPipeline p(link, cfg);
-  const Nanoseconds t0 = monotonic_now();
-  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  if (const Status r = p.start(end); !r) {
-    csv.close();
-    fail(r.error().message);
-  }
-  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
-  std::fprintf(stderr, "imurt stream: %s: %s\n", o.can_iface.c_str(), describe(*can).c_str());
-  consume(p, o, csv, reloader, watch, t0, end);
+  start_and_consume(p, o, csv, reloader, watch, [&](CanPipeline&) { return o.can_iface + ": " + describe(*can); });
 }
 
 void run_stream(const StreamOptions& o) {
   using namespace imurt::pipeline;
-  std::string err;
   if (o.port.empty() == o.can_iface.empty()) fail("give exactly one of --port PORT (LPBUS) or --can IFACE (IG1-CAN)");
   if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
   PipelineConfig common;
@@ -296,7 +308,7 @@ void run_stream(const StreamOptions& o) {
     CanPipelineConfig cfg;
     static_cast<PipelineConfig&>(cfg) = common;
     cfg.corrector = kind;
-    run_stream_can(o, cfg, err);
+    run_stream_can(o, cfg);
     return;
   }
   ImuPipelineConfig cfg;
@@ -340,26 +352,17 @@ void run_stream(const StreamOptions& o) {
   }
   CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(cfg.session), cfg.calibration);
   CsvOutput csv;
-  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
-  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
   FileWatch watch;
-  if (o.calib_watch) {
-    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
-    if (!watch.open(o.calib, err)) fail(err);
-  }
+  open_outputs(o, csv, watch);
   auto transport = transport::make_serial_transport(o.port, o.baud);
   ImuPipeline p(*transport, cfg);
-  const Nanoseconds t0 = monotonic_now();
-  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  if (const Status r = p.start(end); !r) {
-    csv.close();
-    fail(r.error().message);
-  }
-  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
-  const DeviceIdentity& dev = p.session().device();
-  std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
-               dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
-  consume(p, o, csv, reloader, watch, t0, end);
+  start_and_consume(p, o, csv, reloader, watch, [&](ImuPipeline& started) {
+    const DeviceIdentity& dev = started.session().device();
+    char b[512];
+    std::snprintf(b, sizeof b, "%s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz", o.port.c_str(),
+                  dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
+    return std::string(b);
+  });
 }
 }  // namespace
 

@@ -1,18 +1,12 @@
 // The CAN sample source (can_source.hpp).
 #include "imurt/can_source/can_source.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <string>
 
 namespace imurt::can_source {
 
 namespace {
-void sleep_ns(Nanoseconds ns) noexcept {
-  const timespec ts{static_cast<time_t>(ns / 1'000'000'000LL), static_cast<long>(ns % 1'000'000'000LL)};
-  nanosleep(&ts, nullptr);
-}
 const char* mode_name(can::Mode m) noexcept {
   return m == can::Mode::kCanOpen ? "CANopen" : "sequential";
 }
@@ -41,10 +35,8 @@ bool CanSource::reopen(Nanoseconds end_time_ns) {
   const Nanoseconds started = monotonic_now();
   Nanoseconds backoff = cfg_.backoff_initial_ns;
   while (!stop_requested()) {
-    const Nanoseconds wake = monotonic_now() + backoff;
-    while (!stop_requested() && monotonic_now() < wake)
-      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
-    if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
+    if (!wait_unless_stopped(*this, backoff)) break;
+    if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
     if (link_.open()) {
       ++local_.reconnects;
       publish();

@@ -26,13 +26,6 @@ const char* to_string(SessionState s) noexcept {
 
 namespace {
 
-void sleep_ns(Nanoseconds ns) noexcept {
-  if (ns <= 0) return;
-  timespec ts{static_cast<time_t>(ns / 1'000'000'000LL), static_cast<long>(ns % 1'000'000'000LL)};
-  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
-  }
-}
-
 // Absolute CLOCK_MONOTONIC sleep; a signal ends it early (the caller re-checks its stop flag).
 void sleep_until(Nanoseconds t) noexcept {
   const timespec ts{static_cast<time_t>(t / 1'000'000'000LL), static_cast<long>(t % 1'000'000'000LL)};
@@ -381,11 +374,7 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
   const Nanoseconds started = monotonic_now();
   Nanoseconds backoff = cfg_.backoff_initial_ns;
   while (!stop_requested()) {
-    // Wait in short slices so a stop request is honoured quickly.
-    const Nanoseconds wake = monotonic_now() + backoff;
-    while (!stop_requested() && monotonic_now() < wake)
-      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
-    if (stop_requested()) break;
+    if (!wait_unless_stopped(*this, backoff)) break;
     if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
     if (connect()) {
       ++local_.reconnects;

@@ -7,6 +7,10 @@
 // (request_stop() is async-signal-safe). Per sample, stream() neither allocates, locks, throws nor logs.
 #pragma once
 
+#include <time.h>
+
+#include <cerrno>
+
 #include "imurt/core/expected.hpp"
 #include "imurt/core/identity.hpp"
 #include "imurt/core/types.hpp"
@@ -36,5 +40,20 @@ class SampleSource {
   /// The device as the last connect() identified it (empty fields when it does not say).
   [[nodiscard]] virtual const DeviceIdentity& identity() const noexcept = 0;
 };
+
+/// The backoff wait of a reconnecting source: sleeps ns in slices of at most 10 ms, returning early once
+/// src.stop_requested() (so a stop is honoured quickly). False when a stop request cut it short.
+inline bool wait_unless_stopped(const SampleSource& src, Nanoseconds ns) noexcept {
+  const Nanoseconds wake = monotonic_now() + ns;
+  for (;;) {
+    if (src.stop_requested()) return false;
+    const Nanoseconds left = wake - monotonic_now();
+    if (left <= 0) return true;
+    const Nanoseconds slice = left < 10'000'000 ? left : 10'000'000;
+    timespec ts{static_cast<time_t>(slice / 1'000'000'000LL), static_cast<long>(slice % 1'000'000'000LL)};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+    }
+  }
+}
 
 }  // namespace imurt
