@@ -42,6 +42,14 @@ void add_can_options(CLI::App& cmd, CanFlags& f) {
       ->capture_default_str();
 }
 
+const char* given_can_flag(const CLI::App& cmd) {
+  for (const char* f : {"--can-mode", "--can-node-id", "--can-start-id", "--can-precision", "--can-mapping",
+                        "--can-scales", "--gyro-unit"}) {
+    if (cmd.count(f) > 0) return f;
+  }
+  return nullptr;
+}
+
 Expected<can::CanConfig> can_config(const CanFlags& f, std::uint32_t rate_hz) {
   can::CanConfig c;
   if (f.mode == "canopen") {

@@ -24,6 +24,8 @@ struct CanFlags {
 };
 
 void add_can_options(CLI::App& cmd, CanFlags& f);
+/// The first --can-* flag (of add_can_options) given on cmd, or nullptr: for refusing them where they do not apply.
+const char* given_can_flag(const CLI::App& cmd);
 /// The configuration the flags describe at `rate_hz` (checked by can::validate); the error names the flag.
 [[nodiscard]] Expected<can::CanConfig> can_config(const CanFlags& f, std::uint32_t rate_hz);
 /// One line for logs and CSV comments: "CANopen node 1, 16-bit, 100 Hz; acc: acc raw (channels 1,2,3), ...".

@@ -175,7 +175,11 @@ void register_replay(CLI::App& app) {
   add_csv_option(*c, o->csv);
   c->add_flag("--stats", o->stats, "Print the counters to stderr at the end");
   c->add_flag("--pace", o->pace, "Replay at the recorded pace instead of as fast as possible");
-  c->callback([o] { run_replay(*o); });
+  c->callback([o, c] {
+    if (const char* f = given_can_flag(*c); f != nullptr && o->format != "candump")
+      fail(std::string(f) + " describes a candump log: add --format candump");
+    run_replay(*o);
+  });
 }
 
 }  // namespace imurt::cli

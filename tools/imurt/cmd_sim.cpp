@@ -136,6 +136,11 @@ void run(const SimArgs& a, const CLI::App& cmd) {
     run_can(a, cfg, yaml);
     return;
   }
+  for (const char* flag : {"--can-mode", "--can-node-id", "--can-start-id", "--can-precision", "--can-mapping",
+                           "--can-scales", "--gyro-unit", "--can-iface-name", "--can-heartbeat", "--can-drop-rate",
+                           "--can-error-every", "--can-foreign-node", "--can-jitter"}) {
+    if (given(flag)) fail(std::string(flag) + " is a CAN output setting: add --candump FILE or --can IFACE");
+  }
   if (a.pty == !a.out.empty()) fail("give exactly one of --pty or --out FILE (or --candump FILE / --can IFACE)");
   if (!a.link.empty() && !a.pty) fail("--link needs --pty");
   if (!a.params.empty()) {

@@ -427,7 +427,27 @@ void register_stream(CLI::App& app) {
       "Signals: SIGINT or SIGTERM end the stream (counters on stderr, exit 0). SIGHUP re-reads the --calib file "
       "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload. "
       "--calib-watch does the same when the file changes.");
-  c->callback([o] { run_stream(*o); });
+  c->callback([o, c] {
+    // Flags of one link given with the other are refused, not ignored.
+    if (!o->can_iface.empty()) {
+      for (const char* serial : {"--baud", "--mask", "--precision", "--gyro", "--gyro-scale16", "--read-period"}) {
+        if (c->count(serial) > 0)
+          fail(std::string(serial) + " is an LPBUS setting: it does not apply to --can " + o->can_iface);
+      }
+      for (const char* port_only : {"--set-can-output", "--can-heartbeat", "--can-bitrate"}) {
+        if (c->count(port_only) > 0)
+          fail(std::string(port_only) + " configures the device over --port: it does not apply to --can " +
+               o->can_iface);
+      }
+    }
+    if (!o->port.empty() && !o->set_can_output) {
+      for (const char* can : {"--can-mode", "--can-node-id", "--can-start-id", "--can-precision", "--can-mapping",
+                              "--can-scales", "--gyro-unit", "--can-heartbeat", "--can-bitrate"}) {
+        if (c->count(can) > 0) fail(std::string(can) + " with --port needs --set-can-output (or use --can IFACE)");
+      }
+    }
+    run_stream(*o);
+  });
 }
 
 }  // namespace imurt::cli

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli_run.hpp"
@@ -58,6 +59,21 @@ TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
   const imurt::test::CliRun both = imurt::test::run_cli({"stream", "--port", "/dev/null", "--can", "vcan0"});
   EXPECT_EQ(both.exit_code, 1);
   EXPECT_NE(both.output.find("exactly one of --port"), std::string::npos) << both.output;
+  // Flags of one link are refused on the other, never ignored.
+  const std::vector<std::pair<std::vector<std::string>, const char*>> misplaced = {
+      {{"replay", log, "--can-node-id", "3"}, "--can-node-id describes a candump log: add --format candump"},
+      {{"sim", "--out", imurt::test::temp_path("can_cli", "x.raw"), "--duration", "0.1", "--can-drop-rate", "0.1"},
+       "--can-drop-rate is a CAN output setting: add --candump FILE or --can IFACE"},
+      {{"stream", "--can", "vcan0", "--mask", "0x1"}, "--mask is an LPBUS setting: it does not apply to --can vcan0"},
+      {{"stream", "--port", "/dev/null", "--can-mode", "sequential"}, "--can-mode with --port needs --set-can-output"},
+      {{"stream", "--port", "/dev/null", "--set-can-output", "--can-bitrate", "300"},
+       "--can-bitrate 300: expected 125, 250, 500, 800 or 1000"},
+  };
+  for (const auto& [args, says] : misplaced) {
+    const imurt::test::CliRun r = imurt::test::run_cli(args);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(says), std::string::npos) << r.output;
+  }
   const imurt::test::CliRun fmt = imurt::test::run_cli({"replay", log, "--format", "asc"});
   EXPECT_EQ(fmt.exit_code, 1);
   EXPECT_NE(fmt.output.find("--format 'asc': expected capture"), std::string::npos) << fmt.output;
