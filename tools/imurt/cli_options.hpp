@@ -14,8 +14,8 @@ namespace imurt::cli {
 /// Prints "COMMAND: error: WHAT" to stderr, then fails the subcommand with exit code 1.
 [[noreturn]] void fail_command(const std::string& command, const std::string& what);
 
-/// --port, required.
-void add_port_option(CLI::App& cmd, std::string& port, const std::string& help);
+/// --port, required unless `required` is false (a command that also takes --can IFACE checks "one of" itself).
+void add_port_option(CLI::App& cmd, std::string& port, const std::string& help, bool required = true);
 /// --latency-timer MS (0..255, default shown; 0 leaves the adapter's timer alone).
 void add_latency_timer_option(CLI::App& cmd, int& ms);
 /// --baud and --rate (stream rate, Hz), defaults shown.

@@ -10,12 +10,15 @@
 #include <string>
 #include <utility>
 
+#include "can_options.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "imurt/calib_file/calib_file.hpp"
+#include "imurt/can_source/link.hpp"
 #include "imurt/corrector/fixed_corrector.hpp"
 #include "imurt/pipeline/calib_reload.hpp"
+#include "imurt/pipeline/can_pipeline.hpp"
 #include "imurt/pipeline/online_allan.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
@@ -28,6 +31,10 @@ namespace imurt::cli {
 namespace {
 struct StreamOptions {
   std::string port;
+  std::string can_iface;  ///< --can IFACE: an IG1-CAN on SocketCAN instead of --port
+  CanFlags can;
+  bool set_can_output = false;  ///< --port with --set-can-output: write the --can-* settings to the device
+  std::uint32_t can_heartbeat = 1, can_bitrate = 500;
   std::uint32_t baud = 921600;
   int latency_timer_ms = 1;  ///< --latency-timer
   std::uint32_t rate = 100;
@@ -95,73 +102,31 @@ class FileWatch {
   fail_command("imurt stream", what);
 }
 
-void run_stream(const StreamOptions& o) {
+std::uint64_t samples_of(const pipeline::ImuPipelineStats& st) {
+  return st.session.samples;
+}
+std::uint64_t samples_of(const pipeline::CanPipelineStats& st) {
+  return st.source.decoder.samples;
+}
+std::string live_of(const pipeline::ImuPipelineStats& st, double rate) {
+  return pipeline::live_line(st.session, st.output_dropped, rate);
+}
+std::string live_of(const pipeline::CanPipelineStats& st, double rate) {
+  return pipeline::live_line(st.source, st.output_dropped, rate);
+}
+std::string summary_of(const pipeline::ImuPipelineStats& st) {
+  return pipeline::summary(st.session, &st, "imurt stream:   ");
+}
+std::string summary_of(const pipeline::CanPipelineStats& st) {
+  return pipeline::summary(st.source, &st, "imurt stream:   ");
+}
+
+// The consumer loop of either pipeline: CSV rows, live line, Allan estimates, calibration reloads, the end.
+template <class P>
+void consume(P& p, const StreamOptions& o, CsvOutput& csv, pipeline::CalibrationReloader& reloader, FileWatch& watch,
+             Nanoseconds t0, Nanoseconds end) {
   using namespace imurt::pipeline;
-  std::string err;
-  ImuPipelineConfig cfg;
-  const auto mask = parse_mask(o.mask);
-  if (!mask) fail(mask.error().message);
-  const auto gyro = parse_gyro(o.gyro);
-  if (!gyro) fail(gyro.error().message);
-  if (!transport::is_supported_baud(o.baud))
-    fail("--baud " + std::to_string(o.baud) +
-         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
-  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
-  cfg.session.format.mask = *mask;
-  cfg.session.format.precision32 = o.precision == 32;
-  cfg.session.format.radians = true;
-  cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
-  cfg.session.gyro = *gyro;
-  cfg.session.stream_rate_hz = o.rate;
-  cfg.session.baud = o.baud;
-  cfg.rt.priority = o.rt_priority;
-  cfg.rt.cpu = o.cpu;
-  cfg.driver_cpu = o.cpu;
-  cfg.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
-  cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
-  if (o.corrector == "fixed") {
-    if (o.precision != 16) fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
-    cfg.corrector = corrector::CorrectorKind::kFixed;
-  } else if (o.corrector != "float") {
-    fail("--corrector " + o.corrector + ": expected float or fixed");
-  }
-  // The start-up file passes the same checks as every reload (SIGHUP) later.
-  LoadedCalibration initial;
-  if (!o.calib.empty()) {
-    auto loaded = load_calibration_for(o.calib, cfg.corrector, wire_scales(cfg.session));
-    if (!loaded) fail(loaded.error().message);
-    initial = std::move(*loaded);
-  } else {
-    if (const Status fits = check_for_corrector(initial.cal, cfg.corrector, wire_scales(cfg.session)); !fits)
-      fail("--corrector " + o.corrector + ": " + fits.error().message);
-    initial.loaded_at = calib_file::utc_now_iso8601();
-  }
-  cfg.calibration = initial.cal;
-  CalibrationReloader reloader(std::move(initial), cfg.corrector, wire_scales(cfg.session));
-  CsvOutput csv;
-  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
   FILE* out = csv.file();
-  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
-  FileWatch watch;
-  if (o.calib_watch) {
-    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
-    if (!watch.open(o.calib, err)) fail(err);
-  }
-  auto transport = transport::make_serial_transport(o.port, transport::SerialOptions{o.baud, o.latency_timer_ms});
-  ImuPipeline p(*transport, cfg);
-  const Nanoseconds t0 = monotonic_now();
-  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
-  if (const Status r = p.start(end); !r) {
-    csv.close();
-    fail(r.error().message);
-  }
-  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
-  if (!transport->open_note().empty())
-    std::fprintf(stderr, "imurt stream: %s: %.*s\n", o.port.c_str(), static_cast<int>(transport->open_note().size()),
-                 transport->open_note().data());
-  const DeviceIdentity& dev = p.session().device();
-  std::fprintf(stderr, "imurt stream: %s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz\n", o.port.c_str(),
-               dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
   std::fprintf(out, "%s\n", kEurocCsvHeader);
   // Live Allan statistics: this (normal-priority) consumer thread forwards every corrected sample into the
   // accumulator's own ring; the accumulator runs on its own background thread (calib/allan/online.hpp).
@@ -194,12 +159,12 @@ void run_stream(const StreamOptions& o) {
     if (any && csv.is_stdout()) std::fflush(out);
     const Nanoseconds now = monotonic_now();
     if (live && now - last_report > 500'000'000) {
-      const ImuPipelineStats st = p.stats();
+      const auto st = p.stats();
       const double rate =
-          static_cast<double>(st.session.samples - last_samples) * 1e9 / static_cast<double>(now - last_report);
-      last_samples = st.session.samples;
+          static_cast<double>(samples_of(st) - last_samples) * 1e9 / static_cast<double>(now - last_report);
+      last_samples = samples_of(st);
       last_report = now;
-      std::fprintf(stderr, "\r%s   ", live_line(st.session, st.output_dropped, rate).c_str());
+      std::fprintf(stderr, "\r%s   ", live_of(st, rate).c_str());
     }
     if (allan && now - last_allan >= static_cast<Nanoseconds>(o.allan_every * 1e9)) {
       last_allan = now;
@@ -251,16 +216,157 @@ void run_stream(const StreamOptions& o) {
                  allan::summary_text(allan->estimate(o.rate)).c_str());
   }
   csv.close();
-  const ImuPipelineStats st = p.stats();
+  const auto st = p.stats();
   const double secs = static_cast<double>(monotonic_now() - t0) / 1e9;
   std::fprintf(stderr, "imurt stream: %llu samples in %.1f s (%.1f Hz)\n",
-               static_cast<unsigned long long>(st.session.samples), secs,
-               secs > 0 ? static_cast<double>(st.session.samples) / secs : 0.0);
-  std::fputs(summary(st.session, &st, "imurt stream:   ").c_str(), stderr);
+               static_cast<unsigned long long>(samples_of(st)), secs,
+               secs > 0 ? static_cast<double>(samples_of(st)) / secs : 0.0);
+  std::fputs(summary_of(st).c_str(), stderr);
   std::fprintf(stderr, "imurt stream:   %-26s %llu\nimurt stream:   %-26s %llu\n", "calib reloads ok",
                static_cast<unsigned long long>(reloader.reloads_ok()), "calib reloads rejected",
                static_cast<unsigned long long>(reloader.reloads_rejected()));
   if (!p.error().empty()) fail(p.error());
+}
+
+// The CSV output, the signal handlers and the --calib-watch watch of either pipeline.
+void open_outputs(const StreamOptions& o, CsvOutput& csv, FileWatch& watch) {
+  if (!csv.open(o.csv)) fail("cannot create " + o.csv);
+  install_signal_handlers({.reload = true});  // SIGHUP: re-read --calib (without it: say so); never terminates
+  if (o.calib_watch) {
+    if (o.calib.empty()) fail("--calib-watch needs --calib FILE");
+    std::string err;
+    if (!watch.open(o.calib, err)) fail(err);
+  }
+}
+
+// Starts either pipeline, prints its warning and the banner (banner(p): after start, when the device is known), then
+// runs the consumer loop.
+template <class P, class Banner>
+void start_and_consume(P& p, const StreamOptions& o, CsvOutput& csv, pipeline::CalibrationReloader& reloader,
+                       FileWatch& watch, Banner&& banner) {
+  const Nanoseconds t0 = monotonic_now();
+  const Nanoseconds end = o.duration > 0 ? t0 + static_cast<Nanoseconds>(o.duration * 1e9) : 0;
+  if (const Status r = p.start(end); !r) {
+    csv.close();
+    fail(r.error().message);
+  }
+  if (!p.realtime_warning().empty()) std::fprintf(stderr, "imurt stream: warning: %s\n", p.realtime_warning().c_str());
+  std::fprintf(stderr, "imurt stream: %s\n", banner(p).c_str());
+  consume(p, o, csv, reloader, watch, t0, end);
+}
+
+// Calibration at start-up (the same checks as every reload later), then the reloader.
+pipeline::CalibrationReloader make_reloader(const StreamOptions& o, corrector::CorrectorKind kind,
+                                            const corrector::WireScales& scales, corrector::ImuCalibration& cal) {
+  using namespace imurt::pipeline;
+  LoadedCalibration initial;
+  if (!o.calib.empty()) {
+    auto loaded = load_calibration_for(o.calib, kind, scales);
+    if (!loaded) fail(loaded.error().message);
+    initial = std::move(*loaded);
+  } else {
+    if (const Status fits = check_for_corrector(initial.cal, kind, scales); !fits)
+      fail("--corrector " + o.corrector + ": " + fits.error().message);
+    initial.loaded_at = calib_file::utc_now_iso8601();
+  }
+  cal = initial.cal;
+  return CalibrationReloader(std::move(initial), kind, scales);
+}
+
+// An IG1-CAN on a SocketCAN interface: the CAN source (reconnecting) in the same pipeline and consumer loop.
+void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg) {
+  using namespace imurt::pipeline;
+  const auto can = can_config(o.can, o.rate);
+  if (!can) fail(can.error().message);
+  cfg.source.can = *can;
+  if (cfg.corrector == corrector::CorrectorKind::kFixed && can->precision != can::Precision::k16)
+    fail("--corrector fixed works on the 16-bit wire counts: add --can-precision 16");
+  CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(*can), cfg.calibration);
+  CsvOutput csv;
+  FileWatch watch;
+  open_outputs(o, csv, watch);
+  can_source::SocketCanLink link(o.can_iface, can_source::SocketCanOptions{can_source::node_ids(*can), true, 0});
+  CanPipeline p(link, cfg);
+  start_and_consume(p, o, csv, reloader, watch, [&](CanPipeline&) { return o.can_iface + ": " + describe(*can); });
+}
+
+void run_stream(const StreamOptions& o) {
+  using namespace imurt::pipeline;
+  if (o.port.empty() == o.can_iface.empty()) fail("give exactly one of --port PORT (LPBUS) or --can IFACE (IG1-CAN)");
+  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
+  PipelineConfig common;
+  common.rt.priority = o.rt_priority;
+  common.rt.cpu = o.cpu;
+  common.driver_cpu = o.cpu;
+  common.corrector_thread = o.threads == 1 ? CorrectorThread::kDriver : CorrectorThread::kRt;
+  corrector::CorrectorKind kind = corrector::CorrectorKind::kFloat;
+  if (o.corrector == "fixed") {
+    kind = corrector::CorrectorKind::kFixed;
+  } else if (o.corrector != "float") {
+    fail("--corrector " + o.corrector + ": expected float or fixed");
+  }
+  if (!o.can_iface.empty()) {
+    CanPipelineConfig cfg;
+    static_cast<PipelineConfig&>(cfg) = common;
+    cfg.corrector = kind;
+    run_stream_can(o, cfg);
+    return;
+  }
+  ImuPipelineConfig cfg;
+  static_cast<PipelineConfig&>(cfg) = common;
+  cfg.corrector = kind;
+  const auto mask = parse_mask(o.mask);
+  if (!mask) fail(mask.error().message);
+  const auto gyro = parse_gyro(o.gyro);
+  if (!gyro) fail(gyro.error().message);
+  if (!transport::is_supported_baud(o.baud))
+    fail("--baud " + std::to_string(o.baud) +
+         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
+  cfg.session.format.mask = *mask;
+  cfg.session.format.precision32 = o.precision == 32;
+  cfg.session.format.radians = true;
+  cfg.session.format.gyr_i_rad_scale16 = static_cast<float>(o.gyr_scale16);
+  cfg.session.gyro = *gyro;
+  cfg.session.stream_rate_hz = o.rate;
+  cfg.session.baud = o.baud;
+  cfg.session.read_period_ns = static_cast<Nanoseconds>(o.read_period_ms * 1e6);
+  if (kind == corrector::CorrectorKind::kFixed && o.precision != 16)
+    fail("--corrector fixed works on the 16-bit wire counts: add --precision 16");
+  if (o.set_can_output) {
+    const auto can = can_config(o.can, o.rate);
+    if (!can) fail(can.error().message);
+    if (o.can_heartbeat != 0 && o.can_heartbeat != 1 && o.can_heartbeat != 2 && o.can_heartbeat != 5 &&
+        o.can_heartbeat != 10)
+      fail("--can-heartbeat " + std::to_string(o.can_heartbeat) + ": expected 0, 1, 2, 5 or 10");
+    if (o.can_bitrate != 125 && o.can_bitrate != 250 && o.can_bitrate != 500 && o.can_bitrate != 800 &&
+        o.can_bitrate != 1000)
+      fail("--can-bitrate " + std::to_string(o.can_bitrate) + ": expected 125, 250, 500, 800 or 1000 (kbit/s)");
+    session::CanOutputSettings out;
+    out.mode = static_cast<std::uint32_t>(can->mode);
+    out.start_id = can->start_id;
+    out.precision = static_cast<std::uint32_t>(can->precision);
+    out.baud_kbps = o.can_bitrate;
+    out.heartbeat = o.can_heartbeat;
+    for (std::size_t i = 0; i < out.mapping.size(); ++i) out.mapping[i] = can->mapping[i];
+    out.node_id = can->node_id;
+    cfg.session.can_output = out;
+  }
+  CalibrationReloader reloader = make_reloader(o, cfg.corrector, wire_scales(cfg.session), cfg.calibration);
+  CsvOutput csv;
+  FileWatch watch;
+  open_outputs(o, csv, watch);
+  auto transport = transport::make_serial_transport(o.port, transport::SerialOptions{o.baud, o.latency_timer_ms});
+  ImuPipeline p(*transport, cfg);
+  start_and_consume(p, o, csv, reloader, watch, [&](ImuPipeline& started) {
+    if (!transport->open_note().empty())  // e.g. the FTDI latency timer set at open
+      std::fprintf(stderr, "imurt stream: %s: %.*s\n", o.port.c_str(), static_cast<int>(transport->open_note().size()),
+                   transport->open_note().data());
+    const DeviceIdentity& dev = started.session().device();
+    char b[512];
+    std::snprintf(b, sizeof b, "%s: %s, firmware %s, serial %s; mask 0x%X, %d-bit, %u Hz", o.port.c_str(),
+                  dev.model.c_str(), dev.firmware.c_str(), dev.serial.c_str(), *mask, o.precision, o.rate);
+    return std::string(b);
+  });
 }
 }  // namespace
 
@@ -269,8 +375,19 @@ void register_stream(CLI::App& app) {
   CLI::App* c = app.add_subcommand("stream", "Configure the device and stream corrected samples as EuRoC CSV");
   add_port_option(*c, o->port,
                   "Serial port or pty (e.g. /dev/ttyUSB0, /dev/serial/by-id/..., usb:SERIAL for the adapter with that "
-                  "USB serial number, or the simulator's link)");
+                  "USB serial number, or the simulator's link)",
+                  false);
   add_latency_timer_option(*c, o->latency_timer_ms);
+  c->add_option("--can", o->can_iface,
+                "IG1-CAN on this SocketCAN interface (e.g. can0, vcan0) instead of --port: the device is configured "
+                "over its serial port beforehand; --can-* say what it sends (docs/can.md)");
+  add_can_options(*c, o->can);
+  c->add_flag("--set-can-output", o->set_can_output,
+              "With --port: also write the --can-* settings, --can-heartbeat and --can-bitrate into the device's CAN "
+              "output registers during the handshake (LPBUS 110-121; the node id is the device's IMU id, checked)");
+  c->add_option("--can-heartbeat", o->can_heartbeat, "With --set-can-output: heartbeat code 0, 1, 2, 5, 10")
+      ->capture_default_str();
+  c->add_option("--can-bitrate", o->can_bitrate, "With --set-can-output: CAN bit rate, kbit/s")->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "
@@ -318,7 +435,27 @@ void register_stream(CLI::App& app) {
       "Signals: SIGINT or SIGTERM end the stream (counters on stderr, exit 0). SIGHUP re-reads the --calib file "
       "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload. "
       "--calib-watch does the same when the file changes.");
-  c->callback([o] { run_stream(*o); });
+  c->callback([o, c] {
+    // Flags of one link given with the other are refused, not ignored.
+    if (!o->can_iface.empty()) {
+      for (const char* serial : {"--baud", "--mask", "--precision", "--gyro", "--gyro-scale16", "--read-period"}) {
+        if (c->count(serial) > 0)
+          fail(std::string(serial) + " is an LPBUS setting: it does not apply to --can " + o->can_iface);
+      }
+      for (const char* port_only : {"--set-can-output", "--can-heartbeat", "--can-bitrate"}) {
+        if (c->count(port_only) > 0)
+          fail(std::string(port_only) + " configures the device over --port: it does not apply to --can " +
+               o->can_iface);
+      }
+    }
+    if (!o->port.empty() && !o->set_can_output) {
+      for (const char* can : {"--can-mode", "--can-node-id", "--can-start-id", "--can-precision", "--can-mapping",
+                              "--can-scales", "--gyro-unit", "--can-heartbeat", "--can-bitrate"}) {
+        if (c->count(can) > 0) fail(std::string(can) + " with --port needs --set-can-output (or use --can IFACE)");
+      }
+    }
+    run_stream(*o);
+  });
 }
 
 }  // namespace imurt::cli

@@ -27,13 +27,6 @@ const char* to_string(SessionState s) noexcept {
 
 namespace {
 
-void sleep_ns(Nanoseconds ns) noexcept {
-  if (ns <= 0) return;
-  timespec ts{static_cast<time_t>(ns / 1'000'000'000LL), static_cast<long>(ns % 1'000'000'000LL)};
-  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
-  }
-}
-
 // Absolute CLOCK_MONOTONIC sleep; a signal ends it early (the caller re-checks its stop flag).
 void sleep_until(Nanoseconds t) noexcept {
   const timespec ts{static_cast<time_t>(t / 1'000'000'000LL), static_cast<long>(t % 1'000'000'000LL)};
@@ -88,11 +81,13 @@ SessionStats Session::stats() const noexcept {
 // ---- handshake --------------------------------------------------------------------------------------------------
 
 Session::Reply Session::request(lpbus::Command cmd, const std::uint32_t* value, std::uint8_t* reply,
-                                std::size_t& reply_len) {
-  std::array<std::uint8_t, lpbus::frame_size(8)> out{};
-  const std::size_t n = value ? lpbus::encode_command_u32(cfg_.sensor_id, cmd, *value, out)
-                              : lpbus::encode_command(cfg_.sensor_id, cmd, out);
-  const bool is_get = !value && cmd != lpbus::Command::kGotoCommandMode && cmd != lpbus::Command::kGotoStreamMode;
+                                std::size_t& reply_len, const std::array<std::uint32_t, 16>* mapping) {
+  std::array<std::uint8_t, lpbus::frame_size(64)> out{};
+  const std::size_t n = mapping ? lpbus::encode_command_can_mapping(cfg_.sensor_id, *mapping, out)
+                        : value ? lpbus::encode_command_u32(cfg_.sensor_id, cmd, *value, out)
+                                : lpbus::encode_command(cfg_.sensor_id, cmd, out);
+  const bool is_get =
+      !value && !mapping && cmd != lpbus::Command::kGotoCommandMode && cmd != lpbus::Command::kGotoStreamMode;
   for (int attempt = 0; attempt <= cfg_.retries; ++attempt) {
     if (attempt > 0) ++local_.retries;
     const Nanoseconds deadline = monotonic_now() + cfg_.ack_timeout_ns;
@@ -220,11 +215,53 @@ Status Session::handshake() {
                   " tries");
     return fail_io(r, s.cmd);
   }
+  if (cfg_.can_output) {
+    if (Status can = configure_can_output(where); !can) return can;
+  }
   len = 0;
   r = request(lpbus::Command::kGotoStreamMode, nullptr, buf, len);
   if (r == Reply::kTimeout || r == Reply::kNack)
     return fail(std::string(r == Reply::kNack ? "device refused" : "no ACK for") + " GOTO_STREAM_MODE on " + where);
   if (r != Reply::kAck) return fail_io(r, lpbus::Command::kGotoStreamMode);
+  return {};
+}
+
+// The CAN output registers (LPBUS 110-121), in command mode; GET_IMU_ID checks the node id the listener expects.
+Status Session::configure_can_output(const std::string& where) {
+  const CanOutputSettings& c = *cfg_.can_output;
+  std::uint8_t buf[64];
+  std::size_t len = sizeof buf;
+  Reply r = request(lpbus::Command::kGetImuId, nullptr, buf, len);
+  if (r == Reply::kValue) {
+    const auto id = lpbus::decode_u32(std::span<const std::uint8_t>(buf, len));
+    if (id && *id != c.node_id)
+      return fail("device on " + where + " has IMU id " + std::to_string(*id) + " (its CAN node id), not " +
+                  std::to_string(c.node_id) + ": give --can-node-id " + std::to_string(*id));
+  }
+  struct Set {
+    lpbus::Command cmd;
+    std::uint32_t value;
+  } sets[] = {{lpbus::Command::kSetCanMode, c.mode},
+              {lpbus::Command::kSetCanStartId, c.start_id},
+              {lpbus::Command::kSetCanDataPrecision, c.precision},
+              {lpbus::Command::kSetCanBaudrate, c.baud_kbps},
+              {lpbus::Command::kSetCanHeartbeat, c.heartbeat},
+              {lpbus::Command::kSetCanMapping, 0}};
+  auto refused = [&where](Reply why, lpbus::Command cmd, const std::uint32_t* value) -> Status {
+    char v[16] = "";
+    if (value != nullptr) std::snprintf(v, sizeof v, " %u", *value);
+    const std::string what = cmd_name(cmd) + v;
+    if (why == Reply::kNack) return fail("device on " + where + " refused " + what + " (NACK)");
+    if (why == Reply::kTimeout) return fail("no ACK for " + what + " from " + where);
+    return fail((why == Reply::kHangup ? "device hung up during " : "I/O error during ") + what + " on " + where);
+  };
+  for (auto& s : sets) {
+    len = 0;
+    const bool is_mapping = s.cmd == lpbus::Command::kSetCanMapping;
+    r = request(s.cmd, is_mapping ? nullptr : &s.value, buf, len, is_mapping ? &c.mapping : nullptr);
+    if (r == Reply::kAck) continue;
+    return refused(r, s.cmd, is_mapping ? nullptr : &s.value);
+  }
   return {};
 }
 
@@ -350,11 +387,7 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
   const Nanoseconds started = monotonic_now();
   Nanoseconds backoff = cfg_.backoff_initial_ns;
   while (!stop_requested()) {
-    // Wait in short slices so a stop request is honoured quickly.
-    const Nanoseconds wake = monotonic_now() + backoff;
-    while (!stop_requested() && monotonic_now() < wake)
-      sleep_ns(std::min<Nanoseconds>(wake - monotonic_now(), 10'000'000));
-    if (stop_requested()) break;
+    if (!wait_unless_stopped(*this, backoff)) break;
     if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
     if (connect()) {
       ++local_.reconnects;
