@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: builds and runs the whole suite (unit, replay, hil, external tiers) in release and under
-# ASan+UBSan, the VM tier (usbserial) in release, a short libFuzzer run of each fuzz target, the threaded tests
+# ASan+UBSan, the VM tier (usbserial, can) in release, a short libFuzzer run of each fuzz target, the threaded tests
 # under TSan, and the style checks
 # (clang-format, clang-tidy: tools/checks/style.sh).
 # Exit status is non-zero when anything fails.
@@ -18,9 +18,9 @@ run() {  # run PRESET LABEL-REGEX [TARGET]
   ctest --preset "$preset" -L "$labels" -j "$jobs"
 }
 run release "$tiers"
-# The VM tier (tests/vm: Debian's kernel under qemu, one boot per test binary): the real USB-serial path.
-echo "=== [release] ctest -L usbserial (VM)" >&2
-ctest --preset release -L usbserial -j "$jobs"
+# The VM tier (tests/vm: Debian's kernel under qemu, one boot per test binary): the real USB-serial path, SocketCAN.
+echo "=== [release] ctest -L 'usbserial|can' (VM)" >&2
+ctest --preset release -L 'usbserial|can' -j "$jobs"
 echo "=== style: clang-format + clang-tidy (.clang-tidy)" >&2
 ./tools/checks/style.sh build/release
 # Accuracy (label accuracy: 50 seeded simulator runs per protocol, two threads each; release only, never under ASan)

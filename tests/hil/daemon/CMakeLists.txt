@@ -27,5 +27,6 @@ if(fastrtps_FOUND AND FASTDDSGEN)
   target_compile_definitions(hil_daemon_fastdds PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>" IMURTD="$<TARGET_FILE:imurtd>")
   add_dependencies(hil_daemon_fastdds imurt imurtd)
 else()
-  message(STATUS "hil_daemon_fastdds: Fast DDS (libfastrtps-dev) or fastddsgen not found: test not built")
+  message(FATAL_ERROR "hil_daemon_fastdds needs Fast DDS (libfastrtps-dev) and fastddsgen: tools/setup-deps.sh "
+                      "installs them")
 endif()

@@ -25,6 +25,13 @@
 #include <string>
 #include <vector>
 
+// Debian's libfastrtps 2.9 deletes its StatisticsReaderImpl through a base pointer of another size (its own
+// ~RTPSReader, when a reader is deleted): ASan's new-delete-type-mismatch check aborts the test inside Fast DDS. The
+// check is off for this binary only (the ASan pass of the test command); everything else ASan checks stays on.
+extern "C" const char* __asan_default_options() {  // NOLINT: the sanitizer runtime's hook
+  return "new_delete_type_mismatch=0";
+}
+
 #include "imu_checks.hpp"
 #include "sim_process.hpp"
 #include "temp_files.hpp"

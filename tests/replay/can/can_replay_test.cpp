@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_run.hpp"
+#include "euroc_truth.hpp"
 #include "imurt/can_source/can_source.hpp"
 #include "imurt/can_source/link.hpp"
 #include "imurt/pipeline/can_pipeline.hpp"
@@ -173,45 +174,19 @@ TEST_P(CanSimReplay, EverySampleOnceInOrderAsTheTruthSays) {
   const test::CliRun r = test::run_cli(rep);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("acc: acc raw"), std::string::npos) << r.output;  // which channels fed the sample
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, pipeline::kEurocCsvHeader);
-  std::vector<ImuSample> got;
-  while (std::getline(in, line)) {
-    ImuSample x;
-    long long t = 0;
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%g,%g,%g,%g,%g,%g", &t, &x.gyr[0], &x.gyr[1], &x.gyr[2], &x.acc[0],
-                          &x.acc[1], &x.acc[2]),
-              7)
-        << line;
-    x.sensor_time_ns = t;
-    x.flags = kFlagCorrected;
-    got.push_back(x);
-  }
+  const std::vector<ImuSample> got = test::read_euroc_csv(csv);
   const auto rows = test::read_wire_truth(truth);
   ASSERT_EQ(rows.size(), 600u);
-  std::vector<test::WireTruthRow> sent;
-  for (const auto& t : rows) {
-    if (t.sent) sent.push_back(t);
-  }
-  ASSERT_EQ(got.size(), sent.size());
-  for (std::size_t i = 0; i < got.size(); ++i) {
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_FLOAT_EQ(got[i].acc[static_cast<std::size_t>(k)], sent[i].acc[k]) << c.name << " row " << i;
-      EXPECT_FLOAT_EQ(got[i].gyr[static_cast<std::size_t>(k)], sent[i].gyr[k]) << c.name << " row " << i;
-    }
-    if (i > 0) {
-      EXPECT_GT(got[i].sensor_time_ns, got[i - 1].sensor_time_ns) << i;
-    }
-  }
+  test::expect_rows_match_sent_truth(got, rows, c.name);
+  std::size_t sent = 0;
+  for (const auto& t : rows) sent += t.sent ? 1 : 0;
   if (std::string(c.name) == "faults") {
-    EXPECT_LT(sent.size(), rows.size());  // the faults did drop cycles
+    EXPECT_LT(sent, rows.size());  // the faults did drop cycles
     EXPECT_NE(r.output.find("foreign node               2400"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("error frames               29"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("heartbeats                 6\n"), std::string::npos) << r.output;  // code 0: 0.5 s
   } else {
-    EXPECT_EQ(sent.size(), rows.size());
+    EXPECT_EQ(sent, rows.size());
   }
 }
 

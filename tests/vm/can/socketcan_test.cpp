@@ -122,21 +122,24 @@ void expect_sent_samples(const can::CanConfig& cfg, const std::vector<ImuSample>
 
 }  // namespace
 
+// At 50 Hz: the sample index comes from the receive times (CAN has no sensor clock), which holds while the receive
+// jitter stays under half a period; in the emulated (TCG) guest it exceeds 2.5 ms at times, so at 200 Hz a clean
+// stream would show made-up gaps there (docs/can.md "Time").
 TEST_F(SocketCan, EverySampleOnceInOrderWithErrorFramesCounted) {
   can_source::CanSourceConfig cfg;
-  cfg.can.rate_hz = 200;
+  cfg.can.rate_hz = 50;
   can_source::SocketCanLink rx(test_iface(), can_source::SocketCanOptions{can_source::node_ids(cfg.can), true, 0});
   can_source::CanSource src(rx, cfg);
   Collect sink;
   std::vector<int> sent;
-  std::thread tx([&] { sent = send(cfg.can, 400, [](int, can_source::SocketCanLink&) {}); });
-  run_source(src, sink, 2'600'000'000LL);
+  std::thread tx([&] { sent = send(cfg.can, 150, [](int, can_source::SocketCanLink&) {}); });
+  run_source(src, sink, 3'600'000'000LL);
   tx.join();
-  ASSERT_EQ(sent.size(), 400u);
+  ASSERT_EQ(sent.size(), 150u);
   expect_sent_samples(cfg.can, sink.got, sent);
   const can_source::CanSourceCounters st = src.stats();
-  EXPECT_EQ(st.decoder.error_frames, 8u);
-  EXPECT_EQ(st.decoder.err_passive, 8u);
+  EXPECT_EQ(st.decoder.error_frames, 3u);  // cycles 25, 75, 125
+  EXPECT_EQ(st.decoder.err_passive, 3u);
   EXPECT_EQ(st.decoder.foreign_node, 0u);  // the kernel filters keep the other node out
   EXPECT_EQ(st.decoder.incomplete_cycles, 0u);
   EXPECT_EQ(st.decoder.gaps, 0u);

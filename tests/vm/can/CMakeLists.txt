@@ -1,0 +1,13 @@
+# can: SocketCAN in the VM (vcan). Guest programs: can_socketcan (the CanSource on vcan, GoogleTest) and vm_vcan
+# (interfaces over rtnetlink); the ctest test vm_can boots the VM and runs them and the CLI end to end.
+add_executable(can_socketcan socketcan_test.cpp)
+target_link_libraries(can_socketcan PRIVATE imurt::can_source imurt::can GTest::gtest GTest::gtest_main Threads::Threads)
+target_include_directories(can_socketcan PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+imurt_project_options(can_socketcan)
+add_executable(vm_vcan vm_vcan.cpp)
+target_include_directories(vm_vcan PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+imurt_project_options(vm_vcan)
+imurt_add_vm_test(NAME vm_can SOURCES can_test.cpp LIBS imurt::pipeline LABELS can TIMEOUT 900)
+target_compile_definitions(vm_can PRIVATE IMURT_CAN_SOCKETCAN="$<TARGET_FILE:can_socketcan>"
+                                          IMURT_VM_VCAN="$<TARGET_FILE:vm_vcan>")
+add_dependencies(vm_can can_socketcan vm_vcan)
