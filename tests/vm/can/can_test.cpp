@@ -13,6 +13,7 @@
 #include "euroc_truth.hpp"
 #include "sim_process.hpp"
 #include "vm.hpp"
+#include "vm_environment.hpp"
 #include "wire_truth.hpp"
 
 #if !defined(IMURT_CAN_SOCKETCAN) || !defined(IMURT_VM_VCAN)
@@ -23,29 +24,14 @@ using namespace imurt;
 
 namespace {
 
-test::Vm* g_vm = nullptr;
-
-class VmEnvironment : public ::testing::Environment {
- public:
-  void SetUp() override {
-    ASSERT_TRUE(vm_.boot({.name = "can"})) << vm_.why();
-    const auto r = vm_.run("modprobe can && modprobe can_raw && modprobe vcan");
-    ASSERT_EQ(r.status, 0) << r.out << r.err;
-    g_vm = &vm_;
-  }
-  void TearDown() override {
-    g_vm = nullptr;
-    vm_.shutdown();
-  }
-
- private:
-  test::Vm vm_;
-};
+test::Vm* vm() {
+  return test::VmEnvironment::current();
+}
 
 }  // namespace
 
 TEST(VmCan, CanSourceOnVcanEverySampleOnceErrorFramesAndInterfaceChangesSurvived) {
-  const auto r = g_vm->run(std::string("IMURT_CAN_IFACE=vcan0 ") + IMURT_CAN_SOCKETCAN + " 2>&1", 300);
+  const auto r = vm()->run(std::string("IMURT_CAN_IFACE=vcan0 ") + IMURT_CAN_SOCKETCAN + " 2>&1", 300);
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("[  PASSED  ] 2 tests"), std::string::npos) << r.out;
 }
@@ -60,7 +46,7 @@ class VmCanCli : public ::testing::TestWithParam<CliCase> {};
 
 TEST_P(VmCanCli, SimThroughVcanToStreamAndRecordReplaysTheSameRows) {
   const CliCase& c = GetParam();
-  const std::string dir = g_vm->scratch() + "/" + c.name, cli = IMURT_CLI;
+  const std::string dir = vm()->scratch() + "/" + c.name, cli = IMURT_CLI;
   std::string flags;
   for (const auto& f : c.flags) flags += " " + f;
   const std::string iface = c.iface;
@@ -76,7 +62,7 @@ TEST_P(VmCanCli, SimThroughVcanToStreamAndRecordReplaysTheSameRows) {
                           " ->' record.err && break; sleep 0.05; done; " + cli + " sim --can " + iface +
                           " --rate 200 --duration 3 --seed 5 --profile static --truth truth.csv" + flags +
                           " 2> sim.err; sleep 0.5; kill -TERM $s $r; wait $s && wait $r)";
-  const auto r = g_vm->run(cmd, 240);
+  const auto r = vm()->run(cmd, 240);
   ASSERT_EQ(r.status, 0) << r.out << r.err << test::Vm::read_file(dir + "/stream.err")
                          << test::Vm::read_file(dir + "/sim.err");
   const std::string stream_err = test::Vm::read_file(dir + "/stream.err");
@@ -115,6 +101,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
-  ::testing::AddGlobalTestEnvironment(new VmEnvironment);
+  ::testing::AddGlobalTestEnvironment(
+      new test::VmEnvironment({.name = "can"}, "modprobe can && modprobe can_raw && modprobe vcan"));
   return RUN_ALL_TESTS();
 }

@@ -15,6 +15,7 @@
 #include "sim_process.hpp"
 #include "truth_match.hpp"
 #include "vm.hpp"
+#include "vm_environment.hpp"
 #include "wire_truth.hpp"
 
 #ifndef IMURT_UDEV_RULE
@@ -28,49 +29,30 @@ using namespace imurt;
 
 namespace {
 
+test::Vm* vm() {
+  return test::VmEnvironment::current();
+}
+
 constexpr const char* kSerial = "IMURTVM01";
 const std::string kByIdName = std::string("/dev/serial/by-id/usb-QEMU_QEMU_USB_SERIAL_") + kSerial + "-if00-port0";
-
-test::Vm* g_vm = nullptr;
-
-class VmEnvironment : public ::testing::Environment {
- public:
-  void SetUp() override {
-    ASSERT_TRUE(vm_.boot({.name = "usbserial", .usb_serial = true, .usb_serial_number = kSerial})) << vm_.why();
-    // The USB host controller and the FTDI driver from the kernel's own modules, and udev (the host's) for the
-    // /dev/serial/by-id names and permissions, as on a robot computer.
-    const auto r = vm_.run(
-        "modprobe xhci_pci && modprobe ftdi_sio && "
-        "/lib/systemd/systemd-udevd --daemon && udevadm trigger && udevadm settle");
-    ASSERT_EQ(r.status, 0) << r.out << r.err;
-    g_vm = &vm_;
-  }
-  void TearDown() override {
-    g_vm = nullptr;
-    vm_.shutdown();
-  }
-
- private:
-  test::Vm vm_;
-};
 
 // The simulator on the host end of the adapter: the device is plugged in while it is connected.
 struct HostSim {
   std::string truth, faults;
   test::SimProcess proc;
   HostSim(const std::string& name, const std::vector<std::string>& extra) {
-    truth = g_vm->scratch() + "/" + name + "_truth.csv";
-    faults = g_vm->scratch() + "/" + name + "_faults.yaml";
+    truth = vm()->scratch() + "/" + name + "_truth.csv";
+    faults = vm()->scratch() + "/" + name + "_faults.yaml";
     std::vector<std::string> args = {"--truth", truth, "--fault-log", faults};
     args.insert(args.end(), extra.begin(), extra.end());
-    started = proc.start_on_socket(g_vm->usb_socket(), args);
+    started = proc.start_on_socket(vm()->usb_socket(), args);
   }
   bool started = false;
 };
 
 // Waits in the guest until the adapter's node (and its udev name) exists.
 test::Vm::Run wait_for_device() {
-  return g_vm->run("for i in $(seq 200); do [ -e " + kByIdName +
+  return vm()->run("for i in $(seq 200); do [ -e " + kByIdName +
                    " ] && [ -e /dev/ttyUSB0 ] && exit 0; sleep 0.05; done; echo 'no ttyUSB0'; ls -l /dev/tty*; exit 1");
 }
 
@@ -110,9 +92,9 @@ struct GuestRun {
 // vm_serial_stream in the guest on `port` until the device goes away for good (the simulator's end) or `seconds`.
 GuestRun guest_stream(const std::string& name, const std::string& port, const std::string& extra, double seconds) {
   GuestRun g;
-  const std::string samples = g_vm->scratch() + "/" + name + ".samples",
-                    stats = g_vm->scratch() + "/" + name + ".stats";
-  g.run = g_vm->run(std::string(IMURT_VM_STREAM) + " --port " + port + " --samples " + samples + " --stats " + stats +
+  const std::string samples = vm()->scratch() + "/" + name + ".samples",
+                    stats = vm()->scratch() + "/" + name + ".stats";
+  g.run = vm()->run(std::string(IMURT_VM_STREAM) + " --port " + port + " --samples " + samples + " --stats " + stats +
                         " --seconds " + std::to_string(seconds) + " " + extra,
                     static_cast<int>(seconds) + 120);
   g.samples = read_samples(samples);
@@ -126,7 +108,7 @@ TEST(UsbSerial, PortsListsTheAdapterWithItsUsbIdsDescriptionAndSerial) {
   HostSim sim("ports", {"--rate", "100", "--duration", "0"});
   ASSERT_TRUE(sim.started) << sim.proc.first_line();
   ASSERT_EQ(wait_for_device().status, 0);
-  const auto r = g_vm->run(std::string(IMURT_CLI) + " ports");
+  const auto r = vm()->run(std::string(IMURT_CLI) + " ports");
   ASSERT_EQ(r.status, 0) << r.err;
   std::string line;
   std::istringstream in(r.out);
@@ -236,18 +218,18 @@ TEST(UsbSerial, LatencyTimerIsSetToOneMsReportedAndLeftAloneWhenAsked) {
   ASSERT_EQ(wait_for_device().status, 0);
   const std::string attr = "/sys/bus/usb-serial/devices/ttyUSB0/latency_timer";
   const std::string cli = IMURT_CLI;
-  auto r = g_vm->run("echo 16 > " + attr + " && " + cli +
+  auto r = vm()->run("echo 16 > " + attr + " && " + cli +
                      " stream --port /dev/ttyUSB0 --duration 1 >/dev/null && cat " + attr);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("/dev/ttyUSB0: FTDI latency timer 16 ms -> 1 ms"), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "1\n");
-  r = g_vm->run("echo 16 > " + attr + " && " + cli + " stream --port " + kByIdName +
+  r = vm()->run("echo 16 > " + attr + " && " + cli + " stream --port " + kByIdName +
                 " --latency-timer 0 --duration 1 >/dev/null && cat " + attr);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("FTDI latency timer 16 ms\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "16\n");
   // A port without the attribute (the 16550 console) is opened and left alone: no note.
-  r = g_vm->run(std::string(IMURT_VM_STREAM) + " --open-only --port /dev/ttyS0 --transport serialport");
+  r = vm()->run(std::string(IMURT_VM_STREAM) + " --open-only --port /dev/ttyS0 --transport serialport");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   EXPECT_EQ(r.out, "opened\nnote \n");
   EXPECT_NE(sim.proc.stop(), -1);
@@ -260,8 +242,8 @@ TEST(UsbSerial, OpenErrorsReadTheSameThroughLibserialportAndTermios) {
   const std::string open = std::string(IMURT_VM_STREAM) + " --open-only --transport ";
   const std::string as_nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
   auto both = [&](const std::string& prefix, const std::string& port) {
-    const auto sp = g_vm->run(prefix + open + "serialport --port " + port);
-    const auto tt = g_vm->run(prefix + open + "termios --port " + port);
+    const auto sp = vm()->run(prefix + open + "serialport --port " + port);
+    const auto tt = vm()->run(prefix + open + "termios --port " + port);
     EXPECT_EQ(sp.status, 1) << sp.out << sp.err;
     EXPECT_EQ(tt.status, 1) << tt.out << tt.err;
     EXPECT_EQ(sp.out, tt.out);
@@ -270,22 +252,22 @@ TEST(UsbSerial, OpenErrorsReadTheSameThroughLibserialportAndTermios) {
   // Vanished / never there.
   EXPECT_EQ(both("", "/dev/ttyUSB7"), "serial port /dev/ttyUSB7 does not exist\n");
   // Permission: the node as udev leaves it without a dialout rule for this user.
-  ASSERT_EQ(g_vm->run("chmod 0600 /dev/ttyUSB0").status, 0);
+  ASSERT_EQ(vm()->run("chmod 0600 /dev/ttyUSB0").status, 0);
   EXPECT_EQ(both(as_nobody, "/dev/ttyUSB0"),
             "cannot open /dev/ttyUSB0: Permission denied (add the user to the dialout group, or see the udev rule in "
             "docs/daemon.md)\n");
   // Busy: another program holds it (TIOCEXCL); root would be let through, so both run as an ordinary user.
-  ASSERT_EQ(g_vm->run("chmod 0666 /dev/ttyUSB0").status, 0);
+  ASSERT_EQ(vm()->run("chmod 0666 /dev/ttyUSB0").status, 0);
   for (const char* holder : {"serialport", "termios"}) {
-    const std::string pid = g_vm->scratch() + "/holder.pid";
-    const int id = g_vm->start(as_nobody + open + holder + " --port /dev/ttyUSB0 --hold 60 > /dev/null & echo $! > " +
+    const std::string pid = vm()->scratch() + "/holder.pid";
+    const int id = vm()->start(as_nobody + open + holder + " --port /dev/ttyUSB0 --hold 60 > /dev/null & echo $! > " +
                                pid + "; for i in $(seq 100); do sleep 0.1; " + as_nobody + open +
                                "termios --port /dev/ttyUSB0 | grep -q busy && exit 0; done; exit 1");
-    ASSERT_EQ(g_vm->wait(id, 60).status, 0) << "the holder never got the port";
+    ASSERT_EQ(vm()->wait(id, 60).status, 0) << "the holder never got the port";
     EXPECT_EQ(both(as_nobody, "/dev/ttyUSB0"),
               "cannot open /dev/ttyUSB0: Device or resource busy (another program has it open)\n")
         << "held by the " << holder << " transport";
-    ASSERT_EQ(g_vm->run("kill $(cat " + pid + ") && sleep 0.3").status, 0);
+    ASSERT_EQ(vm()->run("kill $(cat " + pid + ") && sleep 0.3").status, 0);
   }
   EXPECT_NE(sim.proc.stop(), -1);
 }
@@ -299,20 +281,20 @@ TEST(UsbSerial, TheDaemonsUdevRuleNamesTheImuAndSetsTheLatencyTimer) {
   std::string ours = rule;
   for (std::size_t p; (p = ours.find("REPLACE-WITH-USB-SERIAL")) != std::string::npos;)
     ours.replace(p, std::strlen("REPLACE-WITH-USB-SERIAL"), kSerial);
-  const std::string staged = g_vm->scratch() + "/99-imurt.rules";
+  const std::string staged = vm()->scratch() + "/99-imurt.rules";
   {
     std::FILE* f = std::fopen(staged.c_str(), "w");
     ASSERT_NE(f, nullptr);
     ASSERT_EQ(std::fwrite(ours.data(), 1, ours.size(), f), ours.size());
     ASSERT_EQ(std::fclose(f), 0);
   }
-  ASSERT_EQ(g_vm->run("mkdir -p /run/udev/rules.d && cp " + staged + " /run/udev/rules.d/ && udevadm control --reload")
+  ASSERT_EQ(vm()->run("mkdir -p /run/udev/rules.d && cp " + staged + " /run/udev/rules.d/ && udevadm control --reload")
                 .status,
             0);
   HostSim sim("udev", {"--rate", "200", "--duration", "5", "--seed", "8"});  // plugged in now: the rule applies
   ASSERT_TRUE(sim.started) << sim.proc.first_line();
   ASSERT_EQ(wait_for_device().status, 0);
-  const auto r = g_vm->run(
+  const auto r = vm()->run(
       "udevadm settle && readlink /dev/imu && stat -c '%G %a' /dev/ttyUSB0 && "
       "cat /sys/bus/usb-serial/devices/ttyUSB0/latency_timer");
   ASSERT_EQ(r.status, 0) << r.out << r.err;
@@ -324,11 +306,16 @@ TEST(UsbSerial, TheDaemonsUdevRuleNamesTheImuAndSetsTheLatencyTimer) {
   EXPECT_GT(m.matched, 200u);
   EXPECT_EQ(m.unknown + m.intact_missed + m.value_mismatch, 0u);
   EXPECT_EQ(g.stats.at("note"), "FTDI latency timer 1 ms") << "udev set it already";
-  ASSERT_EQ(g_vm->run("rm /run/udev/rules.d/99-imurt.rules && udevadm control --reload").status, 0);
+  ASSERT_EQ(vm()->run("rm /run/udev/rules.d/99-imurt.rules && udevadm control --reload").status, 0);
 }
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
-  ::testing::AddGlobalTestEnvironment(new VmEnvironment);
+  // The USB host controller and the FTDI driver from the kernel's own modules, and udev (the host's) for the
+  // /dev/serial/by-id names and permissions, as on a robot computer.
+  ::testing::AddGlobalTestEnvironment(new test::VmEnvironment(
+      {.name = "usbserial", .usb_serial = true, .usb_serial_number = kSerial},
+      "modprobe xhci_pci && modprobe ftdi_sio && /lib/systemd/systemd-udevd --daemon && udevadm trigger && "
+      "udevadm settle"));
   return RUN_ALL_TESTS();
 }
