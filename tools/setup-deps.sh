@@ -5,7 +5,7 @@ pkgs=(cmake g++ make pkg-config git libeigen3-dev libserialport-dev linux-libc-d
       libbenchmark-dev libyaml-cpp-dev libcli11-dev libceres-dev libboost-dev libreaderwriterqueue-dev
       python3 clang-format-14 clang-tidy-14 clang-14 libclang-rt-14-dev
       cyclonedds-dev cyclonedds-tools libsystemd-dev libfastrtps-dev fastddsgen  # imurtd (DDS, sd_notify)
-      qemu-system-x86 linux-image-amd64 busybox-static kmod cpio udev)           # the VM tier (tests/vm)
+      qemu-system-x86 linux-image-amd64 busybox-static kmod cpio udev can-utils) # the VM tier (tests/vm)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

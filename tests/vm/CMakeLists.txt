@@ -25,12 +25,12 @@ else()
   add_custom_target(vm_initramfs)
 endif()
 
-# imurt_add_vm_test(NAME n SOURCES ... LIBS ... LABELS ...): one ctest test per binary (the VM boots once for all
-# its cases), with the VM's kernel, initramfs and agent compiled in and the imurt CLI as IMURT_CLI.
-function(imurt_add_vm_test)
-  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+# imurt_add_vm_program(NAME n SOURCES ... [LIBS ...]): a host program that boots the VM (tests/support/vm.hpp), with
+# the VM's kernel, initramfs and agent compiled in and the imurt CLI as IMURT_CLI. The figure programs are these.
+function(imurt_add_vm_program)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
-  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest Threads::Threads)
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} Threads::Threads)
   target_include_directories(${ARG_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${ARG_NAME} PRIVATE IMURT_VM_KERNEL="${IMURT_VM_KERNEL}"
                                                  IMURT_VM_INITRAMFS="${IMURT_VM_INITRAMFS}"
@@ -38,6 +38,13 @@ function(imurt_add_vm_test)
                                                  IMURT_CLI="$<TARGET_FILE:imurt>")
   imurt_project_options(${ARG_NAME})
   add_dependencies(${ARG_NAME} imurt vm_initramfs)
+endfunction()
+
+# imurt_add_vm_test(NAME n SOURCES ... LIBS ... LABELS ...): such a program with GoogleTest, as one ctest test per
+# binary (the VM boots once for all its cases).
+function(imurt_add_vm_test)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  imurt_add_vm_program(NAME ${ARG_NAME} SOURCES ${ARG_SOURCES} LIBS ${ARG_LIBS} GTest::gtest)
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()

@@ -187,12 +187,19 @@ std::string open_error(const std::string& path, int err) {
 
 namespace {
 
-std::string tty_sysfs_name(const std::string& path) {
+// The path with every symlink followed (a simulator's --link, /dev/serial/by-id/..., a udev /dev/imu); the path as
+// given when it cannot be resolved (it does not exist yet).
+std::string real_path(const std::string& path) {
   std::string target = path;
   if (char* real = ::realpath(path.c_str(), nullptr)) {
     target = real;
     std::free(real);
   }
+  return target;
+}
+
+std::string tty_sysfs_name(const std::string& path) {
+  const std::string target = real_path(path);
   const auto slash = target.rfind('/');
   return slash == std::string::npos ? target : target.substr(slash + 1);
 }
@@ -398,11 +405,7 @@ Status SerialPortTransport::open() {
   close();
   // libserialport finds the port by its node's name in /sys/class/tty: resolve a stable link (/dev/serial/by-id/...,
   // a udev /dev/imu) to the node first.
-  std::string node = path_;
-  if (char* real = ::realpath(path_.c_str(), nullptr)) {
-    node = real;
-    std::free(real);
-  }
+  const std::string node = real_path(path_);
   sp_port* port = nullptr;
   if (sp_get_port_by_name(node.c_str(), &port) != SP_OK || port == nullptr) {
     struct stat st {};
@@ -506,12 +509,7 @@ Expected<std::vector<PortInfo>> list_serial_ports() {
 
 TransportKind resolve_transport_kind(const std::string& path, TransportKind requested) {
   if (requested != TransportKind::kAuto) return requested;
-  std::string target = path;
-  if (char* real = ::realpath(path.c_str(), nullptr)) {  // follows a stable symlink to the current pty
-    target = real;
-    std::free(real);
-  }
-  if (target.rfind("/dev/pts/", 0) == 0) return TransportKind::kTermios;
+  if (real_path(path).rfind("/dev/pts/", 0) == 0) return TransportKind::kTermios;  // also through a stable link
   return TransportKind::kSerialPort;
 }
 

@@ -12,11 +12,6 @@ target_compile_definitions(vm_can PRIVATE IMURT_CAN_SOCKETCAN="$<TARGET_FILE:can
                                           IMURT_VM_VCAN="$<TARGET_FILE:vm_vcan>")
 add_dependencies(vm_can can_socketcan vm_vcan)
 # Figures (not a test): CPU of `imurt stream` at 500 Hz over CAN beside the serial path, in the VM (docs/can.md).
-add_executable(vm_stream_cpu vm_stream_cpu.cpp)
-target_include_directories(vm_stream_cpu PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_compile_definitions(vm_stream_cpu PRIVATE IMURT_VM_KERNEL="${IMURT_VM_KERNEL}"
-                                                 IMURT_VM_INITRAMFS="${IMURT_VM_INITRAMFS}"
-                                                 IMURT_VM_AGENT="${PROJECT_SOURCE_DIR}/tests/vm/guest-agent.sh"
-                                                 IMURT_CLI="$<TARGET_FILE:imurt>" IMURT_VM_VCAN="$<TARGET_FILE:vm_vcan>")
-imurt_project_options(vm_stream_cpu)
-add_dependencies(vm_stream_cpu imurt vm_vcan vm_initramfs)
+imurt_add_vm_program(NAME vm_stream_cpu SOURCES vm_stream_cpu.cpp)
+target_compile_definitions(vm_stream_cpu PRIVATE IMURT_VM_VCAN="$<TARGET_FILE:vm_vcan>")
+add_dependencies(vm_stream_cpu vm_vcan)

@@ -7,12 +7,6 @@ target_compile_definitions(vm_usbserial PRIVATE IMURT_VM_STREAM="$<TARGET_FILE:v
                                                IMURT_UDEV_RULE="${PROJECT_SOURCE_DIR}/tools/imurtd/systemd/99-imurt.rules")
 add_dependencies(vm_usbserial vm_serial_stream)
 # Figures (not a test): command round trips with the FTDI latency timer at 16 ms and 1 ms (docs/driver.md).
-add_executable(vm_serial_latency vm_serial_latency.cpp)
-target_include_directories(vm_serial_latency PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_compile_definitions(vm_serial_latency PRIVATE IMURT_VM_KERNEL="${IMURT_VM_KERNEL}"
-                                                     IMURT_VM_INITRAMFS="${IMURT_VM_INITRAMFS}"
-                                                     IMURT_VM_AGENT="${PROJECT_SOURCE_DIR}/tests/vm/guest-agent.sh"
-                                                     IMURT_CLI="$<TARGET_FILE:imurt>"
-                                                     IMURT_VM_STREAM="$<TARGET_FILE:vm_serial_stream>")
-imurt_project_options(vm_serial_latency)
-add_dependencies(vm_serial_latency imurt vm_serial_stream vm_initramfs)
+imurt_add_vm_program(NAME vm_serial_latency SOURCES vm_serial_latency.cpp)
+target_compile_definitions(vm_serial_latency PRIVATE IMURT_VM_STREAM="$<TARGET_FILE:vm_serial_stream>")
+add_dependencies(vm_serial_latency vm_serial_stream)
