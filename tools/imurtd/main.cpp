@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cfg_opt->excludes(check_opt)->excludes(port_opt);
   check_opt->excludes(port_opt);
-  app.footer("Signals: SIGTERM/SIGINT stop (exit 0); SIGHUP re-reads every IMU's calibration file.");
+  app.footer(
+      "Signals: SIGTERM/SIGINT stop (exit 0); SIGHUP re-reads the --config file and applies each IMU's calibration, "
+      "noise and frame_id (other changes need a restart and are named), or with --port the calibration file.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version
@@ -91,7 +93,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     cli::install_signal_handlers({.reload = true, .ignore_sigpipe = true});
-    const daemon::RunHooks hooks{&cli::stop_flag(), [] { return cli::take_reload_request(); }};
+    daemon::RunHooks hooks{&cli::stop_flag(), [] { return cli::take_reload_request(); }, {}};
+    if (!config.empty()) hooks.reload_config = [path = config] { return daemon::load_config(path); };
     if (const Status s = daemon::run(*cfg, hooks); !s) return error_exit(s.error().message);
   } catch (const std::exception& e) {
     return error_exit(e.what());

@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -682,6 +683,117 @@ TEST(HilDaemonDds, SighupReloadsTheCalibrationWithoutLosingASample) {
   EXPECT_GT(c1_rows, 100u);
   EXPECT_GT(c2_rows, 100u);
   EXPECT_EQ(back_to_c1, 0u);
+  std::filesystem::remove_all(dir);
+}
+
+// SIGHUP with a configuration file (imurtd --config): a new calibration file, new noise densities and a new frame id
+// take effect from one sample to the next, nothing lost; a changed rate is named as needing a restart (the stream
+// stays at the running rate) and shows in the diagnostics' restart_pending; a configuration that no longer
+// validates changes nothing and is named with its line and key.
+TEST(HilDaemonDds, SighupAppliesCalibrationNoiseAndFrameIdFromTheConfigAndNamesWhatNeedsARestart) {
+  const std::string dir = test::temp_path("hil_daemon_hupcfg", "");
+  const std::string link = dir + "/ig1", truth = dir + "/truth.csv", cal = dir + "/cal.yaml",
+                    cfg_path = dir + "/imurtd.yaml";
+  const std::uint32_t domain = test::use_test_domain();
+  const corrector::ImuCalibration c2 = test::full_calibration();
+  ASSERT_TRUE(write_calibration(cal, c2, "2026-12-02T00:00:00Z"));
+  const std::string entry = "  - port: " + link + "\n    namespace: hupcfg\n    rt_priority: 0\n";
+  test::write_text(cfg_path, "imus:\n" + entry +
+                                 "    noise: {gyro: [2.0e-4, 2.0e-4, 2.0e-4], accel: [1.5e-3, 1.5e-3, 1.5e-3]}\n"
+                                 "socket: \"\"\n");
+  Subscriber sub(domain);
+  ASSERT_TRUE(sub.ok());
+  const dds_entity_t reader = sub.reader(&sensor_msgs_msg_dds__Imu__desc, "rt/hupcfg/data_raw", true);
+  const dds_entity_t diag = sub.reader(&diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", true);
+  test::SimProcess sim;
+  ASSERT_TRUE(sim.start(
+      {"--link", link, "--profile", "static", "--seed", "35", "--rate", "100", "--duration", "0", "--truth", truth}))
+      << sim.first_line();
+  test::Process daemon;
+  ASSERT_TRUE(daemon.start({IMURTD, "--config", cfg_path}, test::Stderr::kPipe));
+  std::vector<Received> rx;
+  std::vector<DiagSeen> diags;
+  auto pump_until = [&](const std::function<bool()>& done) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < end && daemon.running() && !done()) {
+      daemon.pump(20);
+      take_imu(reader, rx);
+      take_diag(diag, diags);
+    }
+    return done();
+  };
+  ASSERT_TRUE(pump_until([&] { return rx.size() >= 150; })) << daemon.err();
+  // Calibration file added, noise x2 (variance x4), frame id renamed, rate 100 -> 200 (needs a restart).
+  test::write_text(cfg_path, "imus:\n" + entry + "    calibration: " + cal +
+                                 "\n    frame_id: imu_link_2\n    rate: 200\n"
+                                 "    noise: {gyro: [4.0e-4, 4.0e-4, 4.0e-4], accel: [3.0e-3, 3.0e-3, 3.0e-3]}\n"
+                                 "socket: \"\"\n");
+  ASSERT_TRUE(daemon.signal(SIGHUP));
+  ASSERT_TRUE(pump_until([&] { return daemon.err().find("needs a restart") != std::string::npos; })) << daemon.err();
+  const std::size_t after_first = rx.size();
+  ASSERT_TRUE(pump_until([&] { return rx.size() >= after_first + 150; })) << daemon.err();
+  // A configuration that does not validate: nothing changes.
+  test::write_text(cfg_path, "imus:\n" + entry + "    rate: 0\nsocket: \"\"\n");
+  ASSERT_TRUE(daemon.signal(SIGHUP));
+  ASSERT_TRUE(pump_until([&] { return daemon.err().find("SIGHUP: error") != std::string::npos; })) << daemon.err();
+  const std::size_t after_second = rx.size();
+  ASSERT_TRUE(pump_until([&] {
+    if (rx.size() < after_second + 150) return false;
+    return std::any_of(diags.begin(), diags.end(), [](const DiagSeen& d) {
+      return d.values.count("config_reloads_rejected") != 0 && d.values.at("config_reloads_rejected") == "1";
+    });
+  })) << daemon.err();
+  EXPECT_EQ(daemon.stop(SIGTERM, 60000), 0) << daemon.err();
+  EXPECT_EQ(sim.stop(SIGTERM), 0);
+
+  const std::string& err = daemon.err();
+  EXPECT_NE(err.find("frame_id imu_link -> imu_link_2"), std::string::npos) << err;
+  EXPECT_NE(err.find("rate changed: needs a restart"), std::string::npos) << err;
+  const std::size_t bad = err.find("SIGHUP: error");
+  ASSERT_NE(bad, std::string::npos) << err;
+  const std::string bad_line = err.substr(bad, err.find('\n', bad) - bad);
+  EXPECT_NE(bad_line.find(cfg_path + ":"), std::string::npos) << bad_line;  // file:line:column
+  EXPECT_NE(bad_line.find("rate"), std::string::npos) << bad_line;
+  EXPECT_NE(bad_line.find("nothing applied"), std::string::npos) << bad_line;
+
+  // Every sample once: identity-corrected frames, then c2-corrected ones, the next frame each time.
+  const std::vector<test::WireTruthRow> frames = intact_frames(truth);
+  const corrector::ImuCalibration c1{};
+  std::size_t k = 0;
+  for (; k < frames.size() && !matches(rx[0], c1, frames[k]); ++k) {
+  }
+  ASSERT_LT(k, frames.size()) << "the first sample is no simulator frame";
+  const double v1g = 2.0e-4 * 2.0e-4 * 100, v2g = 4.0e-4 * 4.0e-4 * 100;  // N^2 x rate, the rate still 100 Hz
+  const double v1a = 1.5e-3 * 1.5e-3 * 100, v2a = 3.0e-3 * 3.0e-3 * 100;
+  int phase_cal = 1, phase_frame = 1, phase_noise = 1;
+  for (std::size_t i = 0; i < rx.size(); ++i, ++k) {
+    ASSERT_LT(k, frames.size());
+    const Received& r = rx[i];
+    const bool is1 = matches(r, c1, frames[k]), is2 = matches(r, c2, frames[k]);
+    ASSERT_TRUE(is1 || is2) << "sample " << i << " is not the next frame: one was lost or repeated";
+    if (is2) phase_cal = 2;
+    EXPECT_FALSE(is1 && !is2 && phase_cal == 2) << "sample " << i << " went back to the old calibration";
+    if (r.frame_id == "imu_link_2") phase_frame = 2;
+    EXPECT_EQ(r.frame_id, phase_frame == 1 ? "imu_link" : "imu_link_2") << i;
+    if (test::near(r.gyr_cov[0], v2g)) phase_noise = 2;
+    EXPECT_TRUE(test::near(r.gyr_cov[0], phase_noise == 1 ? v1g : v2g)) << i << " " << r.gyr_cov[0];
+    EXPECT_TRUE(test::near(r.acc_cov[8], phase_noise == 1 ? v1a : v2a)) << i << " " << r.acc_cov[8];
+    if (i > 0) {
+      const double dt = static_cast<double>(r.stamp - rx[i - 1].stamp) * 1e-9;
+      EXPECT_GT(dt, 0.0075) << "sample " << i << ": the rate changed without a restart";
+    }
+  }
+  EXPECT_EQ(phase_cal, 2);
+  EXPECT_EQ(phase_frame, 2);
+  EXPECT_EQ(phase_noise, 2);
+  const DiagSeen* last = nullptr;
+  for (const DiagSeen& d : diags)
+    if (d.values.count("restart_pending") != 0) last = &d;
+  ASSERT_NE(last, nullptr);
+  EXPECT_EQ(last->values.at("restart_pending"), "rate");
+  EXPECT_EQ(last->values.at("config_reloads_ok"), "1");
+  EXPECT_EQ(last->values.at("config_reloads_rejected"), "1");
+  EXPECT_NE(last->values.at("calibration_file").find(cal), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/daemon/config.hpp"
@@ -188,4 +189,30 @@ TEST(DaemonConfig, TheCommandLineFormIsValidatedWithTheFlagNamed) {
   EXPECT_EQ(s.error().message, "command line rate: 2000: expected 1..1000 Hz");
   c.imus[0].rate_hz = 100;
   EXPECT_TRUE(daemon::validate(c));
+}
+
+// What SIGHUP cannot apply to a running IMU is named by key; calibration, noise and frame id are not in the list.
+TEST(DaemonConfig, KeysNeedingARestartAreNamedAndTheLiveOnesAreNot) {
+  daemon::ImuConfig a;
+  a.port = "/dev/imu";
+  daemon::ImuConfig b = a;
+  b.calibration = "/etc/imurt/ig1.yaml";
+  b.frame_id = "other_link";
+  b.noise = daemon::NoiseDensity{{1e-4, 1e-4, 1e-4}, {1e-3, 1e-3, 1e-3}};
+  b.key = "imus[3]";
+  EXPECT_TRUE(daemon::keys_needing_restart(a, b).empty());
+  EXPECT_FALSE(daemon::same_noise(a.noise, b.noise));
+  EXPECT_TRUE(daemon::same_noise(b.noise, b.noise));
+  b.rate_hz = 200;
+  b.port = "/dev/ttyUSB1";
+  b.outputs.mag = true;
+  b.recording.max_files = 3;
+  b.threads = 2;
+  EXPECT_EQ(daemon::keys_needing_restart(a, b),
+            (std::vector<std::string>{"port", "rate", "threads", "recording", "outputs"}));
+  daemon::DaemonConfig ca, cb;
+  EXPECT_TRUE(daemon::keys_needing_restart(ca, cb).empty());
+  cb.dds.depth = 10;
+  cb.socket_path = "";
+  EXPECT_EQ(daemon::keys_needing_restart(ca, cb), (std::vector<std::string>{"publication", "socket"}));
 }

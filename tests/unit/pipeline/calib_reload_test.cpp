@@ -150,3 +150,37 @@ TEST(CalibReload, WithoutAFileThereIsNothingToReload) {
   EXPECT_TRUE(same(r.current().cal, corrector::ImuCalibration{}));
   EXPECT_EQ(r.reloads_ok() + r.reloads_rejected(), 0u);
 }
+
+// SIGHUP with a configuration naming another file: it replaces the calibration when valid; a refused one keeps the
+// old calibration and its path (the next plain reload re-reads the old file); no file goes back to the identity.
+TEST(CalibReload, ReloadFromAnotherFileOrNone) {
+  const std::string a = tmp_path("from_a.yaml"), b = tmp_path("from_b.yaml"), bad = tmp_path("from_bad.yaml");
+  write_text(a, calib_yaml("[1.01, 0.99, 1]", "[0.1, -0.1, 0.05]"));
+  write_text(b, calib_yaml("[1.1, 1.2, 0.9]", "[0.5, 0.4, -0.3]"));
+  write_text(bad, calib_yaml("[1, .nan, 1]", "[0, 0, 0]"));
+  CalibrationReloader r = start_with(a, corrector::CorrectorKind::kFloat);
+
+  ReloadResult res = r.reload_from(bad);
+  ASSERT_EQ(res.status, ReloadStatus::kRejected) << res.message;
+  EXPECT_NE(res.message.find(bad), std::string::npos) << res.message;
+  EXPECT_NE(res.message.find("keeping the calibration loaded at " + r.current().loaded_at + " from " + a),
+            std::string::npos)
+      << res.message;
+  EXPECT_EQ(r.current().path, a);
+  EXPECT_DOUBLE_EQ(r.current().cal.acc.K(0), 1.01);
+
+  res = r.reload_from(b);
+  ASSERT_EQ(res.status, ReloadStatus::kReloaded) << res.message;
+  EXPECT_EQ(r.current().path, b);
+  EXPECT_DOUBLE_EQ(r.current().cal.acc.K(1), 1.2);
+
+  res = r.reload_from("");
+  ASSERT_EQ(res.status, ReloadStatus::kReloaded) << res.message;
+  EXPECT_NE(res.message.find(b + " no longer configured: the identity calibration"), std::string::npos) << res.message;
+  EXPECT_TRUE(r.current().path.empty());
+  EXPECT_TRUE(same(r.current().cal, corrector::ImuCalibration{}));
+  EXPECT_EQ(r.reload_from("").status, ReloadStatus::kNoFile);
+  EXPECT_EQ(r.reloads_ok(), 2u);
+  EXPECT_EQ(r.reloads_rejected(), 1u);
+  for (const auto& p : {a, b, bad}) std::filesystem::remove(p);
+}

@@ -273,4 +273,42 @@ Status validate(const DaemonConfig& cfg) {
       cfg, [&](std::size_t i, const std::string& what) { return fail(cfg.imus[i].key + " namespace: " + what); });
 }
 
+std::vector<std::string> keys_needing_restart(const ImuConfig& running, const ImuConfig& next) {
+  std::vector<std::string> keys;
+  auto differs = [&keys](bool d, const char* key) {
+    if (d) keys.emplace_back(key);
+  };
+  differs(running.port != next.port, "port");
+  differs(running.baud != next.baud, "baud");
+  differs(running.rate_hz != next.rate_hz, "rate");
+  differs(running.rt_priority != next.rt_priority, "rt_priority");
+  differs(running.cpu != next.cpu, "cpu");
+  differs(running.threads != next.threads, "threads");
+  differs(running.read_period_ms != next.read_period_ms, "read_period_ms");
+  differs(running.live_allan != next.live_allan, "live_allan");
+  const RecordingConfig &ra = running.recording, &rb = next.recording;
+  differs(ra.directory != rb.directory || ra.max_file_bytes != rb.max_file_bytes ||
+              ra.max_file_seconds != rb.max_file_seconds || ra.max_files != rb.max_files,
+          "recording");
+  const ImuOutputs &oa = running.outputs, &ob = next.outputs;
+  differs(oa.quaternion != ob.quaternion || oa.mag != ob.mag || oa.mag_raw != ob.mag_raw ||
+              oa.temperature != ob.temperature,
+          "outputs");
+  return keys;
+}
+
+std::vector<std::string> keys_needing_restart(const DaemonConfig& running, const DaemonConfig& next) {
+  std::vector<std::string> keys;
+  if (running.dds.domain_id != next.dds.domain_id || running.dds.network != next.dds.network ||
+      running.dds.depth != next.dds.depth)
+    keys.emplace_back("publication");
+  if (running.socket_path != next.socket_path) keys.emplace_back("socket");
+  return keys;
+}
+
+bool same_noise(const std::optional<NoiseDensity>& a, const std::optional<NoiseDensity>& b) noexcept {
+  if (a.has_value() != b.has_value()) return false;
+  return !a || (a->gyro == b->gyro && a->accel == b->accel);
+}
+
 }  // namespace imurt::daemon

@@ -10,7 +10,9 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -90,6 +92,12 @@ void log(const std::string& line) {
 
 std::string num(double v) {
   return text::format("%.6g", v);
+}
+
+std::string join(const std::vector<std::string>& keys) {
+  std::string out;
+  for (const std::string& k : keys) out += (out.empty() ? "" : ", ") + k;
+  return out;
 }
 
 // One IMU: its pipeline, its publisher thread, its live Allan thread, its calibration.
@@ -175,7 +183,7 @@ class ImuUnit {
       }
     }
     publish_stop_.store(false, std::memory_order_relaxed);
-    publisher_ = std::thread([this] { publish_loop(); });
+    publisher_ = std::thread([this, frame_id = cfg_.frame_id] { publish_loop(frame_id); });
   }
 
   // Control thread: stops the pipeline (its RT loop drains into the output ring), then the publisher once it has
@@ -217,12 +225,53 @@ class ImuUnit {
   // Control thread: whether local socket clients are connected (samples go to the socket ring only then).
   void set_socket_clients(bool any) noexcept { socket_clients_.store(any, std::memory_order_relaxed); }
 
-  // Control thread (SIGHUP).
-  void reload() {
-    const pipeline::ReloadResult r = reloader_.reload();
-    if (r.status == pipeline::ReloadStatus::kReloaded && pipe_) pipe_->publish_calibration(reloader_.current().cal);
+  // Control thread (SIGHUP): re-reads the calibration file, or loads `path` when the configuration now names
+  // another one (empty: back to the identity). A refused file changes nothing.
+  void reload(const std::string& path) {
+    const pipeline::ReloadResult r = reloader_.reload_from(path);
+    if (r.status == pipeline::ReloadStatus::kReloaded) {
+      if (pipe_) pipe_->publish_calibration(reloader_.current().cal);
+      cfg_.calibration = path;
+    }
     const char* what = r.status == pipeline::ReloadStatus::kRejected ? "error: " : "";
     log(cfg_.key + ": " + what + r.message);
+  }
+  void reload() { reload(cfg_.calibration); }
+
+  // Control thread (SIGHUP with a configuration file; next is this IMU's entry, matched by namespace): applies what
+  // needs no restart (calibration, noise, frame id) from one sample to the next and keeps the running values of
+  // the rest, listed in the diagnostics' restart_pending until the daemon restarts.
+  void apply(const ImuConfig& next) {
+    cfg_.key = next.key;
+    reload(next.calibration);
+    if (next.frame_id != cfg_.frame_id) {
+      {
+        const std::lock_guard<std::mutex> lock(frame_mutex_);
+        next_frame_id_ = next.frame_id;
+      }
+      frame_changed_.store(true, std::memory_order_release);
+      log(cfg_.key + ": frame_id " + cfg_.frame_id + " -> " + next.frame_id);
+      cfg_.frame_id = next.frame_id;
+    }
+    if (!same_noise(cfg_.noise, next.noise)) {
+      cfg_.noise = next.noise;
+      if (cfg_.noise) {
+        for (std::size_t i = 0; i < 3; ++i) {
+          set_variance(i, cfg_.noise->gyro[i]);
+          set_variance(3 + i, cfg_.noise->accel[i]);
+        }
+        noise_source_ = "configuration (" + cfg_.key + ".noise)";
+      } else {  // from the live Allan N once determinable (update_allan), "unknown" until then
+        for (auto& v : variance_) v.store(-1.0, std::memory_order_relaxed);
+        noise_source_.clear();
+      }
+      log(cfg_.key + ": noise densities changed: covariances now from " +
+          (noise_source_.empty() ? std::string("the live Allan N once determinable") : noise_source_));
+    }
+    restart_pending_ = keys_needing_restart(cfg_, next);
+    if (!restart_pending_.empty())
+      log(cfg_.key + ": warning: " + join(restart_pending_) +
+          " changed: needs a restart of imurtd (the running values stay until then)");
   }
 
   // Control thread, every few seconds: the live Allan estimate, and the covariances from it when the configuration
@@ -278,6 +327,7 @@ class ImuUnit {
     kv("calib_reloads_ok", std::to_string(reloader_.reloads_ok()));
     kv("calib_reloads_rejected", std::to_string(reloader_.reloads_rejected()));
     kv("recording", recorder_ ? recorder_->status() : std::string("off"));
+    kv("restart_pending", restart_pending_.empty() ? std::string("none") : join(restart_pending_));
     kv("covariance_source", noise_source_.empty() ? "unknown (covariance[0] = -1)" : noise_source_);
     if (!pipe_) {
       d.level = ros2::Level::kError;
@@ -406,17 +456,22 @@ class ImuUnit {
   }
 
   // Publisher thread: the output ring's one consumer (and the aux ring's, when the IMU has aux topics).
-  void publish_loop() {
+  // frame_id: the header's frame id at start; SIGHUP's changes arrive through next_frame_id_.
+  void publish_loop(std::string frame_id) {
     rt::name_current_thread("imurtd-publish");
     ring::SpscRing<ImuSample>& out = pipe_->output();
     ring::Doorbell& bell = pipe_->output_bell();
     std::optional<pipeline::AuxPairer> pairer;
     if (pipe_->aux() != nullptr) pairer.emplace(*pipe_->aux());
     ros2::ImuMessage m;
-    m.frame_id = &cfg_.frame_id;
+    m.frame_id = &frame_id;
     PublisherCounters c;
     ImuSample s;
     for (;;) {
+      if (frame_changed_.exchange(false, std::memory_order_acquire)) {
+        const std::lock_guard<std::mutex> lock(frame_mutex_);
+        frame_id = next_frame_id_;
+      }
       const std::uint32_t seen = bell.epoch();
       bool any = false;
       while (out.try_pop(s)) {
@@ -482,6 +537,10 @@ class ImuUnit {
   std::thread publisher_;
   std::atomic<bool> publish_stop_{false};
   std::atomic<bool> socket_clients_{false};
+  std::mutex frame_mutex_;  // guards next_frame_id_ (control thread -> publisher thread)
+  std::string next_frame_id_;
+  std::atomic<bool> frame_changed_{false};
+  std::vector<std::string> restart_pending_;  // control thread: keys SIGHUP could not apply
   PublishedCounters<PublisherCounters> counters_;
   DeviceIdentity identity_;
   std::string error_;
@@ -489,6 +548,44 @@ class ImuUnit {
   Nanoseconds prev_time_ = 0;
   std::uint64_t prev_samples_ = 0, prev_drops_ = 0;
 };
+
+struct ConfigReloads {
+  std::uint64_t ok = 0, rejected = 0;
+};
+
+// Control thread, SIGHUP with a configuration file: a file that does not validate changes nothing (not even the
+// calibrations: the user is told and fixes it); a valid one is applied IMU by IMU, matched by namespace (the ROS
+// identity), what needs a restart named.
+void reload_configuration(const DaemonConfig& running, Expected<DaemonConfig> next,
+                          const std::vector<std::unique_ptr<ImuUnit>>& units, ConfigReloads& reloads) {
+  if (!next) {
+    ++reloads.rejected;
+    log("SIGHUP: error: " + next.error().message + " (nothing applied: the running configuration stays)");
+    return;
+  }
+  ++reloads.ok;
+  log("SIGHUP: re-read " + next->source);
+  auto identity = [](const ImuConfig& imu) { return ros2::dds_topic(imu.ros_namespace, ""); };
+  std::vector<bool> matched(next->imus.size(), false);
+  for (const auto& u : units) {
+    const auto it = std::find_if(next->imus.begin(), next->imus.end(),
+                                 [&](const ImuConfig& imu) { return identity(imu) == identity(u->config()); });
+    if (it == next->imus.end()) {
+      log(u->config().key + " (namespace " + u->config().ros_namespace +
+          "): warning: no longer configured: needs a restart of imurtd to stop it (it streams on)");
+      continue;
+    }
+    matched[static_cast<std::size_t>(it - next->imus.begin())] = true;
+    u->apply(*it);
+  }
+  for (std::size_t i = 0; i < next->imus.size(); ++i) {
+    if (!matched[i])
+      log(next->imus[i].key + " (namespace " + next->imus[i].ros_namespace +
+          "): warning: new in the configuration: needs a restart of imurtd to start it");
+  }
+  if (const auto keys = keys_needing_restart(running, *next); !keys.empty())
+    log("warning: " + join(keys) + " changed: needs a restart of imurtd (the running values stay until then)");
+}
 
 }  // namespace
 
@@ -534,6 +631,7 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
   std::uint64_t watchdog_usec = 0;
   const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
   bool ready = false;
+  ConfigReloads reloads;
   std::vector<std::uint64_t> seen(units.size(), 0);
   Nanoseconds next_diag = monotonic_now() + kSecond;
   Nanoseconds next_allan = monotonic_now() + kAllanPeriod;
@@ -541,7 +639,11 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
     const Nanoseconds now = monotonic_now();
     for (auto& u : units) u->try_start(now);
     if (hooks.take_reload && hooks.take_reload()) {
-      for (auto& u : units) u->reload();
+      if (hooks.reload_config) {
+        reload_configuration(cfg, hooks.reload_config(), units, reloads);
+      } else {
+        for (auto& u : units) u->reload();
+      }
     }
     if (!ready) {
       for (auto& u : units) ready = ready || u->samples() > 0;
@@ -564,6 +666,10 @@ Status run(const DaemonConfig& cfg, const RunHooks& hooks) {
       std::string summary;
       for (std::size_t i = 0; i < units.size(); ++i) {
         status.push_back(units[i]->diagnostics(now));
+        if (hooks.reload_config) {
+          status.back().values.push_back({"config_reloads_ok", std::to_string(reloads.ok)});
+          status.back().values.push_back({"config_reloads_rejected", std::to_string(reloads.rejected)});
+        }
         lines += format_diag_line(units[i]->config().ros_namespace, status.back());
         const std::uint64_t n = units[i]->samples();
         flowing = flowing || n > seen[i];

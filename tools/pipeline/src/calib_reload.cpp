@@ -37,13 +37,31 @@ CalibrationReloader::CalibrationReloader(LoadedCalibration initial, corrector::C
     : current_(std::move(initial)), kind_(kind), scales_(scales) {}
 
 ReloadResult CalibrationReloader::reload() {
-  ReloadResult r;
-  const std::string path = current_.path;  // a copy: current_ is replaced below
-  if (path.empty()) {
+  if (current_.path.empty()) {
+    ReloadResult r;
     r.status = ReloadStatus::kNoFile;
     r.message = "no calibration file was given at start-up: nothing to reload; the identity calibration stays";
     return r;
   }
+  return load(std::string(current_.path));  // a copy: current_ is replaced there
+}
+
+ReloadResult CalibrationReloader::reload_from(const std::string& path) {
+  if (path == current_.path) return reload();
+  if (!path.empty()) return load(path);
+  const std::string old = current_.path;
+  current_ = LoadedCalibration{};
+  current_.loaded_at = calib_file::utc_now_iso8601();
+  ++ok_;
+  ReloadResult r;
+  r.status = ReloadStatus::kReloaded;
+  r.message = "calibration file " + old + " no longer configured: the identity calibration is in effect (reload " +
+              std::to_string(ok_) + ")";
+  return r;
+}
+
+ReloadResult CalibrationReloader::load(const std::string& path) {
+  ReloadResult r;
   auto next = load_calibration_for(path, kind_, scales_);
   if (!next) {
     ++rejected_;
@@ -51,9 +69,11 @@ ReloadResult CalibrationReloader::reload() {
     const std::string& err = next.error().message;
     // The loader's messages start with the file name; say it once.
     const bool named = err.rfind(path + ":", 0) == 0;
-    r.message = (named ? "reload rejected: " : "reload of " + path + " rejected: ") + err +
-                "; keeping the calibration loaded at " + current_.loaded_at + " from " + current_.path + " (method " +
-                current_.method + ", date " + current_.date + ")";
+    const std::string kept = current_.path.empty()
+                                 ? std::string("the identity calibration")
+                                 : "the calibration loaded at " + current_.loaded_at + " from " + current_.path +
+                                       " (method " + current_.method + ", date " + current_.date + ")";
+    r.message = (named ? "reload rejected: " : "reload of " + path + " rejected: ") + err + "; keeping " + kept;
     return r;
   }
   current_ = std::move(*next);

@@ -80,4 +80,13 @@ struct DaemonConfig {
 /// Checks a configuration made elsewhere (the command line): ranges, names, unique namespaces, calibration files.
 [[nodiscard]] Status validate(const DaemonConfig& cfg);
 
+/// What SIGHUP can change in a running IMU without a restart (docs/daemon.md, "Signals"): its calibration file, its
+/// noise densities (the covariances) and its frame id. Every other key of an IMU needs a restart.
+/// The keys of `next` that differ from `running` and need a restart, as the file spells them ("rate", "port", ...).
+[[nodiscard]] std::vector<std::string> keys_needing_restart(const ImuConfig& running, const ImuConfig& next);
+/// The same for the daemon-wide settings ("publication", "socket").
+[[nodiscard]] std::vector<std::string> keys_needing_restart(const DaemonConfig& running, const DaemonConfig& next);
+/// Whether two noise settings are the same (both absent, or every density equal).
+[[nodiscard]] bool same_noise(const std::optional<NoiseDensity>& a, const std::optional<NoiseDensity>& b) noexcept;
+
 }  // namespace imurt::daemon

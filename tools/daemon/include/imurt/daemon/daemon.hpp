@@ -62,6 +62,9 @@ constexpr const auto& counter_table(const PublisherCounters*) noexcept {
 struct RunHooks {
   const std::atomic<bool>* stop = nullptr;  ///< set: stop every IMU, flush, return
   std::function<bool()> take_reload;        ///< true once per SIGHUP: reload every IMU's calibration
+  /// Set (imurtd --config FILE): SIGHUP re-reads the configuration with this and applies what needs no restart
+  /// (each IMU's calibration, noise and frame_id); unset: SIGHUP re-reads the calibration files only.
+  std::function<Expected<DaemonConfig>()> reload_config;
 };
 
 /// Runs the daemon until *hooks.stop. The error: DDS could not start (nothing else is fatal: an IMU that fails is

@@ -56,12 +56,18 @@ class CalibrationReloader {
   /// new calibration; kRejected: current() is unchanged and the message gives the validator's reason and which
   /// calibration stays (loaded when, from where).
   ReloadResult reload();
+  /// SIGHUP with a configuration that names another file: loads path instead (kRejected: current() and its path
+  /// unchanged, so the next reload retries the old file); an empty path goes back to the identity calibration.
+  /// The same path as current()'s is reload().
+  ReloadResult reload_from(const std::string& path);
 
   [[nodiscard]] const LoadedCalibration& current() const noexcept { return current_; }
   [[nodiscard]] std::uint64_t reloads_ok() const noexcept { return ok_; }
   [[nodiscard]] std::uint64_t reloads_rejected() const noexcept { return rejected_; }
 
  private:
+  ReloadResult load(const std::string& path);  // path replaces current_ when it is valid
+
   LoadedCalibration current_;  // its path is the file every reload re-reads
   corrector::CorrectorKind kind_;
   corrector::WireScales scales_;
