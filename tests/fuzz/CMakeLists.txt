@@ -31,3 +31,5 @@ imurt_add_fuzz(NAME fuzz_euroc SOURCE fuzz_readers.cpp LIBS imurt::readers DEFS 
 imurt_add_fuzz(NAME fuzz_imu_tk SOURCE fuzz_readers.cpp LIBS imurt::readers DEFS IMURT_FUZZ_FORMAT=2)
 imurt_add_fuzz(NAME fuzz_calib_yaml SOURCE fuzz_yaml.cpp LIBS imurt::calib_file DEFS IMURT_FUZZ_YAML=0)
 imurt_add_fuzz(NAME fuzz_sim_config SOURCE fuzz_yaml.cpp LIBS imurt::sim DEFS IMURT_FUZZ_YAML=1)
+imurt_add_fuzz(NAME fuzz_candump SOURCE fuzz_candump.cpp LIBS imurt::can)
+imurt_add_fuzz(NAME fuzz_daemon_config SOURCE fuzz_daemon_config.cpp LIBS imurt::daemon)

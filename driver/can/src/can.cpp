@@ -11,6 +11,8 @@ namespace imurt::can {
 
 namespace {
 
+constexpr Nanoseconds kMaxGapNs = 3600LL * 1'000'000'000;  // receive-time step beyond which a log is another recording
+
 using lpbus::OutputBit;
 
 // Codes 1..45 in table order: the output and its number of components (protocol doc section 5).
@@ -414,11 +416,10 @@ bool Decoder::feed(const Frame& f, ImuSample& out) noexcept {
   if (next_ < kFramesPerCycle) return false;
   next_ = 0;
   highest_ = -1;
-  finish(out);
-  return true;
+  return finish(out);
 }
 
-void Decoder::finish(ImuSample& out) noexcept {
+bool Decoder::finish(ImuSample& out) noexcept {
   out = ImuSample{};
   const bool counts = cfg_.precision == Precision::k16;
   auto value = [&](int channel, std::int16_t& raw) -> float {
@@ -450,12 +451,30 @@ void Decoder::finish(ImuSample& out) noexcept {
       out.gyr_counts[i] = raw;
     }
   }
+  // float32 bits that are NaN/inf are no measurement (a device fault: CAN's CRC makes corruption unlikely): the cycle
+  // is dropped like a broken one, so the next sample carries the gap (found by fuzz_candump).
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (((flags & kFlagAcc) != 0 && !std::isfinite(out.acc[i])) ||
+        ((flags & kFlagGyr) != 0 && !std::isfinite(out.gyr[i]))) {
+      ++c_.non_finite;
+      ++broken_since_;
+      out = ImuSample{};
+      return false;
+    }
+  }
   // Index: one more than the last sample, plus the cycles seen broken since, or what the receive times say passed.
   const Nanoseconds rx = cycle_rx_;
   std::int64_t step = 1 + static_cast<std::int64_t>(broken_since_);
+  // Receive times more than an hour apart are another recording (a merged or resumed log), not a gap of millions
+  // of samples: the mapping restarts, as at a sensor reset on serial (TickUnwrapper's 1 h limit).
+  bool jumped = false;
   if (have_last_ && rx > 0 && last_rx_ > 0 && rx > last_rx_) {
-    const std::int64_t by_time = (rx - last_rx_ + period_ns_ / 2) / period_ns_;
-    if (by_time > step) step = by_time;
+    if (rx - last_rx_ > kMaxGapNs) {
+      jumped = true;
+    } else {
+      const std::int64_t by_time = (rx - last_rx_ + period_ns_ / 2) / period_ns_;
+      if (by_time > step) step = by_time;
+    }
   }
   if (!have_last_) step = 0;
   index_ += step;
@@ -463,11 +482,18 @@ void Decoder::finish(ImuSample& out) noexcept {
   broken_since_ = 0;
   have_last_ = true;
   last_rx_ = rx;
-  const clock::MappedTime m = clock_.map(index_, false, rx);
-  if (m.gap) {
+  const clock::MappedTime m = clock_.map(index_, jumped, rx);
+  if (m.reset) {
+    flags |= kFlagSensorReset;
+    ++c_.time_jumps;
+  }
+  // Broken cycles are samples lost whatever the receive times say: a burst delivered at once, or times that step
+  // back (a merged log), make the mapper see a re-set clock instead of a gap (found by fuzz_candump).
+  const std::uint64_t missing = std::max<std::uint64_t>(m.missing, step > 1 ? static_cast<std::uint64_t>(step - 1) : 0);
+  if (m.gap || missing > 0) {
     flags |= kFlagGapBefore;
     ++c_.gaps;
-    c_.samples_missing += m.missing;
+    c_.samples_missing += missing;
   }
   out.host_time_ns = rx;
   out.sensor_time_ns = m.sensor_time_ns;
@@ -475,6 +501,7 @@ void Decoder::finish(ImuSample& out) noexcept {
   out.sensor_ticks = static_cast<std::uint32_t>(index_);
   out.flags = flags;
   ++c_.samples;
+  return true;
 }
 
 // ---- Encoder ----------------------------------------------------------------------------------------------------

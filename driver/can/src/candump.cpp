@@ -20,6 +20,7 @@ bool is_space(char c) noexcept {
 }
 
 constexpr char kHex[] = "0123456789ABCDEF";
+constexpr std::int64_t kMaxSeconds = 9'223'372'035;  // the last whole second whose nanoseconds fit an int64
 
 }  // namespace
 
@@ -32,9 +33,10 @@ const char* describe(LineStatus s) noexcept {
     case LineStatus::kBadTimestamp:
       return "expected a timestamp \"(SECONDS.FRACTION)\" with 6 or 9 fraction digits at the start of the line";
     case LineStatus::kBadInterface:
-      return "expected an interface name after the timestamp";
+      return "expected an interface name (1-15 printable characters) after the timestamp";
     case LineStatus::kBadId:
-      return "expected a CAN id of 3 (standard) or 8 (extended or error frame) hex digits followed by '#'";
+      return "expected a CAN id of 3 (standard, up to 7FF) or 8 (extended up to 1FFFFFFF, or error frame) hex digits "
+             "followed by '#'";
     case LineStatus::kCanFd:
       return "CAN FD frame (ID##FLAGS DATA) refused: the IG1-CAN sends classic frames (ID#DATA)";
     case LineStatus::kCanXl:
@@ -66,8 +68,13 @@ LineStatus parse_line(std::string_view line, Frame& out, std::string_view& iface
   ++i;
   std::int64_t frac = 0;
   digits = 0;
-  for (; i < line.size() && line[i] >= '0' && line[i] <= '9'; ++i, ++digits) frac = frac * 10 + (line[i] - '0');
+  for (; i < line.size() && line[i] >= '0' && line[i] <= '9'; ++i, ++digits) {
+    if (digits >= 9) return LineStatus::kBadTimestamp;
+    frac = frac * 10 + (line[i] - '0');
+  }
   if ((digits != 6 && digits != 9) || i >= line.size() || line[i] != ')') return LineStatus::kBadTimestamp;
+  // Nanoseconds in an int64 reach 2262-04-11 (9,223,372,036 s): a later time is not a log's (found by fuzz_candump)
+  if (sec > kMaxSeconds) return LineStatus::kBadTimestamp;
   ++i;
   out.rx_time_ns = sec * 1'000'000'000LL + (digits == 6 ? frac * 1000 : frac);
   // interface
@@ -77,6 +84,12 @@ LineStatus parse_line(std::string_view line, Frame& out, std::string_view& iface
   while (i < line.size() && !is_space(line[i])) ++i;
   if (i == if0 || i >= line.size()) return LineStatus::kBadInterface;
   iface = line.substr(if0, i - if0);
+  // A Linux interface name: at most IFNAMSIZ - 1 bytes, printable (a NUL or a control byte would not survive the
+  // round trip through format_line, and no kernel accepts it).
+  if (iface.size() > 15) return LineStatus::kBadInterface;
+  for (const char c : iface) {
+    if (c < 0x21 || c > 0x7e) return LineStatus::kBadInterface;
+  }
   while (i < line.size() && is_space(line[i])) ++i;
   // frame: the id's length is where the '#' is
   std::size_t f0 = i;
@@ -103,6 +116,7 @@ LineStatus parse_line(std::string_view line, Frame& out, std::string_view& iface
       out.id = id;
     }
   } else {
+    if (id > kSffMask) return LineStatus::kBadId;  // 11 bits: A16 is no standard id (found by fuzz_candump)
     out.id = id;
   }
   i = hash + 1;

@@ -93,7 +93,7 @@ MappedTime ClockMapper::map(std::int64_t sensor_ticks, bool sensor_reset, Nanose
     if (host && cfg_.stream_rate_hz > 0 && have_) {
       const Nanoseconds period = 1'000'000'000LL / cfg_.stream_rate_hz;
       const std::int64_t n = (host_time_ns - last_host_ + period / 2) / period;
-      out.missing = n > 1 ? static_cast<std::uint32_t>(n - 1) : 0;
+      out.missing = n > 1 ? static_cast<std::uint32_t>(std::min<std::int64_t>(n - 1, UINT32_MAX)) : 0;
     }
     reset_mapping_keep_clock();  // keeps last_out_: mapped times stay increasing across the reset
   } else if (have_) {
@@ -143,7 +143,9 @@ MappedTime ClockMapper::map(std::int64_t sensor_ticks, bool sensor_reset, Nanose
     // at least 3/4 of the sensor step (never the 1 ns of a bare forced increase). Across a reset the
     // sensor step means nothing; the host clock moved on, so the mapped time does too.
     const std::int64_t dsensor = reset ? 0 : sensor_ns - last_sensor_ns_;
-    const Nanoseconds min_step = std::max<Nanoseconds>(1, dsensor * kMinStepNum / kMinStepDen);
+    // divided first: a sensor step of centuries (a corrupt log) must not overflow (found by fuzz_candump)
+    const Nanoseconds min_step = std::max<Nanoseconds>(
+        1, dsensor / kMinStepDen * kMinStepNum + dsensor % kMinStepDen * kMinStepNum / kMinStepDen);
     if (mapped < last_out_ + min_step) mapped = last_out_ + min_step;
   }
   last_sensor_ns_ = sensor_ns;

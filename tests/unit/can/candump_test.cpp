@@ -63,9 +63,22 @@ TEST(Candump, RefusalsSayWhatWasExpected) {
   EXPECT_EQ(parse("(1.000001) can0 12345#11:22:12345678#00", f), LineStatus::kCanXl);
   EXPECT_EQ(parse("1.000001 can0 123#00", f), LineStatus::kBadTimestamp);
   EXPECT_EQ(parse("(1.0001) can0 123#00", f), LineStatus::kBadTimestamp);
+  // seconds whose nanoseconds overflow an int64, and a fraction of 40 digits (found by fuzz_candump: UBSan)
+  EXPECT_EQ(parse("(179745080899.741392) can0 123#00", f), LineStatus::kBadTimestamp);
+  EXPECT_EQ(parse("(1.0000000000000000000000000000000000000001) can0 123#00", f), LineStatus::kBadTimestamp);
+  ASSERT_EQ(parse("(9223372035.999999) can0 123#00", f), LineStatus::kFrame);
+  EXPECT_EQ(f.rx_time_ns, 9'223'372'035'999'999'000LL);
   EXPECT_EQ(parse("(1.000001)", f), LineStatus::kBadInterface);
+  // longer than IFNAMSIZ - 1, a NUL, a control byte, a byte above ASCII (found by fuzz_candump: not round-trippable)
+  EXPECT_EQ(parse("(1.000001) can0123456789abc 123#00", f), LineStatus::kBadInterface);
+  EXPECT_EQ(parse(std::string("(1.000001) ca\0n 123#00", 22), f), LineStatus::kBadInterface);
+  EXPECT_EQ(parse("(1.000001) ca\x01n 123#00", f), LineStatus::kBadInterface);
+  EXPECT_EQ(parse("(1.000001) can\xff 123#00", f), LineStatus::kBadInterface);
+  EXPECT_EQ(parse("(1.000001) can0123456789ab 123#00", f), LineStatus::kFrame);  // 15 bytes: the longest
   EXPECT_EQ(parse("(1.000001) can0 12#00", f), LineStatus::kBadId);
   EXPECT_EQ(parse("(1.000001) can0 12G#00", f), LineStatus::kBadId);
+  EXPECT_EQ(parse("(1.000001) can0 A16#00", f), LineStatus::kBadId);  // a standard id has 11 bits
+  EXPECT_EQ(parse("(1.000001) can0 7FF#00", f), LineStatus::kFrame);
   EXPECT_EQ(parse("(1.000001) can0 123#0", f), LineStatus::kBadData);
   EXPECT_EQ(parse("(1.000001) can0 123#001122334455667788", f), LineStatus::kBadData);
   EXPECT_EQ(parse("(1.000001) can0 123#R9", f), LineStatus::kBadData);

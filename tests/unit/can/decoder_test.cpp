@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #define IMURT_ALLOC_COUNTER_DEFINE_OPERATORS
@@ -190,6 +191,61 @@ TEST(CanDecoder, WholeCyclesLostAreSeenFromTheReceiveTimes) {
   EXPECT_TRUE(s[3].flags & kFlagGapBefore);
   EXPECT_EQ(d.counters().samples_missing, 3u);
   EXPECT_EQ(d.counters().incomplete_cycles, 0u);
+}
+
+TEST(CanDecoder, ABrokenCycleIsAGapWhateverTheReceiveTimesSay) {
+  CanConfig c;
+  can::Decoder d(c);
+  std::vector<Frame> in = cycles(c, 3);
+  std::vector<Frame> broken = cycles(c, 1, 3);
+  broken.pop_back();  // cycle 3 loses its last frame
+  std::vector<Frame> next = cycles(c, 1, 4);
+  for (Frame& f : broken) f.rx_time_ns = kT0 + 2 * kPeriod;  // the adapter delivered them in one burst, or a log
+  for (Frame& f : next) f.rx_time_ns = kT0 + 1 * kPeriod;    // merged from two sources steps back
+  in.insert(in.end(), broken.begin(), broken.end());
+  in.insert(in.end(), next.begin(), next.end());
+  const std::vector<ImuSample> s = test::decode_all(d, in);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[3].sequence, 4u);
+  EXPECT_TRUE(s[3].flags & kFlagGapBefore);
+  EXPECT_EQ(d.counters().gaps, 1u);
+  EXPECT_EQ(d.counters().samples_missing, 1u);
+}
+
+TEST(CanDecoder, NonFiniteFloatsAreDroppedCountedAndLeaveAGap) {
+  CanConfig c;
+  c.precision = can::Precision::k32;
+  can::Decoder d(c);
+  std::vector<Frame> in;
+  for (int k = 0; k < 4; ++k) {
+    ChannelValues v = values(k);
+    if (k == 1) v[4] = std::numeric_limits<double>::quiet_NaN();
+    if (k == 2) v[0] = 3e38;  // finite float32 g, inf once in m/s^2
+    const auto cyc = test::can_cycle(c, v, kT0 + k * kPeriod);
+    in.insert(in.end(), cyc.begin(), cyc.end());
+  }
+  const std::vector<ImuSample> s = test::decode_all(d, in);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(d.counters().non_finite, 2u);
+  EXPECT_EQ(s[1].sequence, 3u);
+  EXPECT_TRUE(s[1].flags & kFlagGapBefore);
+  EXPECT_EQ(d.counters().samples_missing, 2u);
+}
+
+TEST(CanDecoder, ReceiveTimesHoursApartRestartTheMappingInsteadOfAGapOfMillions) {
+  CanConfig c;
+  can::Decoder d(c);
+  std::vector<Frame> in = cycles(c, 2);
+  std::vector<Frame> later = cycles(c, 2, 2);
+  for (Frame& f : later) f.rx_time_ns += 30LL * 365 * 86400 * 1'000'000'000LL;  // 30 years on (a corrupt log)
+  in.insert(in.end(), later.begin(), later.end());
+  const std::vector<ImuSample> s = test::decode_all(d, in);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[2].sequence, 2u);
+  EXPECT_TRUE(s[2].flags & kFlagSensorReset);
+  EXPECT_EQ(d.counters().time_jumps, 1u);
+  EXPECT_GT(s[2].sensor_time_ns, s[1].sensor_time_ns);
+  EXPECT_GT(s[3].sensor_time_ns, s[2].sensor_time_ns);
 }
 
 TEST(CanDecoder, StartingMidCycleIsNotAFault) {

@@ -77,9 +77,9 @@ std::string live_line(const can_source::CanSourceCounters& s, std::uint64_t extr
                 "rate %6.1f Hz | samples %llu | drops %llu | broken cycles %llu | gaps %llu (%llu missing) | "
                 "error frames %llu | reconnects %llu",
                 rate_hz, static_cast<unsigned long long>(d.samples), static_cast<unsigned long long>(drops),
-                static_cast<unsigned long long>(d.incomplete_cycles), static_cast<unsigned long long>(d.gaps),
-                static_cast<unsigned long long>(d.samples_missing), static_cast<unsigned long long>(d.error_frames),
-                static_cast<unsigned long long>(s.reconnects));
+                static_cast<unsigned long long>(d.incomplete_cycles) + static_cast<unsigned long long>(d.non_finite),
+                static_cast<unsigned long long>(d.gaps), static_cast<unsigned long long>(d.samples_missing),
+                static_cast<unsigned long long>(d.error_frames), static_cast<unsigned long long>(s.reconnects));
   return b;
 }
 

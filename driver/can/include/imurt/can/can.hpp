@@ -157,6 +157,8 @@ struct DecoderCounters {
   std::uint64_t err_protocol = 0;
   std::uint64_t err_no_ack = 0;
   std::uint64_t err_other = 0;
+  std::uint64_t non_finite = 0;
+  std::uint64_t time_jumps = 0;
   std::uint64_t gaps = 0;
   std::uint64_t samples_missing = 0;
 };
@@ -184,6 +186,11 @@ inline constexpr auto kDecoderCounters = std::to_array<Counter<DecoderCounters>>
     {&DecoderCounters::err_no_ack, "err_no_ack", "frames", "error frames: no ACK on transmission"},
     {&DecoderCounters::err_other, "err_other", "frames",
      "error frames: any other class (tx timeout, transceiver, overflow, restarted)"},
+    {&DecoderCounters::non_finite, "non_finite", "cycles",
+     "32-bit cycles whose acc/gyro are NaN/inf (or overflow in SI): dropped, a gap"},
+    {&DecoderCounters::time_jumps, "time_jumps", "events",
+     "receive times that jumped (over 1 h forward, or back as a re-set clock): the time mapping restarts, sample "
+     "flagged kFlagSensorReset"},
     {&DecoderCounters::gaps, "gaps", "events", "gaps in the sample index (samples flagged kFlagGapBefore)"},
     {&DecoderCounters::samples_missing, "samples_missing", "samples", "samples missing in those gaps"},
 });
@@ -226,7 +233,7 @@ class Decoder {
  private:
   void count_error(const Frame& f) noexcept;
   void break_cycle() noexcept;
-  void finish(ImuSample& out) noexcept;
+  bool finish(ImuSample& out) noexcept;
 
   CanConfig cfg_;
   Feeds feeds_;

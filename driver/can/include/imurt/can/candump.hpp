@@ -22,7 +22,7 @@ enum class LineStatus : std::uint8_t {
   kFrame,         ///< a classic frame (out, iface filled)
   kBlank,         ///< empty or whitespace only: skip
   kBadTimestamp,  ///< not "(SECONDS.FRACTION)" with 6 or 9 fraction digits
-  kBadInterface,  ///< no interface name after the timestamp
+  kBadInterface,  ///< no interface name (1-15 printable ASCII bytes) after the timestamp
   kBadId,         ///< not 3 or 8 hex digits followed by '#'
   kCanFd,         ///< "ID##FLAGS DATA": CAN FD
   kCanXl,         ///< 5-digit id: CAN XL

@@ -1,0 +1,1 @@
+imus: [ {port: /dev/imu, baud: 12345} ]

@@ -1,0 +1,3 @@
+imus:
+  - port: /dev/imu
+    rate: 0
