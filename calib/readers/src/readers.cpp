@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "imurt/capture/capture.hpp"
+#include "imurt/lpbus/plausibility.hpp"
 #include "imurt/readers/rate.hpp"
 
 namespace imurt::readers {
@@ -360,11 +361,29 @@ Status read_capture(const ReadOptions& opt, const std::function<bool(const Timed
   // forward of more than 1 h) advances time by the last sample step, so time stays monotonic and dt the sample period;
   // a smaller step back repeats the previous time (out of order).
   lpbus::TickUnwrapper unwrap(500, 1'800'000, lpbus::TickUnwrapper::ResetStep::kLastStep);
+  // The session's checks (plausibility.hpp), so that a replay and a read of the same capture give the same samples.
+  lpbus::StreamCheck check(cr.info().stream_rate_hz);
+  ImuSample held{};
+  Nanoseconds held_host = 0;
   std::uint64_t size_mismatch = 0, other_frames = 0;
   std::size_t last_bad_size = 0;
   bool stop = false;
   Nanoseconds host_t = 0;
   std::span<const std::uint8_t> bytes;
+  const auto emit = [&](const ImuSample& x, Nanoseconds host_ns) {
+    if (stop) return;
+    const lpbus::TickUnwrapper::Result u = unwrap.update(x.sensor_ticks);
+    if (u.reset) ++st.sensor_resets;
+    if (u.out_of_order) ++st.ticks_out_of_order;
+    s.t_ns = u.ticks * lpbus::kTickNs;
+    s.host_ns = host_ns;
+    s.has_acc = (x.flags & kFlagAcc) != 0;
+    s.has_gyr = (x.flags & kFlagGyr) != 0;
+    s.acc = {x.acc[0], x.acc[1], x.acc[2]};
+    s.gyr = {x.gyr[0], x.gyr[1], x.gyr[2]};
+    ++st.samples;
+    if (!on_sample(s)) stop = true;
+  };
   while (!stop && cr.next(host_t, bytes)) {
     parser.feed(bytes, host_t, [&](const lpbus::Frame& f) {
       if (stop) return;
@@ -379,25 +398,43 @@ Status read_capture(const ReadOptions& opt, const std::function<bool(const Timed
       }
       smp = ImuSample{};
       lpbus::to_sample(data, *fmt, opt.gyro_source, smp);
-      const lpbus::TickUnwrapper::Result u = unwrap.update(smp.sensor_ticks);
-      if (u.reset) ++st.sensor_resets;
-      if (u.out_of_order) ++st.ticks_out_of_order;
-      s.t_ns = u.ticks * lpbus::kTickNs;
-      s.host_ns = f.host_time_ns;
-      s.has_acc = (smp.flags & kFlagAcc) != 0;
-      s.has_gyr = (smp.flags & kFlagGyr) != 0;
-      s.acc = {smp.acc[0], smp.acc[1], smp.acc[2]};
-      s.gyr = {smp.gyr[0], smp.gyr[1], smp.gyr[2]};
-      if ((s.has_acc && !s.acc.allFinite()) || (s.has_gyr && !s.gyr.allFinite())) {
+      bool finite = true;
+      for (int a = 0; a < 3; ++a) {
+        if ((smp.flags & kFlagAcc) != 0 && !std::isfinite(smp.acc[a])) finite = false;
+        if ((smp.flags & kFlagGyr) != 0 && !std::isfinite(smp.gyr[a])) finite = false;
+      }
+      if (!finite) {
         ++st.non_finite;  // float32 bits that are NaN/inf: a corrupt frame the checksum let through, not a value
         return;
       }
-      ++st.samples;
-      if (!on_sample(s)) stop = true;
+      if (!opt.plausibility_checks) {
+        emit(smp, f.host_time_ns);
+        return;
+      }
+      if (!lpbus::values_in_range(smp, *fmt)) {
+        ++st.implausible;
+        return;
+      }
+      const lpbus::StreamCheck::Decision v = check.update(f.sensor_id, data.timestamp_ticks);
+      if (v.release_held) emit(held, held_host);
+      if (v.drop_held) ++st.implausible;
+      if (v.deliver) emit(smp, f.host_time_ns);
+      if (v.hold) {
+        held = smp;
+        held_host = f.host_time_ns;
+      }
     });
   }
+  if (check.holding() && !stop) {
+    if (check.finish()) {
+      emit(held, held_host);
+    } else {
+      ++st.implausible;
+    }
+  }
   const auto& ps = parser.stats();
-  st.frames_bad += ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch + st.non_finite;
+  st.frames_bad +=
+      ps.bad_checksum + ps.bad_terminator + ps.oversize_length + size_mismatch + st.non_finite + st.implausible;
   if (!cr.error().empty()) return fail(cr.error());
   if (st.samples == 0 && size_mismatch > 0) {
     return fail(opt.acc_path + ": " + std::to_string(size_mismatch) + " IMU data frames of " +

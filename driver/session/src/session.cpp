@@ -55,6 +55,7 @@ Session::Session(transport::Transport& transport, const SessionConfig& cfg, Samp
     : transport_(transport),
       cfg_(cfg),
       sink_(&sink),
+      check_(cfg.stream_rate_hz),
       clock_([&] {
         clock::ClockMapperConfig c = cfg.clock;
         c.stream_rate_hz = cfg.stream_rate_hz;
@@ -291,6 +292,7 @@ Status Session::connect() {
     return opened;
   }
   parser_.reset();
+  check_.reset();  // a new stream: the first two frames lock it again
   if (cfg_.configure) {
     Status configured = handshake();
     publish();
@@ -335,23 +337,52 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
       ++local_.decode_errors;
       return;
     }
-    ImuSample s{};
-    lpbus::to_sample(data, cfg_.format, cfg_.gyro, s);
-    AuxSample aux;
-    const bool with_aux = aux_sink_ != nullptr && lpbus::to_aux(data, aux) != 0;
-    if (!all_finite(s) || (with_aux && !all_finite(aux))) {
+    Decoded d;
+    lpbus::to_sample(data, cfg_.format, cfg_.gyro, d.sample);
+    d.with_aux = aux_sink_ != nullptr && lpbus::to_aux(data, d.aux) != 0;
+    if (!all_finite(d.sample) || (d.with_aux && !all_finite(d.aux))) {
       ++local_.non_finite;  // NaN/inf float32 bits: a corrupt frame the 16-bit checksum let through, not a value
       return;
     }
-    s.host_time_ns = f.host_time_ns;
-    if (n == pending_.size()) {  // cannot happen with 4 KiB chunks (see kMaxChunkSamples); never drop one anyway
-      deliver_chunk(n);
-      n = 0;
+    d.sample.host_time_ns = f.host_time_ns;
+    if (!cfg_.plausibility_checks) {
+      accept(d, n);
+      return;
     }
-    const lpbus::TickUnwrapper::Result ticks = unwrap_.update(data.timestamp_ticks);
-    pending_[n++] = PendingSample{s, aux, ticks.ticks, ticks.reset, with_aux};
+    if (!lpbus::values_in_range(d.sample, cfg_.format)) {
+      ++local_.implausible;
+      return;
+    }
+    const lpbus::StreamCheck::Decision v = check_.update(f.sensor_id, data.timestamp_ticks);
+    if (v.release_held) accept(held_, n);
+    if (v.drop_held) ++local_.implausible;
+    if (v.deliver) accept(d, n);
+    if (v.hold) held_ = d;
   });
   if (n > 0) deliver_chunk(n);
+}
+
+// A sample: unwrapped and queued for mapping with the rest of its chunk.
+void Session::accept(const Decoded& d, std::size_t& n) noexcept {
+  if (n == pending_.size()) {  // cannot happen with 4 KiB chunks (see kMaxChunkSamples); never drop one anyway
+    deliver_chunk(n);
+    n = 0;
+  }
+  const lpbus::TickUnwrapper::Result ticks = unwrap_.update(d.sample.sensor_ticks);
+  pending_[n++] = PendingSample{d.sample, d.aux, ticks.ticks, ticks.reset, d.with_aux};
+}
+
+// The stream ended (hang-up, end of a capture, a reconnect, a stop): the frame StreamCheck holds is a sample when it
+// went on from the last one (a gap just before the end), else implausible.
+void Session::end_of_stream() noexcept {
+  const bool held = check_.holding();
+  if (check_.finish()) {
+    std::size_t n = 0;
+    accept(held_, n);
+    deliver_chunk(n);
+  } else if (held) {
+    ++local_.implausible;
+  }
 }
 
 // Maps and delivers the first n pending samples (one chunk). Each frame's receipt time is the chunk's; but the
@@ -367,7 +398,10 @@ void Session::deliver_chunk(std::size_t n) noexcept {
     PendingSample& p = pending_[j];
     if (j + 1 < n) {
       const std::int64_t step = (pending_[j + 1].ticks - p.ticks) * tick_ns;
-      if (pending_[j + 1].reset || step < 0 || step > kMaxRunStepNs) run_last = p.ticks;
+      // A frame held over from an earlier chunk (plausibility.hpp) arrived by its own chunk's receipt.
+      if (pending_[j + 1].reset || step < 0 || step > kMaxRunStepNs ||
+          pending_[j + 1].sample.host_time_ns != p.sample.host_time_ns)
+        run_last = p.ticks;
     }
     // Stored in sensor_time_ns until mapped below (the field is overwritten there).
     // (at least 1: a bound of 0 or less would read as "no host clock")
@@ -439,6 +473,7 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
       alive = false;
     }
   }
+  if (!alive) end_of_stream();
   publish();
   return alive;
 }
@@ -487,6 +522,7 @@ Status Session::stream(Nanoseconds end_time_ns) {
       break;
     }
   }
+  end_of_stream();
   transport_.close();
   set_state(SessionState::kStopped);
   publish();

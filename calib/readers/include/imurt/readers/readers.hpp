@@ -43,6 +43,9 @@ struct ReadOptions {
   /// For raw LPBUS dumps without the capture header: how the device was configured.
   std::optional<lpbus::DataFormat> data_format;
   lpbus::GyroSource gyro_source = lpbus::GyroSource::kAuto;
+  /// Captures: the plausibility checks of data frames (lpbus/plausibility.hpp, the session's; the period is the
+  /// capture header's rate, for raw dumps only forward steps). false only to measure without them.
+  bool plausibility_checks = true;
 };
 
 /// Statistics of a read, for reports.
@@ -51,6 +54,7 @@ struct ReadStats {
   std::uint64_t lines_skipped = 0;       ///< comment/header lines
   std::uint64_t frames_bad = 0;          ///< capture: frames dropped (bad checksum, ..., non_finite included)
   std::uint64_t non_finite = 0;          ///< capture: data frames with NaN/inf values, dropped
+  std::uint64_t implausible = 0;         ///< capture: data frames dropped by the plausibility checks (as the session)
   std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
   std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
 };

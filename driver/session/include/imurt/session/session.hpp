@@ -21,6 +21,7 @@
 #include "imurt/core/source.hpp"
 #include "imurt/core/types.hpp"
 #include "imurt/lpbus/lpbus.hpp"
+#include "imurt/lpbus/plausibility.hpp"
 #include "imurt/session/read_schedule.hpp"
 #include "imurt/transport/transport.hpp"
 
@@ -74,6 +75,10 @@ struct SessionConfig {
   bool verify_mask = false;
   /// Set: the handshake also writes the CAN output registers (an IG1-CAN configured over its serial port).
   std::optional<CanOutputSettings> can_output;
+  /// The plausibility checks of data frames beyond the checksum (lpbus/plausibility.hpp: sensor id and timestamp
+  /// continuous with the stream, float32 acc/gyro within 4x full scale). false only to measure without them
+  /// (bench_false_frames --no-checks): a frame the checksum let through then becomes a sample.
+  bool plausibility_checks = true;
 };
 
 enum class SessionState : std::uint8_t {
@@ -94,6 +99,7 @@ struct SessionCounters {
   std::uint64_t other_frames = 0;
   std::uint64_t decode_errors = 0;
   std::uint64_t non_finite = 0;
+  std::uint64_t implausible = 0;
   std::uint64_t gaps = 0;
   std::uint64_t samples_missing = 0;
   std::uint64_t sensor_resets = 0;
@@ -122,6 +128,10 @@ inline constexpr auto kSessionCounters = join(
          "data frames whose payload size does not fit the configured format"},
         {&SessionCounters::non_finite, "non_finite", "frames",
          "data frames with NaN/inf values (bits the checksum let through): dropped", "non-finite frames"},
+        {&SessionCounters::implausible, "implausible", "frames",
+         "data frames the checksum let through but not a sample: sensor id or timestamp step inconsistent with the "
+         "stream (not confirmed by the next frame), or float32 acc/gyro beyond 4x full scale: dropped",
+         "implausible frames"},
         {&SessionCounters::other_frames, "other_frames", "frames", "non-data frames while streaming (late replies)"},
         {&SessionCounters::gaps, "gaps", "events", "gaps in the sensor time (samples flagged kFlagGapBefore)"},
         {&SessionCounters::samples_missing, "samples_missing", "samples", "samples missing in those gaps"},
@@ -206,6 +216,9 @@ class Session final : public SampleSource {
   Status handshake();
   Status configure_can_output(const std::string& where);
   void process(std::span<const std::uint8_t> bytes, Nanoseconds host_time_ns) noexcept;
+  struct Decoded;
+  void accept(const Decoded& d, std::size_t& n) noexcept;
+  void end_of_stream() noexcept;
   void deliver_chunk(std::size_t n) noexcept;
   void publish() noexcept;
   void set_state(SessionState s) noexcept;
@@ -217,6 +230,7 @@ class Session final : public SampleSource {
   AuxSink* aux_sink_ = nullptr;
   lpbus::Parser parser_;
   lpbus::TickUnwrapper unwrap_;  // the wire's 32-bit counts of 2 ms -> monotonic ticks for the clock mapper
+  lpbus::StreamCheck check_;     // sensor id and timestamp continuity (plausibility.hpp); sees every decoded frame
   clock::ClockMapper clock_;
   DeviceIdentity device_;
   std::atomic<bool> stop_{false};
@@ -236,6 +250,14 @@ class Session final : public SampleSource {
     bool reset = false;
     bool with_aux = false;  // an aux sink is set and the frame carries those outputs
   };
+  // A decoded frame before the unwrapper: the one StreamCheck holds until the next frame decides (its host time is
+  // its own chunk's receipt).
+  struct Decoded {
+    ImuSample sample;
+    AuxSample aux;
+    bool with_aux = false;
+  };
+  Decoded held_{};
   static constexpr std::size_t kMaxChunkSamples = 4096 / lpbus::frame_size(4) + 2;
   std::array<PendingSample, kMaxChunkSamples> pending_{};
   SessionCounters local_{};  // driver thread's own counters (parser stats copied in publish())
