@@ -417,7 +417,7 @@ Status read_capture(const ReadOptions& opt, const std::function<bool(const Timed
       }
       const lpbus::StreamCheck::Decision v = check.update(f.sensor_id, data.timestamp_ticks);
       if (v.release_held) emit(held, held_host);
-      if (v.drop_held) ++st.implausible;
+      if (v.drop_held || v.drop) ++st.implausible;
       if (v.deliver) emit(smp, f.host_time_ns);
       if (v.hold) {
         held = smp;

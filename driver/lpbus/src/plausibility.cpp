@@ -35,6 +35,7 @@ void StreamCheck::set_rate(std::uint32_t rate_hz) noexcept {
 void StreamCheck::reset() noexcept {
   locked_ = false;
   held_ = false;
+  kept_ = false;
   misses_in_row_ = 0;
   trust_period_ = true;
 }
@@ -70,6 +71,7 @@ StreamCheck::Decision StreamCheck::judge_against_last(const Ref& x) noexcept {
   } else {
     cand_ = x;
     held_ = true;
+    kept_ = false;
     d.hold = true;
     // Not one frame on time for this long: the configured rate is not the stream's (the device runs at another
     // rate, a multiple or not): keep only forward steps rather than hold (or drop) every frame.
@@ -90,6 +92,14 @@ StreamCheck::Decision StreamCheck::update(std::uint16_t sensor_id, std::uint32_t
     locked_ = true;
     Decision d = judge_against_last(x);
     d.release_held = true;
+    return d;
+  }
+  // A gap frame and then a frame that goes on from neither it nor the stream: this one is the outlier.
+  if (locked_ && !kept_ && continues(last_, c) && !continues(c, x) && !continues(last_, x)) {
+    held_ = true;
+    kept_ = true;
+    Decision d;
+    d.drop = true;
     return d;
   }
   Decision d = judge_against_last(x);

@@ -355,7 +355,7 @@ void Session::process(std::span<const std::uint8_t> bytes, Nanoseconds host_time
     }
     const lpbus::StreamCheck::Decision v = check_.update(f.sensor_id, data.timestamp_ticks);
     if (v.release_held) accept(held_, n);
-    if (v.drop_held) ++local_.implausible;
+    if (v.drop_held || v.drop) ++local_.implausible;
     if (v.deliver) accept(d, n);
     if (v.hold) held_ = d;
   });

@@ -25,9 +25,11 @@ struct Stream {
   void feed(std::uint32_t ticks, std::uint16_t id = 1) {
     const lp::StreamCheck::Decision d = check.update(id, ticks);
     EXPECT_FALSE(d.release_held && d.drop_held) << "at " << ticks;
-    EXPECT_NE(d.deliver, d.hold) << "at " << ticks;
+    EXPECT_EQ(int{d.deliver} + int{d.hold} + int{d.drop}, 1) << "at " << ticks;
+    EXPECT_FALSE(d.drop && (d.release_held || d.drop_held)) << "at " << ticks;
     if (d.release_held) samples.push_back(held);
     if (d.drop_held) dropped.push_back(held);
+    if (d.drop) dropped.push_back(ticks);
     if (d.deliver) samples.push_back(ticks);
     if (d.hold) {
       held = ticks;
@@ -154,6 +156,30 @@ TEST(StreamCheck, CorruptedSensorIdIsDroppedAndTheStreamGoesOn) {
   EXPECT_EQ(s.dropped, (std::vector<std::uint32_t>{1040}));
   EXPECT_EQ(s.samples.size(), 13u);
   EXPECT_EQ(s.samples[8], 1045u);  // the frame after the dropped one waited one period (a gap), then went on
+}
+
+TEST(StreamCheck, FalseFrameRightAfterAGapIsDroppedAndTheGapFrameKept) {
+  // The corruption that made the gap (frame 1040 lost) often makes a false frame next to it: the frame after the
+  // gap (1045) must not be lost to it.
+  Stream s(100);
+  s.run(1000, 5, 8);     // .. 1035
+  s.feed(1045);          // after a gap: held
+  s.feed(0x00ABCDEFu);   // a false frame: goes on from neither 1045 nor 1035
+  EXPECT_TRUE(s.check.holding());
+  s.run(1050, 5, 3);
+  EXPECT_EQ(s.dropped, (std::vector<std::uint32_t>{0x00ABCDEFu}));
+  std::vector<std::uint32_t> want = ticks(1000, 5, 8);
+  for (std::uint32_t t : ticks(1045, 5, 4)) want.push_back(t);
+  EXPECT_EQ(s.samples, want);
+  // Two such frames in a row: the second outlier is judged the ordinary way (the gap frame gives way), so a sensor
+  // reset right after a gap still goes through: the frame before the reset and the reset's first are lost.
+  Stream r(100);
+  r.run(1000, 5, 8);
+  r.feed(1045);  // gap
+  r.run(0, 5, 5);  // reset
+  EXPECT_EQ(r.dropped, (std::vector<std::uint32_t>{0, 1045}));
+  EXPECT_EQ(r.samples.size(), 8u + 4u);
+  EXPECT_EQ(r.samples.back(), 20u);
 }
 
 TEST(StreamCheck, TwoAdjacentCorruptedFramesAreBothDropped) {

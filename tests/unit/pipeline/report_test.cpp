@@ -115,6 +115,7 @@ TEST(Report, LabelsAreTheOnesTheCliPrints) {
                                              "bytes read",
                                              "decode errors",
                                              "non-finite frames",
+                                             "implausible frames",
                                              "other frames",
                                              "gaps",
                                              "samples missing",

@@ -253,8 +253,12 @@ lpbus::DataFormat format32(std::uint32_t mask) {
   return fmt;
 }
 
+// Sensor times of the samples read, without the plausibility checks: these tests are about the tick unwrapping of
+// the frames that reach it (the checks drop a repeated count, an out-of-order one and the first frame of a reset
+// whose next frame is dropped before that: StreamCheck's tests and CaptureReader.PlausibilityChecksDrop...).
 std::vector<std::int64_t> capture_times(const std::vector<std::uint32_t>& ticks, ReadStats* st = nullptr) {
-  const ReadOptions o = capture_options(write_capture_ticks("ticks.cap", true, ticks, false));
+  ReadOptions o = capture_options(write_capture_ticks("ticks.cap", true, ticks, false));
+  o.plausibility_checks = false;
   Status status;
   std::vector<std::int64_t> t;
   for (const auto& s : read_all(o, status, st)) t.push_back(s.t_ns / lpbus::kTickNs);
@@ -299,6 +303,28 @@ TEST(CaptureReader, TicksOfAResetFromAHighCountAndOutOfOrderTicks) {
 
 // A float32 payload can carry NaN/inf bits that pass the 16-bit checksum: such a frame is no measurement. It is
 // dropped and counted (frames_bad, non_finite), the frames around it are read.
+// The session's plausibility checks (lpbus/plausibility.hpp) apply to captures too, with the header's rate (500 Hz
+// here, one count per sample): a frame whose timestamp is out of the stream (a corruption the checksum let through)
+// and a repeated count are dropped and counted (implausible, in frames_bad); without the checks both are samples.
+TEST(CaptureReader, PlausibilityChecksDropFramesOutOfTheStream) {
+  const std::vector<std::uint32_t> ticks{1000u, 1001u, 1002u, 77'777'777u, 1004u, 1005u, 1005u, 1006u, 1007u};
+  ReadOptions o = capture_options(write_capture_ticks("implausible.cap", true, ticks, false));
+  Status status;
+  ReadStats st;
+  std::vector<std::int64_t> t;
+  for (const auto& s : read_all(o, status, &st)) t.push_back(s.t_ns / lpbus::kTickNs);
+  ASSERT_TRUE(status) << status.error().message;
+  EXPECT_EQ(t, (std::vector<std::int64_t>{1000, 1001, 1002, 1004, 1005, 1006, 1007}));
+  EXPECT_EQ(st.implausible, 2u);
+  EXPECT_EQ(st.frames_bad, 2u);
+  EXPECT_EQ(st.samples, 7u);
+
+  o.plausibility_checks = false;
+  ReadStats off;
+  EXPECT_EQ(read_all(o, status, &off).size(), ticks.size());
+  EXPECT_EQ(off.implausible, 0u);
+}
+
 TEST(CaptureReader, NonFiniteValuesAreDroppedAndCounted) {
   const ReadOptions o = capture_options(write_capture_ticks("nan.cap", true, {10u, 15u, 20u, 25u, 30u}, false, 1, 3));
   ReadStats st;

@@ -33,6 +33,10 @@ bool values_in_range(const ImuSample& s, const DataFormat& fmt) noexcept;
 ///     any forward step over 1 s, up to 1 h), and either the held frame continued from the last accepted one too
 ///     (a real gap) or the next frame does not (a sensor reset, a timestamp set, a new device): the held frame is a
 ///     sample (delivered then, one period late, before the next);
+///   - the held frame continued from the last accepted one (a gap) and the next frame continues from neither: the
+///     next frame is the outlier (a corrupted frame right after a gap: the corruption that made the gap often makes
+///     the false frame too). It is dropped and the held frame waits for the frame after it, once; after that
+///     the rule below applies (a gap then a sensor reset loses the frame before the reset and the reset's first);
 ///   - otherwise the held frame is implausible and dropped (a corrupted timestamp or id: the stream goes on from the
 ///     last accepted frame).
 /// The first frame of a stream is held the same way (two consecutive frames lock the stream). A frame held when the
@@ -46,12 +50,13 @@ class StreamCheck {
   explicit StreamCheck(std::uint32_t rate_hz = 0) noexcept { set_rate(rate_hz); }
 
   /// What to do with the held frame and with this one. At most one of release_held / drop_held; exactly one of
-  /// deliver / hold. When release_held, the held frame goes first.
+  /// deliver / hold / drop. When release_held, the held frame goes first. drop comes alone (the held frame stays).
   struct Decision {
     bool release_held = false;  ///< the held frame is a sample: deliver it now
     bool drop_held = false;     ///< the held frame was implausible: drop it (count it)
     bool deliver = false;       ///< this frame is a sample: deliver it now
     bool hold = false;          ///< keep this frame until the next one decides (replacing none: see above)
+    bool drop = false;          ///< this frame is implausible: drop it (count it); the held frame stays held
   };
   Decision update(std::uint16_t sensor_id, std::uint32_t ticks) noexcept;
 
@@ -79,6 +84,7 @@ class StreamCheck {
   bool trust_period_ = true;
   bool locked_ = false;
   bool held_ = false;
+  bool kept_ = false;  // the held frame already outlived one outlier after it
   Ref last_{};  // last accepted frame
   Ref cand_{};  // the held frame
   std::uint32_t misses_in_row_ = 0;  // frames in a row not on time (held)
