@@ -135,26 +135,26 @@ inline Generator frames_until(std::uint64_t total,
 inline Generator framed_garbage(std::uint64_t total, const lpbus::DataFormat& fmt, bool valid_checksum,
                                 std::uint64_t seed) {
   const std::size_t payload = lpbus::data_payload_size(fmt);
-  return frames_until(total, [rng = Rng(seed), payload, valid_checksum](std::uint64_t,
-                                                                         std::span<std::uint8_t> f) mutable {
-    f[0] = lpbus::kStartByte;
-    const std::uint64_t h = rng.next();
-    f[1] = static_cast<std::uint8_t>(h);
-    f[2] = static_cast<std::uint8_t>(h >> 8);
-    f[3] = static_cast<std::uint8_t>(lpbus::Command::kGetImuData);
-    f[4] = 0;
-    f[5] = static_cast<std::uint8_t>(payload);
-    f[6] = static_cast<std::uint8_t>(payload >> 8);
-    for (std::size_t i = 0; i < payload; ++i) f[lpbus::kHeaderSize + i] = static_cast<std::uint8_t>(rng.next());
-    const std::uint16_t sum =
-        valid_checksum ? lpbus::lrc(f.subspan(1, 6 + payload)) : static_cast<std::uint16_t>(h >> 16);
-    std::uint8_t* t = f.data() + lpbus::kHeaderSize + payload;
-    t[0] = static_cast<std::uint8_t>(sum);
-    t[1] = static_cast<std::uint8_t>(sum >> 8);
-    t[2] = 0x0D;
-    t[3] = 0x0A;
-    return lpbus::frame_size(payload);
-  });
+  return frames_until(
+      total, [rng = Rng(seed), payload, valid_checksum](std::uint64_t, std::span<std::uint8_t> f) mutable {
+        f[0] = lpbus::kStartByte;
+        const std::uint64_t h = rng.next();
+        f[1] = static_cast<std::uint8_t>(h);
+        f[2] = static_cast<std::uint8_t>(h >> 8);
+        f[3] = static_cast<std::uint8_t>(lpbus::Command::kGetImuData);
+        f[4] = 0;
+        f[5] = static_cast<std::uint8_t>(payload);
+        f[6] = static_cast<std::uint8_t>(payload >> 8);
+        for (std::size_t i = 0; i < payload; ++i) f[lpbus::kHeaderSize + i] = static_cast<std::uint8_t>(rng.next());
+        const std::uint16_t sum =
+            valid_checksum ? lpbus::lrc(f.subspan(1, 6 + payload)) : static_cast<std::uint16_t>(h >> 16);
+        std::uint8_t* t = f.data() + lpbus::kHeaderSize + payload;
+        t[0] = static_cast<std::uint8_t>(sum);
+        t[1] = static_cast<std::uint8_t>(sum >> 8);
+        t[2] = 0x0D;
+        t[3] = 0x0A;
+        return lpbus::frame_size(payload);
+      });
 }
 
 /// A device's stream: frame k at sample time k / rate (the count is that time rounded down to 2 ms, as the IG1's),
@@ -217,7 +217,7 @@ struct FlipCounts {
   std::uint64_t corrupted_by_flips[9] = {};  // index: number of flips (1..8)
   std::uint64_t pass_checksum = 0;           // corrupted frames a parser still takes as a data frame of the right size
   std::uint64_t pass_by_flips[9] = {};
-  std::uint64_t pass_id_or_time = 0;  // ... whose sensor id or timestamp changed
+  std::uint64_t pass_id_or_time = 0;   // ... whose sensor id or timestamp changed
   std::uint64_t pass_values_only = 0;  // ... where only value bytes (and the LRC) changed
 };
 
@@ -229,9 +229,9 @@ inline Generator flipped_frames(const CleanStream& clean, const FlipOptions& o, 
     std::array<std::uint8_t, lpbus::kMaxFrameSize> buf{};
     const std::size_t n = clean.encode(k, buf);
     lpbus::ImuData back{};
-    lpbus::decode_data(std::span<const std::uint8_t>(buf.data() + lpbus::kHeaderSize, n - lpbus::kHeaderSize -
-                                                                                         lpbus::kTrailerSize),
-                       clean.fmt, back);
+    lpbus::decode_data(
+        std::span<const std::uint8_t>(buf.data() + lpbus::kHeaderSize, n - lpbus::kHeaderSize - lpbus::kTrailerSize),
+        clean.fmt, back);
     ImuSample s{};
     lpbus::to_sample(back, clean.fmt, lpbus::GyroSource::kAuto, s);
     Truth& t = truth[static_cast<std::size_t>(k)];
@@ -245,42 +245,42 @@ inline Generator flipped_frames(const CleanStream& clean, const FlipOptions& o, 
   const std::size_t payload = lpbus::data_payload_size(clean.fmt);
   std::vector<Truth>* tv = &truth;
   FlipCounts* c = &counts;
-  return frames_until(~0ull, [clean, o, rng = Rng(o.seed), payload, tv, c](std::uint64_t k,
-                                                                            std::span<std::uint8_t> f) mutable {
-    if (k >= o.frames) return std::size_t{0};
-    const std::size_t n = clean.encode(k, f);
-    ++c->frames;
-    if (o.corrupt_every == 0 || rng.below(o.corrupt_every) != 0) return n;
-    std::array<std::uint8_t, lpbus::kMaxFrameSize> orig{};
-    std::memcpy(orig.data(), f.data(), n);
-    const int flips = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(std::clamp(o.max_flips, 1, 8))));
-    for (int i = 0; i < flips; ++i) {
-      const std::uint64_t bit = rng.below(n * 8);
-      f[static_cast<std::size_t>(bit / 8)] ^= static_cast<std::uint8_t>(1u << (bit % 8));
-    }
-    if (std::memcmp(orig.data(), f.data(), n) == 0) return n;  // two flips of the same bit: unchanged
-    (*tv)[static_cast<std::size_t>(k)].corrupted = true;
-    ++c->corrupted;
-    ++c->corrupted_by_flips[flips];
-    lpbus::Parser p;
-    bool passes = false;
-    p.feed(f.first(n), 0, [&](const lpbus::Frame& fr) {
-      lpbus::ImuData d{};
-      passes = passes || (fr.command == static_cast<std::uint16_t>(lpbus::Command::kGetImuData) &&
-                          fr.payload.size() == payload && lpbus::decode_data(fr.payload, clean.fmt, d));
-    });
-    if (passes) {
-      ++c->pass_checksum;
-      ++c->pass_by_flips[flips];
-      const bool id = orig[1] != f[1] || orig[2] != f[2];
-      const bool time = std::memcmp(orig.data() + lpbus::kHeaderSize, f.data() + lpbus::kHeaderSize, 4) != 0;
-      if (id || time)
-        ++c->pass_id_or_time;
-      else
-        ++c->pass_values_only;
-    }
-    return n;
-  });
+  return frames_until(
+      ~0ull, [clean, o, rng = Rng(o.seed), payload, tv, c](std::uint64_t k, std::span<std::uint8_t> f) mutable {
+        if (k >= o.frames) return std::size_t{0};
+        const std::size_t n = clean.encode(k, f);
+        ++c->frames;
+        if (o.corrupt_every == 0 || rng.below(o.corrupt_every) != 0) return n;
+        std::array<std::uint8_t, lpbus::kMaxFrameSize> orig{};
+        std::memcpy(orig.data(), f.data(), n);
+        const int flips = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(std::clamp(o.max_flips, 1, 8))));
+        for (int i = 0; i < flips; ++i) {
+          const std::uint64_t bit = rng.below(n * 8);
+          f[static_cast<std::size_t>(bit / 8)] ^= static_cast<std::uint8_t>(1u << (bit % 8));
+        }
+        if (std::memcmp(orig.data(), f.data(), n) == 0) return n;  // two flips of the same bit: unchanged
+        (*tv)[static_cast<std::size_t>(k)].corrupted = true;
+        ++c->corrupted;
+        ++c->corrupted_by_flips[flips];
+        lpbus::Parser p;
+        bool passes = false;
+        p.feed(f.first(n), 0, [&](const lpbus::Frame& fr) {
+          lpbus::ImuData d{};
+          passes = passes || (fr.command == static_cast<std::uint16_t>(lpbus::Command::kGetImuData) &&
+                              fr.payload.size() == payload && lpbus::decode_data(fr.payload, clean.fmt, d));
+        });
+        if (passes) {
+          ++c->pass_checksum;
+          ++c->pass_by_flips[flips];
+          const bool id = orig[1] != f[1] || orig[2] != f[2];
+          const bool time = std::memcmp(orig.data() + lpbus::kHeaderSize, f.data() + lpbus::kHeaderSize, 4) != 0;
+          if (id || time)
+            ++c->pass_id_or_time;
+          else
+            ++c->pass_values_only;
+        }
+        return n;
+      });
 }
 
 /// What one run through the session gave.

@@ -53,7 +53,8 @@ struct Args {
 std::uint64_t number(const char* flag, const char* v, int base = 10) {
   char* end = nullptr;
   const double d = base == 10 ? std::strtod(v, &end) : static_cast<double>(std::strtoull(v, &end, base));
-  if (end == v || *end != '\0' || !(d >= 0) || d > 1e15) usage((std::string(flag) + " '" + v + "': expected a number").c_str());
+  if (end == v || *end != '\0' || !(d >= 0) || d > 1e15)
+    usage((std::string(flag) + " '" + v + "': expected a number").c_str());
   return static_cast<std::uint64_t>(d);
 }
 
@@ -145,17 +146,19 @@ void garbage(const Args& a) {
   // matching LRC: 1/256 * 257/65536 * 1/65536 * 1/65536 per byte (and a data frame needs command 9 and the exact
   // length besides).
   const double p = 1.0 / 256 * 257.0 / 65536 / 65536 / 65536;
-  std::printf("  (uniform bytes: expected checksum_ok %.2g per %.3g bytes; a false sample needs command 9 and the "
-              "configured length on top)\n\n",
-              p * static_cast<double>(a.bytes), static_cast<double>(a.bytes));
+  std::printf(
+      "  (uniform bytes: expected checksum_ok %.2g per %.3g bytes; a false sample needs command 9 and the "
+      "configured length on top)\n\n",
+      p * static_cast<double>(a.bytes), static_cast<double>(a.bytes));
 }
 
 void flips(const Args& a) {
   ff::CleanStream clean{a.fmt, a.rate, a.seed};
-  std::printf("Bit flips in a device's stream (%llu frames at %u Hz, mask 0x%X, %d-bit; one frame in %u gets 1..%d "
-              "flips at random bits; seed %llu)\n",
-              static_cast<unsigned long long>(a.flips.frames), a.rate, a.fmt.mask, a.fmt.precision32 ? 32 : 16,
-              a.flips.corrupt_every, a.flips.max_flips, static_cast<unsigned long long>(a.flips.seed));
+  std::printf(
+      "Bit flips in a device's stream (%llu frames at %u Hz, mask 0x%X, %d-bit; one frame in %u gets 1..%d "
+      "flips at random bits; seed %llu)\n",
+      static_cast<unsigned long long>(a.flips.frames), a.rate, a.fmt.mask, a.fmt.precision32 ? 32 : 16,
+      a.flips.corrupt_every, a.flips.max_flips, static_cast<unsigned long long>(a.flips.seed));
   bool printed_counts = false;
   std::printf("  %-6s %10s %12s %12s %14s %10s %10s %7s\n", "checks", "samples", "false", "wrong_time", "implausible",
               "good_lost", "harmless", "s");
@@ -172,18 +175,20 @@ void flips(const Args& a) {
     printed_counts = true;
   }
   if (printed_counts) {
-    std::printf("  corrupted frames %llu; still a data frame of the right size for the parser (checksum passed): %llu "
-                "(id or timestamp changed: %llu, values only: %llu)\n",
-                static_cast<unsigned long long>(counts.corrupted), static_cast<unsigned long long>(counts.pass_checksum),
-                static_cast<unsigned long long>(counts.pass_id_or_time),
-                static_cast<unsigned long long>(counts.pass_values_only));
+    std::printf(
+        "  corrupted frames %llu; still a data frame of the right size for the parser (checksum passed): %llu "
+        "(id or timestamp changed: %llu, values only: %llu)\n",
+        static_cast<unsigned long long>(counts.corrupted), static_cast<unsigned long long>(counts.pass_checksum),
+        static_cast<unsigned long long>(counts.pass_id_or_time),
+        static_cast<unsigned long long>(counts.pass_values_only));
     std::printf("  by flips:");
     for (int f = 1; f <= a.flips.max_flips; ++f)
       std::printf("  %d: %llu of %llu", f, static_cast<unsigned long long>(counts.pass_by_flips[f]),
                   static_cast<unsigned long long>(counts.corrupted_by_flips[f]));
-    std::printf("\n  (false: samples not bit for bit a frame sent; wrong_time: of those, with a timestamp none of "
-                "the frames near it had; harmless: corrupted frames whose sample came out intact, e.g. only the id "
-                "and LRC flipped)\n\n");
+    std::printf(
+        "\n  (false: samples not bit for bit a frame sent; wrong_time: of those, with a timestamp none of "
+        "the frames near it had; harmless: corrupted frames whose sample came out intact, e.g. only the id "
+        "and LRC flipped)\n\n");
   }
 }
 
@@ -212,8 +217,9 @@ void hot_path(const Args& a) {
       const auto t0 = std::chrono::steady_clock::now();
       const ff::Result r = ff::run_session(replay(), a.fmt, a.rate, c);
       const double ns = seconds_since(t0) * 1e9 / static_cast<double>(kFrames);
-      if (r.samples != kFrames) std::printf("  (run %s checks delivered %llu samples)\n", c ? "with" : "without",
-                                            static_cast<unsigned long long>(r.samples));
+      if (r.samples != kFrames)
+        std::printf("  (run %s checks delivered %llu samples)\n", c ? "with" : "without",
+                    static_cast<unsigned long long>(r.samples));
       best[c ? 1 : 0] = std::min(best[c ? 1 : 0], ns);
     }
   }
@@ -224,24 +230,38 @@ void hot_path(const Args& a) {
   for (std::size_t k = 0; k < samples.size(); ++k) {
     lp::to_sample(clean.frame_data(k), a.fmt, lp::GyroSource::kAuto, samples[k]);
   }
-  double best_check = 1e30;
+  // The count steps of one second of frames (a whole number of counts: 500), so the loop does no division.
+  std::vector<std::uint32_t> steps(a.rate);
+  for (std::uint32_t j = 0; j < a.rate; ++j) steps[j] = ((j + 1) * 500) / a.rate - (j * 500) / a.rate;
+  double best_check = 1e30, best_loop = 1e30;
   std::uint64_t delivered = 0;
   for (int rep = 0; rep < 5; ++rep) {
-    lp::StreamCheck check(a.rate);
-    const std::uint64_t n = 20'000'000;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint64_t k = 0; k < n; ++k) {
-      imurt::ImuSample& s = samples[k & 4095];
-      const std::uint32_t t = clean.t0 + static_cast<std::uint32_t>((k * 500) / a.rate);
-      if (!lp::values_in_range(s, a.fmt)) continue;
-      const lp::StreamCheck::Decision d = check.update(1, t);
-      delivered += (d.deliver ? 1u : 0u) + (d.release_held ? 1u : 0u);
+    for (const bool run_checks : {false, true}) {
+      lp::StreamCheck check(a.rate);
+      const std::uint64_t n = 20'000'000;
+      std::uint32_t t = clean.t0, j = 0;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (std::uint64_t k = 0; k < n; ++k) {
+        const imurt::ImuSample& s = samples[k & 4095];
+        if (run_checks) {
+          if (!lp::values_in_range(s, a.fmt)) continue;
+          const lp::StreamCheck::Decision d = check.update(1, t);
+          delivered += (d.deliver ? 1u : 0u) + (d.release_held ? 1u : 0u);
+        } else {
+          delivered += s.sensor_ticks & 1u;  // the loop's own cost: the same loads
+        }
+        t += steps[j];
+        j = j + 1 == a.rate ? 0 : j + 1;
+      }
+      double& b = run_checks ? best_check : best_loop;
+      b = std::min(b, seconds_since(t0) * 1e9 / static_cast<double>(n));
     }
-    best_check = std::min(best_check, seconds_since(t0) * 1e9 / static_cast<double>(n));
   }
-  std::printf("  the checks alone (values_in_range + StreamCheck::update, on-time frames): %.2f ns/frame (%llu "
-              "delivered)\n",
-              best_check, static_cast<unsigned long long>(delivered));
+  best_check -= best_loop;
+  std::printf(
+      "  the checks alone (values_in_range + StreamCheck::update, on-time frames, minus the loop's %.2f "
+      "ns): %.2f ns/frame (checksum of the run %llu)\n",
+      best_loop, best_check, static_cast<unsigned long long>(delivered));
 }
 
 }  // namespace

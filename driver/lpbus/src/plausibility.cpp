@@ -2,29 +2,15 @@
 #include "imurt/lpbus/plausibility.hpp"
 
 #include <algorithm>
-#include <array>
-#include <cmath>
 #include <cstdlib>
 
 namespace imurt::lpbus {
 
 namespace {
-constexpr std::int64_t kOneSecondTicks = 1'000'000'000 / kTickNs;  // 500
-constexpr std::int64_t kMaxGapTicks = 1'800'000;                   // 1 h, as TickUnwrapper's forward limit
+constexpr std::int64_t kMaxGapTicks = 1'800'000;  // 1 h, as TickUnwrapper's forward limit
 constexpr std::uint32_t kMissesBeforeNoPeriod = 16;
 
-bool in_range(const std::array<float, 3>& v, float bound) noexcept {
-  // Written so that NaN fails too.
-  return std::fabs(v[0]) <= bound && std::fabs(v[1]) <= bound && std::fabs(v[2]) <= bound;
-}
 }  // namespace
-
-bool values_in_range(const ImuSample& s, const DataFormat& fmt) noexcept {
-  if (!fmt.precision32) return true;
-  if ((s.flags & kFlagAcc) != 0 && !in_range(s.acc, kMaxPlausibleAccMps2)) return false;
-  if ((s.flags & kFlagGyr) != 0 && !in_range(s.gyr, kMaxPlausibleGyrRadps)) return false;
-  return true;
-}
 
 void StreamCheck::set_rate(std::uint32_t rate_hz) noexcept {
   // Rates above 1 GHz are not rates; 0 means unknown.
@@ -38,16 +24,6 @@ void StreamCheck::reset() noexcept {
   kept_ = false;
   misses_in_row_ = 0;
   trust_period_ = true;
-}
-
-bool StreamCheck::on_time(const Ref& from, const Ref& to) const noexcept {
-  if (from.id != to.id) return false;
-  const std::int64_t d = static_cast<std::int32_t>(to.ticks - from.ticks);  // modulo 2^32: the wrap is a step
-  if (d < 0) return false;
-  if (d == 0) return period_ns_ == 0 || period_ns_ < kTickNs;  // two samples in one count: above 500 Hz only
-  if (!period_required()) return d <= kOneSecondTicks;
-  const Nanoseconds dt = d * kTickNs;
-  return std::llabs(dt - period_ns_) < kTickNs;
 }
 
 bool StreamCheck::continues(const Ref& from, const Ref& to) const noexcept {
@@ -80,8 +56,7 @@ StreamCheck::Decision StreamCheck::judge_against_last(const Ref& x) noexcept {
   return d;
 }
 
-StreamCheck::Decision StreamCheck::update(std::uint16_t sensor_id, std::uint32_t ticks) noexcept {
-  const Ref x{sensor_id, ticks};
+StreamCheck::Decision StreamCheck::update_slow(const Ref& x) noexcept {
   if (!held_) return judge_against_last(x);
   held_ = false;
   const Ref c = cand_;

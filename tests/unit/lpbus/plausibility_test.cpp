@@ -86,7 +86,7 @@ TEST(StreamCheck, FirstFrameWithGarbageSecondIsDroppedAndTheStreamLocksOnTheNext
 
 TEST(StreamCheck, RealGapIsDeliveredOnePeriodLateAndInOrder) {
   Stream s(100);
-  s.run(1000, 5, 10);  // .. 1045
+  s.run(1000, 5, 10);    // .. 1045
   s.feed(1045 + 7 * 5);  // 6 samples lost: a whole number of periods
   EXPECT_TRUE(s.check.holding());
   EXPECT_EQ(s.samples.back(), 1045u);
@@ -162,9 +162,9 @@ TEST(StreamCheck, FalseFrameRightAfterAGapIsDroppedAndTheGapFrameKept) {
   // The corruption that made the gap (frame 1040 lost) often makes a false frame next to it: the frame after the
   // gap (1045) must not be lost to it.
   Stream s(100);
-  s.run(1000, 5, 8);     // .. 1035
-  s.feed(1045);          // after a gap: held
-  s.feed(0x00ABCDEFu);   // a false frame: goes on from neither 1045 nor 1035
+  s.run(1000, 5, 8);    // .. 1035
+  s.feed(1045);         // after a gap: held
+  s.feed(0x00ABCDEFu);  // a false frame: goes on from neither 1045 nor 1035
   EXPECT_TRUE(s.check.holding());
   s.run(1050, 5, 3);
   EXPECT_EQ(s.dropped, (std::vector<std::uint32_t>{0x00ABCDEFu}));
@@ -175,7 +175,7 @@ TEST(StreamCheck, FalseFrameRightAfterAGapIsDroppedAndTheGapFrameKept) {
   // reset right after a gap still goes through: the frame before the reset and the reset's first are lost.
   Stream r(100);
   r.run(1000, 5, 8);
-  r.feed(1045);  // gap
+  r.feed(1045);    // gap
   r.run(0, 5, 5);  // reset
   EXPECT_EQ(r.dropped, (std::vector<std::uint32_t>{0, 1045}));
   EXPECT_EQ(r.samples.size(), 8u + 4u);

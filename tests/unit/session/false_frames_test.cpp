@@ -21,9 +21,9 @@ const lp::DataFormat kF16{kAccGyr, false, true, 100.f};
 void log(const char* what, const ff::Result& r) {
   std::printf("%s: checksum_ok %llu, non_finite %llu, implausible %llu, samples %llu, false %llu, good_lost %llu\n",
               what, static_cast<unsigned long long>(r.stats.parser.frames_ok),
-              static_cast<unsigned long long>(r.stats.non_finite),
-              static_cast<unsigned long long>(r.stats.implausible), static_cast<unsigned long long>(r.samples),
-              static_cast<unsigned long long>(r.false_samples), static_cast<unsigned long long>(r.good_lost));
+              static_cast<unsigned long long>(r.stats.non_finite), static_cast<unsigned long long>(r.stats.implausible),
+              static_cast<unsigned long long>(r.samples), static_cast<unsigned long long>(r.false_samples),
+              static_cast<unsigned long long>(r.good_lost));
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 // Pure code: no allocation, no exceptions, no clock; a few integer operations per frame. One per stream, one thread.
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "imurt/core/types.hpp"
@@ -21,8 +23,17 @@ inline constexpr float kMaxPlausibleAccMps2 = 64.f * 9.80665f;
 inline constexpr float kMaxPlausibleGyrRadps = 8000.f * 0.017453292519943295f;
 
 /// True when the sample's acc and gyro (SI, as to_sample fills them) are within the bounds above, or the format is
-/// 16-bit. NaN is not in range.
-bool values_in_range(const ImuSample& s, const DataFormat& fmt) noexcept;
+/// 16-bit. NaN is not in range. Inline: it is on every frame's path.
+inline bool values_in_range(const ImuSample& s, const DataFormat& fmt) noexcept {
+  if (!fmt.precision32) return true;
+  // Written so that NaN fails too.
+  const auto in = [](const std::array<float, 3>& v, float bound) noexcept {
+    return std::fabs(v[0]) <= bound && std::fabs(v[1]) <= bound && std::fabs(v[2]) <= bound;
+  };
+  if ((s.flags & kFlagAcc) != 0 && !in(s.acc, kMaxPlausibleAccMps2)) return false;
+  if ((s.flags & kFlagGyr) != 0 && !in(s.gyr, kMaxPlausibleGyrRadps)) return false;
+  return true;
+}
 
 /// Continuity of the sensor id and the timestamp across a stream of data frames.
 ///
@@ -58,7 +69,19 @@ class StreamCheck {
     bool hold = false;          ///< keep this frame until the next one decides (replacing none: see above)
     bool drop = false;          ///< this frame is implausible: drop it (count it); the held frame stays held
   };
-  Decision update(std::uint16_t sensor_id, std::uint32_t ticks) noexcept;
+  /// Inline: the on-time frame of a locked stream (every frame in normal operation) costs a few compares here; the
+  /// rest is out of line.
+  Decision update(std::uint16_t sensor_id, std::uint32_t ticks) noexcept {
+    const Ref x{sensor_id, ticks};
+    if (!held_ && locked_ && on_time(last_, x)) {
+      last_ = x;
+      misses_in_row_ = 0;
+      Decision d;
+      d.deliver = true;
+      return d;
+    }
+    return update_slow(x);
+  }
 
   /// End of the stream (hang-up, end of a capture): true when the held frame is to be delivered, false when it is to
   /// be dropped (or nothing is held). Then the stream starts over.
@@ -76,17 +99,30 @@ class StreamCheck {
     std::uint16_t id = 0;
     std::uint32_t ticks = 0;
   };
-  [[nodiscard]] bool on_time(const Ref& from, const Ref& to) const noexcept;
+  static constexpr std::int64_t kOneSecondTicks = 1'000'000'000 / kTickNs;  // 500
+
+  // One period from `from`, within one count (the count is the sample time rounded down to 2 ms); any forward step
+  // up to 1 s when the period is unknown or no longer required. The same id.
+  [[nodiscard]] bool on_time(const Ref& from, const Ref& to) const noexcept {
+    if (from.id != to.id) return false;
+    const std::int64_t d = static_cast<std::int32_t>(to.ticks - from.ticks);  // modulo 2^32: the wrap is a step
+    if (d < 0) return false;
+    if (d == 0) return period_ns_ == 0 || period_ns_ < kTickNs;  // two samples in one count: above 500 Hz only
+    if (!period_required()) return d <= kOneSecondTicks;
+    const Nanoseconds e = d * kTickNs - period_ns_;
+    return e > -kTickNs && e < kTickNs;
+  }
   [[nodiscard]] bool continues(const Ref& from, const Ref& to) const noexcept;
   Decision judge_against_last(const Ref& x) noexcept;
+  Decision update_slow(const Ref& x) noexcept;
 
   Nanoseconds period_ns_ = 0;
   bool trust_period_ = true;
   bool locked_ = false;
   bool held_ = false;
-  bool kept_ = false;  // the held frame already outlived one outlier after it
-  Ref last_{};  // last accepted frame
-  Ref cand_{};  // the held frame
+  bool kept_ = false;                // the held frame already outlived one outlier after it
+  Ref last_{};                       // last accepted frame
+  Ref cand_{};                       // the held frame
   std::uint32_t misses_in_row_ = 0;  // frames in a row not on time (held)
 };
 
