@@ -52,8 +52,8 @@ struct Stream {
 };
 
 std::vector<std::uint32_t> ticks(std::uint32_t t0, std::uint32_t step, int n) {
-  std::vector<std::uint32_t> v;
-  for (int i = 0; i < n; ++i) v.push_back(t0 + static_cast<std::uint32_t>(i) * step);
+  std::vector<std::uint32_t> v(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) v[static_cast<std::size_t>(i)] = t0 + static_cast<std::uint32_t>(i) * step;
   return v;
 }
 

@@ -232,8 +232,8 @@ std::string write_capture_ticks(const std::string& name, bool precision32, const
 
 // Writes a capture of n frames, ticks starting at start_ticks (wrapping past 2^32).
 std::string write_capture(const std::string& name, bool precision32, std::uint32_t start_ticks, int n, bool raw_dump) {
-  std::vector<std::uint32_t> ticks;
-  for (int i = 0; i < n; ++i) ticks.push_back(start_ticks + static_cast<std::uint32_t>(i));
+  std::vector<std::uint32_t> ticks(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) ticks[static_cast<std::size_t>(i)] = start_ticks + static_cast<std::uint32_t>(i);
   return write_capture_ticks(name, precision32, ticks, raw_dump);
 }
 
