@@ -1,5 +1,6 @@
 // The IG1-CAN flags (can_options.hpp).
 #include "can_options.hpp"
+#include "flag_checks.hpp"
 
 #include <charconv>
 #include <cstdio>
@@ -25,12 +26,16 @@ void add_can_options(CLI::App& cmd, CanFlags& f) {
                  "CAN output mode: canopen (TPDO1-4 at 0x180/0x280/0x380/0x480 + node id) or "
                  "sequential (start id + node id .. + 3)")
       ->capture_default_str();
-  cmd.add_option("--can-node-id", f.node_id, "CAN node id (the IMU id), 1..127")->capture_default_str();
+  cmd.add_option("--can-node-id", f.node_id, "CAN node id (the IMU id), 1..127")
+      ->check(integer_in(1, 127, "a CAN node id", true))
+      ->capture_default_str();
   cmd.add_option("--can-start-id", f.start_id, "Sequential mode: the start id (0x-hex or decimal), 0..0x7FF")
+      ->check(integer_in(0, 0x7FF, "an 11-bit CAN id", true))
       ->capture_default_str();
   cmd.add_option("--can-precision", f.precision,
                  "CAN data precision: 16 (int16, 4 channels per frame) or 32 "
                  "(float32, 2 per frame, channels 1-8 only)")
+      ->check(integer_one_of({16, 32}, "a CAN data precision in bits"))
       ->capture_default_str();
   cmd.add_option("--can-mapping", f.mapping,
                  "Channel mapping C1,...,C16 (IG1 codes 0-45, fewer than 16 fill with 0; default 1,2,3,7,8,9,45: acc "
@@ -40,6 +45,10 @@ void add_can_options(CLI::App& cmd, CanFlags& f) {
                  "acc_raw, gyro_i_raw, angular_velocity, quaternion, temperature)");
   cmd.add_option("--gyro-unit", f.gyro_unit, "Unit of the device's gyro and Euler outputs: deg or rad")
       ->capture_default_str();
+}
+
+CLI::Validator can_heartbeat_code() {
+  return integer_one_of({0, 1, 2, 5, 10}, "a heartbeat code");
 }
 
 const char* given_can_flag(const CLI::App& cmd) {

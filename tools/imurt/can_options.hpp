@@ -23,7 +23,10 @@ struct CanFlags {
   std::string gyro_unit = "deg";
 };
 
+/// The --can-* options; --can-node-id, --can-start-id and --can-precision are range-checked at parse time.
 void add_can_options(CLI::App& cmd, CanFlags& f);
+/// --can-heartbeat: a SET_CAN_HEARTBEAT code (0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s).
+[[nodiscard]] CLI::Validator can_heartbeat_code();
 /// The first --can-* flag (of add_can_options) given on cmd, or nullptr: for refusing them where they do not apply.
 const char* given_can_flag(const CLI::App& cmd);
 /// The configuration the flags describe at `rate_hz` (checked by can::validate); the error names the flag.

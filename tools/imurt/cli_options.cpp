@@ -1,7 +1,7 @@
 // Options and helpers shared by the subcommands (cli_options.hpp).
 #include "cli_options.hpp"
 
-#include "imurt/transport/transport.hpp"
+#include "flag_checks.hpp"
 
 namespace imurt::cli {
 
@@ -19,18 +19,17 @@ void add_latency_timer_option(CLI::App& cmd, int& ms) {
   cmd.add_option("--latency-timer", ms,
                  "USB-serial (FTDI) latency timer to set at open, ms, 1..255; 0: leave it as it is. Devices without "
                  "one are left alone")
-      ->check(CLI::Range(0, 255))
+      ->check(integer_in(0, 255, "a latency timer in ms"))
       ->capture_default_str();
 }
 
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate, const std::string& rate_help) {
-  cmd.add_option("--baud", baud, "Baud rate")->capture_default_str();
-  cmd.add_option("--rate", rate, rate_help)->capture_default_str();
+  cmd.add_option("--baud", baud, "Baud rate")->check(ig1_baud())->capture_default_str();
+  cmd.add_option("--rate", rate, rate_help)->check(integer_in(1, 1000, "a stream rate in Hz"))->capture_default_str();
 }
 
-Status check_ig1_baud(std::uint32_t baud) {
-  if (!transport::is_supported_baud(baud)) return fail("--baud " + std::to_string(baud) + " is not an IG1 baud rate");
-  return {};
+CLI::Validator ig1_baud() {
+  return integer_one_of({9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600}, "an IG1 baud rate");
 }
 
 void add_csv_option(CLI::App& cmd, std::string& csv) {

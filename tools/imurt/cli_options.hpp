@@ -19,11 +19,11 @@ namespace imurt::cli {
 void add_port_option(CLI::App& cmd, std::string& port, const std::string& help, bool required = true);
 /// --latency-timer MS (0..255, default shown; 0 leaves the adapter's timer alone).
 void add_latency_timer_option(CLI::App& cmd, int& ms);
-/// --baud and --rate (stream rate, Hz), defaults shown.
+/// --baud (one of the IG1's baud rates) and --rate (stream rate, 1..1000 Hz), defaults shown, checked at parse time.
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate,
                            const std::string& rate_help = "Stream rate, Hz");
-/// Fails with "--baud N is not an IG1 baud rate" unless the IG1 supports baud.
-[[nodiscard]] Status check_ig1_baud(std::uint32_t baud);
+/// The IG1's baud rates (transport::is_supported_baud), as a --baud check.
+[[nodiscard]] CLI::Validator ig1_baud();
 
 /// --csv: the CSV output file, - (the default) for stdout.
 void add_csv_option(CLI::App& cmd, std::string& csv);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli_options.hpp"
+#include "flag_checks.hpp"
 #include "commands.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "input_file.hpp"
@@ -22,7 +23,7 @@ struct AllanArgs {
   std::string input, gyr_input, format, out_dir, plot, kalibr, imu_utils, csv, result, rostopic = "/imu0", name = "imu";
   double rate = 0, confidence = 0.95, max_tau_fraction = 0.1, fit_tau_min = 0;
   int points_per_decade = 10;
-  bool quiet = false;
+  bool quiet = false, rate_given = false;
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -75,8 +76,8 @@ void run(const AllanArgs& a) {
       return true;
     };
   }
-  // Not 0: given (NaN included, which analyze_file refuses naming the flag).
-  const std::optional<double> rate = a.rate != 0 ? std::optional<double>(a.rate) : std::nullopt;
+  // Given: checked at the flag (a finite rate, 0 excluded), never "not given" for an invalid value.
+  const std::optional<double> rate = a.rate_given ? std::optional<double>(a.rate) : std::nullopt;
   auto analysed = allan::analyze_file(in, rate, cfg, progress);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!analysed) fail(analysed.error().message);
@@ -122,12 +123,12 @@ void register_allan(CLI::App& app) {
       ->required();
   cmd->add_option("--gyr", a->gyr_input, "imu_tk only: the gyroscope file");
   cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
-  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")->check(CLI::IsMember({16, 32}));
+  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd->add_option("--angles", a->angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
       ->check(CLI::IsMember({"deg", "rad"}));
   cmd->add_option("--rate", a->rate,
                   "sample rate, Hz (default: a capture's header, else the mean step of the first seconds)")
-      ->check(CLI::Range(1e-3, 1e6));
+      ->check(number_in(1e-3, 1e6, "a sample rate in Hz"));
   cmd->add_option("--format", a->format, "capture | euroc | imu_tk (default: guessed)");
   cmd->add_option("-o,--out-dir", a->out_dir,
                   "write allan.yaml, allan.csv, allan.svg, imu.yaml (Kalibr), imu_utils.yaml into DIR");
@@ -139,19 +140,22 @@ void register_allan(CLI::App& app) {
   cmd->add_option("--rostopic", a->rostopic, "rostopic for the Kalibr file")->capture_default_str();
   cmd->add_option("--name", a->name, "name for the imu_utils file")->capture_default_str();
   cmd->add_option("--points-per-decade", a->points_per_decade, "tau grid density")
-      ->check(CLI::Range(1, 1000))
+      ->check(integer_in(1, 1000, "a tau grid density"))
       ->capture_default_str();
   cmd->add_option("--confidence", a->confidence, "two-sided confidence of the intervals")
-      ->check(CLI::Range(0.5, 0.999))
+      ->check(number_in(0.5, 0.999, "a confidence"))
       ->capture_default_str();
   cmd->add_option("--max-tau-fraction", a->max_tau_fraction, "largest tau as a fraction of the record")
-      ->check(CLI::Range(0.01, 0.5))
+      ->check(number_in(0.01, 0.5, "a fraction of the record"))
       ->capture_default_str();
   cmd->add_option("--fit-tau-min", a->fit_tau_min,
                   "s: fit only taus above this (e.g. skip an anti-alias filter's region)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_in(0, 1e6, "seconds"));
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
-  cmd->callback([a] { run(*a); });
+  cmd->callback([a, cmd] {
+    a->rate_given = cmd->count("--rate") > 0;
+    run(*a);
+  });
 }
 
 }  // namespace imurt::cli

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_options.hpp"
+#include "flag_checks.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
@@ -64,22 +65,12 @@ std::vector<double> seconds(const readers::Recording& r) {
   return t;
 }
 
-// "32768", "1/6258", "2.5e-4": a number or a ratio, as imu_tk users type their guesses.
-double parse_number(const char* cmd, const std::string& flag, const std::string& s) {
+// "32768", "1/6258", "2.5e-4": a number or a ratio, as imu_tk users type their guesses (checked at the flag,
+// ratio_in()).
+double parse_number(const std::string& s) {
   const auto slash = s.find('/');
-  char* end = nullptr;
-  if (slash == std::string::npos) {
-    const double v = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) fail(cmd, flag + " '" + s + "': expected a number");
-    return v;
-  }
-  const std::string a = s.substr(0, slash), b = s.substr(slash + 1);
-  const double x = std::strtod(a.c_str(), &end);
-  if (end == a.c_str() || *end != '\0') fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
-  const double y = std::strtod(b.c_str(), &end);
-  if (end == b.c_str() || *end != '\0' || y == 0)
-    fail(cmd, flag + " '" + s + "': expected a number or a ratio like 1/6258");
-  return x / y;
+  if (slash == std::string::npos) return std::strtod(s.c_str(), nullptr);
+  return std::strtod(s.substr(0, slash).c_str(), nullptr) / std::strtod(s.substr(slash + 1).c_str(), nullptr);
 }
 
 void save(const char* cmd, const std::string& path, const calib_file::CalibrationFile& f) {
@@ -194,18 +185,16 @@ void run_multi_pose(const MultiPoseArgs& a) {
   const bool guesses = !a.acc_bias_guess.empty() || !a.acc_scale_guess.empty() || !a.gyro_scale_guess.empty();
   if (guesses && !a.reference) fail(cmd, "initial guesses are for --reference-mode only (the default derives them)");
   if (a.acc_bias_knots != "auto") {
-    const double s = parse_number(cmd, "--acc-bias-knots", a.acc_bias_knots);
-    if (s < 0) fail(cmd, "--acc-bias-knots '" + a.acc_bias_knots + "': expected auto, 0 (constant) or seconds > 0");
+    const double s = parse_number(a.acc_bias_knots);
     if (a.reference && s > 0) fail(cmd, "--acc-bias-knots is for the default mode (imu_tk's bias is constant)");
     if (!a.reference) o.acc_bias_knot_s = s;
   }
-  if (!(a.acc_bias_rw >= 0)) fail(cmd, "--acc-bias-rw must be >= 0 m/s^2/sqrt(s) (0: off)");
   if (a.reference && a.acc_bias_rw > 0) fail(cmd, "--acc-bias-rw is for the default mode (imu_tk's bias is constant)");
   o.acc_bias_rw = a.acc_bias_rw;
-  if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(cmd, "--acc-bias-guess", a.acc_bias_guess));
-  if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
+  if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(a.acc_bias_guess));
+  if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(a.acc_scale_guess));
   if (!a.gyro_scale_guess.empty())
-    o.gyr_guess.K.setConstant(parse_number(cmd, "--gyro-scale-guess", a.gyro_scale_guess));
+    o.gyr_guess.K.setConstant(parse_number(a.gyro_scale_guess));
   const auto rec = read(cmd, ro);
   const std::vector<double> t = seconds(rec);
   const auto r = cm::calibrate_multi_pose(t, rec.acc, rec.gyr, o);
@@ -244,7 +233,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
 // The options of six-face and multi-pose alike.
 void add_format_gravity_options(CLI::App& cmd, std::string& format, double& g) {
   cmd.add_option("--format", format, "imu_tk | euroc | capture (default: guessed from the file)");
-  cmd.add_option("--g", g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)");
+  cmd.add_option("--g", g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)")->check(number_in(kSiteGravity));
 }
 
 void add_calibration_output_option(CLI::App& cmd, std::string& out) {
@@ -263,10 +252,12 @@ void register_calib(CLI::App& app) {
                                     "gyroscope (each axis spun both ways at a known rate): linear least squares");
   six->add_option("--acc", sf->acc, "Recording of the six faces (imu_tk acc file, euroc CSV or capture)");
   six->add_option("--gyro", sf->gyro, "Rate-table recording (imu_tk gyro file, euroc CSV or capture)");
-  six->add_option("--rates", sf->rates, "Table rate(s), rad/s: one for all axes or three (x y z)");
+  six->add_option("--rates", sf->rates, "Table rate(s), rad/s: one for all axes or three (x y z)")
+      ->check(number_in(1e-3, 35, "a table rate magnitude in rad/s (2000 deg/s at most)"));
   add_format_gravity_options(*six, sf->format, sf->g);
   add_raw_dump_options(*six, sf->raw);
-  six->add_option("--window", sf->window, "Static detector window, samples")->check(CLI::Range(11, 100001));
+  six->add_option("--window", sf->window, "Static detector window, samples")
+      ->check(integer_in(11, 100001, "a window in samples"));
   add_calibration_output_option(*six, sf->out);
   six->callback([sf] { run_six_face(*sf); });
 
@@ -279,20 +270,27 @@ void register_calib(CLI::App& app) {
   add_format_gravity_options(*multi, mp->format, mp->g);
   add_raw_dump_options(*multi, mp->raw);
   multi->add_option("--init-static", mp->init_static,
-                    "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)");
+                    "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)")
+      ->check(number_in(1, 3600, "seconds"));
   multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")
-      ->check(CLI::Range(11, 100001));
-  multi->add_option("--gyro-dt", mp->gyro_dt, "Fixed gyro integration step, s (default: from the timestamps)");
+      ->check(integer_in(11, 100001, "a window in samples"));
+  multi->add_option("--gyro-dt", mp->gyro_dt, "Fixed gyro integration step, s (default: from the timestamps)")
+      ->check(number_in(1e-5, 1, "seconds"));
   multi->add_option("--acc-bias-knots", mp->acc_bias_knots,
                     "Acc bias model: auto (constant below 20 min, else drifting with knots ~300 s apart), 0 "
-                    "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto");
+                    "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto")
+      ->check(or_word("auto", number_in(0, 1e6, "seconds")));
   multi->add_option("--acc-bias-rw", mp->acc_bias_rw,
                     "Acc bias random walk K, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), as `imurt allan` reports; IG1 ~2e-4): "
-                    "a random-walk prior on the bias knots (auto knots then 120 s apart); default 0 (off)");
+                    "a random-walk prior on the bias knots (auto knots then 120 s apart); default 0 (off)")
+      ->check(number_in(0, 1, "a random walk in m/s^2/sqrt(s)"));
   multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
-  multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)");
-  multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)");
-  multi->add_option("--gyro-scale-guess", mp->gyro_scale_guess, "Reference mode: initial gyro scale, e.g. 1/6258");
+  multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)")
+      ->check(ratio_in(-1e7, 1e7, "a bias"));
+  multi->add_option("--acc-scale-guess", mp->acc_scale_guess, "Reference mode: initial acc scale (default 1)")
+      ->check(ratio_in(1e-9, 1e6, "a scale"));
+  multi->add_option("--gyro-scale-guess", mp->gyro_scale_guess, "Reference mode: initial gyro scale, e.g. 1/6258")
+      ->check(ratio_in(1e-9, 1e6, "a scale"));
   add_calibration_output_option(*multi, mp->out);
   multi->add_option("--imu-tk-out", mp->imu_tk_out,
                     "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");

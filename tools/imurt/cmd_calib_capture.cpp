@@ -12,7 +12,9 @@
 #include <vector>
 
 #include "cli_options.hpp"
+#include "flag_checks.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/capture/capture.hpp"
 #include "imurt/guided_capture/guided_capture.hpp"
@@ -86,7 +88,6 @@ void print_progress(const guided_capture::GuidedStatus& st, bool tty) {
 void run_capture(const CaptureOptions& o) {
   const bool six = o.method == "six-face";
   if (!six && o.method != "multi-pose") fail("--method: expected six-face or multi-pose, got '" + o.method + "'");
-  if (const Status b = check_ig1_baud(o.baud); !b) fail(b.error().message);
   guided_capture::GuidedCaptureOptions g;
   g.method = six ? guided_capture::GuidedMethod::kSixFace : guided_capture::GuidedMethod::kMultiPose;
   g.init_static_s = o.init_static >= 0 ? o.init_static : (six ? 5.0 : 50.0);
@@ -222,15 +223,23 @@ void register_calib_capture(CLI::App& calib) {
       ->check(CLI::IsMember({"six-face", "multi-pose"}));
   c->add_option("-o,--output", o->prefix, "Output prefix: PREFIX.cap (capture) and PREFIX.yaml (calibration)")
       ->capture_default_str();
-  c->add_option("--init-static", o->init_static, "Initial rest, s (default: multi-pose 50, six-face 5)");
-  c->add_option("--hold", o->hold, "Still time needed per pose/face, s (default: multi-pose 3, six-face 5)");
+  c->add_option("--init-static", o->init_static, "Initial rest, s (default: multi-pose 50, six-face 5)")
+      ->check(number_in(1, 3600, "seconds"));
+  c->add_option("--hold", o->hold, "Still time needed per pose/face, s (default: multi-pose 3, six-face 5)")
+      ->check(number_in(0.1, 600, "seconds"));
   c->add_option("--poses", o->poses, "Multi-pose: attitudes wanted after the initial rest (36-50 recommended)")
+      ->check(integer_in(1, 1000, "a pose count"))
       ->capture_default_str();
-  c->add_option("--g", o->gravity, "Local gravity magnitude, m/s^2 (default: standard gravity)")->capture_default_str();
+  c->add_option("--g", o->gravity, "Local gravity magnitude, m/s^2 (default: standard gravity)")
+      ->check(number_in(kSiteGravity))
+      ->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate);
   c->add_option("--threshold-k", o->k, "Live static threshold, times the initial-rest variance norm")
+      ->check(number_in(1, 1000, "a multiple of the rest variance"))
       ->capture_default_str();
-  c->add_option("--max-minutes", o->max_minutes, "Stop the capture after this long")->capture_default_str();
+  c->add_option("--max-minutes", o->max_minutes, "Stop the capture after this long")
+      ->check(number_in(0.1, 1440, "minutes"))
+      ->capture_default_str();
   c->add_flag("--no-calibrate", o->no_calibrate, "Write the capture only");
   c->add_flag("--quiet", o->quiet, "No progress line (instructions and events are still printed)");
   c->callback([o] { run_capture(*o); });

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli_options.hpp"
+#include "flag_checks.hpp"
 #include "commands.hpp"
 #include "imurt/daemon/json_lines.hpp"
 #include "imurt/daemon/local_socket.hpp"
@@ -46,6 +47,7 @@ void register_echo(CLI::App& app) {
   c->add_option("--socket", o->socket, "imurtd's local socket")->capture_default_str();
   c->add_option("--namespace", o->ros_namespace, "Only this IMU (its ROS namespace)");
   c->add_option("--count", o->count, "Stop after N samples (0: until Ctrl-C or the daemon ends)")
+      ->check(integer_in(0, 1'000'000'000'000, "a sample count"))
       ->capture_default_str();
   c->callback([o] { run_echo(*o); });
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli_options.hpp"
+#include "flag_checks.hpp"
 #include "commands.hpp"
 #include "imurt/daemon/json_lines.hpp"
 #include "imurt/daemon/local_socket.hpp"
@@ -99,6 +100,7 @@ void register_monitor(CLI::App& app) {
   CLI::App* c = app.add_subcommand("monitor", "Terminal view of a running imurtd (its local socket)");
   c->add_option("--socket", o->socket, "imurtd's local socket")->capture_default_str();
   c->add_option("--rounds", o->rounds, "Stop after N refreshes (0: until Ctrl-C or the daemon ends)")
+      ->check(integer_in(0, 1'000'000'000, "a refresh count"))
       ->capture_default_str();
   c->callback([o] { run_monitor(*o); });
 }

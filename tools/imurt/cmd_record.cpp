@@ -9,6 +9,7 @@
 
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/can_source/link.hpp"
 #include "imurt/pipeline/pipeline.hpp"
 #include "imurt/pipeline/report.hpp"
@@ -87,7 +88,6 @@ void run_record(const RecordOptions& o) {
   }
   const auto mask = parse_mask(o.mask);
   if (!mask) fail(mask.error().message);
-  if (const Status b = check_ig1_baud(o.baud); !b) fail(b.error().message);
   session::SessionConfig cfg;
   cfg.format.mask = *mask;
   cfg.format.precision32 = o.precision == 32;
@@ -133,13 +133,17 @@ void register_record(CLI::App& app) {
                 "Record every frame of this SocketCAN interface as a candump -L log instead (imurt replay FILE "
                 "--format candump reads it)");
   c->add_option("-o,--output", o->output, "Capture file (or candump log with --can) to write")->required();
-  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
+  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")
+      ->check(number_in(0, kMaxDurationS, "seconds"))
+      ->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate);
   c->add_option("--mask", o->mask, "Transmit mask, hex")->capture_default_str();
   c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
-      ->check(CLI::IsMember({16, 32}))
+      ->check(integer_one_of({16, 32}, "a data precision in bits"))
       ->capture_default_str();
-  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode")->capture_default_str();
+  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode")
+      ->check(number_in(1, kMaxGyroScale16, "a 16-bit scale"))
+      ->capture_default_str();
   c->callback([o] { run_record(*o); });
 }
 

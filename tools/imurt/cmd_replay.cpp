@@ -6,6 +6,7 @@
 #include <string>
 
 #include "can_options.hpp"
+#include "flag_checks.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/calib_file/calib_file.hpp"
@@ -176,14 +177,15 @@ void register_replay(CLI::App& app) {
       ->capture_default_str();
   add_can_options(*c, o->can);
   c->add_option("--mask", o->mask, "Transmit mask, hex (required for raw dumps; overrides the capture header)");
-  c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")->check(CLI::IsMember({16, 32}));
+  c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")->check(integer_one_of({16, 32}, "a data precision in bits"));
   c->add_option("--angles", o->angles, "Angle unit of the data: deg or rad (raw dumps default to deg)")
       ->check(CLI::IsMember({"deg", "rad"}));
   c->add_option("--rate", o->rate,
                 "Stream rate for gap detection, Hz (default: from the header, else inferred from the mean sample "
                 "step; candump: the cycle rate, default 100)")
-      ->check(CLI::Range(1u, 1'000'000u));
-  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode");
+      ->check(integer_in(1, 1'000'000, "a rate in Hz"));
+  c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode")
+      ->check(number_in(1, kMaxGyroScale16, "a 16-bit scale"));
   c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
   c->add_option("--calib", o->calib, "Calibration YAML (identity when absent)");
   add_csv_option(*c, o->csv);

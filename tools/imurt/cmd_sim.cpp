@@ -5,10 +5,12 @@
 #include <string>
 
 #include "can_options.hpp"
+#include "flag_checks.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "imurt/sim/can_runner.hpp"
 #include "imurt/sim/config.hpp"
+#include "imurt/sim/limits.hpp"
 #include "imurt/sim/runner.hpp"
 #include "signals.hpp"
 
@@ -53,8 +55,6 @@ void run_can(const SimArgs& a, const sim::SimConfig& cfg, const std::string& yam
     fail("--rate " + text_of(cfg.rate_hz) + ": the CAN output needs a whole rate of 1..1000 Hz");
   auto can = can_config(a.can, static_cast<std::uint32_t>(whole));
   if (!can) fail(can.error().message);
-  if (a.can_foreign_node < 0 || a.can_foreign_node > 127)
-    fail("--can-foreign-node " + std::to_string(a.can_foreign_node) + ": expected 1..127 (0: none)");
   if (!a.params.empty()) {
     std::FILE* p = std::fopen(a.params.c_str(), "w");
     if (!p || std::fputs(yaml.c_str(), p) < 0 || std::fclose(p) != 0) fail(a.params + ": cannot write the parameters");
@@ -176,6 +176,7 @@ void run(const SimArgs& a, const CLI::App& cmd) {
 }  // namespace
 
 void register_sim(CLI::App& app) {
+  namespace L = sim::limits;  // the YAML keys' ranges: a flag accepts what its key accepts
   auto a = std::make_shared<SimArgs>();
   CLI::App* cmd = app.add_subcommand("sim", "Simulated IG1 speaking LPBUS on a pseudo-terminal or into a file");
   cmd->footer(
@@ -191,33 +192,49 @@ void register_sim(CLI::App& app) {
                   "Write the device's byte stream to FILE as fast as possible: a capture (header with the data "
                   "format, rate and identity), read by replay, allan and calib without flags");
   cmd->add_flag("--raw", a->raw, "With --out: a bare LPBUS byte dump (no capture header), as a logger would write");
-  cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)");
+  cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)")
+      ->check(number_in(L::kRateHz));
   cmd->add_option("--duration", a->duration,
-                  "Seconds to run (default: the profile's length, static 60 s; 0 with --pty: until SIGINT/SIGTERM)");
+                  "Seconds to run (default: the profile's length, static 60 s; 0 with --pty: until SIGINT/SIGTERM)")
+      ->check(number_in(L::kDurationS));
   cmd->add_option("--profile", a->profile, "static | six-face | multi-pose | turntable");
   cmd->add_option("--config", a->config, "YAML configuration (docs/simulator.md)");
-  cmd->add_option("--face-cycles", a->face_cycles, "Six-face: repeat the six-face sequence N times (default 1)");
+  cmd->add_option("--face-cycles", a->face_cycles, "Six-face: repeat the six-face sequence N times (default 1)")
+      ->check(integer_in(L::kFaceCycles));
   cmd->add_option("--seed", a->seed, "Random seed (same seed, same output)");
   cmd->add_option("--truth", a->truth, "CSV of every data frame: ticks, decoded SI acc/gyro raw, sent, intact");
   cmd->add_option("--motion", a->motion, "CSV of the true motion per sample");
   cmd->add_option("--params", a->params, "Write the effective parameters (YAML ground truth) to FILE");
-  cmd->add_option("--acc-noise", a->acc_noise, "Accelerometer white noise density, m/s^2/sqrt(Hz)");
-  cmd->add_option("--acc-rw", a->acc_rw, "Accelerometer bias random walk, m/s^3/sqrt(Hz)");
-  cmd->add_option("--gyro-noise", a->gyro_noise, "Gyroscope white noise density, rad/s/sqrt(Hz)");
-  cmd->add_option("--gyro-rw", a->gyro_rw, "Gyroscope bias random walk, rad/s^2/sqrt(Hz)");
+  cmd->add_option("--acc-noise", a->acc_noise, "Accelerometer white noise density, m/s^2/sqrt(Hz)")
+      ->check(number_in(L::kNoise));
+  cmd->add_option("--acc-rw", a->acc_rw, "Accelerometer bias random walk, m/s^3/sqrt(Hz)")
+      ->check(number_in(L::kNoise));
+  cmd->add_option("--gyro-noise", a->gyro_noise, "Gyroscope white noise density, rad/s/sqrt(Hz)")
+      ->check(number_in(L::kNoise));
+  cmd->add_option("--gyro-rw", a->gyro_rw, "Gyroscope bias random walk, rad/s^2/sqrt(Hz)")
+      ->check(number_in(L::kNoise));
   cmd->add_option("--precision", a->precision, "LPBUS data precision at power-up: 16 or 32")
-      ->check(CLI::IsMember({16, 32}));
+      ->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd->add_option("--mask", a->mask, "Transmit mask at power-up, hex (default 1080D)");
-  cmd->add_option("--start-ticks", a->start_ticks, "Timestamp counter at power-up (near 4294967295 to test the wrap)");
-  cmd->add_option("--bit-error-rate", a->bit_error_rate, "Probability per byte of one flipped bit");
-  cmd->add_option("--drop-rate", a->drop_rate, "Probability per byte of being dropped");
+  cmd->add_option("--start-ticks", a->start_ticks, "Timestamp counter at power-up (near 4294967295 to test the wrap)")
+      ->check(integer_in(L::kStartTicks));
+  cmd->add_option("--bit-error-rate", a->bit_error_rate, "Probability per byte of one flipped bit")
+      ->check(number_in(L::kProbability));
+  cmd->add_option("--drop-rate", a->drop_rate, "Probability per byte of being dropped")
+      ->check(number_in(L::kProbability));
   cmd->add_flag("--drop-xonxoff", a->drop_xonxoff, "Drop every 0x11/0x13 byte, as XON/XOFF flow control does");
-  cmd->add_option("--garbage-every", a->garbage_every, "A burst of random bytes between frames every S seconds");
-  cmd->add_option("--stall", a->stall, "No output for S seconds ...");
-  cmd->add_option("--stall-every", a->stall_every, "... every P seconds");
-  cmd->add_option("--disconnect-after", a->disconnect_after, "Close the pty (device off) after S seconds connected");
-  cmd->add_option("--reappear-after", a->reappear_after, "Re-create it (device powers up) S seconds later");
-  cmd->add_option("--clock-drift-ppm", a->clock_drift_ppm, "Sensor clock runs fast (+) or slow (-) by P ppm");
+  cmd->add_option("--garbage-every", a->garbage_every, "A burst of random bytes between frames every S seconds")
+      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--stall", a->stall, "No output for S seconds ...")
+      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--stall-every", a->stall_every, "... every P seconds")
+      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--disconnect-after", a->disconnect_after, "Close the pty (device off) after S seconds connected")
+      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--reappear-after", a->reappear_after, "Re-create it (device powers up) S seconds later")
+      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--clock-drift-ppm", a->clock_drift_ppm, "Sensor clock runs fast (+) or slow (-) by P ppm")
+      ->check(number_in(L::kClockDriftPpm));
   cmd->add_option("--fault-log", a->fault_log, "Write the fault counters (YAML) to FILE at exit");
   cmd->add_flag("--dump-config", a->dump_config, "Print the effective configuration (YAML) and exit");
   cmd->add_option("--candump", a->candump,
@@ -228,12 +245,17 @@ void register_sim(CLI::App& app) {
   add_can_options(*cmd, a->can);
   cmd->add_option("--can-iface-name", a->can_log_iface, "Interface name on the candump log's lines (default can0)");
   cmd->add_option("--can-heartbeat", a->can_heartbeat,
-                  "Heartbeat period code (SET_CAN_HEARTBEAT): 0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s (default 1)");
-  cmd->add_option("--can-drop-rate", a->can_drop_rate, "Probability per CAN data frame of not being sent");
+                  "Heartbeat period code (SET_CAN_HEARTBEAT): 0, 1, 2, 5, 10 = 0.5, 1, 2, 5, 10 s (default 1)")
+      ->check(can_heartbeat_code());
+  cmd->add_option("--can-drop-rate", a->can_drop_rate, "Probability per CAN data frame of not being sent")
+      ->check(number_in(L::kProbability));
   cmd->add_option("--can-error-every", a->can_error_every,
-                  "An error frame (bus error, error passive, lost arbitration in turn) every S seconds");
-  cmd->add_option("--can-foreign-node", a->can_foreign_node, "Also send every cycle as this other node id (1..127)");
-  cmd->add_option("--can-jitter", a->can_jitter, "candump log: receive delay uniform in [0, S] per cycle");
+                  "An error frame (bus error, error passive, lost arbitration in turn) every S seconds")
+      ->check(number_in(0, 1e6, "seconds"));
+  cmd->add_option("--can-foreign-node", a->can_foreign_node, "Also send every cycle as this other node id (1..127)")
+      ->check(integer_in(0, 127, "a CAN node id (0: none)"));
+  cmd->add_option("--can-jitter", a->can_jitter, "candump log: receive delay uniform in [0, S] per cycle")
+      ->check(number_in(0, 1, "seconds"));
   cmd->callback([a, cmd] { run(*a, *cmd); });
 }
 

@@ -13,6 +13,7 @@
 #include "can_options.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/can_source/link.hpp"
@@ -299,7 +300,6 @@ void run_stream_can(const StreamOptions& o, pipeline::CanPipelineConfig cfg) {
 void run_stream(const StreamOptions& o) {
   using namespace imurt::pipeline;
   if (o.port.empty() == o.can_iface.empty()) fail("give exactly one of --port PORT (LPBUS) or --can IFACE (IG1-CAN)");
-  if (o.rate == 0 || o.rate > 1000) fail("--rate " + std::to_string(o.rate) + ": expected 1..1000 Hz");
   PipelineConfig common;
   common.rt.priority = o.rt_priority;
   common.rt.cpu = o.cpu;
@@ -325,9 +325,6 @@ void run_stream(const StreamOptions& o) {
   if (!mask) fail(mask.error().message);
   const auto gyro = parse_gyro(o.gyro);
   if (!gyro) fail(gyro.error().message);
-  if (!transport::is_supported_baud(o.baud))
-    fail("--baud " + std::to_string(o.baud) +
-         ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
   cfg.session.format.mask = *mask;
   cfg.session.format.precision32 = o.precision == 32;
   cfg.session.format.radians = true;
@@ -341,12 +338,6 @@ void run_stream(const StreamOptions& o) {
   if (o.set_can_output) {
     const auto can = can_config(o.can, o.rate);
     if (!can) fail(can.error().message);
-    if (o.can_heartbeat != 0 && o.can_heartbeat != 1 && o.can_heartbeat != 2 && o.can_heartbeat != 5 &&
-        o.can_heartbeat != 10)
-      fail("--can-heartbeat " + std::to_string(o.can_heartbeat) + ": expected 0, 1, 2, 5 or 10");
-    if (o.can_bitrate != 125 && o.can_bitrate != 250 && o.can_bitrate != 500 && o.can_bitrate != 800 &&
-        o.can_bitrate != 1000)
-      fail("--can-bitrate " + std::to_string(o.can_bitrate) + ": expected 125, 250, 500, 800 or 1000 (kbit/s)");
     session::CanOutputSettings out;
     out.mode = static_cast<std::uint32_t>(can->mode);
     out.start_id = can->start_id;
@@ -392,40 +383,47 @@ void register_stream(CLI::App& app) {
               "With --port: also write the --can-* settings, --can-heartbeat and --can-bitrate into the device's CAN "
               "output registers during the handshake (LPBUS 110-121; the node id is the device's IMU id, checked)");
   c->add_option("--can-heartbeat", o->can_heartbeat, "With --set-can-output: heartbeat code 0, 1, 2, 5, 10")
+      ->check(can_heartbeat_code())
       ->capture_default_str();
-  c->add_option("--can-bitrate", o->can_bitrate, "With --set-can-output: CAN bit rate, kbit/s")->capture_default_str();
+  c->add_option("--can-bitrate", o->can_bitrate, "With --set-can-output: CAN bit rate, kbit/s")
+      ->check(integer_one_of({125, 250, 500, 800, 1000}, "a CAN bit rate in kbit/s"))
+      ->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate, "Stream rate, Hz (SET_STREAM_FREQ)");
   c->add_option("--calib", o->calib,
                 "Calibration YAML (identity when absent). SIGHUP re-reads it: a valid file replaces the calibration "
                 "in the running loop; an invalid one is rejected with the reason and the last good one stays");
   add_csv_option(*c, o->csv);
-  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")->capture_default_str();
+  c->add_option("--duration", o->duration, "Stop after S seconds (0: until Ctrl-C)")
+      ->check(number_in(0, kMaxDurationS, "seconds"))
+      ->capture_default_str();
   c->add_option("--mask", o->mask, "Transmit mask, hex (default acc raw + gyro I raw + temperature)")
       ->capture_default_str();
   c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
-      ->check(CLI::IsMember({16, 32}))
+      ->check(integer_one_of({16, 32}, "a data precision in bits"))
       ->capture_default_str();
   c->add_option("--gyro", o->gyro, "Gyroscope feeding the corrector: i, ii or auto")->capture_default_str();
   c->add_option("--gyro-scale16", o->gyr_scale16, "16-bit scale of gyro I in radians mode (100 or 1000)")
+      ->check(number_in(1, kMaxGyroScale16, "a 16-bit scale"))
       ->capture_default_str();
   c->add_option("--rt-priority", o->rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal scheduling)")
-      ->check(CLI::Range(0, 99))
+      ->check(integer_in(0, 99, "a SCHED_FIFO priority"))
       ->capture_default_str();
   c->add_option("--cpu", o->cpu,
                 "Pin the driver thread and the real-time loop to this CPU (-1: no pinning). One core kept for the IMU "
                 "makes every driver->RT hand-over a local wake-up (docs/realtime.md)")
+      ->check(integer_in(-1, kMaxCpu, "a CPU number (-1: none)"))
       ->capture_default_str();
   c->add_option("--threads", o->threads,
                 "2: the corrector runs on its own real-time thread behind the raw ring; 1: on the driver thread, "
                 "which then takes --rt-priority and --cpu (one wake-up per sample instead of two: less CPU, lower "
                 "latency; docs/realtime.md)")
-      ->check(CLI::IsMember({1, 2}))
+      ->check(integer_one_of({1, 2}, "a thread count"))
       ->capture_default_str();
   c->add_option("--read-period", o->read_period_ms,
                 "0: wake the driver for every frame (lowest latency). MS > 0: wake every MS ms on average (dithered "
                 "+-25 %) and read all frames that arrived: fewer wake-ups, less CPU; samples wait up to MS ms longer "
                 "and the mapped timestamps lose ~0.2 ms of accuracy (docs/realtime.md)")
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(number_in(0, 100, "a read period in ms"))
       ->capture_default_str();
   c->add_option("--corrector", o->corrector, "Corrector in the real-time loop: float, or fixed (needs --precision 16)")
       ->check(CLI::IsMember({"float", "fixed"}))
@@ -436,7 +434,8 @@ void register_stream(CLI::App& app) {
   c->add_option("--allan", o->allan_every,
                 "Accumulate Allan statistics on a background thread and print live estimates every S seconds")
       ->expected(0, 1)
-      ->default_str("10");
+      ->default_str("10")
+      ->check(number_in(0.1, 1e6, "seconds between estimates"));
   c->footer(
       "Signals: SIGINT or SIGTERM end the stream (counters on stderr, exit 0). SIGHUP re-reads the --calib file "
       "(daemon convention) and never ends the process; without --calib it only says there is nothing to reload. "

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "flag_checks.hpp"
 
 namespace {
 
@@ -66,6 +67,7 @@ std::string expected_type(const std::string& type_name) {
 
 // CLI11's message, made to name the flag and what it expects.
 std::string usage_message(const CLI::ParseError& e, const CLI::App& cmd) {
+  if (dynamic_cast<const CLI::ValidationError*>(&e) != nullptr) return imurt::cli::validation_text(e);  // a range
   std::string what = e.what();
   const std::vector<std::string> extra = cmd.remaining();
   if (!extra.empty() && (dynamic_cast<const CLI::RequiredError*>(&e) != nullptr ||

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cstdlib>
 
+#include "flag_checks.hpp"
+
 namespace imurt::cli {
 
 Expected<std::uint32_t> parse_mask(const std::string& text) {
@@ -30,7 +32,7 @@ Expected<lpbus::GyroSource> parse_gyro(const std::string& text) {
 
 void add_raw_dump_options(CLI::App& cmd, RawDumpFlags& f) {
   cmd.add_option("--mask", f.mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
-  cmd.add_option("--precision", f.precision, "raw LPBUS dumps: 16 or 32")->check(CLI::IsMember({16, 32}));
+  cmd.add_option("--precision", f.precision, "raw LPBUS dumps: 16 or 32")->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd.add_option("--angles", f.angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
       ->check(CLI::IsMember({"deg", "rad"}));
 }

@@ -1,6 +1,6 @@
 # imurtd: the daemon (docs/daemon.md). Thin: option parsing and signals over imurt::daemon.
 add_executable(imurtd main.cpp)
-target_link_libraries(imurtd PRIVATE imurt::daemon imurt_cli_signals CLI11::CLI11)
+target_link_libraries(imurtd PRIVATE imurt::daemon imurt_cli_signals imurt_cli_checks CLI11::CLI11)
 imurt_project_options(imurtd)
 install(TARGETS imurtd)
 # systemd unit, sysusers entry, udev rule example and an example configuration (docs/daemon.md, "systemd").

@@ -12,6 +12,7 @@
 
 #include "imurt/daemon/config.hpp"
 #include "imurt/daemon/daemon.hpp"
+#include "flag_checks.hpp"
 #include "signals.hpp"
 
 namespace {
@@ -34,7 +35,9 @@ int main(int argc, char** argv) {
   auto* check_opt =
       app.add_option("--check-config", check, "Validate a configuration (calibration files included), exit");
   auto* port_opt = app.add_option("--port", one.port, "One IMU without a file: its serial port or pty");
-  app.add_option("--rate", one.rate_hz, "Stream rate, Hz")->capture_default_str();
+  app.add_option("--rate", one.rate_hz, "Stream rate, Hz")
+      ->check(cli::integer_in(daemon::kRateHz))
+      ->capture_default_str();
   app.add_option("--calib", one.calibration, "Calibration YAML (SIGHUP re-reads it)");
   app.add_option("--namespace", one.ros_namespace, "ROS namespace of the topics")->capture_default_str();
   app.add_option("--frame-id", one.frame_id, "header.frame_id")->capture_default_str();
@@ -44,8 +47,10 @@ int main(int argc, char** argv) {
       ->needs(port_opt);
   app.add_option("--socket", socket, "Local socket of the one-IMU form (empty: none)")->capture_default_str();
   app.add_option("--rt-priority", one.rt_priority, "SCHED_FIFO priority of the real-time loop (0: normal)")
+      ->check(cli::integer_in(daemon::kRtPriority))
       ->capture_default_str();
   app.add_option("--threads", one.threads, "1: corrector on the driver thread (least CPU), 2: on its own RT thread")
+      ->check(cli::integer_one_of({1, 2}, "a thread count"))
       ->capture_default_str();
   cfg_opt->excludes(check_opt)->excludes(port_opt);
   check_opt->excludes(port_opt);
@@ -55,7 +60,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {  // usage: exit 2, as imurt's (docs/errors.md)
-    std::string what = e.what();
+    std::string what = cli::validation_text(e);  // a range: "--rate '0': expected ..."
     if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr) {
       for (int i = 1; i < argc; ++i) {  // the first word that is no option of imurtd's, as the user wrote it
         const std::string w = argv[i];

@@ -41,4 +41,32 @@ std::string format(const char* fmt, ...) {
   return out;
 }
 
+std::string number_text(double v) {
+  if (v == std::floor(v) && std::abs(v) < 1e7) return format("%.0f", v);
+  // %g with a plain exponent: "1e+08" -> "1e8", "1e-05" -> "1e-5".
+  char b[40];
+  std::snprintf(b, sizeof b, "%g", v);
+  char out[40];
+  std::size_t o = 0;
+  for (std::size_t i = 0; b[i] != '\0' && o + 1 < sizeof out; ++i) {
+    out[o++] = b[i];
+    if (b[i] != 'e') continue;
+    ++i;
+    if (b[i] == '-') out[o++] = '-';
+    if (b[i] == '-' || b[i] == '+') ++i;
+    while (b[i] == '0' && b[i + 1] != '\0') ++i;
+    --i;
+  }
+  out[o] = '\0';
+  return out;
+}
+
+std::string range_text(double lo, double hi) {
+  return format("[%s, %s]", number_text(lo).c_str(), number_text(hi).c_str());
+}
+
+std::string out_of_range(const std::string& value, const NumberRange& r) {
+  return format("'%s': expected %s in %s", value.c_str(), r.what, range_text(r.lo, r.hi).c_str());
+}
+
 }  // namespace imurt::text

@@ -119,6 +119,27 @@ Expected<std::uint64_t> YamlReader::unsigned_integer(const YAML::Node& n, const 
   return *v;
 }
 
+Expected<double> YamlReader::number_in(const YAML::Node& n, const std::string& key, const NumberRange& r) const {
+  if (!n.IsScalar()) return fail(n, key, std::string("expected ") + r.what + " in " + range_text(r.lo, r.hi));
+  const auto v = parse_float(n.Scalar());
+  if (!v || !r.contains(*v)) return fail(n, key, out_of_range(n.Scalar(), r));
+  return *v;
+}
+
+Expected<std::int64_t> YamlReader::integer_in(const YAML::Node& n, const std::string& key,
+                                              const NumberRange& r) const {
+  if (!n.IsScalar()) return fail(n, key, std::string("expected ") + r.what + " in " + range_text(r.lo, r.hi));
+  std::string_view s = n.Scalar();
+  const bool negative = !s.empty() && s[0] == '-';
+  if (!s.empty() && (s[0] == '-' || s[0] == '+')) s.remove_prefix(1);
+  const auto u = parse_unsigned(s);
+  constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  if (!u || *u > kMax) return fail(n, key, out_of_range(n.Scalar(), r));
+  const std::int64_t v = negative ? -static_cast<std::int64_t>(*u) : static_cast<std::int64_t>(*u);
+  if (!r.contains(static_cast<double>(v))) return fail(n, key, out_of_range(n.Scalar(), r));
+  return v;
+}
+
 Expected<bool> YamlReader::boolean(const YAML::Node& n, const std::string& key) const {
   if (!n.IsScalar()) return fail(n, key, "expected true or false");
   const std::string& s = n.Scalar();
@@ -193,6 +214,11 @@ YamlField YamlReader::number_field(std::string name, double& out, std::string re
   return {std::move(name),
           [this, &out](const YAML::Node& v, const std::string& key) { return into(out, number(v, key)); },
           std::move(required)};
+}
+
+YamlField YamlReader::number_field(std::string name, double& out, const NumberRange& r) const {
+  return {std::move(name),
+          [this, &out, r](const YAML::Node& v, const std::string& key) { return into(out, number_in(v, key, r)); }};
 }
 
 YamlField YamlReader::string_field(std::string name, std::string& out, std::string required) const {

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <tuple>
 
 #include "imurt/core/enum_names.hpp"
+#include "imurt/sim/limits.hpp"
 #include "imurt/text/yaml.hpp"
 
 namespace imurt::sim {
@@ -63,7 +65,10 @@ Status apply_gauss_markov(const text::YamlReader& y, const YAML::Node& v, const 
   for (std::size_t i = 0; i < v.size(); ++i) {
     GaussMarkov gm;
     const std::string ik = text::element(key, i);
-    if (Status s = y.read_map(v[i], ik, {y.number_field("B", gm.B), y.number_field("tau", gm.tau)}, "a map {B, tau}");
+    if (Status s = y.read_map(v[i], ik,
+                              {y.number_field("B", gm.B, limits::kBiasInstability),
+                               y.number_field("tau", gm.tau, limits::kCorrelationS)},
+                              "a map {B, tau}");
         !s)
       return s;
     out.push_back(gm);
@@ -77,11 +82,11 @@ Status apply_triad(const text::YamlReader& y, const YAML::Node& node, TriadConfi
       {mat3_field(y, "T", t.T),
        vec3_field(y, "K", t.K),
        vec3_field(y, "b", t.b),
-       y.number_field("noise_density", t.noise_density),
-       y.number_field("random_walk", t.random_walk),
+       y.number_field("noise_density", t.noise_density, limits::kNoise),
+       y.number_field("random_walk", t.random_walk, limits::kNoise),
        {"bias_instability",
         [&](const YAML::Node& v, const std::string& key) { return apply_gauss_markov(y, v, key, t.bias_instability); }},
-       y.number_field("quantization", t.quantization),
+       y.number_field("quantization", t.quantization, limits::kQuantization),
        vec3_field(y, "temp_coeff", t.temp_coeff)},
       "a mapping");
 }
@@ -97,20 +102,27 @@ Status apply_profile(const text::YamlReader& y, const YAML::Node& node, ProfileC
                              }};
   return y.read_map(
       node, p,
-      {type, y.number_field("initial_static_s", pc.initial_static_s), y.number_field("face_hold_s", pc.face_hold_s),
-       y.unsigned_field("face_cycles", pc.face_cycles, 100000), y.number_field("rotation_s", pc.rotation_s),
-       y.unsigned_field("poses", pc.poses, 100000), y.number_field("hold_min_s", pc.hold_min_s),
-       y.number_field("hold_max_s", pc.hold_max_s), y.number_field("move_min_s", pc.move_min_s),
-       y.number_field("move_max_s", pc.move_max_s), vec3_field(y, "turntable_rates", pc.turntable_rates),
-       y.number_field("spin_s", pc.spin_s), y.number_field("ramp_s", pc.ramp_s), y.number_field("rest_s", pc.rest_s)},
+      {type, y.number_field("initial_static_s", pc.initial_static_s, limits::kRestS),
+       y.number_field("face_hold_s", pc.face_hold_s, limits::kPeriodS),
+       y.integer_field("face_cycles", pc.face_cycles, limits::kFaceCycles),
+       y.number_field("rotation_s", pc.rotation_s, limits::kPeriodS),
+       y.integer_field("poses", pc.poses, limits::kPoses),
+       y.number_field("hold_min_s", pc.hold_min_s, limits::kPeriodS),
+       y.number_field("hold_max_s", pc.hold_max_s, limits::kPeriodS),
+       y.number_field("move_min_s", pc.move_min_s, limits::kPeriodS),
+       y.number_field("move_max_s", pc.move_max_s, limits::kPeriodS),
+       vec3_field(y, "turntable_rates", pc.turntable_rates), y.number_field("spin_s", pc.spin_s, limits::kPeriodS),
+       y.number_field("ramp_s", pc.ramp_s, limits::kPeriodS), y.number_field("rest_s", pc.rest_s, limits::kRestS)},
       "a mapping");
 }
 
 Status apply_temperature(const text::YamlReader& y, const YAML::Node& node, TemperatureConfig& t,
                          const std::string& p) {
   return y.read_map(node, p,
-                    {y.number_field("start_c", t.start_c), y.number_field("end_c", t.end_c),
-                     y.number_field("time_constant_s", t.time_constant_s), y.number_field("ref_c", t.ref_c)},
+                    {y.number_field("start_c", t.start_c, limits::kTemperatureC),
+                     y.number_field("end_c", t.end_c, limits::kTemperatureC),
+                     y.number_field("time_constant_s", t.time_constant_s, limits::kTimeConstantS),
+                     y.number_field("ref_c", t.ref_c, limits::kTemperatureC)},
                     "a mapping");
 }
 
@@ -123,7 +135,7 @@ Status apply_device(const text::YamlReader& y, const YAML::Node& node, DeviceCon
                                     return {};
                                   }};
   const text::YamlField scale16{"gyr_i_rad_scale16", [&](const YAML::Node& v, const std::string& key) {
-                                  return text::into(d.gyr_i_rad_scale16, y.number(v, key));
+                                  return text::into(d.gyr_i_rad_scale16, y.number_in(v, key, limits::kGyrScale16));
                                 }};
   const text::YamlField rates{"valid_rates", [&](const YAML::Node& v, const std::string& key) -> Status {
                                 if (!v.IsSequence() || v.size() == 0)
@@ -131,7 +143,8 @@ Status apply_device(const text::YamlReader& y, const YAML::Node& node, DeviceCon
                                 d.valid_rates.clear();
                                 for (std::size_t i = 0; i < v.size(); ++i) {
                                   std::uint32_t r = 0;
-                                  if (Status s = text::into(r, y.unsigned_integer(v[i], text::element(key, i), 100000));
+                                  if (Status s =
+                                          text::into(r, y.integer_in(v[i], text::element(key, i), limits::kValidRate));
                                       !s)
                                     return s;
                                   d.valid_rates.push_back(r);
@@ -149,18 +162,22 @@ Status apply_device(const text::YamlReader& y, const YAML::Node& node, DeviceCon
        y.boolean_field("strict_command_mode", d.strict_command_mode),
        y.boolean_field("legacy_host_checksum", d.legacy_host_checksum), scale16, rates,
        y.string_field("model", d.model), y.string_field("firmware", d.firmware), y.string_field("serial", d.serial),
-       y.string_field("filter_version", d.filter_version), y.number_field("gyr_calibration_s", d.gyr_calibration_s)},
+       y.string_field("filter_version", d.filter_version), y.number_field("gyr_calibration_s", d.gyr_calibration_s, limits::kGyrCalibrationS)},
       "a mapping");
 }
 
 Status apply_faults(const text::YamlReader& y, const YAML::Node& node, FaultConfig& f, const std::string& p) {
   return y.read_map(
       node, p,
-      {y.number_field("bit_error_rate", f.bit_error_rate), y.number_field("drop_rate", f.drop_rate),
-       y.boolean_field("drop_xonxoff", f.drop_xonxoff), y.number_field("garbage_every_s", f.garbage_every_s),
-       y.unsigned_field("garbage_max_bytes", f.garbage_max_bytes, 4096), y.number_field("stall_s", f.stall_s),
-       y.number_field("stall_every_s", f.stall_every_s), y.number_field("disconnect_after_s", f.disconnect_after_s),
-       y.number_field("reappear_after_s", f.reappear_after_s), y.number_field("clock_drift_ppm", f.clock_drift_ppm),
+      {y.number_field("bit_error_rate", f.bit_error_rate, limits::kProbability),
+       y.number_field("drop_rate", f.drop_rate, limits::kProbability), y.boolean_field("drop_xonxoff", f.drop_xonxoff),
+       y.number_field("garbage_every_s", f.garbage_every_s, limits::kFaultTimeS),
+       y.integer_field("garbage_max_bytes", f.garbage_max_bytes, limits::kGarbageBytes),
+       y.number_field("stall_s", f.stall_s, limits::kFaultTimeS),
+       y.number_field("stall_every_s", f.stall_every_s, limits::kFaultTimeS),
+       y.number_field("disconnect_after_s", f.disconnect_after_s, limits::kFaultTimeS),
+       y.number_field("reappear_after_s", f.reappear_after_s, limits::kFaultTimeS),
+       y.number_field("clock_drift_ppm", f.clock_drift_ppm, limits::kClockDriftPpm),
        y.boolean_field("affect_replies", f.affect_replies)},
       "a mapping");
 }
@@ -173,8 +190,8 @@ Status apply_root(const text::YamlReader& y, SimConfig& c) {
         name, [&y, apply, &part](const YAML::Node& v, const std::string& key) { return apply(y, v, part, key); }};
   };
   return y.read_map(root, "",
-                    {y.unsigned_field("seed", c.seed, ~0ull), y.number_field("rate_hz", c.rate_hz),
-                     y.number_field("duration_s", c.duration_s), y.number_field("gravity", c.gravity),
+                    {y.unsigned_field("seed", c.seed, ~0ull), y.number_field("rate_hz", c.rate_hz, limits::kRateHz),
+                     y.number_field("duration_s", c.duration_s), y.number_field("gravity", c.gravity, limits::kGravity),
                      section("profile", apply_profile, c.profile), section("acc", apply_triad, c.acc),
                      section("gyr", apply_triad, c.gyr), section("temperature", apply_temperature, c.temperature),
                      section("device", apply_device, c.device), section("faults", apply_faults, c.faults)},
@@ -220,52 +237,107 @@ Expected<SimConfig> load_sim_config(const std::string& path) {
 
 namespace {
 
+// The key, the value and the range it must be in (limits.hpp): the message names all three.
+std::optional<Problem> outside(const std::string& key, double v, const text::NumberRange& r) {
+  if (r.contains(v)) return std::nullopt;
+  return Problem{key, text::out_of_range(text::shortest(v), r)};
+}
+
 std::optional<Problem> check_triad(const TriadConfig& t, const std::string& p) {
+  using namespace limits;
   for (int i = 0; i < 3; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
     if (t.T(i, i) != 1.0)
       return Problem{p + ".T", "diagonal must be exactly 1 (unit-diagonal misalignment), T[" + std::to_string(i) +
-                                   "][" + std::to_string(i) + "] is " + std::to_string(t.T(i, i))};
-    if (t.K(i) == 0.0) return Problem{text::element(p + ".K", static_cast<std::size_t>(i)), "scale must be non-zero"};
+                                   "][" + std::to_string(i) + "] is " + text::shortest(t.T(i, i))};
+    for (int j = 0; j < 3; ++j)
+      if (j != i)
+        if (auto e = outside(text::element(text::element(p + ".T", ui), static_cast<std::size_t>(j)), t.T(i, j),
+                             kMisalignment))
+          return e;
+    if (auto e = outside(text::element(p + ".K", ui), std::abs(t.K(i)), kScale)) return e;
+    if (auto e = outside(text::element(p + ".b", ui), t.b(i), kBias)) return e;
+    if (auto e = outside(text::element(p + ".temp_coeff", ui), t.temp_coeff(i), kTempCoeff)) return e;
   }
   if (std::abs((t.T * t.K.asDiagonal()).determinant()) < 1e-9) return Problem{p, "T K is singular"};
-  if (t.noise_density < 0 || t.random_walk < 0 || t.quantization < 0)
-    return Problem{p, "noise_density, random_walk and quantization must be >= 0"};
-  for (std::size_t i = 0; i < t.bias_instability.size(); ++i)
-    if (t.bias_instability[i].B < 0 || t.bias_instability[i].tau <= 0)
-      return Problem{text::element(p + ".bias_instability", i), "need B >= 0 and tau > 0"};
+  if (auto e = outside(p + ".noise_density", t.noise_density, kNoise)) return e;
+  if (auto e = outside(p + ".random_walk", t.random_walk, kNoise)) return e;
+  if (auto e = outside(p + ".quantization", t.quantization, kQuantization)) return e;
+  for (std::size_t i = 0; i < t.bias_instability.size(); ++i) {
+    const std::string k = text::element(p + ".bias_instability", i);
+    if (auto e = outside(k + ".B", t.bias_instability[i].B, kBiasInstability)) return e;
+    if (auto e = outside(k + ".tau", t.bias_instability[i].tau, kCorrelationS)) return e;
+  }
   return std::nullopt;
 }
 
 std::optional<Problem> check(const SimConfig& c) {
-  if (!(c.rate_hz > 0 && c.rate_hz <= 10000)) return Problem{"rate_hz", "must be in (0, 10000]"};
-  if (!(c.gravity > 0)) return Problem{"gravity", "must be > 0"};
+  using namespace limits;
+  if (auto e = outside("rate_hz", c.rate_hz, kRateHz)) return e;
+  if (c.duration_s != -1 && !kDurationS.contains(c.duration_s))
+    return Problem{"duration_s", text::out_of_range(text::shortest(c.duration_s), kDurationS) +
+                                     ", or -1 for the profile's length"};
+  if (auto e = outside("gravity", c.gravity, kGravity)) return e;
   const ProfileConfig& p = c.profile;
-  if (p.initial_static_s < 0 || p.face_hold_s <= 0 || p.rotation_s <= 0 || p.hold_min_s <= 0 ||
-      p.hold_max_s < p.hold_min_s || p.move_min_s <= 0 || p.move_max_s < p.move_min_s || p.spin_s <= 0 ||
-      p.ramp_s <= 0 || p.rest_s < 0)
-    return Problem{"profile", "durations must be positive (and max >= min)"};
-  if (p.face_cycles < 1) return Problem{"profile.face_cycles", "must be >= 1"};
+  for (const auto& [key, v, r] : {std::tuple{"initial_static_s", p.initial_static_s, kRestS},
+                                  {"face_hold_s", p.face_hold_s, kPeriodS},
+                                  {"rotation_s", p.rotation_s, kPeriodS},
+                                  {"hold_min_s", p.hold_min_s, kPeriodS},
+                                  {"hold_max_s", p.hold_max_s, kPeriodS},
+                                  {"move_min_s", p.move_min_s, kPeriodS},
+                                  {"move_max_s", p.move_max_s, kPeriodS},
+                                  {"spin_s", p.spin_s, kPeriodS},
+                                  {"ramp_s", p.ramp_s, kPeriodS},
+                                  {"rest_s", p.rest_s, kRestS},
+                                  {"face_cycles", static_cast<double>(p.face_cycles), kFaceCycles},
+                                  {"poses", static_cast<double>(p.poses), kPoses}})
+    if (auto e = outside(std::string("profile.") + key, v, r)) return e;
+  for (std::size_t i = 0; i < 3; ++i)
+    if (auto e = outside(text::element("profile.turntable_rates", i), p.turntable_rates(static_cast<int>(i)),
+                         kTurntableRate))
+      return e;
+  if (p.hold_max_s < p.hold_min_s) return Problem{"profile.hold_max_s", "must be >= hold_min_s"};
+  if (p.move_max_s < p.move_min_s) return Problem{"profile.move_max_s", "must be >= move_min_s"};
   if (auto t = check_triad(c.acc, "acc")) return t;
   if (auto t = check_triad(c.gyr, "gyr")) return t;
-  if (!(c.temperature.time_constant_s > 0)) return Problem{"temperature.time_constant_s", "must be > 0"};
+  const TemperatureConfig& tc = c.temperature;
+  for (const auto& [key, v, r] : {std::tuple{"start_c", tc.start_c, kTemperatureC},
+                                  {"end_c", tc.end_c, kTemperatureC},
+                                  {"time_constant_s", tc.time_constant_s, kTimeConstantS},
+                                  {"ref_c", tc.ref_c, kTemperatureC}})
+    if (auto e = outside(std::string("temperature.") + key, v, r)) return e;
   const DeviceConfig& d = c.device;
   if (d.acc_range_g != 2 && d.acc_range_g != 4 && d.acc_range_g != 8 && d.acc_range_g != 16)
-    return Problem{"device.acc_range_g", "expected 2, 4, 8 or 16"};
+    return Problem{"device.acc_range_g", "'" + std::to_string(d.acc_range_g) + "': expected 2, 4, 8 or 16"};
   if (d.gyr_range_dps != 400 && d.gyr_range_dps != 1000 && d.gyr_range_dps != 2000)
-    return Problem{"device.gyr_range_dps", "expected 400, 1000 or 2000"};
-  if (!(d.gyr_i_rad_scale16 > 0)) return Problem{"device.gyr_i_rad_scale16", "must be > 0"};
+    return Problem{"device.gyr_range_dps", "'" + std::to_string(d.gyr_range_dps) + "': expected 400, 1000 or 2000"};
+  bool baud_ok = false;
+  for (const std::uint32_t b : {9600u, 19200u, 38400u, 57600u, 115200u, 230400u, 256000u, 460800u, 921600u})
+    baud_ok = baud_ok || d.uart_baud == b;
+  if (!baud_ok)
+    return Problem{"device.uart_baud", "'" + std::to_string(d.uart_baud) +
+                                           "': expected an IG1 baud rate, one of 9600, 19200, 38400, 57600, 115200, "
+                                           "230400, 256000, 460800 or 921600"};
+  if (auto e = outside("device.gyr_i_rad_scale16", d.gyr_i_rad_scale16, kGyrScale16)) return e;
+  for (std::size_t i = 0; i < d.valid_rates.size(); ++i)
+    if (auto e = outside(text::element("device.valid_rates", i), d.valid_rates[i], kValidRate)) return e;
+  if (d.valid_rates.empty()) return Problem{"device.valid_rates", "expected a non-empty sequence of rates (Hz)"};
+  if (auto e = outside("device.gyr_calibration_s", d.gyr_calibration_s, kGyrCalibrationS)) return e;
   for (const auto* s : {&d.model, &d.firmware, &d.serial, &d.filter_version})
     if (s->size() > 24) return Problem{"device", "model/firmware/serial/filter_version strings are at most 24 chars"};
   const FaultConfig& f = c.faults;
-  if (f.bit_error_rate < 0 || f.bit_error_rate > 1 || f.drop_rate < 0 || f.drop_rate > 1)
-    return Problem{"faults", "bit_error_rate and drop_rate must be in [0, 1]"};
-  if (f.garbage_every_s < 0 || f.stall_s < 0 || f.stall_every_s < 0 || f.disconnect_after_s < 0 ||
-      f.reappear_after_s < 0)
-    return Problem{"faults", "times must be >= 0"};
+  for (const auto& [key, v, r] : {std::tuple{"bit_error_rate", f.bit_error_rate, kProbability},
+                                  {"drop_rate", f.drop_rate, kProbability},
+                                  {"garbage_every_s", f.garbage_every_s, kFaultTimeS},
+                                  {"garbage_max_bytes", static_cast<double>(f.garbage_max_bytes), kGarbageBytes},
+                                  {"stall_s", f.stall_s, kFaultTimeS},
+                                  {"stall_every_s", f.stall_every_s, kFaultTimeS},
+                                  {"disconnect_after_s", f.disconnect_after_s, kFaultTimeS},
+                                  {"reappear_after_s", f.reappear_after_s, kFaultTimeS},
+                                  {"clock_drift_ppm", f.clock_drift_ppm, kClockDriftPpm}})
+    if (auto e = outside(std::string("faults.") + key, v, r)) return e;
   if (f.stall_s > 0 && f.stall_every_s <= f.stall_s)
     return Problem{"faults.stall_every_s", "must be > stall_s when stalls are on"};
-  if (f.garbage_max_bytes < 1) return Problem{"faults.garbage_max_bytes", "must be >= 1"};
-  if (std::abs(f.clock_drift_ppm) > 1e5) return Problem{"faults.clock_drift_ppm", "must be within +-100000"};
   return std::nullopt;
 }
 

@@ -9,6 +9,7 @@
 #include <functional>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "imurt/pipeline/calib_reload.hpp"
@@ -44,16 +45,18 @@ bool valid_ros_name(const std::string& s, bool allow_slash) {
 Status check_imu(const ImuConfig& imu, const FailAt& at) {
   if (imu.port.empty()) return at("port", "expected the serial port (e.g. /dev/ttyUSB0)");
   if (!transport::is_supported_baud(imu.baud))
-    return at("baud", std::to_string(imu.baud) +
+    return at("baud", "'" + std::to_string(imu.baud) + "'" +
                           ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");
-  if (imu.rate_hz == 0 || imu.rate_hz > 1000) return at("rate", std::to_string(imu.rate_hz) + ": expected 1..1000 Hz");
-  if (imu.rt_priority < 0 || imu.rt_priority > 99)
-    return at("rt_priority", std::to_string(imu.rt_priority) + ": expected 0..99");
-  if (imu.cpu < -1) return at("cpu", std::to_string(imu.cpu) + ": expected a CPU number, or -1 for none");
-  if (imu.read_period_ms > 100)
-    return at("read_period_ms", std::to_string(imu.read_period_ms) + ": expected 0 (every frame) .. 100 ms");
-  if (imu.threads != 1 && imu.threads != 2)
-    return at("threads", std::to_string(imu.threads) + ": expected 1 (corrector on the driver thread) or 2");
+  auto outside = [&at](const char* field, double v, const text::NumberRange& r) -> Status {
+    if (r.contains(v)) return {};
+    return at(field, text::out_of_range(text::number_text(v), r));
+  };
+  for (const auto& [field, v, r] : {std::tuple{"rate", static_cast<double>(imu.rate_hz), kRateHz},
+                                    {"rt_priority", static_cast<double>(imu.rt_priority), kRtPriority},
+                                    {"cpu", static_cast<double>(imu.cpu), kCpu},
+                                    {"read_period_ms", static_cast<double>(imu.read_period_ms), kReadPeriodMs},
+                                    {"threads", static_cast<double>(imu.threads), kThreads}})
+    if (Status s = outside(field, v, r); !s) return s;
   std::string ns = imu.ros_namespace;
   while (!ns.empty() && ns.front() == '/') ns.erase(0, 1);
   if (!valid_ros_name(ns, true))
@@ -61,16 +64,23 @@ Status check_imu(const ImuConfig& imu, const FailAt& at) {
   if (imu.frame_id.empty()) return at("frame_id", "expected a non-empty frame id");
   if (imu.noise) {
     for (std::size_t i = 0; i < 3; ++i) {
-      if (!(imu.noise->gyro[i] > 0) || !(imu.noise->accel[i] > 0))
-        return at("noise", "expected positive white-noise densities (Allan N) for gyro and accel");
+      if (Status s = outside(("noise.gyro[" + std::to_string(i) + "]").c_str(), imu.noise->gyro[i], kGyroNoise); !s)
+        return s;
+      if (Status s = outside(("noise.accel[" + std::to_string(i) + "]").c_str(), imu.noise->accel[i], kAccelNoise);
+          !s)
+        return s;
     }
   }
   if (!imu.recording.directory.empty()) {
     std::error_code ec;
     if (!std::filesystem::is_directory(imu.recording.directory, ec))
       return at("recording", "directory " + imu.recording.directory + " does not exist");
-    if (imu.recording.max_file_bytes < 4096 || !(imu.recording.max_file_seconds > 0) || imu.recording.max_files == 0)
-      return at("recording", "expected max_file_bytes >= 4096, max_file_seconds > 0 and max_files >= 1");
+    const RecordingConfig& r = imu.recording;
+    for (const auto& [field, v, range] :
+         {std::tuple{"recording.max_file_bytes", static_cast<double>(r.max_file_bytes), kMaxFileBytes},
+          {"recording.max_file_seconds", r.max_file_seconds, kMaxFileSeconds},
+          {"recording.max_files", static_cast<double>(r.max_files), kMaxFiles}})
+      if (Status s = outside(field, v, range); !s) return s;
   }
   if (!imu.calibration.empty()) {
     pipeline::ImuPipelineConfig pc;
@@ -109,8 +119,9 @@ Status read_recording(const text::YamlReader& y, const YAML::Node& node, const s
   return y.read_map(
       node, key,
       {y.string_field("directory", r.directory, "an existing directory"),
-       y.unsigned_field("max_file_bytes", r.max_file_bytes, std::uint64_t{1} << 40),
-       y.number_field("max_file_seconds", r.max_file_seconds), y.unsigned_field("max_files", r.max_files, 100000)},
+       y.integer_field("max_file_bytes", r.max_file_bytes, kMaxFileBytes),
+       y.number_field("max_file_seconds", r.max_file_seconds, kMaxFileSeconds),
+       y.integer_field("max_files", r.max_files, kMaxFiles)},
       "a map {directory, max_file_bytes, max_file_seconds, max_files}");
 }
 
@@ -133,20 +144,6 @@ Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::st
                             }};
   const text::YamlField noise{
       "noise", [&](const YAML::Node& v, const std::string& k) { return read_noise(y, v, k, imu.noise); }};
-  const text::YamlField cpu{"cpu", [&](const YAML::Node& v, const std::string& k) -> Status {
-                              const auto n = y.number(v, k);
-                              if (!n) return fail(n.error());
-                              if (*n != std::floor(*n) || *n < -1 || *n > 4095)
-                                return y.fail(v, k, "expected a CPU number, or -1 for none");
-                              imu.cpu = static_cast<int>(*n);
-                              return {};
-                            }};
-  const text::YamlField threads{"threads", [&](const YAML::Node& v, const std::string& k) -> Status {
-                                  const auto n = y.unsigned_integer(v, k, 2);
-                                  if (!n) return fail(n.error());
-                                  imu.threads = static_cast<int>(*n);
-                                  return {};
-                                }};
   const text::YamlField recording{
       "recording", [&](const YAML::Node& v, const std::string& k) { return read_recording(y, v, k, imu.recording); }};
   const text::YamlField outputs{
@@ -154,10 +151,11 @@ Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::st
   if (Status s =
           y.read_map(node, key,
                      {y.string_field("port", imu.port), can, y.unsigned_field("baud", imu.baud, 4'000'000),
-                      y.unsigned_field("rate", imu.rate_hz, 1000), y.string_field("calibration", imu.calibration),
+                      y.integer_field("rate", imu.rate_hz, kRateHz), y.string_field("calibration", imu.calibration),
                       y.string_field("namespace", imu.ros_namespace), y.string_field("frame_id", imu.frame_id),
-                      y.unsigned_field("rt_priority", imu.rt_priority, 99), cpu, threads,
-                      y.unsigned_field("read_period_ms", imu.read_period_ms, 100), noise,
+                      y.integer_field("rt_priority", imu.rt_priority, kRtPriority),
+                      y.integer_field("cpu", imu.cpu, kCpu), y.integer_field("threads", imu.threads, kThreads),
+                      y.integer_field("read_period_ms", imu.read_period_ms, kReadPeriodMs), noise,
                       y.boolean_field("live_allan", imu.live_allan), recording, outputs},
                      "a map with port, rate, calibration, namespace, frame_id, ...");
       !s)
@@ -165,8 +163,8 @@ Status read_imu(const text::YamlReader& y, const YAML::Node& node, const std::st
   // The checks across fields, at the field's own line (or the IMU's when the field is absent).
   return check_imu(imu, [&](const std::string& field, const std::string& what) {
     const std::string k = text::child(key, field);
-    const YAML::Node at = node[field] ? node[field] : node;
-    return y.fail(at, k, what);
+    const auto at = y.find(k);  // the field's own node (noise.gyro[1]), else the IMU's
+    return y.fail(at ? *at : node, k, what);
   });
 }
 
@@ -176,7 +174,7 @@ Status read_publication(const text::YamlReader& y, const YAML::Node& node, const
   std::uint32_t domain = 0;
   const text::YamlField domain_field{"domain_id", [&](const YAML::Node& v, const std::string& k) {
                                        have_domain = true;
-                                       return text::into(domain, y.unsigned_integer(v, k, 232));
+                                       return text::into(domain, y.integer_in(v, k, kDomainId));
                                      }};
   const text::YamlField network{"network", [&](const YAML::Node& v, const std::string& k) -> Status {
                                   const auto s = y.string(v, k);
@@ -187,9 +185,7 @@ Status read_publication(const text::YamlReader& y, const YAML::Node& node, const
                                   return {};
                                 }};
   const text::YamlField depth{"depth", [&](const YAML::Node& v, const std::string& k) -> Status {
-                                if (Status s = text::into(dds.depth, y.unsigned_integer(v, k, 100000)); !s) return s;
-                                if (dds.depth == 0) return y.fail(v, k, "expected a history depth >= 1");
-                                return {};
+                                return text::into(dds.depth, y.integer_in(v, k, kDepth));
                               }};
   if (Status s = y.read_map(node, key, {domain_field, network, depth}, "a map {domain_id, network, depth}"); !s)
     return s;

@@ -13,6 +13,22 @@ std::string shortest(double v);
 /// (PyYAML) take "1e-05" for a string; non-finite values are spelled .inf, -.inf, .nan. Reads back bit exact.
 std::string yaml_number(double v);
 
+/// The accepted range of a numeric flag or configuration key (docs/reliability.md, "Numeric flags and config
+/// values"): a finite value in [lo, hi]; what names the quantity and its unit ("a rate in Hz", "seconds").
+struct NumberRange {
+  double lo, hi;
+  const char* what;
+  [[nodiscard]] constexpr bool contains(double v) const noexcept { return v >= lo && v <= hi; }  // false for NaN
+};
+
+/// "[lo, hi]" as messages and --help show it: whole numbers below 1e7 in full, others as %g with a plain exponent
+/// ("[1, 1000]", "[0.001, 1e6]", "[0, 1e8]").
+std::string range_text(double lo, double hi);
+/// One number the same way ("1e6", "0.5", "255").
+std::string number_text(double v);
+/// "'VALUE': expected WHAT in [LO, HI]": the message of a value outside r (value as the user wrote it).
+std::string out_of_range(const std::string& value, const NumberRange& r);
+
 /// printf into a std::string of any length; the compiler checks the arguments against fmt.
 std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 

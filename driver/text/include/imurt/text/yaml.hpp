@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "imurt/core/expected.hpp"
+#include "imurt/text/format.hpp"
 
 namespace imurt::text {
 
@@ -65,6 +66,12 @@ class YamlReader {
   /// An unsigned integer <= max: decimal, or hexadecimal with 0x.
   [[nodiscard]] Expected<std::uint64_t> unsigned_integer(const YAML::Node& n, const std::string& key,
                                                          std::uint64_t max) const;
+  /// A finite number in r; otherwise (NaN, inf, not a number, outside r) "KEY: 'TEXT': expected WHAT in [LO, HI]",
+  /// TEXT as written.
+  [[nodiscard]] Expected<double> number_in(const YAML::Node& n, const std::string& key, const NumberRange& r) const;
+  /// An integer in r (decimal with an optional sign, or 0x-hex); errors as number_in's.
+  [[nodiscard]] Expected<std::int64_t> integer_in(const YAML::Node& n, const std::string& key,
+                                                  const NumberRange& r) const;
   /// true, True, yes / false, False, no.
   [[nodiscard]] Expected<bool> boolean(const YAML::Node& n, const std::string& key) const;
   /// Any scalar, as written.
@@ -77,6 +84,7 @@ class YamlReader {
                               std::span<double> out) const;
   /// Fields for read_map that store what the getter above reads into out (which must outlive the read_map call).
   [[nodiscard]] YamlField number_field(std::string name, double& out, std::string required = {}) const;
+  [[nodiscard]] YamlField number_field(std::string name, double& out, const NumberRange& r) const;
   [[nodiscard]] YamlField string_field(std::string name, std::string& out, std::string required = {}) const;
   [[nodiscard]] YamlField boolean_field(std::string name, bool& out) const;
   [[nodiscard]] YamlField numbers_field(std::string name, std::span<double> out, std::string required = {}) const;
@@ -88,6 +96,12 @@ class YamlReader {
     return {std::move(name), [this, &out, max](const YAML::Node& v, const std::string& key) {
               return into(out, unsigned_integer(v, key, max));
             }};
+  }
+  /// An integer in r (integer_in) into an integer type that holds r.
+  template <class Int>
+  [[nodiscard]] YamlField integer_field(std::string name, Int& out, const NumberRange& r) const {
+    return {std::move(name),
+            [this, &out, r](const YAML::Node& v, const std::string& key) { return into(out, integer_in(v, key, r)); }};
   }
   /// A map whose keys are among fields: an unknown key fails ("KEY.k: unknown key (expected one of: ...)"), then a
   /// missing required one, then each present field is read, in the order of fields. expected says what the map is

@@ -12,8 +12,24 @@
 
 #include "imurt/core/expected.hpp"
 #include "imurt/ros2/dds.hpp"
+#include "imurt/text/format.hpp"
 
 namespace imurt::daemon {
+
+/// The accepted range of each numeric key (and of imurtd's flags that set one): the file's errors name the key, its
+/// line and column, the value and the range (docs/daemon.md, "Configuration").
+inline constexpr text::NumberRange kRateHz{1, 1000, "a stream rate in Hz"};
+inline constexpr text::NumberRange kRtPriority{0, 99, "a SCHED_FIFO priority (0: normal scheduling)"};
+inline constexpr text::NumberRange kCpu{-1, 1023, "a CPU number (-1: none)"};
+inline constexpr text::NumberRange kThreads{1, 2, "a thread count"};
+inline constexpr text::NumberRange kReadPeriodMs{0, 100, "a read period in ms (0: every frame)"};
+inline constexpr text::NumberRange kGyroNoise{1e-9, 1, "a white-noise density in rad/s/sqrt(Hz)"};
+inline constexpr text::NumberRange kAccelNoise{1e-9, 10, "a white-noise density in m/s^2/sqrt(Hz)"};
+inline constexpr text::NumberRange kMaxFileBytes{4096, 1099511627776.0, "a file size in bytes"};
+inline constexpr text::NumberRange kMaxFileSeconds{1, 1e7, "seconds"};
+inline constexpr text::NumberRange kMaxFiles{1, 100000, "a file count"};
+inline constexpr text::NumberRange kDomainId{0, 232, "a DDS domain id"};
+inline constexpr text::NumberRange kDepth{1, 100000, "a history depth"};
 
 /// White-noise densities (Allan N) per axis x, y, z: the covariances' source when known.
 struct NoiseDensity {
