@@ -9,10 +9,11 @@
 #include <string>
 
 #include "cli_options.hpp"
-#include "flag_checks.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "input_file.hpp"
+#include "options.hpp"
 
 namespace imurt::cli {
 namespace {
@@ -23,7 +24,7 @@ struct AllanArgs {
   std::string input, gyr_input, format, out_dir, plot, kalibr, imu_utils, csv, result, rostopic = "/imu0", name = "imu";
   double rate = 0, confidence = 0.95, max_tau_fraction = 0.1, fit_tau_min = 0;
   int points_per_decade = 10;
-  bool quiet = false, rate_given = false;
+  bool quiet = false;
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -76,8 +77,8 @@ void run(const AllanArgs& a) {
       return true;
     };
   }
-  // Given: checked at the flag (a finite rate, 0 excluded), never "not given" for an invalid value.
-  const std::optional<double> rate = a.rate_given ? std::optional<double>(a.rate) : std::nullopt;
+  // Not 0: given (NaN included, which analyze_file refuses naming the flag).
+  const std::optional<double> rate = a.rate != 0 ? std::optional<double>(a.rate) : std::nullopt;
   auto analysed = allan::analyze_file(in, rate, cfg, progress);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!analysed) fail(analysed.error().message);
@@ -122,8 +123,9 @@ void register_allan(CLI::App& app) {
   cmd->add_option("INPUT", a->input, "recording: capture or raw LPBUS dump, EuRoC CSV, or the imu_tk acc file")
       ->required();
   cmd->add_option("--gyr", a->gyr_input, "imu_tk only: the gyroscope file");
-  cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
-  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")->check(integer_one_of({16, 32}, "a data precision in bits"));
+  cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)")->check(transmit_mask());
+  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")
+      ->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd->add_option("--angles", a->angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
       ->check(CLI::IsMember({"deg", "rad"}));
   cmd->add_option("--rate", a->rate,
@@ -152,10 +154,7 @@ void register_allan(CLI::App& app) {
                   "s: fit only taus above this (e.g. skip an anti-alias filter's region)")
       ->check(number_in(0, 1e6, "seconds"));
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
-  cmd->callback([a, cmd] {
-    a->rate_given = cmd->count("--rate") > 0;
-    run(*a);
-  });
+  cmd->callback([a] { run(*a); });
 }
 
 }  // namespace imurt::cli

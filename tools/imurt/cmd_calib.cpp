@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "cli_options.hpp"
-#include "flag_checks.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/methods/multi_pose.hpp"
 #include "imurt/methods/six_face.hpp"
@@ -193,8 +193,7 @@ void run_multi_pose(const MultiPoseArgs& a) {
   o.acc_bias_rw = a.acc_bias_rw;
   if (!a.acc_bias_guess.empty()) o.acc_guess.b.setConstant(parse_number(a.acc_bias_guess));
   if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(a.acc_scale_guess));
-  if (!a.gyro_scale_guess.empty())
-    o.gyr_guess.K.setConstant(parse_number(a.gyro_scale_guess));
+  if (!a.gyro_scale_guess.empty()) o.gyr_guess.K.setConstant(parse_number(a.gyro_scale_guess));
   const auto rec = read(cmd, ro);
   const std::vector<double> t = seconds(rec);
   const auto r = cm::calibrate_multi_pose(t, rec.acc, rec.gyr, o);
@@ -233,7 +232,8 @@ void run_multi_pose(const MultiPoseArgs& a) {
 // The options of six-face and multi-pose alike.
 void add_format_gravity_options(CLI::App& cmd, std::string& format, double& g) {
   cmd.add_option("--format", format, "imu_tk | euroc | capture (default: guessed from the file)");
-  cmd.add_option("--g", g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)")->check(number_in(kSiteGravity));
+  cmd.add_option("--g", g, "Local gravity magnitude, m/s^2 (default 9.80665, standard gravity)")
+      ->check(number_in(kSiteGravity));
 }
 
 void add_calibration_output_option(CLI::App& cmd, std::string& out) {
@@ -269,20 +269,23 @@ void register_calib(CLI::App& app) {
   multi->add_option("--gyro", mp->gyro, "Gyroscope file (imu_tk input)");
   add_format_gravity_options(*multi, mp->format, mp->g);
   add_raw_dump_options(*multi, mp->raw);
-  multi->add_option("--init-static", mp->init_static,
-                    "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)")
+  multi
+      ->add_option("--init-static", mp->init_static,
+                   "Initial still period, s (default: detected; reference mode: 30 s as imu_tk)")
       ->check(number_in(1, 3600, "seconds"));
   multi->add_option("--window", mp->window, "Static detector window, samples (imu_tk: 101)")
       ->check(integer_in(11, 100001, "a window in samples"));
   multi->add_option("--gyro-dt", mp->gyro_dt, "Fixed gyro integration step, s (default: from the timestamps)")
       ->check(number_in(1e-5, 1, "seconds"));
-  multi->add_option("--acc-bias-knots", mp->acc_bias_knots,
-                    "Acc bias model: auto (constant below 20 min, else drifting with knots ~300 s apart), 0 "
-                    "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto")
+  multi
+      ->add_option("--acc-bias-knots", mp->acc_bias_knots,
+                   "Acc bias model: auto (constant below 20 min, else drifting with knots ~300 s apart), 0 "
+                   "(constant) or S (b(t) piecewise linear, knots every S seconds); default auto")
       ->check(or_word("auto", number_in(0, 1e6, "seconds")));
-  multi->add_option("--acc-bias-rw", mp->acc_bias_rw,
-                    "Acc bias random walk K, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), as `imurt allan` reports; IG1 ~2e-4): "
-                    "a random-walk prior on the bias knots (auto knots then 120 s apart); default 0 (off)")
+  multi
+      ->add_option("--acc-bias-rw", mp->acc_bias_rw,
+                   "Acc bias random walk K, m/s^2/sqrt(s) (= m/s^3/sqrt(Hz), as `imurt allan` reports; IG1 ~2e-4): "
+                   "a random-walk prior on the bias knots (auto knots then 120 s apart); default 0 (off)")
       ->check(number_in(0, 1, "a random walk in m/s^2/sqrt(s)"));
   multi->add_flag("--reference-mode", mp->reference, "Reproduce imu_tk exactly (and take its initial guesses)");
   multi->add_option("--acc-bias-guess", mp->acc_bias_guess, "Reference mode: initial acc bias, raw (imu_tk: 32768)")

@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "cli_options.hpp"
-#include "flag_checks.hpp"
 #include "commands.hpp"
 #include "flag_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"

@@ -9,8 +9,8 @@
 #include <string>
 
 #include "cli_options.hpp"
-#include "flag_checks.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/daemon/json_lines.hpp"
 #include "imurt/daemon/local_socket.hpp"
 #include "signals.hpp"

@@ -137,7 +137,7 @@ void register_record(CLI::App& app) {
       ->check(number_in(0, kMaxDurationS, "seconds"))
       ->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate);
-  c->add_option("--mask", o->mask, "Transmit mask, hex")->capture_default_str();
+  c->add_option("--mask", o->mask, "Transmit mask, hex")->check(transmit_mask())->capture_default_str();
   c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
       ->check(integer_one_of({16, 32}, "a data precision in bits"))
       ->capture_default_str();

@@ -2,13 +2,14 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "can_options.hpp"
-#include "flag_checks.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 #include "imurt/can_source/link.hpp"
 #include "imurt/pipeline/can_pipeline.hpp"
@@ -91,6 +92,9 @@ void run_replay_candump(const ReplayOptions& o) {
 void run_replay(const ReplayOptions& o) {
   using namespace imurt::pipeline;
   if (const Status in_ok = check_input_file(o.capture); !in_ok) fail(in_ok.error().message);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(o.capture, ec) && std::filesystem::file_size(o.capture, ec) == 0 && !ec)
+    fail(o.capture + ": empty file (0 bytes): nothing to replay");
   if (o.format == "candump") {
     run_replay_candump(o);
     return;
@@ -176,8 +180,10 @@ void register_replay(CLI::App& app) {
                 "--can, can-utils' candump -L, imurt sim --candump), decoded with the --can-* flags")
       ->capture_default_str();
   add_can_options(*c, o->can);
-  c->add_option("--mask", o->mask, "Transmit mask, hex (required for raw dumps; overrides the capture header)");
-  c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")->check(integer_one_of({16, 32}, "a data precision in bits"));
+  c->add_option("--mask", o->mask, "Transmit mask, hex (required for raw dumps; overrides the capture header)")
+      ->check(transmit_mask());
+  c->add_option("--precision", o->precision, "16 or 32 (required for raw dumps)")
+      ->check(integer_one_of({16, 32}, "a data precision in bits"));
   c->add_option("--angles", o->angles, "Angle unit of the data: deg or rad (raw dumps default to deg)")
       ->check(CLI::IsMember({"deg", "rad"}));
   c->add_option("--rate", o->rate,

@@ -5,9 +5,9 @@
 #include <string>
 
 #include "can_options.hpp"
-#include "flag_checks.hpp"
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/sim/can_runner.hpp"
 #include "imurt/sim/config.hpp"
 #include "imurt/sim/limits.hpp"
@@ -192,8 +192,7 @@ void register_sim(CLI::App& app) {
                   "Write the device's byte stream to FILE as fast as possible: a capture (header with the data "
                   "format, rate and identity), read by replay, allan and calib without flags");
   cmd->add_flag("--raw", a->raw, "With --out: a bare LPBUS byte dump (no capture header), as a logger would write");
-  cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)")
-      ->check(number_in(L::kRateHz));
+  cmd->add_option("--rate", a->rate, "Sample/stream rate at power-up, Hz (default 100)")->check(number_in(L::kRateHz));
   cmd->add_option("--duration", a->duration,
                   "Seconds to run (default: the profile's length, static 60 s; 0 with --pty: until SIGINT/SIGTERM)")
       ->check(number_in(L::kDurationS));
@@ -201,18 +200,17 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--config", a->config, "YAML configuration (docs/simulator.md)");
   cmd->add_option("--face-cycles", a->face_cycles, "Six-face: repeat the six-face sequence N times (default 1)")
       ->check(integer_in(L::kFaceCycles));
-  cmd->add_option("--seed", a->seed, "Random seed (same seed, same output)");
+  cmd->add_option("--seed", a->seed, "Random seed (same seed, same output)")
+      ->check(unsigned_in(~std::uint64_t{0}, "a seed"));
   cmd->add_option("--truth", a->truth, "CSV of every data frame: ticks, decoded SI acc/gyro raw, sent, intact");
   cmd->add_option("--motion", a->motion, "CSV of the true motion per sample");
   cmd->add_option("--params", a->params, "Write the effective parameters (YAML ground truth) to FILE");
   cmd->add_option("--acc-noise", a->acc_noise, "Accelerometer white noise density, m/s^2/sqrt(Hz)")
       ->check(number_in(L::kNoise));
-  cmd->add_option("--acc-rw", a->acc_rw, "Accelerometer bias random walk, m/s^3/sqrt(Hz)")
-      ->check(number_in(L::kNoise));
+  cmd->add_option("--acc-rw", a->acc_rw, "Accelerometer bias random walk, m/s^3/sqrt(Hz)")->check(number_in(L::kNoise));
   cmd->add_option("--gyro-noise", a->gyro_noise, "Gyroscope white noise density, rad/s/sqrt(Hz)")
       ->check(number_in(L::kNoise));
-  cmd->add_option("--gyro-rw", a->gyro_rw, "Gyroscope bias random walk, rad/s^2/sqrt(Hz)")
-      ->check(number_in(L::kNoise));
+  cmd->add_option("--gyro-rw", a->gyro_rw, "Gyroscope bias random walk, rad/s^2/sqrt(Hz)")->check(number_in(L::kNoise));
   cmd->add_option("--precision", a->precision, "LPBUS data precision at power-up: 16 or 32")
       ->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd->add_option("--mask", a->mask, "Transmit mask at power-up, hex (default 1080D)");
@@ -225,10 +223,8 @@ void register_sim(CLI::App& app) {
   cmd->add_flag("--drop-xonxoff", a->drop_xonxoff, "Drop every 0x11/0x13 byte, as XON/XOFF flow control does");
   cmd->add_option("--garbage-every", a->garbage_every, "A burst of random bytes between frames every S seconds")
       ->check(number_in(L::kFaultTimeS));
-  cmd->add_option("--stall", a->stall, "No output for S seconds ...")
-      ->check(number_in(L::kFaultTimeS));
-  cmd->add_option("--stall-every", a->stall_every, "... every P seconds")
-      ->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--stall", a->stall, "No output for S seconds ...")->check(number_in(L::kFaultTimeS));
+  cmd->add_option("--stall-every", a->stall_every, "... every P seconds")->check(number_in(L::kFaultTimeS));
   cmd->add_option("--disconnect-after", a->disconnect_after, "Close the pty (device off) after S seconds connected")
       ->check(number_in(L::kFaultTimeS));
   cmd->add_option("--reappear-after", a->reappear_after, "Re-create it (device powers up) S seconds later")

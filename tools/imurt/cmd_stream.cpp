@@ -397,6 +397,7 @@ void register_stream(CLI::App& app) {
       ->check(number_in(0, kMaxDurationS, "seconds"))
       ->capture_default_str();
   c->add_option("--mask", o->mask, "Transmit mask, hex (default acc raw + gyro I raw + temperature)")
+      ->check(transmit_mask())
       ->capture_default_str();
   c->add_option("--precision", o->precision, "LPBUS data precision: 16 or 32")
       ->check(integer_one_of({16, 32}, "a data precision in bits"))

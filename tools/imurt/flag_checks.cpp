@@ -86,6 +86,20 @@ CLI::Validator integer_in(const text::NumberRange& r, bool hex) {
   return integer_in(static_cast<long long>(r.lo), static_cast<long long>(r.hi), r.what, hex);
 }
 
+CLI::Validator unsigned_in(std::uint64_t hi, const std::string& what) {
+  const std::string range = "[0, " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [hi, what, range](std::string& s) -> std::string {
+        bool digits = !s.empty() && s.size() <= 20;
+        for (const char c : s) digits = digits && c >= '0' && c <= '9';
+        errno = 0;
+        const unsigned long long v = digits ? std::strtoull(s.c_str(), nullptr, 10) : 0;
+        if (!digits || errno == ERANGE || v > hi) return refused(s, what, "in " + range);
+        return {};
+      },
+      "in " + range);
+}
+
 CLI::Validator ratio_in(double lo, double hi, const std::string& what) {
   const std::string range = text::range_text(lo, hi);
   return CLI::Validator(

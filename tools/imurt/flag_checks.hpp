@@ -7,6 +7,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <initializer_list>
 #include <string>
 
@@ -15,9 +16,9 @@
 namespace imurt::cli {
 
 /// Bounds several commands share.
-inline constexpr double kMaxDurationS = 1e8;     ///< --duration, s (about 3 years; 0: until Ctrl-C)
-inline constexpr double kMaxGyroScale16 = 1e5;   ///< --gyro-scale16 (the sources say 100 or 1000)
-inline constexpr long long kMaxCpu = 1023;       ///< --cpu: the last CPU a cpu_set_t holds
+inline constexpr double kMaxDurationS = 1e8;    ///< --duration, s (about 3 years; 0: until Ctrl-C)
+inline constexpr double kMaxGyroScale16 = 1e5;  ///< --gyro-scale16 (the sources say 100 or 1000)
+inline constexpr long long kMaxCpu = 1023;      ///< --cpu: the last CPU a cpu_set_t holds
 /// --g: a site gravity (the surface of the Earth spans 9.76-9.84 m/s^2); not 1 (g units) nor 0.
 inline constexpr text::NumberRange kSiteGravity{9.7, 9.9, "a site gravity in m/s^2"};
 
@@ -29,6 +30,8 @@ inline constexpr text::NumberRange kSiteGravity{9.7, 9.9, "a site gravity in m/s
 [[nodiscard]] CLI::Validator integer_in(long long lo, long long hi, const std::string& what, bool hex = false);
 /// The same for a range a library states.
 [[nodiscard]] CLI::Validator integer_in(const text::NumberRange& r, bool hex = false);
+/// An unsigned integer in [0, hi], decimal (a --seed: every 64-bit value is one; "-1" is refused, not wrapped).
+[[nodiscard]] CLI::Validator unsigned_in(std::uint64_t hi, const std::string& what);
 /// A number as number_in() checks it, or a ratio "A/B" of two (imu_tk's scale guesses: "1/6258").
 [[nodiscard]] CLI::Validator ratio_in(double lo, double hi, const std::string& what);
 /// v, or the word `word` ("auto").

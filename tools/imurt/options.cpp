@@ -23,6 +23,15 @@ Expected<std::uint32_t> parse_mask(const std::string& text) {
   return v;
 }
 
+CLI::Validator transmit_mask() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        if (parse_mask(s)) return {};
+        return "'" + s + "': expected a transmit mask, hex in [0x1, 0x1FFFF]";
+      },
+      "hex in [0x1, 0x1FFFF]");
+}
+
 Expected<lpbus::GyroSource> parse_gyro(const std::string& text) {
   if (text == "i" || text == "I") return lpbus::GyroSource::kGyrI;
   if (text == "ii" || text == "II") return lpbus::GyroSource::kGyrII;
@@ -31,8 +40,9 @@ Expected<lpbus::GyroSource> parse_gyro(const std::string& text) {
 }
 
 void add_raw_dump_options(CLI::App& cmd, RawDumpFlags& f) {
-  cmd.add_option("--mask", f.mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
-  cmd.add_option("--precision", f.precision, "raw LPBUS dumps: 16 or 32")->check(integer_one_of({16, 32}, "a data precision in bits"));
+  cmd.add_option("--mask", f.mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)")->check(transmit_mask());
+  cmd.add_option("--precision", f.precision, "raw LPBUS dumps: 16 or 32")
+      ->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd.add_option("--angles", f.angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
       ->check(CLI::IsMember({"deg", "rad"}));
 }

@@ -15,6 +15,8 @@ namespace imurt::cli {
 
 /// "0x11BAB" / "11bab" -> mask. Fails (the error says what was expected) on junk, empty, or bits above 16.
 [[nodiscard]] Expected<std::uint32_t> parse_mask(const std::string& text);
+/// --mask checked at parse time with parse_mask(): "--mask 'zz': expected a transmit mask, hex in [0x1, 0x1FFFF]".
+[[nodiscard]] CLI::Validator transmit_mask();
 /// "i" | "ii" | "auto" (upper case accepted for i and ii).
 [[nodiscard]] Expected<lpbus::GyroSource> parse_gyro(const std::string& text);
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "flag_checks.hpp"
 #include "imurt/daemon/config.hpp"
 #include "imurt/daemon/daemon.hpp"
-#include "flag_checks.hpp"
 #include "signals.hpp"
 
 namespace {
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
-  } catch (const CLI::ParseError& e) {  // usage: exit 2, as imurt's (docs/errors.md)
+  } catch (const CLI::ParseError& e) {           // usage: exit 2, as imurt's (docs/errors.md)
     std::string what = cli::validation_text(e);  // a range: "--rate '0': expected ..."
     if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr) {
       for (int i = 1; i < argc; ++i) {  // the first word that is no option of imurtd's, as the user wrote it

@@ -194,7 +194,7 @@ Status parse_scales(std::string_view text, Scales16& scales) {
     char* end = nullptr;
     const double v = value.empty() ? 0.0 : std::strtod(value.c_str(), &end);
     if (eq == std::string_view::npos || value.empty() || *end != '\0' || !std::isfinite(v) || v <= 0 || v > 1e9)
-      return fail("--can-scales '" + std::string(item) + "': expected KEY=VALUE with a finite VALUE > 0");
+      return fail("--can-scales '" + std::string(item) + "': expected KEY=VALUE, VALUE a 16-bit scale in (0, 1e9]");
     std::uint32_t outputs = 0;
     if (key == "acc") {
       outputs = (1u << lpbus::kAccRaw) | (1u << lpbus::kAccCalibrated) | (1u << lpbus::kLinearAcc);

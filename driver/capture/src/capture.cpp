@@ -49,6 +49,9 @@ std::string get_string(const std::uint8_t* p) {
   return std::string(reinterpret_cast<const char*>(p), n);
 }
 
+// A header stream rate above this means corruption (the simulator's highest rate is 10 kHz).
+constexpr std::uint32_t kCaptureMaxRateHz = 100000;
+
 // Header layout (offsets): 0 magic[8], 8 u16 version, 10 u16 header size, 12 u32 flags (bit 0: format known),
 // 16 u32 transmit mask, 20 u8 precision bits (16/32), 21 u8 radians, 22 u16 reserved, 24 f32 gyro-I 16-bit
 // radians scale, 28 u32 stream rate Hz, 32 char[24] model, 56 char[24] firmware, 80 char[24] serial; 104 bytes.
@@ -147,13 +150,20 @@ Status CaptureReader::open(const std::string& path) {
       fmt.radians = h[21] == 1;
       const std::uint32_t scale_bits = get_u32(h + 24);
       std::memcpy(&fmt.gyr_i_rad_scale16, &scale_bits, 4);
-      if (!(fmt.gyr_i_rad_scale16 > 0.f)) {
-        error_ = path + ": capture header gyro-I 16-bit scale at byte 24 is not positive";
+      // NaN and inf included; the bound is that of every --gyro-scale16 flag (the IG1 uses 100 or 1000).
+      if (!(fmt.gyr_i_rad_scale16 > 0.f && fmt.gyr_i_rad_scale16 <= 1e5f)) {
+        error_ = path + ": capture header gyro-I 16-bit scale at byte 24 is " + std::to_string(fmt.gyr_i_rad_scale16) +
+                 ", expected a 16-bit scale in (0, 100000]";
         return fail(error_);
       }
       info_.format = fmt;
     }
     info_.stream_rate_hz = get_u32(h + 28);
+    if (info_.stream_rate_hz > kCaptureMaxRateHz) {
+      error_ = path + ": capture header stream rate at byte 28 is " + std::to_string(info_.stream_rate_hz) +
+               " Hz, expected 0 (not known) or a rate in [1, " + std::to_string(kCaptureMaxRateHz) + "] Hz";
+      return fail(error_);
+    }
     info_.device.model = get_string(h + 32);
     info_.device.firmware = get_string(h + 56);
     info_.device.serial = get_string(h + 80);

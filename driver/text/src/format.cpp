@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 
 namespace imurt::text {
 
@@ -46,6 +47,8 @@ std::string number_text(double v) {
   // %g with a plain exponent: "1e+08" -> "1e8", "1e-05" -> "1e-5".
   char b[40];
   std::snprintf(b, sizeof b, "%g", v);
+  // A whole number %g would round (4294967295 -> 4.29497e+09) is written in full: a bound is shown exactly.
+  if (v == std::floor(v) && std::abs(v) < 1e16 && std::strtod(b, nullptr) != v) return format("%.0f", v);
   char out[40];
   std::size_t o = 0;
   for (std::size_t i = 0; b[i] != '\0' && o + 1 < sizeof out; ++i) {

@@ -126,8 +126,7 @@ Expected<double> YamlReader::number_in(const YAML::Node& n, const std::string& k
   return *v;
 }
 
-Expected<std::int64_t> YamlReader::integer_in(const YAML::Node& n, const std::string& key,
-                                              const NumberRange& r) const {
+Expected<std::int64_t> YamlReader::integer_in(const YAML::Node& n, const std::string& key, const NumberRange& r) const {
   if (!n.IsScalar()) return fail(n, key, std::string("expected ") + r.what + " in " + range_text(r.lo, r.hi));
   std::string_view s = n.Scalar();
   const bool negative = !s.empty() && s[0] == '-';

@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <tuple>
 
@@ -65,12 +66,12 @@ Status apply_gauss_markov(const text::YamlReader& y, const YAML::Node& v, const 
   for (std::size_t i = 0; i < v.size(); ++i) {
     GaussMarkov gm;
     const std::string ik = text::element(key, i);
-    if (Status s = y.read_map(v[i], ik,
-                              {y.number_field("B", gm.B, limits::kBiasInstability),
-                               y.number_field("tau", gm.tau, limits::kCorrelationS)},
-                              "a map {B, tau}");
-        !s)
-      return s;
+    // Both required: a term without its tau is a typo, not the default correlation time.
+    text::YamlField b = y.number_field("B", gm.B, limits::kBiasInstability);
+    text::YamlField tau = y.number_field("tau", gm.tau, limits::kCorrelationS);
+    b.required = "a bias instability in SI units";
+    tau.required = "a correlation time in s";
+    if (Status s = y.read_map(v[i], ik, {b, tau}, "a map {B, tau}"); !s) return s;
     out.push_back(gm);
   }
   return {};
@@ -137,20 +138,17 @@ Status apply_device(const text::YamlReader& y, const YAML::Node& node, DeviceCon
   const text::YamlField scale16{"gyr_i_rad_scale16", [&](const YAML::Node& v, const std::string& key) {
                                   return text::into(d.gyr_i_rad_scale16, y.number_in(v, key, limits::kGyrScale16));
                                 }};
-  const text::YamlField rates{"valid_rates", [&](const YAML::Node& v, const std::string& key) -> Status {
-                                if (!v.IsSequence() || v.size() == 0)
-                                  return y.fail(v, key, "expected a non-empty sequence of rates (Hz)");
-                                d.valid_rates.clear();
-                                for (std::size_t i = 0; i < v.size(); ++i) {
-                                  std::uint32_t r = 0;
-                                  if (Status s =
-                                          text::into(r, y.integer_in(v[i], text::element(key, i), limits::kValidRate));
-                                      !s)
-                                    return s;
-                                  d.valid_rates.push_back(r);
-                                }
-                                return {};
-                              }};
+  const text::YamlField rates{
+      "valid_rates", [&](const YAML::Node& v, const std::string& key) -> Status {
+        if (!v.IsSequence() || v.size() == 0) return y.fail(v, key, "expected a non-empty sequence of rates (Hz)");
+        d.valid_rates.clear();
+        for (std::size_t i = 0; i < v.size(); ++i) {
+          std::uint32_t r = 0;
+          if (Status s = text::into(r, y.integer_in(v[i], text::element(key, i), limits::kValidRate)); !s) return s;
+          d.valid_rates.push_back(r);
+        }
+        return {};
+      }};
   return y.read_map(
       node, p,
       {y.unsigned_field("sensor_id", d.sensor_id, 0xFFFF), y.unsigned_field("transmit_mask", d.transmit_mask, 0x1FFFF),
@@ -162,7 +160,8 @@ Status apply_device(const text::YamlReader& y, const YAML::Node& node, DeviceCon
        y.boolean_field("strict_command_mode", d.strict_command_mode),
        y.boolean_field("legacy_host_checksum", d.legacy_host_checksum), scale16, rates,
        y.string_field("model", d.model), y.string_field("firmware", d.firmware), y.string_field("serial", d.serial),
-       y.string_field("filter_version", d.filter_version), y.number_field("gyr_calibration_s", d.gyr_calibration_s, limits::kGyrCalibrationS)},
+       y.string_field("filter_version", d.filter_version),
+       y.number_field("gyr_calibration_s", d.gyr_calibration_s, limits::kGyrCalibrationS)},
       "a mapping");
 }
 
@@ -230,6 +229,10 @@ Status apply_yaml(const std::string& yaml_text, SimConfig& cfg, const std::strin
 Expected<SimConfig> load_sim_config(const std::string& path) {
   const auto y = text::YamlReader::load_file(path);
   if (!y) return fail(y.error());
+  // Zero bytes is a file that was never written (or truncated), not "all defaults" (a file of comments is that).
+  std::error_code ec;
+  if (y->root().IsNull() && std::filesystem::file_size(path, ec) == 0 && !ec)
+    return fail(path + ": empty file (expected a YAML map of settings, docs/simulator.md)");
   SimConfig c = default_config();
   if (Status s = apply(*y, c); !s) return fail(std::move(s).error());
   return c;
@@ -248,8 +251,10 @@ std::optional<Problem> check_triad(const TriadConfig& t, const std::string& p) {
   for (int i = 0; i < 3; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     if (t.T(i, i) != 1.0)
-      return Problem{p + ".T", "diagonal must be exactly 1 (unit-diagonal misalignment), T[" + std::to_string(i) +
-                                   "][" + std::to_string(i) + "] is " + text::shortest(t.T(i, i))};
+      return Problem{text::element(text::element(p + ".T", ui), ui),
+                     "'" + text::shortest(t.T(i, i)) +
+                         "': a diagonal element must be exactly 1 (unit-diagonal "
+                         "misalignment; the scale is K)"};
     for (int j = 0; j < 3; ++j)
       if (j != i)
         if (auto e = outside(text::element(text::element(p + ".T", ui), static_cast<std::size_t>(j)), t.T(i, j),
@@ -275,8 +280,8 @@ std::optional<Problem> check(const SimConfig& c) {
   using namespace limits;
   if (auto e = outside("rate_hz", c.rate_hz, kRateHz)) return e;
   if (c.duration_s != -1 && !kDurationS.contains(c.duration_s))
-    return Problem{"duration_s", text::out_of_range(text::shortest(c.duration_s), kDurationS) +
-                                     ", or -1 for the profile's length"};
+    return Problem{"duration_s",
+                   text::out_of_range(text::shortest(c.duration_s), kDurationS) + ", or -1 for the profile's length"};
   if (auto e = outside("gravity", c.gravity, kGravity)) return e;
   const ProfileConfig& p = c.profile;
   for (const auto& [key, v, r] : {std::tuple{"initial_static_s", p.initial_static_s, kRestS},

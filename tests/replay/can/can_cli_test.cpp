@@ -1,4 +1,5 @@
-// The --can-* flags refuse bad values naming the flag and the accepted range (exit 1, docs/errors.md); the
+// The --can-* flags refuse bad values naming the flag and the accepted range (exit 2 for the ranges the parser
+// checks, 1 for what is checked with the rest of the configuration; docs/errors.md); the
 // SocketCAN paths fail with the interface and errno when the interface cannot be opened.
 #include <gtest/gtest.h>
 
@@ -14,6 +15,7 @@ namespace {
 struct Bad {
   std::vector<std::string> flags;
   const char* says;
+  int exit_code = 1;  // 2: refused by the parser (a range it checks)
 };
 
 }  // namespace
@@ -23,16 +25,16 @@ TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
   ASSERT_EQ(imurt::test::run_cli({"sim", "--candump", log, "--duration", "0.1"}).exit_code, 0);
   const std::vector<Bad> bad = {
       {{"--can-mode", "j1939"}, "--can-mode 'j1939': expected canopen or sequential"},
-      {{"--can-node-id", "0"}, "--can-node-id '0': expected 1..127"},
-      {{"--can-node-id", "128"}, "--can-node-id '128': expected 1..127"},
-      {{"--can-node-id", "x"}, "--can-node-id 'x': expected 1..127"},
-      {{"--can-start-id", "0x800"}, "--can-start-id '0x800': expected 0..0x7FF"},
+      {{"--can-node-id", "0"}, "--can-node-id '0': expected a CAN node id in [1, 127]", 2},
+      {{"--can-node-id", "128"}, "--can-node-id '128': expected a CAN node id in [1, 127]", 2},
+      {{"--can-node-id", "x"}, "--can-node-id 'x': expected a CAN node id in [1, 127]", 2},
+      {{"--can-start-id", "0x800"}, "--can-start-id '0x800': expected an 11-bit CAN id in [0, 2047]", 2},
       {{"--can-mode", "sequential", "--can-start-id", "0x7FE"}, "--can-start-id 2046 with node id 1"},
-      {{"--can-precision", "24"}, "--can-precision '24': expected 16 or 32"},
+      {{"--can-precision", "24"}, "--can-precision '24': expected a CAN data precision in bits, one of 16 or 32", 2},
       {{"--can-mapping", "1,2,99"}, "--can-mapping '1,2,99': channel 3 '99': expected an IG1 code 0..45"},
       {{"--can-precision", "32", "--can-mapping", "1,2,3,7,8,9,0,0,45"}, "channel 9 (temperature) does not travel"},
       {{"--can-mapping", "44,45"}, "--can-mapping: maps no complete acc or gyro triad"},
-      {{"--can-scales", "acc=0"}, "--can-scales 'acc=0': expected KEY=VALUE with a finite VALUE > 0"},
+      {{"--can-scales", "acc=0"}, "--can-scales 'acc=0': expected KEY=VALUE, VALUE a 16-bit scale in (0, 1e9]"},
       {{"--can-scales", "acc=inf"}, "--can-scales 'acc=inf'"},
       {{"--can-scales", "spin=2"}, "unknown key 'spin'"},
       {{"--gyro-unit", "grad"}, "--gyro-unit 'grad': expected deg or rad"},
@@ -48,7 +50,7 @@ TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
       }
       args.insert(args.end(), b.flags.begin(), b.flags.end());
       const imurt::test::CliRun r = imurt::test::run_cli(args);
-      EXPECT_EQ(r.exit_code, 1) << cmd << " " << b.flags[0] << ": " << r.output;
+      EXPECT_EQ(r.exit_code, b.exit_code) << cmd << " " << b.flags[0] << ": " << r.output;
       EXPECT_NE(r.output.find(b.says), std::string::npos) << cmd << ": " << r.output;
     }
   }
@@ -66,14 +68,19 @@ TEST(CanCli, BadValuesAreRefusedNamingTheFlag) {
        "--can-drop-rate is a CAN output setting: add --candump FILE or --can IFACE"},
       {{"stream", "--can", "vcan0", "--mask", "0x1"}, "--mask is an LPBUS setting: it does not apply to --can vcan0"},
       {{"stream", "--port", "/dev/null", "--can-mode", "sequential"}, "--can-mode with --port needs --set-can-output"},
-      {{"stream", "--port", "/dev/null", "--set-can-output", "--can-bitrate", "300"},
-       "--can-bitrate 300: expected 125, 250, 500, 800 or 1000"},
   };
   for (const auto& [args, says] : misplaced) {
     const imurt::test::CliRun r = imurt::test::run_cli(args);
     EXPECT_EQ(r.exit_code, 1) << r.output;
     EXPECT_NE(r.output.find(says), std::string::npos) << r.output;
   }
+  const imurt::test::CliRun bitrate =
+      imurt::test::run_cli({"stream", "--port", "/dev/null", "--set-can-output", "--can-bitrate", "300"});
+  EXPECT_EQ(bitrate.exit_code, 2) << bitrate.output;
+  EXPECT_NE(
+      bitrate.output.find("--can-bitrate '300': expected a CAN bit rate in kbit/s, one of 125, 250, 500, 800 or 1000"),
+      std::string::npos)
+      << bitrate.output;
   const imurt::test::CliRun fmt = imurt::test::run_cli({"replay", log, "--format", "asc"});
   EXPECT_EQ(fmt.exit_code, 1);
   EXPECT_NE(fmt.output.find("--format 'asc': expected capture"), std::string::npos) << fmt.output;

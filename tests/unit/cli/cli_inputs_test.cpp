@@ -56,13 +56,14 @@ TEST_F(CliInputs, Allan) {
 }
 
 // The Allan tau grid is the accumulator's precondition (allan::check_grid); its one user-facing field is refused at
-// the flag, naming it and the range, before any file is read.
+// the flag (a usage error, exit 2), naming it and the range, before any file is read.
 TEST_F(CliInputs, AllanPointsPerDecadeOutsideItsRange) {
   for (const char* v : {"0", "1001"}) {
     const CliRun r = run({"allan", existing(), "--format", "imu_tk", "--points-per-decade", v});
-    EXPECT_NE(r.exit_code, 0) << r.output;
-    EXPECT_NE(r.output.find("--points-per-decade"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("1 to 1000"), std::string::npos) << r.output;
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("--points-per-decade '" + std::string(v) + "': expected a tau grid density in [1, 1000]"),
+              std::string::npos)
+        << r.output;
   }
 }
 
@@ -84,7 +85,7 @@ TEST_F(CliInputs, CalibMultiPose) {
 }
 
 // --acc-bias-knots end to end: a simulated multi-pose record (sim -> replay -> calib), the setting written to the
-// calibration file as asked and as fitted; bad values refused naming the flag, before the recording is read.
+// calibration file as asked and as fitted; bad values refused at the flag (exit 2), before the recording is read.
 TEST_F(CliInputs, CalibMultiPoseAccBiasKnots) {
   const std::string dump = path("mp.bin"), csv = path("mp.csv");
   ASSERT_EQ(run({"sim", "--profile", "multi-pose", "--rate", "100", "--seed", "4", "--out", dump}).exit_code, 0);
@@ -106,8 +107,10 @@ TEST_F(CliInputs, CalibMultiPoseAccBiasKnots) {
   for (const char* bad : {"abc", "-5"}) {
     const CliRun r =
         run({"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--acc-bias-knots=" + std::string(bad)});
-    EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find("--acc-bias-knots"), std::string::npos) << r.output;
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("--acc-bias-knots '" + std::string(bad) + "': expected auto or seconds in [0, 1000000]"),
+              std::string::npos)
+        << r.output;
   }
   const CliRun ref = run(
       {"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--reference-mode", "--acc-bias-knots", "300"});
@@ -116,7 +119,7 @@ TEST_F(CliInputs, CalibMultiPoseAccBiasKnots) {
 }
 
 // --acc-bias-rw end to end (the random-walk prior on the bias knots): written to the calibration file as given; a
-// negative or NaN value, or the reference mode, refused naming the flag.
+// negative or NaN value refused at the flag (exit 2), the reference mode after parsing (exit 1).
 TEST_F(CliInputs, CalibMultiPoseAccBiasRw) {
   const std::string dump = path("rw.bin"), csv = path("rw.csv"), out = path("rw.yaml");
   ASSERT_EQ(run({"sim", "--profile", "multi-pose", "--rate", "100", "--seed", "4", "--out", dump}).exit_code, 0);
@@ -130,8 +133,11 @@ TEST_F(CliInputs, CalibMultiPoseAccBiasRw) {
   for (const char* bad : {"-1", "nan"}) {
     const CliRun r =
         run({"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--acc-bias-rw=" + std::string(bad)});
-    EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find("--acc-bias-rw"), std::string::npos) << r.output;
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(
+        r.output.find("--acc-bias-rw '" + std::string(bad) + "': expected a random walk in m/s^2/sqrt(s) in [0, 1]"),
+        std::string::npos)
+        << r.output;
   }
   const CliRun ref = run(
       {"calib", "multi-pose", "--acc", existing(), "--format", "euroc", "--reference-mode", "--acc-bias-rw", "2e-4"});
@@ -139,7 +145,7 @@ TEST_F(CliInputs, CalibMultiPoseAccBiasRw) {
   EXPECT_NE(ref.output.find("default mode"), std::string::npos) << ref.output;
 }
 
-// imurt sim --face-cycles N repeats the six-face sequence (about N times the samples); 0 is refused by name.
+// imurt sim --face-cycles N repeats the six-face sequence (about N times the samples); 0 is refused at the flag.
 TEST_F(CliInputs, SimFaceCycles) {
   auto samples = [&](const char* cycles) {
     const CliRun r = run({"sim", "--profile", "six-face", "--rate", "50", "--seed", "1", "--face-cycles", cycles,
@@ -151,8 +157,8 @@ TEST_F(CliInputs, SimFaceCycles) {
   EXPECT_GT(two, 2 * one - one / 10) << one << " vs " << two;
   EXPECT_LT(two, 2 * one + one / 10) << one << " vs " << two;
   const CliRun bad = run({"sim", "--profile", "six-face", "--face-cycles", "0", "--out", path("faces0.bin")});
-  EXPECT_EQ(bad.exit_code, 1) << bad.output;
-  EXPECT_NE(bad.output.find("face_cycles"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--face-cycles '0': expected a cycle count in [1, 1000]"), std::string::npos) << bad.output;
 }
 
 TEST_F(CliInputs, CalibSixFace) {
@@ -190,10 +196,16 @@ TEST(CliUsage, UsageErrorsExitTwoNamingTheCommandAndTheFlag) {
       {{"allan"}, "imurt allan: error: INPUT is required (imurt allan --help)"},
       {{"allan", "a", "b"}, "imurt allan: error: unexpected argument b (imurt allan --help)"},
       {{"replay", "x.bin", "--rate", "nan"},
-       "imurt replay: error: --rate: Value nan not in range 1 to 1000000 (imurt replay --help)"},
-      {{"sim", "--seed", "abc"}, "imurt sim: error: --seed 'abc': expected a non-negative integer (imurt sim --help)"},
+       "imurt replay: error: --rate 'nan': expected a rate in Hz in [1, 1000000] (imurt replay --help)"},
+      {{"sim", "--seed", "abc"},
+       "imurt sim: error: --seed 'abc': expected a seed in [0, 18446744073709551615] (imurt sim --help)"},
+      {{"sim", "--seed=-1"},
+       "imurt sim: error: --seed '-1': expected a seed in [0, 18446744073709551615] (imurt sim --help)"},
+      {{"calib", "six-face", "--window", "1.5"},
+       "imurt calib six-face: error: --window '1.5': expected a window in samples in [11, 100001] (imurt calib "
+       "six-face --help)"},
       {{"stream", "--port", "/dev/null", "--latency-timer", "300"},
-       "imurt stream: error: --latency-timer: Value 300 not in range 0 to 255 (imurt stream --help)"},
+       "imurt stream: error: --latency-timer '300': expected a latency timer in ms in [0, 255] (imurt stream --help)"},
   };
   for (const Case& c : cases) {
     const CliRun r = run(c.args);

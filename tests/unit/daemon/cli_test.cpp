@@ -51,8 +51,8 @@ TEST(DaemonCli, ABadConfigurationExitsOneNamingFileLineAndKey) {
 
 TEST(DaemonCli, TheOneImuFormChecksItsFlags) {
   const Outcome r = run_imurtd({"--port", "/dev/imu0", "--rate", "0"});
-  EXPECT_EQ(r.code, 1);
-  EXPECT_EQ(r.err, "imurtd: error: command line rate: 0: expected 1..1000 Hz\n");
+  EXPECT_EQ(r.code, 2);  // a range the parser checks: usage (docs/errors.md)
+  EXPECT_EQ(r.err, "imurtd: error: --rate '0': expected a stream rate in Hz in [1, 1000] (imurtd --help)\n");
   const Outcome euler = run_imurtd({"--port", "/dev/imu0", "--outputs", "quaternion,euler"});
   EXPECT_EQ(euler.code, 1);
   EXPECT_EQ(euler.err,

@@ -99,7 +99,8 @@ TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
       {"imus:\n  - port: /dev/imu\n    rat: 100\n", "cfg.yaml:3:5: imus[0].rat: unknown key"},
       {"imus:\n  - rate: 100\n", "cfg.yaml:2:5: imus[0].port: expected the serial port"},
       {"imus:\n  - port: /dev/imu\n    rate: 5000\n", "cfg.yaml:3:11: imus[0].rate:"},
-      {"imus:\n  - port: /dev/imu\n    rate: 0\n", "cfg.yaml:3:11: imus[0].rate: 0: expected 1..1000"},
+      {"imus:\n  - port: /dev/imu\n    rate: 0\n",
+       "cfg.yaml:3:11: imus[0].rate: '0': expected a stream rate in Hz in [1, 1000]"},
       {"imus: []\n", "cfg.yaml:1:7: imus: expected a sequence of one or more IMUs"},
       {"publication: {network: loopback}\n", "cfg.yaml:1:1: imus: missing"},
       {"imus:\n  - port: /dev/a\n  - port: /dev/b\n    namespace: imu\n",
@@ -108,13 +109,14 @@ TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
        "cfg.yaml:3:16: imus[0].namespace: '1imu': expected a ROS name"},
       {"imus:\n  - can: can0\n", "cfg.yaml:2:10: imus[0].can: CAN interfaces are not supported yet"},
       {"imus:\n  - port: /dev/a\n    noise: {gyro: [.nan, 1, 1], accel: [1, 1, 1]}\n",
-       "cfg.yaml:3:20: imus[0].noise.gyro[0]:"},
+       "cfg.yaml:3:20: imus[0].noise.gyro[0]: expected a finite number, got '.nan'"},
       {"imus:\n  - port: /dev/a\n    noise: {gyro: [-1, 1, 1], accel: [1, 1, 1]}\n",
-       "cfg.yaml:3:12: imus[0].noise: expected positive"},
+       "cfg.yaml:3:20: imus[0].noise.gyro[0]: '-1': expected a white-noise density in rad/s/sqrt(Hz) in [1e-9, 1]"},
       {"imus:\n  - port: /dev/a\n    threads: 3\n", "cfg.yaml:3:14: imus[0].threads:"},
       {"imus:\n  - port: /dev/a\n    read_period_ms: 101\n", "cfg.yaml:3:21: imus[0].read_period_ms:"},
       {"imus:\n  - port: /dev/a\n    read_period_ms: -1\n", "cfg.yaml:3:21: imus[0].read_period_ms:"},
-      {"imus:\n  - port: /dev/a\n    threads: 0\n", "cfg.yaml:3:14: imus[0].threads: 0: expected 1"},
+      {"imus:\n  - port: /dev/a\n    threads: 0\n",
+       "cfg.yaml:3:14: imus[0].threads: '0': expected a thread count in [1, 2]"},
       {"imus:\n  - port: /dev/a\npublication: {domain_id: 300}\n", "cfg.yaml:3:26: publication.domain_id:"},
       {"imus:\n  - port: /dev/a\npublication: {network: \"a<b\"}\n",
        "cfg.yaml:3:24: publication.network: expected loopback, auto"},
@@ -122,7 +124,7 @@ TEST(DaemonConfig, ErrorsNameFileLineColumnAndKey) {
       {"imus:\n  - port: /dev/a\n    recording: {directory: /nonexistent/rec}\n",
        "cfg.yaml:3:16: imus[0].recording: directory /nonexistent/rec does not exist"},
       {"imus:\n  - port: /dev/a\n    recording: {directory: /tmp, max_files: 0}\n",
-       "cfg.yaml:3:16: imus[0].recording: expected max_file_bytes >= 4096"},
+       "cfg.yaml:3:45: imus[0].recording.max_files: '0': expected a file count in [1, 100000]"},
       {"imus:\n  - port: /dev/a\n    recording: {max_files: 3}\n",
        "cfg.yaml:3:16: imus[0].recording.directory: missing"},
       {"imus:\n  - port: /dev/a\n    outputs: [quaternion, euler]\n",
@@ -185,7 +187,7 @@ TEST(DaemonConfig, TheCommandLineFormIsValidatedWithTheFlagNamed) {
   c.imus.push_back(imu);
   const Status s = daemon::validate(c);
   ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().message, "command line rate: 2000: expected 1..1000 Hz");
+  EXPECT_EQ(s.error().message, "command line rate: '2000': expected a stream rate in Hz in [1, 1000]");
   c.imus[0].rate_hz = 100;
   EXPECT_TRUE(daemon::validate(c));
 }

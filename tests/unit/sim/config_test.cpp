@@ -50,23 +50,23 @@ TEST(SimConfig, ErrorsNameTheLineColumnAndKey) {
     const char* expect;  // after "x.yaml:"
   } cases[] = {
       {"acc: {nosie_density: 1}", "1:7: acc.nosie_density: unknown key (expected one of: T, K, b, noise_density,"},
-      {"gyr: {noise_density: abc}", "1:22: gyr.noise_density: expected a number, got 'abc'"},
-      {"gyr: {noise_density: .nan}", "1:22: gyr.noise_density: expected a finite number, got '.nan'"},
+      {"gyr: {noise_density: abc}", "1:22: gyr.noise_density: 'abc': expected a density in SI units in [0, 1]"},
+      {"gyr: {noise_density: .nan}", "1:22: gyr.noise_density: '.nan': expected a density in SI units in [0, 1]"},
       {"acc: {K: [1, 2]}", "1:10: acc.K: expected a sequence of 3 numbers, got 2 elements"},
       {"profile: {type: spiral}",
        "1:17: profile.type: expected static, six-face, multi-pose or turntable, got 'spiral'"},
       {"device: {precision: 24}", "1:21: device.precision: expected 16 or 32"},
-      {"device: {acc_range_g: 3}", "1:23: device.acc_range_g: expected 2, 4, 8 or 16"},
+      {"device: {acc_range_g: 3}", "1:23: device.acc_range_g: '3': expected 2, 4, 8 or 16"},
       {"faults: {drop_xonxoff: maybe}", "1:24: faults.drop_xonxoff: expected true or false, got 'maybe'"},
       {"bogus: 1", "1:1: bogus: unknown key"},
       {"seed: -3", "1:7: seed: expected an unsigned integer"},
-      {"acc: {T: [[2,0,0],[0,1,0],[0,0,1]]}", "1:10: acc.T: diagonal must be exactly 1"},
-      {"acc:\n  K: [1, 0, 1]\n", "2:10: acc.K[1]: scale must be non-zero"},
+      {"acc: {T: [[2,0,0],[0,1,0],[0,0,1]]}", "1:12: acc.T[0][0]: '2': a diagonal element must be exactly 1"},
+      {"acc:\n  K: [1, 0, 1]\n", "2:10: acc.K[1]: '0': expected a scale magnitude in [0.001, 1000]"},
       {"faults: {stall_s: 1}", "1:9: faults.stall_every_s: must be > stall_s when stalls are on"},
       {"acc: [1, 2", "1:1: not valid YAML"},
       {"- 1\n", "1:1: expected a mapping of configuration keys"},
-      {"profile: {face_cycles: 0}", "1:24: profile.face_cycles: must be >= 1"},
-      {"profile: {face_cycles: -2}", "1:24: profile.face_cycles: expected an unsigned integer <= 100000, got '-2'"},
+      {"profile: {face_cycles: 0}", "1:24: profile.face_cycles: '0': expected a cycle count in [1, 1000]"},
+      {"profile: {face_cycles: -2}", "1:24: profile.face_cycles: '-2': expected a cycle count in [1, 1000]"},
   };
   for (const Case& k : cases) {
     SimConfig c = default_config();

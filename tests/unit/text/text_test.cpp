@@ -66,6 +66,37 @@ TEST(TextFormat, FormatIsPrintfOfAnyLength) {
   EXPECT_EQ(format("%s", ""), "");
 }
 
+// The ranges of flags and keys as messages and --help show them: short, exact (never a 309-digit bound).
+TEST(TextFormat, RangesAreShortAndExact) {
+  using imurt::text::range_text;
+  EXPECT_EQ(range_text(1, 1000), "[1, 1000]");
+  EXPECT_EQ(range_text(0, 1e8), "[0, 1e8]");
+  EXPECT_EQ(range_text(0.001, 35), "[0.001, 35]");
+  EXPECT_EQ(range_text(1e-9, 1), "[1e-9, 1]");
+  EXPECT_EQ(range_text(-1e5, 1e5), "[-100000, 100000]");
+  EXPECT_EQ(range_text(0, 4294967295.0), "[0, 4294967295]");
+  const imurt::text::NumberRange r{0.1, 10000, "a rate in Hz"};
+  EXPECT_EQ(imurt::text::out_of_range("nan", r), "'nan': expected a rate in Hz in [0.1, 10000]");
+  EXPECT_FALSE(r.contains(std::nan("")));
+  EXPECT_FALSE(r.contains(std::numeric_limits<double>::infinity()));
+  EXPECT_TRUE(r.contains(0.1) && r.contains(10000));
+}
+
+// number_in / integer_in: NaN, inf, words, outside the range and (integers) fractions refused, the key named.
+TEST(YamlReader, RangedNumbersNameTheKeyTheValueAndTheRange) {
+  const auto y = imurt::text::YamlReader::load_string("a: .nan\nb: 1e300\nc: 2.5\nd: -3\ne: 7\nf: [1]\n", "t.yaml");
+  ASSERT_TRUE(y);
+  const imurt::text::NumberRange r{0, 10, "a count"};
+  const YAML::Node& n = y->root();
+  EXPECT_EQ(y->number_in(n["a"], "a", r).error().message, "t.yaml:1:4: a: '.nan': expected a count in [0, 10]");
+  EXPECT_EQ(y->number_in(n["b"], "b", r).error().message, "t.yaml:2:4: b: '1e300': expected a count in [0, 10]");
+  EXPECT_EQ(y->integer_in(n["c"], "c", r).error().message, "t.yaml:3:4: c: '2.5': expected a count in [0, 10]");
+  EXPECT_EQ(y->integer_in(n["d"], "d", r).error().message, "t.yaml:4:4: d: '-3': expected a count in [0, 10]");
+  EXPECT_EQ(*y->integer_in(n["e"], "e", r), 7);
+  EXPECT_EQ(*y->number_in(n["c"], "c", r), 2.5);
+  EXPECT_EQ(y->number_in(n["f"], "f", r).error().message, "t.yaml:6:4: f: expected a count in [0, 10]");
+}
+
 TEST(YamlReader, NumbersReadBackBitExactFromTheEmitter) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> exponent(-300, 300);

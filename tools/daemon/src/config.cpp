@@ -66,8 +66,7 @@ Status check_imu(const ImuConfig& imu, const FailAt& at) {
     for (std::size_t i = 0; i < 3; ++i) {
       if (Status s = outside(("noise.gyro[" + std::to_string(i) + "]").c_str(), imu.noise->gyro[i], kGyroNoise); !s)
         return s;
-      if (Status s = outside(("noise.accel[" + std::to_string(i) + "]").c_str(), imu.noise->accel[i], kAccelNoise);
-          !s)
+      if (Status s = outside(("noise.accel[" + std::to_string(i) + "]").c_str(), imu.noise->accel[i], kAccelNoise); !s)
         return s;
     }
   }
@@ -116,13 +115,12 @@ Status read_noise(const text::YamlReader& y, const YAML::Node& node, const std::
 }
 
 Status read_recording(const text::YamlReader& y, const YAML::Node& node, const std::string& key, RecordingConfig& r) {
-  return y.read_map(
-      node, key,
-      {y.string_field("directory", r.directory, "an existing directory"),
-       y.integer_field("max_file_bytes", r.max_file_bytes, kMaxFileBytes),
-       y.number_field("max_file_seconds", r.max_file_seconds, kMaxFileSeconds),
-       y.integer_field("max_files", r.max_files, kMaxFiles)},
-      "a map {directory, max_file_bytes, max_file_seconds, max_files}");
+  return y.read_map(node, key,
+                    {y.string_field("directory", r.directory, "an existing directory"),
+                     y.integer_field("max_file_bytes", r.max_file_bytes, kMaxFileBytes),
+                     y.number_field("max_file_seconds", r.max_file_seconds, kMaxFileSeconds),
+                     y.integer_field("max_files", r.max_files, kMaxFiles)},
+                    "a map {directory, max_file_bytes, max_file_seconds, max_files}");
 }
 
 Status read_outputs(const text::YamlReader& y, const YAML::Node& node, const std::string& key, ImuOutputs& outs) {
@@ -248,6 +246,8 @@ Expected<DaemonConfig> parse_config(const std::string& text, const std::string& 
 Expected<DaemonConfig> load_config(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) return fail(path + ": cannot open for reading: " + std::strerror(errno), errno);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return fail(path + ": cannot read: " + std::strerror(EISDIR), EISDIR);
   std::ostringstream text;
   text << f.rdbuf();
   return parse_config(text.str(), path);
