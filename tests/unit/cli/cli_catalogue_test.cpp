@@ -158,7 +158,7 @@ std::function<void(const std::string&)> bytes(std::string b) {
 }
 
 // The good file `from` with `edit` applied to its bytes.
-std::function<void(const std::string&)> edited(std::string from, std::function<std::string(std::string)> edit) {
+std::function<void(const std::string&)> edited(std::string from, std::function<std::string(const std::string&)> edit) {
   return
       [from = std::move(from), edit = std::move(edit)](const std::string& path) { write(path, edit(content(from))); };
 }
@@ -231,7 +231,7 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                },
                {
                    {"truncated",
-                    edited(cap, [](std::string s) { return s.substr(0, 100); }),
+                    edited(cap, [](const std::string& s) { return s.substr(0, 100); }),
                     1,
                     {"truncated capture header: file ends at byte 100, expected 104 header bytes"}},
                    {"empty", bytes(""), 1, {"empty file (0 bytes)"}},
@@ -241,14 +241,14 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                     {"is a raw byte dump (no capture header): --mask and --precision are required"}},
                    {"nan",
                     edited(cap,
-                           [hdr_scale_rate](std::string s) {
+                           [hdr_scale_rate](const std::string& s) {
                              return replace(s, hdr_scale_rate, std::string("\x00\x00\xc0\x7f\x64\x00\x00\x00", 8));
                            }),
                     1,
                     {"capture header gyro-I 16-bit scale at byte 24 is nan, expected a 16-bit scale in (0, 100000]"}},
                    {"huge",
                     edited(cap,
-                           [hdr_scale_rate](std::string s) {
+                           [hdr_scale_rate](const std::string& s) {
                              return replace(s, hdr_scale_rate, std::string("\x00\x00\xc8\x42\xff\xff\xff\xff", 8));
                            }),
                     1,
@@ -259,7 +259,7 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                     1,
                     {"is a raw byte dump (no capture header)"}},
                    {"missing field",
-                    edited(cap, [](std::string s) { return s.substr(0, 8); }),
+                    edited(cap, [](const std::string& s) { return s.substr(0, 8); }),
                     1,
                     {"truncated capture header"}},
                }});
@@ -270,20 +270,20 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                },
                {
                    {"truncated",
-                    edited(raw, [](std::string s) { return s.substr(0, 1000); }),
+                    edited(raw, [](const std::string& s) { return s.substr(0, 1000); }),
                     1,
                     {"cannot infer the sample rate: 14 samples, too few", "give --rate HZ"}},
                    {"empty", bytes(""), 1, {"empty file (0 bytes)"}},
                    {"garbage", bytes(garbage(4096)), 1, {"cannot infer the sample rate: 0 samples"}},
                    // A NaN that passes the checksum: the frame is dropped and counted, the rest replayed (exit 0).
                    {"nan",
-                    edited(raw, [](std::string s) { return patch_data_frame(s, 5, 0, 0x7FC00000u); }),
+                    edited(raw, [](const std::string& s) { return patch_data_frame(s, 5, 0, 0x7FC00000u); }),
                     0,
                     {"non-finite frames          1", "samples missing            1"},
                     false,
                     {"replay", "IN", "--mask", "1080D", "--precision", "32", "--csv", "OUT", "--stats"}},
                    {"huge",
-                    edited(raw, [](std::string s) { return patch_data_frame(s, 5, 1, 0x7F800000u); }),
+                    edited(raw, [](const std::string& s) { return patch_data_frame(s, 5, 1, 0x7F800000u); }),
                     0,
                     {"non-finite frames          1", "samples missing            1"},
                     false,
@@ -306,24 +306,28 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
        },
        {
            {"truncated",
-            edited(log, [](std::string s) { return s.substr(0, 1000); }),
+            edited(log, [](const std::string& s) { return s.substr(0, 1000); }),
             1,
             {":23: expected a timestamp \"(SECONDS.FRACTION)\""}},
            {"empty", bytes(""), 1, {"empty file (0 bytes)"}},
            {"garbage", bytes(garbage(4096)), 1, {":1: expected a timestamp"}},
            {"nan",
-            edited(log, [](std::string s) { return replace(s, "(1700000000.000000)", "(nan)"); }),
+            edited(log, [](const std::string& s) { return replace(s, "(1700000000.000000)", "(nan)"); }),
             1,
             {":1: expected a timestamp"}},
            {"huge",
-            edited(log, [](std::string s) { return replace(s, "181#F9FFEAFFF3030300", "181#F9FFEAFFF30303000000"); }),
+            edited(log,
+                   [](const std::string& s) { return replace(s, "181#F9FFEAFFF3030300", "181#F9FFEAFFF30303000000"); }),
             1,
-            {":1:"}},
+            {":1: expected up to 8 data bytes as hex pairs"}},
            {"wrong type",
             [cap](const std::string& path) { fs::copy_file(cap, path); },
             1,
             {":1: expected a timestamp"}},
-           {"missing field", edited(log, [](std::string s) { return replace(s, "can0 181#", "181#"); }), 1, {":1:"}},
+           {"missing field",
+            edited(log, [](const std::string& s) { return replace(s, "can0 181#", "181#"); }),
+            1,
+            {":1: expected an interface name after the timestamp"}},
        }});
   r.push_back({"EuRoC CSV",
                [](const std::string& in, const std::string& out) {
@@ -331,30 +335,30 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                },
                {
                    {"truncated",
-                    edited(csv, [](std::string s) { return s.substr(0, 2000); }),
+                    edited(csv, [](const std::string& s) { return s.substr(0, 2000); }),
                     1,
                     {"missing value (expected 7 comma-separated columns)"}},
                    {"empty", bytes(""), 1, {"0 samples"}},
                    {"garbage", bytes(garbage(4096)), 1, {"line 1, column "}},
                    {"nan",
-                    edited(csv, [](std::string s) { return replace_line(s, 3, "10000000,nan,0,0,0,0,9.8"); }),
+                    edited(csv, [](const std::string& s) { return replace_line(s, 3, "10000000,nan,0,0,0,0,9.8"); }),
                     1,
                     {"line 3, column 2: expected a finite number, got 'nan'"}},
                    {"huge",
-                    edited(csv, [](std::string s) { return replace_line(s, 3, "10000000,1e999,0,0,0,0,9.8"); }),
+                    edited(csv, [](const std::string& s) { return replace_line(s, 3, "10000000,1e999,0,0,0,0,9.8"); }),
                     1,
                     {"line 3, column 2: expected a finite number, got '1e999'"}},
                    {"wrong type",
-                    edited(csv, [](std::string s) { return replace_line(s, 3, "10000000,x,0,0,0,0,9.8"); }),
+                    edited(csv, [](const std::string& s) { return replace_line(s, 3, "10000000,x,0,0,0,0,9.8"); }),
                     1,
                     {"line 3, column 2: expected a finite number, got 'x'"}},
                    // Seconds where nanoseconds belong.
                    {"wrong unit",
-                    edited(csv, [](std::string s) { return replace_line(s, 2, "0.0,0,0,0,0,0,9.8"); }),
+                    edited(csv, [](const std::string& s) { return replace_line(s, 2, "0.0,0,0,0,0,0,9.8"); }),
                     1,
                     {"line 2, column 1: expected an integer timestamp in ns, got '0.0'"}},
                    {"missing field",
-                    edited(csv, [](std::string s) { return replace(s, ",a_RS_S_z [m s^-2]", ""); }),
+                    edited(csv, [](const std::string& s) { return replace(s, ",a_RS_S_z [m s^-2]", ""); }),
                     1,
                     {"line 1: header lacks column 'a_RS_S_z'"}},
                }});
@@ -364,30 +368,30 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                },
                {
                    {"truncated",
-                    edited(acc, [](std::string s) { return s.substr(0, 777); }),
+                    edited(acc, [](const std::string& s) { return s.substr(0, 777); }),
                     1,
                     {"line 16, column 4 (z): expected a number, got 'end of line'"}},
                    {"empty", bytes(""), 1, {"ends after line 0 while", "continues at line 1"}},
                    {"garbage", bytes(garbage(4096)), 1, {"line 1, column 1 (t): expected a number"}},
                    {"nan",
-                    edited(acc, [](std::string s) { return replace_line(s, 3, "0.02 nan 0 9.8"); }),
+                    edited(acc, [](const std::string& s) { return replace_line(s, 3, "0.02 nan 0 9.8"); }),
                     1,
                     {"line 3, column 2: expected a finite number"}},
                    {"huge",
-                    edited(acc, [](std::string s) { return replace_line(s, 3, "0.02 1e999 0 9.8"); }),
+                    edited(acc, [](const std::string& s) { return replace_line(s, 3, "0.02 1e999 0 9.8"); }),
                     1,
                     {"line 3, column 2 (x): expected a number, got '1e999'"}},
                    {"wrong type",
-                    edited(acc, [](std::string s) { return replace_line(s, 3, "0.02 x 0 9.8"); }),
+                    edited(acc, [](const std::string& s) { return replace_line(s, 3, "0.02 x 0 9.8"); }),
                     1,
                     {"line 3, column 2 (x): expected a number, got 'x'"}},
                    // Milliseconds where seconds belong: the gyroscope file's rows no longer match.
                    {"wrong unit",
-                    edited(acc, [](std::string s) { return replace_line(s, 3, "20 0 0 9.8"); }),
+                    edited(acc, [](const std::string& s) { return replace_line(s, 3, "20 0 0 9.8"); }),
                     1,
                     {"timestamps differ"}},
                    {"missing field",
-                    edited(acc, [](std::string s) { return replace_line(s, 3, "0.02 0 9.8"); }),
+                    edited(acc, [](const std::string& s) { return replace_line(s, 3, "0.02 0 9.8"); }),
                     1,
                     {"line 3, column 4 (z): expected a number, got 'end of line'"}},
                }});
@@ -397,29 +401,29 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                },
                {
                    {"truncated",
-                    edited(cal, [](std::string s) { return s.substr(0, 120); }),
+                    edited(cal, [](const std::string& s) { return s.substr(0, 120); }),
                     1,
                     {":6:3: accelerometer: expected a map with raw_unit, output_unit, T, K, b"}},
                    {"empty", bytes(""), 1, {"expected a YAML map at the top level (an imurt calibration file)"}},
                    {"garbage", bytes(garbage(4096)), 1, {"not valid YAML"}},
                    {"nan",
-                    edited(cal, [](std::string s) { return replace(s, "K: [1, 1, 1]", "K: [1, .nan, 1]"); }),
+                    edited(cal, [](const std::string& s) { return replace(s, "K: [1, 1, 1]", "K: [1, .nan, 1]"); }),
                     1,
                     {":9:10: accelerometer.K[1]: expected a finite number, got '.nan'"}},
                    {"huge",
-                    edited(cal, [](std::string s) { return replace(s, "K: [1, 1, 1]", "K: [1, 1e300, 1]"); }),
+                    edited(cal, [](const std::string& s) { return replace(s, "K: [1, 1, 1]", "K: [1, 1e300, 1]"); }),
                     1,
                     {"accelerometer.T: T K is singular or ill-conditioned"}},
                    {"wrong type",
-                    edited(cal, [](std::string s) { return replace(s, "K: [1, 1, 1]", "K: [1, one, 1]"); }),
+                    edited(cal, [](const std::string& s) { return replace(s, "K: [1, 1, 1]", "K: [1, one, 1]"); }),
                     1,
                     {":9:10: accelerometer.K[1]: expected a number, got 'one'"}},
                    {"wrong unit",
-                    edited(cal, [](std::string s) { return replace(s, "raw_unit: m/s^2", "raw_unit: rad/s"); }),
+                    edited(cal, [](const std::string& s) { return replace(s, "raw_unit: m/s^2", "raw_unit: rad/s"); }),
                     1,
                     {":6:3: accelerometer.raw_unit: 'rad/s' is not a"}},
                    {"missing field",
-                    edited(cal, [](std::string s) { return replace(s, "  b: [0, 0, 0]\n", ""); }),
+                    edited(cal, [](const std::string& s) { return replace(s, "  b: [0, 0, 0]\n", ""); }),
                     1,
                     {":6:3: accelerometer.b: missing, expected a sequence of 3 numbers"}},
                }});
@@ -623,19 +627,19 @@ std::vector<std::string> invalid_values(const FlagSpec& f, bool integer) {
       i = static_cast<std::size_t>(e - f.check.c_str());
     }
     EXPECT_FALSE(set.empty()) << f.name << " " << f.check;
-    v.push_back("-1");
-    if (std::find(set.begin(), set.end(), 0.0) == set.end()) v.push_back("0");
+    v.emplace_back("-1");
+    if (std::find(set.begin(), set.end(), 0.0) == set.end()) v.emplace_back("0");
     if (!set.empty()) v.push_back(text_of(*std::max_element(set.begin(), set.end()) + 1));
-    v.push_back("1.5");
+    v.emplace_back("1.5");
     return v;
   }
   double lo = 0, hi = 0;
   EXPECT_TRUE(bounds(f.check, lo, hi)) << f.name << " " << f.check;
-  if (lo > 0) v.push_back("0");
+  if (lo > 0) v.emplace_back("0");
   v.push_back(lo >= 0 ? "-1" : text_of(lo - 1));
   if (lo > 0 && lo != 1 && !integer) v.push_back(text_of(lo / 2));
   v.push_back(text_of(hi * 10 + 1));
-  v.push_back("-1e309");
+  v.emplace_back("-1e309");
   if (integer) v.push_back(text_of(std::max(lo, 0.0) + 1.5));
   return v;
 }
@@ -707,11 +711,15 @@ TEST_F(Catalogue, EveryNumericFlagRefusesTheInvalidClassesNamingTheFlagAndTheRan
         args.insert(args.end(), c.context.begin(), c.context.end());
         args.push_back(f.name + "=" + v);
         const RunResult r = c.daemon ? run_exe(IMURTD, args) : imurt(args);
-        SCOPED_TRACE(name + " " + f.name + "=" + v + ": " + r.output);
+        std::string trace = name;
+        trace.append(" ").append(f.name).append("=").append(v).append(": ").append(r.output);
+        SCOPED_TRACE(trace);
         EXPECT_EQ(r.exit_code, 2);
         // "imurt sim: error: --rate 'nan': expected a rate in Hz in [0.1, 10000] (imurt sim --help)"
         const std::string line = first_line(r.output);
-        EXPECT_EQ(line.rfind(name + ": error: " + f.name + " '" + v + "': expected ", 0), 0u);
+        std::string want = name;
+        want.append(": error: ").append(f.name).append(" '").append(v).append("': expected ");
+        EXPECT_EQ(line.rfind(want, 0), 0u);
         const std::string range = f.check.substr(f.check.find(f.check.find('[') != std::string::npos ? "[" : "one of"));
         EXPECT_NE(line.find(range), std::string::npos) << "no '" << range << "'";
         EXPECT_NE(line.find("(" + name + " --help)"), std::string::npos);

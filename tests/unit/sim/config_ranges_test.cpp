@@ -23,7 +23,7 @@ bool numeric(const std::string& s) {
 }
 
 // Every numeric scalar of n, with its key path as the errors spell it ("acc.T[0][1]", "device.valid_rates[2]").
-void leaves(YAML::Node n, const std::string& key, const std::function<void(YAML::Node, const std::string&)>& f) {
+void leaves(YAML::Node n, const std::string& key, const std::function<void(YAML::Node&, const std::string&)>& f) {
   if (n.IsMap()) {
     for (auto it = n.begin(); it != n.end(); ++it)
       leaves(it->second, key.empty() ? it->first.as<std::string>() : key + "." + it->first.as<std::string>(), f);
@@ -41,14 +41,14 @@ TEST(SimConfigRanges, EveryNumericKeyRefusesNonFiniteHugeAndWordsNamingTheKey) {
   with_bi.acc.bias_instability.push_back({1e-4, 50});  // so that B and tau are leaves too
   const std::string base = to_yaml(with_bi);
   std::vector<std::string> keys;
-  leaves(YAML::Load(base), "", [&](YAML::Node, const std::string& key) { keys.push_back(key); });
+  leaves(YAML::Load(base), "", [&](const YAML::Node&, const std::string& key) { keys.push_back(key); });
   ASSERT_GT(keys.size(), 60u);
   int cases = 0;
   for (std::size_t k = 0; k < keys.size(); ++k) {
     for (const char* bad : {".nan", ".inf", "-.inf", "1e300", "-1e300", "abc"}) {
       YAML::Node doc = YAML::Load(base);
       std::size_t i = 0;
-      leaves(doc, "", [&](YAML::Node n, const std::string&) {
+      leaves(doc, "", [&](YAML::Node& n, const std::string&) {
         if (i++ == k) n = bad;
       });
       YAML::Emitter e;
