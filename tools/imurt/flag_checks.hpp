@@ -18,7 +18,7 @@ namespace imurt::cli {
 /// Bounds several commands share.
 inline constexpr double kMaxDurationS = 1e8;    ///< --duration, s (about 3 years; 0: until Ctrl-C)
 inline constexpr double kMaxGyroScale16 = 1e5;  ///< --gyro-scale16 (the sources say 100 or 1000)
-inline constexpr long long kMaxCpu = 1023;      ///< --cpu: the last CPU a cpu_set_t holds
+inline constexpr long long kMaxCpu = 4095;      ///< --cpu, as the daemon's key: a CPU the machine lacks is explained
 /// --g: a site gravity (the surface of the Earth spans 9.76-9.84 m/s^2); not 1 (g units) nor 0.
 inline constexpr text::NumberRange kSiteGravity{9.7, 9.9, "a site gravity in m/s^2"};
 

@@ -30,7 +30,7 @@ TEST(DaemonConfigRanges, EveryNumericKeyRefusesTheInvalidClassesNamingTheKey) {
       {"imus[0].rate", imu + "rate: ", "\n", "100", {"0", "1001", "1.5"}},
       {"imus[0].baud", imu + "baud: ", "\n", "921600", {"0", "115201", "1.5"}},
       {"imus[0].rt_priority", imu + "rt_priority: ", "\n", "0", {"100", "1.5"}},
-      {"imus[0].cpu", imu + "cpu: ", "\n", "-1", {"-2", "1024", "1.5"}},
+      {"imus[0].cpu", imu + "cpu: ", "\n", "-1", {"-2", "4096", "1.5"}},
       {"imus[0].threads", imu + "threads: ", "\n", "2", {"0", "3", "1.5"}},
       {"imus[0].read_period_ms", imu + "read_period_ms: ", "\n", "0", {"101", "1.5"}},
       {"imus[0].noise.gyro[0]", imu + "noise: {gyro: [", ", 1e-4, 1e-4" + noise_tail, "1e-4", {"0", "2"}},

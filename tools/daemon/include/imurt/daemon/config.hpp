@@ -20,7 +20,7 @@ namespace imurt::daemon {
 /// line and column, the value and the range (docs/daemon.md, "Configuration").
 inline constexpr text::NumberRange kRateHz{1, 1000, "a stream rate in Hz"};
 inline constexpr text::NumberRange kRtPriority{0, 99, "a SCHED_FIFO priority (0: normal scheduling)"};
-inline constexpr text::NumberRange kCpu{-1, 1023, "a CPU number (-1: none)"};
+inline constexpr text::NumberRange kCpu{-1, 4095, "a CPU number (-1: none)"};
 inline constexpr text::NumberRange kThreads{1, 2, "a thread count"};
 inline constexpr text::NumberRange kReadPeriodMs{0, 100, "a read period in ms (0: every frame)"};
 inline constexpr text::NumberRange kGyroNoise{1e-9, 1, "a white-noise density in rad/s/sqrt(Hz)"};
