@@ -74,6 +74,23 @@ Expected<YamlReader> YamlReader::load_file(const std::string& path) {
   return load_string(text, path);
 }
 
+namespace {
+// yaml-cpp quotes the offending byte ("unknown escape character: \xE7"): a binary file's bytes are escaped, so that
+// a message never carries control characters (or terminal escapes) to the user's terminal.
+std::string printable(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7F) {
+      out += c;
+    } else {
+      out += format("\\x%02X", u);
+    }
+  }
+  return out;
+}
+}  // namespace
+
 Expected<YamlReader> YamlReader::load_string(const std::string& text, std::string source) {
   YAML::Node root;
   try {
@@ -81,7 +98,7 @@ Expected<YamlReader> YamlReader::load_string(const std::string& text, std::strin
   } catch (const YAML::Exception& e) {
     const std::string at =
         e.mark.line < 0 ? source : format("%s:%d:%d", source.c_str(), e.mark.line + 1, e.mark.column + 1);
-    return imurt::fail(at + ": not valid YAML: " + e.msg);
+    return imurt::fail(at + ": not valid YAML: " + printable(e.msg));
   } catch (const std::exception& e) {
     return imurt::fail(source + ": not valid YAML: " + e.what());
   }

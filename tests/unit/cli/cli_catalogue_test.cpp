@@ -503,6 +503,15 @@ TEST_F(Catalogue, ReadersRefuseBadFilesNamingThemAndDestroyNothing) {
         EXPECT_TRUE(content(out) == "old\n") << "a failed run replaced its output";
       }
       for (const std::string& s : c.says) EXPECT_NE(r.output.find(s), std::string::npos) << "no '" << s << "'";
+      // A binary file's bytes never reach the terminal raw (control characters, escapes). The text readers of
+      // calib/readers still quote the token as read: not asserted for them (docs/reliability.md).
+      if (rd.name != "EuRoC CSV" && rd.name != "imu_tk text") {
+        const bool printable = std::all_of(r.output.begin(), r.output.end(), [](char ch) {
+          const auto u = static_cast<unsigned char>(ch);
+          return ch == '\n' || (u >= 0x20 && u < 0x7F);
+        });
+        EXPECT_TRUE(printable) << "a byte that is no printable ASCII in the message";
+      }
       if (!before.empty()) {
         EXPECT_TRUE(content(in) == before) << "the input changed";
       }
