@@ -10,8 +10,10 @@
 
 #include "cli_options.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "imurt/allan/analysis.hpp"
 #include "input_file.hpp"
+#include "options.hpp"
 
 namespace imurt::cli {
 namespace {
@@ -121,13 +123,14 @@ void register_allan(CLI::App& app) {
   cmd->add_option("INPUT", a->input, "recording: capture or raw LPBUS dump, EuRoC CSV, or the imu_tk acc file")
       ->required();
   cmd->add_option("--gyr", a->gyr_input, "imu_tk only: the gyroscope file");
-  cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)");
-  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")->check(CLI::IsMember({16, 32}));
+  cmd->add_option("--mask", a->mask, "raw LPBUS dumps: transmit mask, hex (e.g. 1080D)")->check(transmit_mask());
+  cmd->add_option("--precision", a->precision, "raw LPBUS dumps: 16 or 32")
+      ->check(integer_one_of({16, 32}, "a data precision in bits"));
   cmd->add_option("--angles", a->angles, "raw LPBUS dumps: gyro unit deg or rad (default deg, the power-up unit)")
       ->check(CLI::IsMember({"deg", "rad"}));
   cmd->add_option("--rate", a->rate,
                   "sample rate, Hz (default: a capture's header, else the mean step of the first seconds)")
-      ->check(CLI::Range(1e-3, 1e6));
+      ->check(number_in(1e-3, 1e6, "a sample rate in Hz"));
   cmd->add_option("--format", a->format, "capture | euroc | imu_tk (default: guessed)");
   cmd->add_option("-o,--out-dir", a->out_dir,
                   "write allan.yaml, allan.csv, allan.svg, imu.yaml (Kalibr), imu_utils.yaml into DIR");
@@ -139,17 +142,17 @@ void register_allan(CLI::App& app) {
   cmd->add_option("--rostopic", a->rostopic, "rostopic for the Kalibr file")->capture_default_str();
   cmd->add_option("--name", a->name, "name for the imu_utils file")->capture_default_str();
   cmd->add_option("--points-per-decade", a->points_per_decade, "tau grid density")
-      ->check(CLI::Range(1, 1000))
+      ->check(integer_in(1, 1000, "a tau grid density"))
       ->capture_default_str();
   cmd->add_option("--confidence", a->confidence, "two-sided confidence of the intervals")
-      ->check(CLI::Range(0.5, 0.999))
+      ->check(number_in(0.5, 0.999, "a confidence"))
       ->capture_default_str();
   cmd->add_option("--max-tau-fraction", a->max_tau_fraction, "largest tau as a fraction of the record")
-      ->check(CLI::Range(0.01, 0.5))
+      ->check(number_in(0.01, 0.5, "a fraction of the record"))
       ->capture_default_str();
   cmd->add_option("--fit-tau-min", a->fit_tau_min,
                   "s: fit only taus above this (e.g. skip an anti-alias filter's region)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_in(0, 1e6, "seconds"));
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] { run(*a); });
 }

@@ -74,6 +74,23 @@ Expected<YamlReader> YamlReader::load_file(const std::string& path) {
   return load_string(text, path);
 }
 
+namespace {
+// yaml-cpp quotes the offending byte ("unknown escape character: \xE7"): a binary file's bytes are escaped, so that
+// a message never carries control characters (or terminal escapes) to the user's terminal.
+std::string printable(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7F) {
+      out += c;
+    } else {
+      out += format("\\x%02X", u);
+    }
+  }
+  return out;
+}
+}  // namespace
+
 Expected<YamlReader> YamlReader::load_string(const std::string& text, std::string source) {
   YAML::Node root;
   try {
@@ -81,7 +98,7 @@ Expected<YamlReader> YamlReader::load_string(const std::string& text, std::strin
   } catch (const YAML::Exception& e) {
     const std::string at =
         e.mark.line < 0 ? source : format("%s:%d:%d", source.c_str(), e.mark.line + 1, e.mark.column + 1);
-    return imurt::fail(at + ": not valid YAML: " + e.msg);
+    return imurt::fail(at + ": not valid YAML: " + printable(e.msg));
   } catch (const std::exception& e) {
     return imurt::fail(source + ": not valid YAML: " + e.what());
   }
@@ -117,6 +134,26 @@ Expected<std::uint64_t> YamlReader::unsigned_integer(const YAML::Node& n, const 
   if (!v || *v > max)
     return fail(n, key, "expected an unsigned integer <= " + std::to_string(max) + ", got '" + n.Scalar() + "'");
   return *v;
+}
+
+Expected<double> YamlReader::number_in(const YAML::Node& n, const std::string& key, const NumberRange& r) const {
+  if (!n.IsScalar()) return fail(n, key, std::string("expected ") + r.what + " in " + range_text(r.lo, r.hi));
+  const auto v = parse_float(n.Scalar());
+  if (!v || !r.contains(*v)) return fail(n, key, out_of_range(n.Scalar(), r));
+  return *v;
+}
+
+Expected<std::int64_t> YamlReader::integer_in(const YAML::Node& n, const std::string& key, const NumberRange& r) const {
+  if (!n.IsScalar()) return fail(n, key, std::string("expected ") + r.what + " in " + range_text(r.lo, r.hi));
+  std::string_view s = n.Scalar();
+  const bool negative = !s.empty() && s[0] == '-';
+  if (!s.empty() && (s[0] == '-' || s[0] == '+')) s.remove_prefix(1);
+  const auto u = parse_unsigned(s);
+  constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  if (!u || *u > kMax) return fail(n, key, out_of_range(n.Scalar(), r));
+  const std::int64_t v = negative ? -static_cast<std::int64_t>(*u) : static_cast<std::int64_t>(*u);
+  if (!r.contains(static_cast<double>(v))) return fail(n, key, out_of_range(n.Scalar(), r));
+  return v;
 }
 
 Expected<bool> YamlReader::boolean(const YAML::Node& n, const std::string& key) const {
@@ -193,6 +230,11 @@ YamlField YamlReader::number_field(std::string name, double& out, std::string re
   return {std::move(name),
           [this, &out](const YAML::Node& v, const std::string& key) { return into(out, number(v, key)); },
           std::move(required)};
+}
+
+YamlField YamlReader::number_field(std::string name, double& out, const NumberRange& r) const {
+  return {std::move(name),
+          [this, &out, r](const YAML::Node& v, const std::string& key) { return into(out, number_in(v, key, r)); }};
 }
 
 YamlField YamlReader::string_field(std::string name, std::string& out, std::string required) const {
