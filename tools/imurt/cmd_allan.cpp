@@ -22,7 +22,7 @@ struct AllanArgs {
   std::string input, gyr_input, format, out_dir, plot, kalibr, imu_utils, csv, result, rostopic = "/imu0", name = "imu";
   double rate = 0, confidence = 0.95, max_tau_fraction = 0.1, fit_tau_min = 0;
   int points_per_decade = 10;
-  bool quiet = false;
+  bool quiet = false, allow_motion = false;
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -81,6 +81,24 @@ void run(const AllanArgs& a) {
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!analysed) fail(analysed.error().message);
   const allan::AllanResult& r = *analysed;
+  // Rule 7: an Allan curve of a moving sensor is not its noise (docs/allan.md, "Motion").
+  if (r.motion.moving > 0) {
+    char span[96];
+    std::snprintf(span, sizeof span, "in %llu of %llu s (t = %.0f..%.0f s); largest: ",
+                  static_cast<unsigned long long>(r.motion.moving), static_cast<unsigned long long>(r.motion.windows),
+                  r.motion.first_s, r.motion.last_s);
+    if (!a.allow_motion)
+      fail(a.input + ": the sensor moved " + span + r.motion.what +
+           ": an Allan curve of a moving sensor is not its noise; record it still (or cut the moving part), or give "
+           "--allow-motion");
+    std::fprintf(stderr, "imurt allan: warning: %s: the sensor moved %s%s (--allow-motion: analysed anyway)\n",
+                 a.input.c_str(), span, r.motion.what.c_str());
+  }
+  if (r.time_repeats > 0)
+    std::fprintf(stderr,
+                 "imurt allan: warning: %s: %llu timestamps repeat the previous one (times printed coarser than the "
+                 "sample period): accepted, the rate is the mean step (%.6g Hz)\n",
+                 a.input.c_str(), static_cast<unsigned long long>(r.time_repeats), 1.0 / r.dt);
 
   std::string result = a.result, csv = a.csv, plot = a.plot, kalibr = a.kalibr, imu_utils = a.imu_utils;
   if (!a.out_dir.empty()) {
@@ -151,6 +169,8 @@ void register_allan(CLI::App& app) {
                   "s: fit only taus above this (e.g. skip an anti-alias filter's region)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
+  cmd->add_flag("--allow-motion", a->allow_motion,
+                "analyse a recording in which the sensor moved (default: an error; its curve is not the noise)");
   cmd->callback([a] { run(*a); });
 }
 

@@ -265,6 +265,12 @@ AxisFit fit_axis(AllanCurve& curve, int ax, const FitConfig& cfg) {
         "(record %.4g s); record several hours. Upper bound (%.1f%%): see 'upper'",
         last.tau, static_cast<double>(curve.samples) * curve.dt, one_sided * 100.0);
   }
+  // Any other term present but not determinable (N on a record of a few seconds): its interval's upper end bounds
+  // it, so that every output can say "not determinable" with a bound and never write a 0 (rule 7).
+  for (const Term t : {kTermQ, kTermN, kTermR}) {
+    ParamEstimate& pe = f.p[t];
+    if (pe.present && !pe.determinable && pe.upper == 0) pe.upper = pe.hi;
+  }
   ParamEstimate& b = f.p[kTermB];
   if (!b.determinable) {
     double lowest = std::numeric_limits<double>::infinity();

@@ -240,7 +240,101 @@ bool all_finite(const TriadCalibration& t) {
   return true;
 }
 
+double condition_of(const Eigen::Matrix3d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m);
+  const Eigen::Vector3d sv = svd.singularValues();  // NOLINT(performance-unnecessary-copy-initialization)
+  return sv(2) > 0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
+}
+
+// SI units per raw unit of a triad's raw input (0: counts, unknown).
+double si_per_raw(RawUnit u) {
+  switch (u) {
+    case RawUnit::kCount:
+      return 0;
+    case RawUnit::kG:
+      return kStandardGravity;
+    case RawUnit::kDegPerSecond:
+      return kDegToRad;
+    default:
+      return 1;
+  }
+}
+
+bool near(double x, double target) {
+  return std::abs(x / target - 1.0) < 0.1;
+}
+
+// The likely mistake behind a scale K (SI per SI) far from 1.
+std::string scale_hint(double k, bool is_gyro, RawUnit raw) {
+  const char* unit = to_string(raw);
+  if (!is_gyro && near(k, 1.0 / kStandardGravity))
+    return std::string(": K is 1/9.81 of what raw_unit '") + unit +
+           "' implies: g and m/s^2 mixed up (raw data in m/s^2 labelled g, or K converting the wrong way)";
+  if (!is_gyro && near(k, kStandardGravity))
+    return std::string(": K is 9.81 times what raw_unit '") + unit + "' implies: the raw data is probably in g";
+  if (is_gyro && near(k, kDegToRad))
+    return std::string(": K is 1/57.3 of what raw_unit '") + unit + "' implies: the raw data is probably in deg/s";
+  if (is_gyro && near(k, 1.0 / kDegToRad))
+    return std::string(": K is 57.3 times what raw_unit '") + unit + "' implies: the raw data is probably in rad/s";
+  for (const double f : {2.0, 4.0, 8.0, 0.5, 0.25, 0.125})
+    if (near(k, f))
+      return text::format(": a factor of %g: the device's range setting differs from the one the data was decoded "
+                          "with",
+                          f);
+  return ": not a sensor's scale factor (MEMS: within a few percent of 1)";
+}
+
+// Rule 5: values a real sensor cannot have (the limits are in the header).
+Status check_physics(const TriadCalibration& t, bool is_gyro, const std::string& field) {
+  const double ct = condition_of(t.model.T);
+  if (!(ct <= kMaxMisalignmentCondition))
+    return fail(text::format("%s.T: near-singular misalignment (condition number %.3g, expected <= %g: a real IMU's "
+                             "axes are orthogonal to a degree or two)",
+                             field.c_str(), ct, kMaxMisalignmentCondition));
+  const double si = si_per_raw(t.raw_unit);
+  if (si == 0) return {};  // counts: scale unknown
+  for (int i = 0; i < 3; ++i) {
+    const double k = std::abs(t.model.K(i)) / si;
+    if (k < kScaleMin || k > kScaleMax)
+      return fail(text::format("%s.K: scale K[%d] = %.6g %s per %s is %.4g, expected %g..%g", field.c_str(), i,
+                               t.model.K(i), is_gyro ? "rad/s" : "m/s^2", to_string(t.raw_unit), k, kScaleMin,
+                               kScaleMax) +
+                  scale_hint(k, is_gyro, t.raw_unit));
+  }
+  const double full = is_gyro ? kGyrFullScaleRadS : kAccFullScaleMps2;
+  for (int i = 0; i < 3; ++i) {
+    const double b = std::abs(t.model.b(i)) * si;
+    if (b > full) {
+      std::string hint;
+      if (!is_gyro && t.raw_unit == RawUnit::kG && std::abs(t.model.b(i)) <= kAccFullScaleMps2)
+        hint = ": if b is in m/s^2, raw_unit should be m/s^2";
+      if (is_gyro && t.raw_unit == RawUnit::kRadPerSecond && std::abs(t.model.b(i)) * kDegToRad <= full)
+        hint = ": b looks like deg/s (raw_unit deg/s)";
+      return fail(text::format("%s.b: bias b[%d] = %.6g %s is %.4g %s, beyond the sensor's full scale of %.4g %s "
+                               "(+-%s)",
+                               field.c_str(), i, t.model.b(i), to_string(t.raw_unit), b, is_gyro ? "rad/s" : "m/s^2",
+                               full, is_gyro ? "rad/s" : "m/s^2", is_gyro ? "2000 deg/s" : "16 g") +
+                  hint);
+    }
+  }
+  return {};
+}
+
 }  // namespace
+
+Status check_site_gravity(double g) {
+  if (std::isfinite(g) && g >= kSiteGravityMin && g <= kSiteGravityMax) return {};
+  std::string hint;
+  if (std::isfinite(g)) {
+    if (near(g, 1.0)) hint = ": that is 1 g; give m/s^2 (e.g. 9.81)";
+    else if (near(g, 32.174)) hint = ": that looks like ft/s^2; give m/s^2 (32.17 ft/s^2 = 9.81 m/s^2)";
+    else if (near(g, 980.665)) hint = ": that looks like cm/s^2 (Gal); give m/s^2";
+    else if (near(g, 9.80665)) hint = ": no place on the Earth's surface has it";
+  }
+  return fail(text::format("%g m/s^2 is not a site gravity (expected %g..%g m/s^2)", g, kSiteGravityMin,
+                           kSiteGravityMax) +
+              hint);
+}
 
 namespace {
 constexpr EnumNames<RawUnit, 5> kRawUnitNames{{{RawUnit::kCount, "count"},
@@ -294,6 +388,7 @@ Status validate_triad(const TriadCalibration& t, bool is_gyro, const std::string
                   std::to_string(i) + "][" + std::to_string(i) + "] = " + std::to_string(t.model.T(i, i)));
     if (t.model.K(i) == 0.0) return fail(field + ".K: scale K[" + std::to_string(i) + "] is 0 (expected nonzero)");
   }
+  if (Status p = check_physics(t, is_gyro, field); !p) return p;
   const Eigen::Matrix3d tk = t.model.T * t.model.K.asDiagonal();
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(tk);
   // A copy: a reference into the SVD trips g++ 12's -Wmaybe-uninitialized.

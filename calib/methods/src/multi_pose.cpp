@@ -22,7 +22,7 @@ using detail::fmt;
 
 // Fails, saying why, when the recording cannot be calibrated.
 Status check_inputs(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& acc,
-                    const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt) {
+                    const std::vector<Eigen::Vector3d>& gyr, const MultiPoseOptions& opt, MultiPoseResult& res) {
   if (acc.size() != t.size() || gyr.size() != t.size())
     return fail("acc, gyro and time must have the same number of samples (got " + std::to_string(acc.size()) + ", " +
                 std::to_string(gyr.size()) + ", " + std::to_string(t.size()) + ")");
@@ -31,10 +31,17 @@ Status check_inputs(const std::vector<double>& t, const std::vector<Eigen::Vecto
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (!acc[i].allFinite() || !gyr[i].allFinite() || !std::isfinite(t[i]))
       return fail("sample " + std::to_string(i) + " holds a non-finite value");
-    if (i > 0 && !(t[i] > t[i - 1]))
-      return fail(fmt("timestamps must increase: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i),
+    // Rule 8: a repeated time (printed coarser than the period) is taken as it is, as imu_tk takes it (a step of 0,
+    // then one of two periods: the integrated angle is the same); only a step back is refused.
+    if (i > 0 && t[i] < t[i - 1])
+      return fail(fmt("time goes backwards: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i),
                       t[i], t[i - 1]));
+    if (i > 0 && t[i] == t[i - 1]) ++res.time_repeats;
   }
+  if (res.time_repeats > 0)
+    res.warnings.push_back(fmt("%.0f timestamps repeat the previous one (times printed coarser than the sample "
+                               "period): used as they are, as imu_tk does; --gyro-dt S integrates with a fixed step",
+                               static_cast<double>(res.time_repeats)));
   return {};
 }
 
@@ -69,6 +76,27 @@ Status initial_static_interval(const std::vector<double>& t, const std::vector<d
   return {};
 }
 
+// Reference mode: the result is written but the command fails (MultiPoseResult::untrusted).
+void untrusted(MultiPoseResult& res, const std::string& why) {
+  res.warnings.push_back(why + ": imu_tk would take this result; written, but not to be trusted");
+  if (res.untrusted.empty()) res.untrusted = why;
+}
+
+// Rule 7: residuals far above the sensor's noise are a model that does not fit (a pose that moved, the wrong file,
+// a gyro that saturated): the default mode fails, the reference mode warns.
+Status noise_check(MultiPoseResult& res, const char* triad, const TriadFit& fit, const MultiPoseOptions& opt,
+                   double floor) {
+  if (!(fit.noise_ratio > opt.max_noise_ratio) || !(fit.residuals.rms > floor)) return {};
+  const std::string why =
+      std::string(triad) +
+      fmt(" residuals are %.3g times the sensor's white noise (at most %.3g expected; RMS %.3g, above %.3g ",
+          fit.noise_ratio, opt.max_noise_ratio, fit.residuals.rms, floor) +
+      fit.residuals.unit + "): the model does not fit the recording (poses not still, a wrong file, saturation)";
+  if (!opt.reference_mode) return fail(why);
+  untrusted(res, why);
+  return {};
+}
+
 // CPU time of the calling thread since `start`, s.
 double thread_cpu_since(const timespec& start) {
   timespec now{};
@@ -91,7 +119,7 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
     return res;
   };
   // ---- input checks ----
-  res.status = check_inputs(t, acc, gyr, opt);
+  res.status = check_inputs(t, acc, gyr, opt, res);
   if (!res.status) return finish();
   const std::vector<double> stat = window_variance_norm(acc, opt.window);
   const auto t_detector = Clock::now();
@@ -118,10 +146,21 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   res.status = detail::search_thresholds({t, acc, stat, noise, init_var, bm, opt}, res, best);
   if (!res.status) return finish();
   const detail::AccPoses poses = detail::acc_result(best, t, acc, bm, opt, res);
+  res.acc.noise_ratio = detail::acc_noise_ratio(best, opt.gravity, init_var);
+  if (opt.reference_mode && !best.s.converged)
+    untrusted(res, "accelerometer solver did not converge in " + std::to_string(best.s.iterations) +
+                       " iterations (" + best.s.termination + ")");
+  res.status = noise_check(res, "accelerometer", res.acc, opt, kAccResidualFloor);
+  if (!res.status) return finish();
   // ---- gyroscope ----
   const auto t_acc = Clock::now();
   res.status = detail::gyro_stage({t, acc, gyr, opt, best, poses}, res);
   if (!res.status) return finish();
+  res.status = noise_check(res, "gyroscope", res.gyr, opt, kGyroResidualFloor);
+  if (!res.status) return finish();
+  res.notes.push_back(fmt("residual RMS / white noise: accelerometer %.3g, gyroscope %.3g (about 1 when the model "
+                          "fits; more than %.3g fails)",
+                          res.acc.noise_ratio, res.gyr.noise_ratio, opt.max_noise_ratio));
   using ms = std::chrono::duration<double, std::milli>;
   res.notes.push_back(fmt("time: detector %.1f ms, accelerometer %.1f ms, gyroscope %.1f ms",
                           ms(t_detector - t_start).count(), ms(t_acc - t_detector).count(),

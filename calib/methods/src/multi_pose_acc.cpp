@@ -49,7 +49,7 @@ class AccOutliers final : public OutlierProblem {
   }
   bool resolve() override {
     const AccSolve s2 = solve_acc(in_, g_, s_.p, max_iter_, &s_.drift);
-    if (!s2.ok) return false;
+    if (!s2.ok || !s2.converged) return false;
     s_ = s2;
     return true;
   }
@@ -396,6 +396,20 @@ Uncertainty acc_uncertainty(const AccInput& in, double g, const Vec9& p, const D
   if (!block_covariance(problem, blocks, static_cast<Eigen::Index>(names.size()), C, u)) return u;
   map_drift_covariance(C, sc, ds, knot_mean_weights(in.tau, in.t, in.weight), m, sigma2_out, u);
   return with_standard_deviations(u);
+}
+
+double acc_noise_ratio(const AccFit& fit, double g, const Eigen::Vector3d& init_var) {
+  const Vec9& p = fit.s.p;
+  // A still sensor's residual |g| - |T K (a - b)| per sample: the noise along gravity, K^2 var averaged over the
+  // axes (the attitudes vary); the pose means weighted by sqrt(n) have the same variance.
+  const double sigma2 = p.segment<3>(3).cwiseAbs2().dot(init_var) / 3.0;
+  if (!(sigma2 > 0) || fit.in.obs.empty()) return 0;
+  double ss = 0;
+  for (std::size_t i = 0; i < fit.in.obs.size(); ++i) {
+    const double r = fit.in.weight[i] * (g - apply_acc<double>(p.data(), debiased(fit.in, i, fit.s.drift)).norm());
+    ss += r * r;
+  }
+  return std::sqrt(ss / static_cast<double>(fit.in.obs.size()) / sigma2);
 }
 
 double relative_uncertainty(const Vec9& p, const Vec9& sd, double g) {

@@ -75,6 +75,10 @@ struct AccPoses {
   std::vector<Eigen::Vector3d> u;  // gravity direction of each pose (calibrated acc over the whole interval)
 };
 
+/// RMS of the fit's weighted residuals over the white noise of a still sensor along gravity (per sample, from
+/// init_var, the initial still interval's per-axis variance, raw units^2): ~1 for a model that fits.
+double acc_noise_ratio(const AccFit& fit, double g, const Eigen::Vector3d& init_var);
+
 /// The chosen fit into res (intervals, acc, acc_bias, warnings, notes); the poses' times and gravity directions.
 AccPoses acc_result(const AccFit& best, const std::vector<double>& t, const std::vector<Eigen::Vector3d>& acc,
                     const BiasModel& bm, const MultiPoseOptions& opt, MultiPoseResult& res);

@@ -98,6 +98,7 @@ void take_summary(const ceres::Solver::Summary& sum, SolveSummary& s) {
   s.final_cost = sum.final_cost;
   s.iterations = static_cast<int>(sum.iterations.size()) - 1;
   s.termination = sum.message;
+  s.converged = sum.termination_type == ceres::CONVERGENCE;
 }
 
 void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSummary& s,
@@ -108,6 +109,7 @@ void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSumm
   fit.initial_cost = s.initial_cost;
   fit.iterations = s.iterations;
   fit.termination = s.termination;
+  fit.converged = s.converged;
   fit.rejected = rejected;
   fit.condition_number = u.condition;
   fit.weakest_direction = u.weakest;

@@ -46,6 +46,7 @@ struct SolveSummary {
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
   std::string termination;
+  bool converged = false;  ///< Ceres reached its convergence tolerance (not the iteration limit)
 };
 /// Copies costs, iteration count and message from Ceres' summary (ok and p are the caller's).
 void take_summary(const ceres::Solver::Summary& sum, SolveSummary& s);

@@ -188,7 +188,7 @@ class GyroOutliers final : public OutlierProblem {
   void remove(const std::vector<std::size_t>& idx) override { erase_indices(pairs_, idx); }
   bool resolve() override {
     const SolveSummary g2 = solve_gyro(cx_.t, cx_.gyr, pairs_, s_.p, cx_.opt.gyro_dt, cx_.opt.max_iterations);
-    if (!g2.ok) return false;
+    if (!g2.ok || !g2.converged) return false;
     s_ = g2;
     return true;
   }
@@ -295,6 +295,28 @@ void propagate_acc_uncertainty(const GyroStage& cx, const std::vector<GyroPair>&
   }
 }
 
+// RMS of the rotation residuals |R^T u0 - u1| over what the noise explains: the gravity directions' noise (acc white
+// noise over each pose's samples) and the gyro's angle random walk over each rotation (its white noise, from the
+// initial still interval, integrated over the rotation's samples). ~1 for a model that fits.
+double gyro_noise_ratio(const GyroStage& cx, const std::vector<GyroPair>& pairs, const Vec9& pg,
+                        const Interval& init) {
+  const std::size_t n = cx.t.size();
+  const double dt = cx.opt.gyro_dt > 0 ? cx.opt.gyro_dt : (cx.t.back() - cx.t.front()) / static_cast<double>(n - 1);
+  const Eigen::Vector3d ka = cx.acc_fit.s.p.segment<3>(3);
+  const double sa2 = ka.cwiseAbs2().dot(interval_variance(cx.acc, init)) / 3.0;  // (m/s^2)^2 per sample
+  const double sg2 = pg.segment<3>(6).cwiseAbs2().dot(interval_variance(cx.gyr, init)) / 3.0;  // (rad/s)^2
+  const double g2 = cx.opt.gravity * cx.opt.gravity;
+  double ss = 0, expected = 0;
+  for (const auto& pr : pairs) {
+    ss += (integrate_scaled(cx.t, cx.gyr, pr, pg, cx.opt.gyro_dt).transpose() * pr.u0 - pr.u1).squaredNorm();
+    const auto n0 = static_cast<double>(cx.acc_fit.ivs[pr.pose0].size());
+    const auto n1 = static_cast<double>(cx.acc_fit.ivs[pr.pose0 + 1].size());
+    // Two directions across gravity: each unit vector's noise sa2 / (g^2 n), the rotation's sg2 dt^2 per step.
+    expected += 2.0 * (sa2 / g2 * (1.0 / n0 + 1.0 / n1) + sg2 * dt * dt * static_cast<double>(pr.last - pr.first));
+  }
+  return expected > 0 ? std::sqrt(ss / expected) : 0.0;
+}
+
 calib_file::ResidualStats gyro_residual_stats(const GyroStage& cx, const std::vector<GyroPair>& pairs,
                                               const SolveSummary& gs) {
   calib_file::ResidualStats rs;
@@ -318,6 +340,7 @@ calib_file::ResidualStats gyro_residual_stats(const GyroStage& cx, const std::ve
 Status gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
   const MultiPoseOptions& opt = cx.opt;
   const bool ref = opt.reference_mode;
+  if (opt.progress) opt.progress("gyroscope");
   const Eigen::Vector3d gyro_bias = interval_mean(cx.gyr, res.init_interval);
   std::vector<std::size_t> small_turns;
   std::vector<GyroPair> pairs = rotation_pairs(cx, gyro_bias, small_turns);
@@ -337,6 +360,13 @@ Status gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
     return fail("gyroscope solver failed (" + gs.termination + ")" +
                 (ref ? ": check the initial gyro scale guess, or run without --reference-mode (data-derived start)"
                      : ": too few or too similar rotations between static poses"));
+  if (!gs.converged) {
+    const std::string why = "gyroscope solver did not converge in " + std::to_string(gs.iterations) +
+                            " iterations (" + gs.termination + ")";
+    if (!ref) return fail(why + ": too few or too similar rotations between static poses");
+    res.warnings.push_back(why + ": imu_tk would take this result; written, but not to be trusted");
+    if (res.untrusted.empty()) res.untrusted = why;
+  }
   double gsigma2 = 0;
   Uncertainty gu = gyro_uncertainty(cx.t, cx.gyr, pairs, gs.p, opt.gyro_dt, gsigma2);
   if (!gu.ok && !ref)
@@ -353,6 +383,7 @@ Status gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
     res.gyr.std.b = (var / static_cast<double>(res.init_interval.size())).cwiseSqrt();
   }
   res.gyr.residuals = gyro_residual_stats(cx, pairs, gs);
+  res.gyr.noise_ratio = gyro_noise_ratio(cx, pairs, gs.p, res.init_interval);
   if (!rejected.empty())
     res.warnings.push_back("gyroscope: rejected " + std::to_string(rejected.size()) +
                            " outlier rotation(s) (from pose i to i+1, i = " + interval_list(rejected) + ")");

@@ -105,6 +105,11 @@ bool fit_threshold(const ThresholdSearch& cx, int k, ThresholdTrial& tr, AccFit&
     tr.note = "solver failed: " + fit.s.termination;
     return false;
   }
+  if (!fit.s.converged && !ref) {
+    tr.note = "solver did not converge in " + std::to_string(fit.s.iterations) + " iterations: " + fit.s.termination;
+    fail_detail = tr.note;
+    return false;
+  }
   double sigma2 = 0;
   fit.u = acc_uncertainty(fit.in, opt.gravity, fit.s.p, fit.s.drift, sigma2);
   score_trial(fit, ref, opt.gravity, tr, fail_detail);
@@ -137,6 +142,9 @@ Status search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit
   const bool ref = cx.opt.reference_mode;
   std::string fail_detail;
   for (int k = cx.opt.k_min; k <= cx.opt.k_max; ++k) {
+    if (cx.opt.progress)
+      cx.opt.progress("accelerometer: threshold k = " + std::to_string(k) + " (" + std::to_string(cx.opt.k_min) +
+                      ".." + std::to_string(cx.opt.k_max) + ")");
     ThresholdTrial tr;
     AccFit fit;
     const bool solved = fit_threshold(cx, k, tr, fit, fail_detail);

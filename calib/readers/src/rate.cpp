@@ -40,13 +40,28 @@ Expected<RateEstimate> RateEstimator::estimate() const {
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n_ / 2),
                    sorted.begin() + static_cast<std::ptrdiff_t>(n_));
   const Nanoseconds med = sorted[n_ / 2];
-  if (med <= 0 && resolution_ == 0) {
+  const auto repeats = static_cast<std::size_t>(
+      std::count(steps_.begin(), steps_.begin() + static_cast<std::ptrdiff_t>(n_), Nanoseconds{0}));
+  // Repeated times (1 % of the steps or more) are a clock printed coarser than the period: the steps around them
+  // are whole print counts, not periods, so only the mean over the window tells the period (as imu_utils takes it).
+  if ((med <= 0 || repeats * 100 >= n_) && resolution_ == 0) {
     // Times printed coarser than the period (a logger's ms at 1 kHz: steps of 0 and 1 ms) repeat: the mean step over
     // the window is still the period (docs/reliability.md, rule 8: non-decreasing times are accepted).
     if (t_last_ <= t_first_) return fail("the sample times do not advance");
     RateEstimate r;
-    r.rate_hz = static_cast<double>(n_) * 1e9 / static_cast<double>(t_last_ - t_first_);
+    const double span = static_cast<double>(t_last_ - t_first_);
+    r.rate_hz = static_cast<double>(n_) * 1e9 / span;
     r.steps = n_;
+    // Each end of the window is known to one print count (the smallest step that advances): a whole number of Hz
+    // within that is the rate.
+    Nanoseconds q = 0;
+    for (std::size_t i = 0; i < n_; ++i)
+      if (steps_[i] > 0 && (q == 0 || steps_[i] < q)) q = steps_[i];
+    const double whole = std::round(r.rate_hz);
+    if (whole >= 1 && std::abs(r.rate_hz - whole) <= r.rate_hz * 2.0 * static_cast<double>(q) / span) {
+      r.rate_hz = whole;
+      r.whole_hz = static_cast<std::uint32_t>(whole);
+    }
     return r;
   }
   // The steps of an even series: within one count of the median (a clock of `resolution_` counts a period that is

@@ -220,6 +220,7 @@ Status read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedS
     if (a.t < prev_t)
       return fail(opt.acc_path + ": line " + std::to_string(ra.line_no()) + ": time goes backwards (" +
                   std::to_string(a.t) + " s after " + std::to_string(prev_t) + " s)");
+    if (a.t == prev_t && st.time_repeats++ == 0) st.first_repeat_line = ra.line_no();
     prev_t = a.t;
     s.t_ns = seconds_to_ns(a.t);
     s.acc = {a.x, a.y, a.z};
@@ -328,6 +329,7 @@ Status read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSa
     if (ts < prev_t)
       return fail(opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" +
                   std::to_string(ts) + " ns after " + std::to_string(prev_t) + " ns)");
+    if (ts == prev_t && st.time_repeats++ == 0) st.first_repeat_line = r.line_no();
     prev_t = ts;
     s.t_ns = ts;
     const auto at = [&](Col k) { return v[static_cast<std::size_t>(idx[k])]; };

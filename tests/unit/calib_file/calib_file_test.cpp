@@ -239,12 +239,58 @@ TEST(CalibFile, RejectsSingularAndBadDiagonal) {
   // Rows 0 and 1 equal: singular.
   expect_rejected(
       replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 1, 0], [1, 1, 0], [0, 0, 1]]"),
-      {":8:3: accelerometer.T: T K is singular"});
+      {":8:3: accelerometer.T: near-singular misalignment (condition number inf"});
   expect_rejected(
       replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1.02, 0.001, 0], [0, 1, 0], [0, 0, 1]]"),
       {":8:3: accelerometer.T: diagonal must be 1"});
-  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0.99, 1e-12]"),
+  // Counts have no known scale (no plausibility range for K): T K's conditioning still catches a vanishing K.
+  expect_rejected(replace(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [1.01, 0.99, 1e-12]"), "raw_unit: m/s^2",
+                          "raw_unit: count"),
                   {"accelerometer.T", "condition number"});
+}
+
+// Rule 5 (docs/reliability.md): finite values that no sensor has are refused, naming the likely unit mistake.
+TEST(CalibFile, RejectsPhysicallyImplausibleValuesNamingTheLikelyMistake) {
+  // Gyro raw in deg/s but K written as if rad/s (1 instead of 0.01745): 57.3 times too large.
+  expect_rejected(replace(kValidYaml, "K: [0.0174532925199433, 0.0174532925199433, 0.0174532925199433]",
+                          "K: [1, 1, 1]"),
+                  {"gyroscope.K: scale K[0]", "expected 0.8..1.25", "57.3 times", "probably in rad/s"});
+  // Acc raw labelled m/s^2 with K 9.81: the data was in g.
+  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [9.80665, 9.80665, 9.80665]"),
+                  {"accelerometer.K: scale K[0]", "9.81 times", "probably in g"});
+  // A range setting mixed up: a factor of 2.
+  expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [2.01, 1.99, 2]"),
+                  {"accelerometer.K", "a factor of 2", "range setting"});
+  // A bias beyond +-16 g: a value the sensor could never have measured.
+  expect_rejected(replace(kValidYaml, "b: [0.1, -0.1, 0.05]", "b: [0.1, -0.1, 200]"),
+                  {"accelerometer.b: bias b[2] = 200", "beyond the sensor's full scale", "16 g"});
+  // A gyro bias of 3000 deg/s.
+  expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, 3000, -1]"),
+                  {"gyroscope.b: bias b[1] = 3000", "2000 deg/s"});
+  // A misalignment of 1.5 (condition number 4; a real IMU's off-diagonals are ~0.01) is not a sensor's.
+  expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]",
+                          "T: [[1, 1.5, 0], [0, 1, 0], [0, 0, 1]]"),
+                  {"accelerometer.T: near-singular misalignment", "expected <= 3"});
+  // The valid file itself loads (the limits leave a real sensor alone).
+  const std::string p = tmp_path("ok.yaml");
+  write_text(p, kValidYaml);
+  EXPECT_TRUE(load_calibration_file(p).has_value());
+}
+
+TEST(CalibFile, SiteGravityIsCheckedWithTheLikelyUnit) {
+  for (const double g : {9.80665, 9.7639, 9.8337, 9.81}) EXPECT_TRUE(check_site_gravity(g)) << g;
+  const auto msg = [](double g) {
+    const Status s = check_site_gravity(g);
+    EXPECT_FALSE(s) << g;
+    return s ? std::string() : s.error().message;
+  };
+  EXPECT_NE(msg(1.0).find("that is 1 g"), std::string::npos) << msg(1.0);
+  EXPECT_NE(msg(32.174).find("ft/s^2"), std::string::npos) << msg(32.174);
+  EXPECT_NE(msg(980.665).find("cm/s^2"), std::string::npos) << msg(980.665);
+  EXPECT_NE(msg(9.9).find("no place on the Earth's surface"), std::string::npos) << msg(9.9);
+  EXPECT_NE(msg(9.9).find("expected 9.76..9.84 m/s^2"), std::string::npos) << msg(9.9);
+  EXPECT_FALSE(check_site_gravity(std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_FALSE(check_site_gravity(0));
 }
 
 TEST(CalibFile, RejectsMissingAndUnknownFields) {
@@ -293,6 +339,7 @@ TEST(CalibFile, ValidateTriadChecksUnitsPerTriad) {
   TriadCalibration t;
   t.raw_unit = RawUnit::kG;
   t.output_unit = OutputUnit::kMetersPerSecond2;
+  t.model.K.setConstant(9.80665);  // m/s^2 per g
   const Status acc = validate_triad(t, false, "accelerometer");
   EXPECT_TRUE(acc) << acc.error().message;
   const Status gyr = validate_triad(t, true, "gyroscope");

@@ -17,10 +17,11 @@ namespace {
 
 imurt::corrector::TriadModel model(double base) {
   imurt::corrector::TriadModel t;
-  t.T(0, 1) = base * 1e-3;
-  t.T(1, 2) = -base * 2e-3;
-  t.K = Eigen::Vector3d(base, 1.1 * base, 1.2 * base) * 1e-3;
-  t.b = Eigen::Vector3d(base + 1, base + 2, base + 3);
+  // Distinct per base and field, and what a sensor can have (save_calibration checks that: rule 5).
+  t.T(0, 1) = base * 1e-5;
+  t.T(1, 2) = -base * 2e-5;
+  t.K = Eigen::Vector3d::Ones() + Eigen::Vector3d(base, 1.1 * base, 1.2 * base) * 1e-4;
+  t.b = Eigen::Vector3d(base + 1, base + 2, base + 3) * 1e-4;
   return t;
 }
 

@@ -291,11 +291,14 @@ TEST(MultiPose, SimilarPosesAreReportedAndUnobservableFails) {
 }
 
 TEST(MultiPose, BadInputIsRejected) {
-  std::vector<double> t{0, 1, 1};
+  // Only a step back is refused (a repeated time is accepted: rule 8, MultiPose.RepeatedTimesAreAccepted...).
+  std::vector<double> t{0, 1, 0.5};
   std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d::Zero());
   auto r = m::calibrate_multi_pose(t, v, v, {});
   EXPECT_FALSE(r.status);
-  EXPECT_NE(r.status.error().message.find("increase"), std::string::npos) << r.status.error().message;
+  EXPECT_NE(r.status.error().message.find("time goes backwards: sample 2 at t = 0.5 s follows t = 1 s"),
+            std::string::npos)
+      << r.status.error().message;
   v[1](0) = NAN;
   r = m::calibrate_multi_pose({0, 1, 2}, v, v, {});
   EXPECT_NE(r.status.error().message.find("non-finite"), std::string::npos) << r.status.error().message;

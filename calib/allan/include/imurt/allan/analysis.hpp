@@ -20,6 +20,14 @@
 
 namespace imurt::allan {
 
+/// Motion thresholds (1 s window means against the record's median), from what a still MEMS sensor can do: its gyro
+/// bias moves by < 0.1 deg/s over hours (IG1: bias instability ~ 8 deg/h) and any hand or vehicle motion turns at
+/// > 5 deg/s; its acc bias moves by < 0.05 m/s^2 (0.3 deg of apparent tilt), a bench does not tilt by 2 deg, and a
+/// linear acceleration of 0.5 m/s^2 is motion.
+inline constexpr double kMotionGyroRadS = 1.0 * 3.14159265358979323846 / 180.0;  // 1 deg/s
+inline constexpr double kMotionTiltDeg = 2.0;
+inline constexpr double kMotionAccMps2 = 0.5;
+
 struct AnalysisConfig {
   GridConfig grid;
   FitConfig fit;
@@ -31,6 +39,18 @@ struct AllanResult {
   double dt = 0;       ///< s
   std::uint64_t samples = 0;
   std::uint64_t gaps = 0;  ///< sample intervals > 1.5 nominal (AVAR assumes a gap-free series)
+  /// Samples whose time repeats the previous one (a logger printing times coarser than the period): accepted, the
+  /// rate is the mean step (docs/reliability.md, rule 8).
+  std::uint64_t time_repeats = 0;
+  /// Whether the sensor moved (an Allan curve of a moving sensor is not its noise): 1 s windows whose mean departs
+  /// from the record's median by more than a still sensor's bias can drift (kMotion* below). SI inputs only.
+  struct Motion {
+    bool checked = false;         ///< false: counts of unknown scale (imu_tk), not checked
+    std::uint64_t windows = 0;    ///< 1 s windows checked
+    std::uint64_t moving = 0;     ///< of them, moving
+    double first_s = 0, last_s = 0;  ///< first and last moving window, s from the start
+    std::string what;             ///< the largest departure, readable ("gyr_z 35.2 deg/s at 12 s")
+  } motion;
   bool has_gyr = true, has_acc = true;
   std::string gyr_unit = "rad/s", acc_unit = "m/s^2";  ///< rate units of y
   AllanCurve curve;

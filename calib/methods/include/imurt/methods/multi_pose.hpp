@@ -18,6 +18,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -58,7 +60,19 @@ struct MultiPoseOptions {
   /// neighbours). With a constant bias it enters the covariance only: the walk's correlation between the poses
   /// (docs/calibration.md, "Honest sigmas"); the estimates do not change. 0: off (the knots are free).
   double acc_bias_rw = 0;
+  /// Residuals this many times above the sensor's white noise (TriadFit::noise_ratio) fail the calibration (reference
+  /// mode: a warning and an untrusted result). docs/calibration.md, "When a calibration fails".
+  /// Residuals whose RMS is below kAccResidualFloor (m/s^2, pose means) / kGyroResidualFloor (unit gravity vector over
+  /// a rotation, ~0.06 deg) pass whatever the ratio: too small to matter for any real sensor (noise-free synthetic
+  /// data has a white noise of ~0 and a ratio of 1e4 on rounding alone).
+  double max_noise_ratio = 10.0;
+  /// Called with the stage being worked on ("accelerometer: threshold k = 3 (2..10)", "gyroscope"), for a progress
+  /// line on a terminal; may be empty.
+  std::function<void(const std::string&)> progress;
 };
+
+inline constexpr double kAccResidualFloor = 5e-3;  // m/s^2 (0.5 mg)
+inline constexpr double kGyroResidualFloor = 1e-3;  // unit gravity vector (~0.06 deg)
 
 /// Automatic acc bias drift model, from the measurements in docs/calibration.md ("Accuracy"; IG1 noise, random
 /// attitudes): the bias random walk (K ~ 2e-4 m/s^2/sqrt(s)) moves the bias by about K sqrt(T/6) around its mean
@@ -111,6 +125,10 @@ struct TriadFit {
   double initial_cost = 0;
   std::vector<std::size_t> rejected;  ///< indices of rejected poses (acc) or pose pairs (gyro)
   std::string termination;            ///< Ceres' termination message
+  bool converged = false;             ///< the solver met its tolerance (not stopped by the iteration limit)
+  /// RMS of the residuals over what the sensor's white noise (measured over the initial still interval) explains:
+  /// about 1 for a model that fits; far above (MultiPoseOptions::max_noise_ratio) the model does not fit the data.
+  double noise_ratio = 0;
 };
 
 struct MultiPoseResult {
@@ -124,6 +142,10 @@ struct MultiPoseResult {
   TriadFit acc, gyr;
   AccBiasDrift acc_bias;  ///< acc bias over time (acc.model.b is its mean; std of that mean in acc.std.b)
   std::vector<std::string> warnings;
+  /// Reference mode: why the result is written but not to be trusted (a solver that did not converge, residuals far
+  /// above the noise; also in warnings): the command writes its files and exits 1. Default mode fails instead.
+  std::string untrusted;
+  std::uint64_t time_repeats = 0;  ///< samples whose time repeats the previous one (accepted, rule 8)
   std::vector<std::string> notes;  ///< informational lines for the report (initial guesses, ...)
   double seconds = 0;              ///< wall time of the calibration
   double cpu_seconds = 0;          ///< CPU time of the calibrating thread (independent of machine load)

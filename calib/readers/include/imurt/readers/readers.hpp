@@ -53,10 +53,14 @@ struct ReadStats {
   std::uint64_t non_finite = 0;          ///< capture: data frames with NaN/inf values, dropped
   std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
   std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
+  /// Text formats: samples whose time equals the previous one (a logger printing times coarser than the sample
+  /// period); accepted as they are (docs/reliability.md, rule 8), only a step back is an error.
+  std::uint64_t time_repeats = 0;
+  std::uint64_t first_repeat_line = 0;  ///< text formats: the line of the first repeated time (0: none)
 };
 
 /// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
-/// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
+/// accepted, time must not go backwards (a repeated time is accepted and counted, ReadStats::time_repeats); imu_tk's two files must hold the same rows with identical timestamps
 /// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
 /// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
 /// Fails with a message naming the file, line or byte and what was expected, when the input is malformed.
