@@ -1,6 +1,9 @@
 // imurt calib: six-face (accelerometer six-position, gyro rate table) and multi-pose (imu_tk method) calibration of
 // a recording; `imurt calib capture` (guided capture) is registered by cmd_calib_capture.cpp.
 // Logic: imurt::methods (calib/methods); docs/calibration.md.
+#include <unistd.h>
+
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -16,6 +19,7 @@
 #include "imurt/methods/static_plot.hpp"
 #include "imurt/methods/to_calibration_file.hpp"
 #include "imurt/readers/readers.hpp"
+#include "imurt/text/format.hpp"
 #include "input_file.hpp"
 #include "options.hpp"
 
@@ -50,11 +54,59 @@ void apply_raw_dump_flags(const char* cmd, const RawDumpFlags& f, readers::ReadO
   ro.data_format = *df;
 }
 
-readers::Recording read(const char* cmd, const readers::ReadOptions& ro) {
-  auto rec = readers::read_recording(ro);
+// A progress line on stderr when it is a terminal (as imurt allan): "imurt calib multi-pose: <what>".
+struct ProgressLine {
+  std::string prefix;
+  bool on = false;
+  void say(const std::string& what) const {
+    if (on) std::fprintf(stderr, "\r%s: %s\033[K", prefix.c_str(), what.c_str());
+  }
+  void clear() const {
+    if (on) std::fprintf(stderr, "\r\033[K");
+  }
+};
+
+ProgressLine progress_line(const char* cmd, bool quiet) {
+  return {std::string("imurt calib ") + cmd, !quiet && ::isatty(STDERR_FILENO) != 0};
+}
+
+enum Need : unsigned { kNeedAcc = 1, kNeedGyr = 2 };
+
+// The triads the calibration needs: a file without one is an error naming it, never a column of zeros (rule 6).
+readers::Recording read(const char* cmd, const readers::ReadOptions& ro, unsigned need, const ProgressLine& p) {
+  auto rec = readers::read_recording(ro, nullptr, [&p](std::uint64_t n) {
+    p.say(text::format("%.2f M samples read", static_cast<double>(n) * 1e-6));
+  });
+  p.clear();
   if (!rec) fail(cmd, rec.error().message);
   if (rec->t_ns.empty()) fail(cmd, ro.acc_path + ": no samples");
+  const bool capture = ro.format == readers::InputFormat::kCapture;
+  if ((need & kNeedAcc) != 0 && rec->acc.empty())
+    fail(cmd, ro.acc_path + ": holds no accelerometer samples" +
+                  (capture ? " (its transmit mask has no acc raw output, bit 0)" : std::string()));
+  if ((need & kNeedGyr) != 0 && rec->gyr.empty())
+    fail(cmd, ro.acc_path + ": holds no gyroscope samples" +
+                  (capture ? " (its transmit mask has no gyro I or II raw output, bits 2-3)" : std::string()));
   return std::move(*rec);
+}
+
+// Rule 5: --g is a site gravity in m/s^2, not a value in g or ft/s^2.
+void check_gravity(const char* cmd, double g) {
+  if (const Status s = calib_file::check_site_gravity(g); !s) fail(cmd, "--g " + s.error().message);
+}
+
+// Rule 5: a table rate the gyroscope cannot measure (beyond +-2000 deg/s) is a unit mistake, most likely deg/s.
+void check_table_rates(const char* cmd, const std::vector<double>& rates) {
+  for (const double r : rates) {
+    if (!std::isfinite(r) || r == 0) fail(cmd, text::format("--rates %g: expected a nonzero rate in rad/s", r));
+    if (std::abs(r) <= calib_file::kGyrFullScaleRadS) continue;
+    std::string hint;
+    if (std::abs(r) * kDegToRad <= calib_file::kGyrFullScaleRadS)
+      hint = text::format(": if %g is deg/s, give --rates %.6g (rad/s)", r, r * kDegToRad);
+    fail(cmd, text::format("--rates %g rad/s is %.4g deg/s, beyond the gyroscope's range (+-2000 deg/s)", r,
+                           r / kDegToRad) +
+                  hint);
+  }
 }
 
 std::vector<double> seconds(const readers::Recording& r) {
@@ -95,6 +147,7 @@ struct SixFaceArgs {
   std::vector<double> rates;
   double g = 9.80665;
   int window = 101;
+  bool quiet = false;
 };
 
 void print_linear(const char* what, const cm::LinearFitResult& r, const char* unit) {
@@ -119,6 +172,9 @@ void run_six_face(const SixFaceArgs& a) {
   const char* cmd = "six-face";
   if (a.acc.empty() && a.gyro.empty())
     fail(cmd, "give --acc FILE (six faces) and/or --gyro FILE --rates R (rate table)");
+  check_gravity(cmd, a.g);
+  check_table_rates(cmd, a.rates);
+  const ProgressLine progress = progress_line(cmd, a.quiet);
   cm::SixFaceOptions so;
   so.gravity = a.g;
   so.window = a.window;
@@ -131,7 +187,7 @@ void run_six_face(const SixFaceArgs& a) {
     ro.format = format_of(cmd, a.format, a.acc);
     ro.acc_path = a.acc;
     apply_raw_dump_flags(cmd, a.raw, ro);
-    const auto rec = read(cmd, ro);
+    const auto rec = read(cmd, ro, kNeedAcc, progress);
     acc = cm::calibrate_six_face(rec.acc, so);
     if (!acc->status) fail(cmd, a.acc + ": accelerometer: " + acc->status.error().message);
     print_linear("accelerometer", *acc, "m/s^2");
@@ -143,7 +199,8 @@ void run_six_face(const SixFaceArgs& a) {
     ro.format = format_of(cmd, a.format, a.gyro);
     ro.acc_path = a.gyro;  // imu_tk: one "t x y z" file per triad, read through the acc column
     apply_raw_dump_flags(cmd, a.raw, ro);
-    const auto rec = read(cmd, ro);
+    // imu_tk: the gyro file is read through the acc column.
+    const auto rec = read(cmd, ro, ro.format == readers::InputFormat::kImuTk ? kNeedAcc : kNeedGyr, progress);
     go.rates = a.rates.size() == 3 ? Eigen::Vector3d(a.rates[0], a.rates[1], a.rates[2])
                                    : Eigen::Vector3d::Constant(a.rates[0]);
     gyr = cm::calibrate_rate_table(ro.format == readers::InputFormat::kImuTk ? rec.acc : rec.gyr, go);
@@ -167,12 +224,13 @@ struct MultiPoseArgs {
   double init_static = 0;
   double gyro_dt = 0;
   double acc_bias_rw = 0;
-  bool reference = false;
+  bool reference = false, quiet = false, verbose = false;
   int window = 101;
 };
 
 void run_multi_pose(const MultiPoseArgs& a) {
   const char* cmd = "multi-pose";
+  check_gravity(cmd, a.g);
   readers::ReadOptions ro;
   ro.format = format_of(cmd, a.format, a.acc);
   ro.acc_path = a.acc;
@@ -206,9 +264,13 @@ void run_multi_pose(const MultiPoseArgs& a) {
   if (!a.acc_scale_guess.empty()) o.acc_guess.K.setConstant(parse_number(cmd, "--acc-scale-guess", a.acc_scale_guess));
   if (!a.gyro_scale_guess.empty())
     o.gyr_guess.K.setConstant(parse_number(cmd, "--gyro-scale-guess", a.gyro_scale_guess));
-  const auto rec = read(cmd, ro);
+  const ProgressLine progress = progress_line(cmd, a.quiet);
+  cm::set_solver_log(a.verbose);
+  const auto rec = read(cmd, ro, kNeedAcc | kNeedGyr, progress);
   const std::vector<double> t = seconds(rec);
+  if (progress.on) o.progress = [&progress](const std::string& stage) { progress.say(stage); };
   const auto r = cm::calibrate_multi_pose(t, rec.acc, rec.gyr, o);
+  progress.clear();
   std::printf("%s", cm::format_report(r, o).c_str());
   if (!a.plot.empty() && !r.intervals.empty()) {
     cm::StaticPlotInput p;
@@ -239,6 +301,9 @@ void run_multi_pose(const MultiPoseArgs& a) {
       std::printf("wrote %s\n", path.c_str());
     }
   }
+  // Reference mode writes what imu_tk would, but a result that is not to be trusted exits 1 (rule 7); the reason is
+  // in the report and in the file's warnings.
+  if (!r.untrusted.empty()) fail(cmd, "the result is written but not to be trusted: " + r.untrusted);
 }
 
 // The options of six-face and multi-pose alike.
@@ -267,6 +332,7 @@ void register_calib(CLI::App& app) {
   add_format_gravity_options(*six, sf->format, sf->g);
   add_raw_dump_options(*six, sf->raw);
   six->add_option("--window", sf->window, "Static detector window, samples")->check(CLI::Range(11, 100001));
+  six->add_flag("-q,--quiet", sf->quiet, "No progress line on a terminal");
   add_calibration_output_option(*six, sf->out);
   six->callback([sf] { run_six_face(*sf); });
 
@@ -297,6 +363,8 @@ void register_calib(CLI::App& app) {
   multi->add_option("--imu-tk-out", mp->imu_tk_out,
                     "Also write PREFIX_acc.calib and PREFIX_gyro.calib (imu_tk format)");
   multi->add_option("--plot", mp->plot, "Write an SVG of the static-interval detection");
+  multi->add_flag("-q,--quiet", mp->quiet, "No progress line on a terminal");
+  multi->add_flag("-v,--verbose", mp->verbose, "Show the solver's own log (Ceres/glog) on stderr");
   multi->callback([mp] { run_multi_pose(*mp); });
 
   register_calib_capture(*calib);

@@ -87,6 +87,7 @@ void run_capture(const CaptureOptions& o) {
   const bool six = o.method == "six-face";
   if (!six && o.method != "multi-pose") fail("--method: expected six-face or multi-pose, got '" + o.method + "'");
   if (const Status b = check_ig1_baud(o.baud); !b) fail(b.error().message);
+  if (const Status gs = calib_file::check_site_gravity(o.gravity); !gs) fail("--g " + gs.error().message);
   guided_capture::GuidedCaptureOptions g;
   g.method = six ? guided_capture::GuidedMethod::kSixFace : guided_capture::GuidedMethod::kMultiPose;
   g.init_static_s = o.init_static >= 0 ? o.init_static : (six ? 5.0 : 50.0);

@@ -121,6 +121,8 @@ void run_replay(const ReplayOptions& o) {
   const auto gyro = parse_gyro(o.gyro);
   if (!gyro) fail(gyro.error().message);
   cfg.session.gyro = *gyro;
+  if (const Status out = check_csv_outputs(cfg.session.format.mask, cfg.session.gyro); !out)
+    fail(o.capture + (o.mask.empty() ? ": " : ": --mask: ") + out.error().message);
   cfg.session.stream_rate_hz = o.rate != 0 ? o.rate : info.stream_rate_hz;
   if (cfg.session.stream_rate_hz == 0) {
     // Neither a flag nor the header: the rate every reader infers (mean step over the first seconds), or an error

@@ -325,6 +325,7 @@ void run_stream(const StreamOptions& o) {
   if (!mask) fail(mask.error().message);
   const auto gyro = parse_gyro(o.gyro);
   if (!gyro) fail(gyro.error().message);
+  if (const Status out = check_csv_outputs(*mask, *gyro); !out) fail("--mask " + o.mask + ": " + out.error().message);
   if (!transport::is_supported_baud(o.baud))
     fail("--baud " + std::to_string(o.baud) +
          ": expected one of 9600, 19200, 38400, 57600, 115200, 230400, 256000, 460800, 921600");

@@ -2,6 +2,7 @@
 #include "options.hpp"
 
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 
 namespace imurt::cli {
@@ -45,6 +46,26 @@ Expected<std::optional<lpbus::DataFormat>> raw_dump_format(const RawDumpFlags& f
   df.precision32 = f.precision == 32;
   df.radians = f.angles == "rad";
   return std::optional<lpbus::DataFormat>(df);
+}
+
+Status check_csv_outputs(std::uint32_t mask, lpbus::GyroSource gyro) {
+  const auto has = [mask](int bit) { return ((mask >> bit) & 1u) != 0; };
+  std::string missing;
+  if (!has(lpbus::kAccRaw)) missing = "acc raw output (bit 0)";
+  const bool gyro_ok = gyro == lpbus::GyroSource::kGyrI    ? has(lpbus::kGyrIRaw)
+                       : gyro == lpbus::GyroSource::kGyrII ? has(lpbus::kGyrIIRaw)
+                                                           : has(lpbus::kGyrIRaw) || has(lpbus::kGyrIIRaw);
+  if (!gyro_ok) {
+    if (!missing.empty()) missing += " and no ";
+    missing += gyro == lpbus::GyroSource::kGyrI    ? "gyro I raw output (bit 2; --gyro i)"
+               : gyro == lpbus::GyroSource::kGyrII ? "gyro II raw output (bit 3; --gyro ii)"
+                                                   : "gyro I or II raw output (bits 2, 3)";
+  }
+  if (missing.empty()) return {};
+  char m[16];
+  std::snprintf(m, sizeof m, "%X", mask);
+  return fail(std::string("transmit mask 0x") + m + " has no " + missing +
+              ": the CSV's columns would be zeros, not measurements");
 }
 
 }  // namespace imurt::cli

@@ -18,6 +18,11 @@ namespace imurt::cli {
 /// "i" | "ii" | "auto" (upper case accepted for i and ii).
 [[nodiscard]] Expected<lpbus::GyroSource> parse_gyro(const std::string& text);
 
+/// Rule 6 (docs/reliability.md): the EuRoC CSV that stream and replay write carries acc and gyro; a transmit mask
+/// without acc raw (bit 0), or without the gyro asked for (gyro I raw bit 2, gyro II raw bit 3), would give columns of
+/// zeros. Fails naming what is missing ("transmit mask 0x1 has no gyro I or II raw output (bits 2, 3)").
+[[nodiscard]] Status check_csv_outputs(std::uint32_t mask, lpbus::GyroSource gyro);
+
 /// --mask, --precision, --angles of a raw LPBUS dump (a file without a capture header, e.g. `imurt sim --out --raw`
 /// or a third-party logger's): how the device was configured.
 struct RawDumpFlags {

@@ -89,9 +89,10 @@ Status noise_check(MultiPoseResult& res, const char* triad, const TriadFit& fit,
   if (!(fit.noise_ratio > opt.max_noise_ratio) || !(fit.residuals.rms > floor)) return {};
   const std::string why =
       std::string(triad) +
-      fmt(" residuals are %.3g times the sensor's white noise (at most %.3g expected; RMS %.3g, above %.3g ",
-          fit.noise_ratio, opt.max_noise_ratio, fit.residuals.rms, floor) +
-      fit.residuals.unit + "): the model does not fit the recording (poses not still, a wrong file, saturation)";
+      fmt(" residuals are %.3g times the sensor's white noise (at most %.3g expected; RMS %.3g ", fit.noise_ratio,
+          opt.max_noise_ratio, fit.residuals.rms) +
+      fit.residuals.unit + fmt(", above the %.3g that always passes): ", floor) +
+      "the model does not fit the recording (poses not still, a wrong file, saturation)";
   if (!opt.reference_mode) return fail(why);
   untrusted(res, why);
   return {};

@@ -1,7 +1,10 @@
 // Multi-pose calibration, private: parameter vectors, solver options, TriadFit filling, formatting.
 #include "multi_pose_detail.hpp"
 
+#include <glog/logging.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 
 namespace imurt::methods::detail {
@@ -83,12 +86,25 @@ calib_file::TriadStd gyr_std(const Vec9& sd) {
   return s;
 }
 
+namespace {
+std::atomic<bool> g_solver_log_verbose{false};
+
+// glog writes WARNING and above to stderr before InitGoogleLogging (which a library must not call): off unless
+// asked, from the first use of the solver on.
+bool quiet_glog_once() {
+  if (!g_solver_log_verbose.load()) FLAGS_minloglevel = google::GLOG_FATAL;
+  return true;
+}
+}  // namespace
+
 ceres::Solver::Options solver_options(int max_iterations) {
+  static const bool quiet = quiet_glog_once();
+  (void)quiet;
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_QR;  // as imu_tk; 9 unknowns
   o.max_num_iterations = max_iterations;
   o.minimizer_progress_to_stdout = false;
-  o.logging_type = ceres::SILENT;
+  o.logging_type = g_solver_log_verbose.load() ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   o.num_threads = 1;
   return o;
 }
@@ -117,3 +133,14 @@ void fill_fit(TriadFit& fit, const corrector::TriadModel& model, const SolveSumm
 }
 
 }  // namespace imurt::methods::detail
+
+namespace imurt::methods {
+
+void set_solver_log(bool verbose) {
+  detail::g_solver_log_verbose.store(verbose);
+  FLAGS_minloglevel = verbose ? google::GLOG_INFO : google::GLOG_FATAL;
+  FLAGS_logtostderr = verbose;
+  FLAGS_v = verbose ? 1 : 0;  // Ceres' per-iteration lines are VLOG(1)
+}
+
+}  // namespace imurt::methods

@@ -504,13 +504,15 @@ Expected<SampleRate> sample_rate(const ReadOptions& opt) {
   return SampleRate{r->rate_hz, false, r->gaps};
 }
 
-Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats) {
+Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats,
+                                   const std::function<void(std::uint64_t)>& progress) {
   Recording rec;
   bool any_acc = false, any_gyr = false;
   Status read = for_each_sample(
       opt,
       [&](const TimedSample& s) {
         rec.t_ns.push_back(s.t_ns);
+        if (progress && (rec.t_ns.size() & 0xFFFFu) == 0) progress(rec.t_ns.size());
         rec.acc.push_back(s.has_acc ? s.acc : Eigen::Vector3d::Zero());
         rec.gyr.push_back(s.has_gyr ? s.gyr : Eigen::Vector3d::Zero());
         any_acc |= s.has_acc;

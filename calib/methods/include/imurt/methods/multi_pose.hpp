@@ -71,6 +71,12 @@ struct MultiPoseOptions {
   std::function<void(const std::string&)> progress;
 };
 
+/// Ceres logs through glog, which writes its warnings and errors to stderr unless told otherwise (rank-deficient
+/// Jacobians, residual blocks that evaluate to NaN). Every failure the solver meets is reported by the result
+/// (MultiPoseResult::status, warnings), so by default the log is off; verbose: glog's warnings and errors and Ceres'
+/// per-iteration lines go to stderr (`imurt calib multi-pose --verbose`). Process-wide (glog's flags are).
+void set_solver_log(bool verbose);
+
 inline constexpr double kAccResidualFloor = 5e-3;  // m/s^2 (0.5 mg)
 inline constexpr double kGyroResidualFloor = 1e-3;  // unit gravity vector (~0.06 deg)
 

@@ -87,7 +87,9 @@ struct Recording {
   std::vector<Eigen::Vector3d> acc;
   std::vector<Eigen::Vector3d> gyr;
 };
-/// Fails as for_each_sample does.
-[[nodiscard]] Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats = nullptr);
+/// Fails as for_each_sample does. progress, when given, is called with the samples read so far every 65536 samples
+/// (a progress line on a terminal).
+[[nodiscard]] Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats = nullptr,
+                                                 const std::function<void(std::uint64_t)>& progress = {});
 
 }  // namespace imurt::readers
