@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -236,6 +237,53 @@ class AllanOutput : public ::testing::Test {
   }
   std::filesystem::path dir_;
 };
+
+// Rules 7 and 8 on a file: a still record passes the motion check, a 3 s turn is found where it is; times printed to
+// 20 ms (every other one repeats) are accepted, counted, and the rate is still 100 Hz.
+TEST_F(AllanOutput, MotionIsDetectedAndRepeatedTimesAreAccepted) {
+  const auto write = [&](const char* name, double turn_rad_s, Nanoseconds print_ns) {
+    NoiseGen gen(3, 0.01, test::ig1_truth());
+    std::ofstream f(path(name));
+    f << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+         "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+    for (int i = 0; i < 6000; ++i) {
+      const AxisArray y = gen.next();
+      const Nanoseconds t = static_cast<Nanoseconds>(i) * 10'000'000;
+      const bool turning = t >= 5'000'000'000 && t < 8'000'000'000;
+      f << (t / print_ns) * print_ns << "," << y[0] + (turning ? turn_rad_s : 0.0) << "," << y[1] << "," << y[2] << ","
+        << y[3] << "," << y[4] << "," << y[5] + 9.81 << "\n";
+    }
+  };
+  readers::ReadOptions in;
+  in.format = readers::InputFormat::kEuroc;
+  write("still.csv", 0, 1);
+  in.acc_path = path("still.csv");
+  auto r = analyze_file(in, std::nullopt, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(r->motion.checked);
+  EXPECT_EQ(r->motion.windows, 60u);
+  EXPECT_EQ(r->motion.moving, 0u) << r->motion.what;
+  EXPECT_EQ(r->time_repeats, 0u);
+  write("turned.csv", 0.1, 1);
+  in.acc_path = path("turned.csv");
+  r = analyze_file(in, std::nullopt, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->motion.moving, 3u) << r->motion.what;
+  EXPECT_EQ(r->motion.first_s, 5.0);
+  EXPECT_EQ(r->motion.last_s, 7.0);
+  EXPECT_NE(r->motion.what.find("gyr_x 5.7"), std::string::npos) << r->motion.what;
+  write("repeats.csv", 0, 20'000'000);
+  in.acc_path = path("repeats.csv");
+  r = analyze_file(in, std::nullopt, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->time_repeats, 3000u);
+  EXPECT_EQ(r->gaps, 0u);
+  EXPECT_NEAR(1.0 / r->dt, 100.0, 1e-9);
+  ASSERT_TRUE(write_result_yaml(path("allan.yaml"), *r));
+  const std::string text = slurp(path("allan.yaml"));
+  EXPECT_NE(text.find("time_repeats: 3000"), std::string::npos) << text;
+  EXPECT_NE(text.find("motion: \"none (60 windows of 1 s)\""), std::string::npos) << text;
+}
 
 TEST_F(AllanOutput, FilesCarryUnitsIntervalsAndKeys) {
   const AllanResult r = run(11, 100, 1800, test::ig1_truth());

@@ -214,6 +214,78 @@ TEST(MultiPose, ExactDataRecoversParametersReferenceMode) {
   expect_model_near(r.gyr.model, tr.gyr, 1e-7, 1e-7, 1e-6);
 }
 
+// Rule 8: times printed coarser than the period repeat; imu_tk takes them as they are (a step of 0, then one of
+// two periods) and so does the default mode, with a warning. Only a step back is refused (BadInputIsRejected).
+TEST(MultiPose, RepeatedTimesAreAcceptedAsImuTkTakesThem) {
+  const auto tr = synth::default_truth();
+  auto rec = synth::multi_pose(tr, 24);
+  for (double& t : rec.t) t = 0.02 * std::floor(t / 0.02 + 1e-9);  // 100 Hz printed to 20 ms
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  const auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
+  EXPECT_GT(r.time_repeats, rec.t.size() / 3);
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.find("timestamps repeat the previous one") != std::string::npos;
+  EXPECT_TRUE(warned) << m::format_report(r, o);
+  expect_model_near(r.acc.model, tr.acc, 1e-9, 1e-9, 1e-5);  // the acc uses no time
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(r.gyr.model.K(j) / tr.gyr.K(j), 1.0, 5e-3) << j;
+}
+
+// Rule 7: a solver stopped by its iteration limit did not find the minimum: the default mode fails, the reference
+// mode (imu_tk takes it) keeps the result but marks it untrusted.
+TEST(MultiPose, ASolverThatDidNotConvergeFailsOrIsMarkedUntrusted) {
+  const auto tr = synth::default_truth();
+  const auto rec = synth::multi_pose(tr, 24);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  o.max_iterations = 1;
+  auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("did not converge"), std::string::npos) << r.status.error().message;
+  o.reference_mode = true;
+  o.init_static_s = 30;
+  o.acc_guess.b = Eigen::Vector3d::Constant(32768);
+  o.gyr_guess.K = Eigen::Vector3d::Constant(1.0 / 6258.0);
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.status) << r.status.error().message;
+  EXPECT_NE(r.untrusted.find("did not converge in 1 iterations"), std::string::npos) << r.untrusted;
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.find("not to be trusted") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+// Rule 7: residuals far above the white noise are a model that does not fit (here the gyro's scale changes by 20 %
+// half way): the default mode fails; on the same data unchanged the ratio is about 1.
+TEST(MultiPose, ResidualsFarAboveTheNoiseFailNamingTheRatio) {
+  synth::Truth tr = synth::default_truth();
+  tr.acc_noise = 2.0;
+  tr.gyr_noise = 1.0;
+  auto rec = synth::multi_pose(tr, 30);
+  m::MultiPoseOptions o;
+  o.gravity = tr.g;
+  std::vector<std::string> stages;
+  o.progress = [&stages](const std::string& s) { stages.push_back(s); };
+  auto r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_TRUE(r.status) << r.status.error().message << "\n" << m::format_report(r, o);
+  EXPECT_GT(r.acc.noise_ratio, 0.5);
+  EXPECT_LT(r.acc.noise_ratio, 3.0);
+  EXPECT_GT(r.gyr.noise_ratio, 0.5);
+  EXPECT_LT(r.gyr.noise_ratio, 3.0);
+  // The progress callback names each stage (the CLI's terminal line).
+  ASSERT_FALSE(stages.empty());
+  EXPECT_EQ(stages.front().rfind("accelerometer: threshold k = 2 (2..", 0), 0u) << stages.front();
+  EXPECT_EQ(stages.back(), "gyroscope");
+  const double t_half = rec.t[rec.t.size() / 2];
+  const Eigen::Vector3d b = tr.gyr.b;
+  for (std::size_t i = 0; i < rec.t.size(); ++i)
+    if (rec.t[i] > t_half) rec.gyr[i] = b + 1.2 * (rec.gyr[i] - b);
+  r = m::calibrate_multi_pose(rec.t, rec.acc, rec.gyr, o);
+  ASSERT_FALSE(r.status);
+  EXPECT_NE(r.status.error().message.find("gyroscope residuals are"), std::string::npos) << r.status.error().message;
+  EXPECT_NE(r.status.error().message.find("times the sensor's white noise"), std::string::npos);
+}
+
 TEST(MultiPose, IdentityModelGivesIdentity) {
   synth::Truth tr;  // identity T, K, b
   const auto rec = synth::multi_pose(tr, 20);
