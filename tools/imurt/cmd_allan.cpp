@@ -84,9 +84,9 @@ void run(const AllanArgs& a) {
   // Rule 7: an Allan curve of a moving sensor is not its noise (docs/allan.md, "Motion").
   if (r.motion.moving > 0) {
     char span[96];
-    std::snprintf(span, sizeof span, "in %llu of %llu s (t = %.0f..%.0f s); largest: ",
-                  static_cast<unsigned long long>(r.motion.moving), static_cast<unsigned long long>(r.motion.windows),
-                  r.motion.first_s, r.motion.last_s);
+    std::snprintf(span, sizeof span,
+                  "in %llu of %llu s (t = %.0f..%.0f s); largest: ", static_cast<unsigned long long>(r.motion.moving),
+                  static_cast<unsigned long long>(r.motion.windows), r.motion.first_s, r.motion.last_s);
     if (!a.allow_motion)
       fail(a.input + ": the sensor moved " + span + r.motion.what +
            ": an Allan curve of a moving sensor is not its noise; record it still (or cut the moving part), or give "

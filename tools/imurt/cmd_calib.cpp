@@ -103,9 +103,9 @@ void check_table_rates(const char* cmd, const std::vector<double>& rates) {
     std::string hint;
     if (std::abs(r) * kDegToRad <= calib_file::kGyrFullScaleRadS)
       hint = text::format(": if %g is deg/s, give --rates %.6g (rad/s)", r, r * kDegToRad);
-    fail(cmd, text::format("--rates %g rad/s is %.4g deg/s, beyond the gyroscope's range (+-2000 deg/s)", r,
-                           r / kDegToRad) +
-                  hint);
+    fail(cmd,
+         text::format("--rates %g rad/s is %.4g deg/s, beyond the gyroscope's range (+-2000 deg/s)", r, r / kDegToRad) +
+             hint);
   }
 }
 

@@ -79,7 +79,8 @@ class MotionCheck {
     for (int k = 0; k < kAxes; ++k) sum_[static_cast<std::size_t>(k)] += y[static_cast<std::size_t>(k)];
     if (++in_window_ < per_window_) return;
     AxisArray m{};
-    for (int k = 0; k < kAxes; ++k) m[static_cast<std::size_t>(k)] = sum_[static_cast<std::size_t>(k)] / static_cast<double>(in_window_);
+    for (int k = 0; k < kAxes; ++k)
+      m[static_cast<std::size_t>(k)] = sum_[static_cast<std::size_t>(k)] / static_cast<double>(in_window_);
     means_.push_back(m);
     sum_ = {};
     in_window_ = 0;
@@ -227,8 +228,10 @@ Expected<AllanResult> analyze_file(const readers::ReadOptions& in, std::optional
   out.has_acc = any_acc;
   out.time_repeats = repeats;
   out.accumulator_bytes = acc.memory_bytes();
-  if (in.format == readers::InputFormat::kImuTk) out.gyr_unit = out.acc_unit = "counts";
-  else out.motion = motion.result(any_gyr, any_acc);
+  if (in.format == readers::InputFormat::kImuTk)
+    out.gyr_unit = out.acc_unit = "counts";
+  else
+    out.motion = motion.result(any_gyr, any_acc);
   return out;
 }
 
@@ -333,7 +336,8 @@ Status write_kalibr_yaml(const std::string& path, const AllanResult& r, const st
       f->abandon();
       return s;
     }
-    if (params[i]->determinable) note = text::format("   # %.0f%% [%.3e, %.3e]", r.curve.confidence * 100, params[i]->lo, params[i]->hi);
+    if (params[i]->determinable)
+      note = text::format("   # %.0f%% [%.3e, %.3e]", r.curve.confidence * 100, params[i]->lo, params[i]->hi);
     std::fprintf(o, "%s: %.6e%s\n", kKeys[i], v, note.c_str());
   }
   std::fprintf(o, "rostopic: %s\nupdate_rate: %.6g   # Hz, of the analysed record\n", rostopic.c_str(), 1.0 / r.dt);

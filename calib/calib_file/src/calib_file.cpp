@@ -278,9 +278,10 @@ std::string scale_hint(double k, bool is_gyro, RawUnit raw) {
     return std::string(": K is 57.3 times what raw_unit '") + unit + "' implies: the raw data is probably in rad/s";
   for (const double f : {2.0, 4.0, 8.0, 0.5, 0.25, 0.125})
     if (near(k, f))
-      return text::format(": a factor of %g: the device's range setting differs from the one the data was decoded "
-                          "with",
-                          f);
+      return text::format(
+          ": a factor of %g: the device's range setting differs from the one the data was decoded "
+          "with",
+          f);
   return ": not a sensor's scale factor (MEMS: within a few percent of 1)";
 }
 
@@ -288,9 +289,10 @@ std::string scale_hint(double k, bool is_gyro, RawUnit raw) {
 Status check_physics(const TriadCalibration& t, bool is_gyro, const std::string& field) {
   const double ct = condition_of(t.model.T);
   if (!(ct <= kMaxMisalignmentCondition))
-    return fail(text::format("%s.T: near-singular misalignment (condition number %.3g, expected <= %g: a real IMU's "
-                             "axes are orthogonal to a degree or two)",
-                             field.c_str(), ct, kMaxMisalignmentCondition));
+    return fail(
+        text::format("%s.T: near-singular misalignment (condition number %.3g, expected <= %g: a real IMU's "
+                     "axes are orthogonal to a degree or two)",
+                     field.c_str(), ct, kMaxMisalignmentCondition));
   const double si = si_per_raw(t.raw_unit);
   if (si == 0) return {};  // counts: scale unknown
   for (int i = 0; i < 3; ++i) {
@@ -326,14 +328,18 @@ Status check_site_gravity(double g) {
   if (std::isfinite(g) && g >= kSiteGravityMin && g <= kSiteGravityMax) return {};
   std::string hint;
   if (std::isfinite(g)) {
-    if (near(g, 1.0)) hint = ": that is 1 g; give m/s^2 (e.g. 9.81)";
-    else if (near(g, 32.174)) hint = ": that looks like ft/s^2; give m/s^2 (32.17 ft/s^2 = 9.81 m/s^2)";
-    else if (near(g, 980.665)) hint = ": that looks like cm/s^2 (Gal); give m/s^2";
-    else if (near(g, 9.80665)) hint = ": no place on the Earth's surface has it";
+    if (near(g, 1.0))
+      hint = ": that is 1 g; give m/s^2 (e.g. 9.81)";
+    else if (near(g, 32.174))
+      hint = ": that looks like ft/s^2; give m/s^2 (32.17 ft/s^2 = 9.81 m/s^2)";
+    else if (near(g, 980.665))
+      hint = ": that looks like cm/s^2 (Gal); give m/s^2";
+    else if (near(g, 9.80665))
+      hint = ": no place on the Earth's surface has it";
   }
-  return fail(text::format("%g m/s^2 is not a site gravity (expected %g..%g m/s^2)", g, kSiteGravityMin,
-                           kSiteGravityMax) +
-              hint);
+  return fail(
+      text::format("%g m/s^2 is not a site gravity (expected %g..%g m/s^2)", g, kSiteGravityMin, kSiteGravityMax) +
+      hint);
 }
 
 namespace {

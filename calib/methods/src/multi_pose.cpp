@@ -34,14 +34,15 @@ Status check_inputs(const std::vector<double>& t, const std::vector<Eigen::Vecto
     // Rule 8: a repeated time (printed coarser than the period) is taken as it is, as imu_tk takes it (a step of 0,
     // then one of two periods: the integrated angle is the same); only a step back is refused.
     if (i > 0 && t[i] < t[i - 1])
-      return fail(fmt("time goes backwards: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i),
-                      t[i], t[i - 1]));
+      return fail(fmt("time goes backwards: sample %.0f at t = %.9g s follows t = %.9g s", static_cast<double>(i), t[i],
+                      t[i - 1]));
     if (i > 0 && t[i] == t[i - 1]) ++res.time_repeats;
   }
   if (res.time_repeats > 0)
-    res.warnings.push_back(fmt("%.0f timestamps repeat the previous one (times printed coarser than the sample "
-                               "period): used as they are, as imu_tk does; --gyro-dt S integrates with a fixed step",
-                               static_cast<double>(res.time_repeats)));
+    res.warnings.push_back(
+        fmt("%.0f timestamps repeat the previous one (times printed coarser than the sample "
+            "period): used as they are, as imu_tk does; --gyro-dt S integrates with a fixed step",
+            static_cast<double>(res.time_repeats)));
   return {};
 }
 
@@ -87,12 +88,11 @@ void untrusted(MultiPoseResult& res, const std::string& why) {
 Status noise_check(MultiPoseResult& res, const char* triad, const TriadFit& fit, const MultiPoseOptions& opt,
                    double floor) {
   if (!(fit.noise_ratio > opt.max_noise_ratio) || !(fit.residuals.rms > floor)) return {};
-  const std::string why =
-      std::string(triad) +
-      fmt(" residuals are %.3g times the sensor's white noise (at most %.3g expected; RMS %.3g ", fit.noise_ratio,
-          opt.max_noise_ratio, fit.residuals.rms) +
-      fit.residuals.unit + fmt(", above the %.3g that always passes): ", floor) +
-      "the model does not fit the recording (poses not still, a wrong file, saturation)";
+  const std::string why = std::string(triad) +
+                          fmt(" residuals are %.3g times the sensor's white noise (at most %.3g expected; RMS %.3g ",
+                              fit.noise_ratio, opt.max_noise_ratio, fit.residuals.rms) +
+                          fit.residuals.unit + fmt(", above the %.3g that always passes): ", floor) +
+                          "the model does not fit the recording (poses not still, a wrong file, saturation)";
   if (!opt.reference_mode) return fail(why);
   untrusted(res, why);
   return {};
@@ -149,8 +149,8 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   const detail::AccPoses poses = detail::acc_result(best, t, acc, bm, opt, res);
   res.acc.noise_ratio = detail::acc_noise_ratio(best, opt.gravity, init_var);
   if (opt.reference_mode && !best.s.converged)
-    untrusted(res, "accelerometer solver did not converge in " + std::to_string(best.s.iterations) +
-                       " iterations (" + best.s.termination + ")");
+    untrusted(res, "accelerometer solver did not converge in " + std::to_string(best.s.iterations) + " iterations (" +
+                       best.s.termination + ")");
   res.status = noise_check(res, "accelerometer", res.acc, opt, kAccResidualFloor);
   if (!res.status) return finish();
   // ---- gyroscope ----
@@ -159,9 +159,10 @@ MultiPoseResult calibrate_multi_pose(const std::vector<double>& t, const std::ve
   if (!res.status) return finish();
   res.status = noise_check(res, "gyroscope", res.gyr, opt, kGyroResidualFloor);
   if (!res.status) return finish();
-  res.notes.push_back(fmt("residual RMS / white noise: accelerometer %.3g, gyroscope %.3g (about 1 when the model "
-                          "fits; more than %.3g fails)",
-                          res.acc.noise_ratio, res.gyr.noise_ratio, opt.max_noise_ratio));
+  res.notes.push_back(
+      fmt("residual RMS / white noise: accelerometer %.3g, gyroscope %.3g (about 1 when the model "
+          "fits; more than %.3g fails)",
+          res.acc.noise_ratio, res.gyr.noise_ratio, opt.max_noise_ratio));
   using ms = std::chrono::duration<double, std::milli>;
   res.notes.push_back(fmt("time: detector %.1f ms, accelerometer %.1f ms, gyroscope %.1f ms",
                           ms(t_detector - t_start).count(), ms(t_acc - t_detector).count(),

@@ -298,12 +298,11 @@ void propagate_acc_uncertainty(const GyroStage& cx, const std::vector<GyroPair>&
 // RMS of the rotation residuals |R^T u0 - u1| over what the noise explains: the gravity directions' noise (acc white
 // noise over each pose's samples) and the gyro's angle random walk over each rotation (its white noise, from the
 // initial still interval, integrated over the rotation's samples). ~1 for a model that fits.
-double gyro_noise_ratio(const GyroStage& cx, const std::vector<GyroPair>& pairs, const Vec9& pg,
-                        const Interval& init) {
+double gyro_noise_ratio(const GyroStage& cx, const std::vector<GyroPair>& pairs, const Vec9& pg, const Interval& init) {
   const std::size_t n = cx.t.size();
   const double dt = cx.opt.gyro_dt > 0 ? cx.opt.gyro_dt : (cx.t.back() - cx.t.front()) / static_cast<double>(n - 1);
   const Eigen::Vector3d ka = cx.acc_fit.s.p.segment<3>(3);
-  const double sa2 = ka.cwiseAbs2().dot(interval_variance(cx.acc, init)) / 3.0;  // (m/s^2)^2 per sample
+  const double sa2 = ka.cwiseAbs2().dot(interval_variance(cx.acc, init)) / 3.0;                // (m/s^2)^2 per sample
   const double sg2 = pg.segment<3>(6).cwiseAbs2().dot(interval_variance(cx.gyr, init)) / 3.0;  // (rad/s)^2
   const double g2 = cx.opt.gravity * cx.opt.gravity;
   double ss = 0, expected = 0;
@@ -361,8 +360,8 @@ Status gyro_stage(const GyroStage& cx, MultiPoseResult& res) {
                 (ref ? ": check the initial gyro scale guess, or run without --reference-mode (data-derived start)"
                      : ": too few or too similar rotations between static poses"));
   if (!gs.converged) {
-    const std::string why = "gyroscope solver did not converge in " + std::to_string(gs.iterations) +
-                            " iterations (" + gs.termination + ")";
+    const std::string why = "gyroscope solver did not converge in " + std::to_string(gs.iterations) + " iterations (" +
+                            gs.termination + ")";
     if (!ref) return fail(why + ": too few or too similar rotations between static poses");
     res.warnings.push_back(why + ": imu_tk would take this result; written, but not to be trusted");
     if (res.untrusted.empty()) res.untrusted = why;

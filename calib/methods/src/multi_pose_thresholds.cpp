@@ -143,8 +143,8 @@ Status search_thresholds(const ThresholdSearch& cx, MultiPoseResult& res, AccFit
   std::string fail_detail;
   for (int k = cx.opt.k_min; k <= cx.opt.k_max; ++k) {
     if (cx.opt.progress)
-      cx.opt.progress("accelerometer: threshold k = " + std::to_string(k) + " (" + std::to_string(cx.opt.k_min) +
-                      ".." + std::to_string(cx.opt.k_max) + ")");
+      cx.opt.progress("accelerometer: threshold k = " + std::to_string(k) + " (" + std::to_string(cx.opt.k_min) + ".." +
+                      std::to_string(cx.opt.k_max) + ")");
     ThresholdTrial tr;
     AccFit fit;
     const bool solved = fit_threshold(cx, k, tr, fit, fail_detail);

@@ -252,9 +252,9 @@ TEST(CalibFile, RejectsSingularAndBadDiagonal) {
 // Rule 5 (docs/reliability.md): finite values that no sensor has are refused, naming the likely unit mistake.
 TEST(CalibFile, RejectsPhysicallyImplausibleValuesNamingTheLikelyMistake) {
   // Gyro raw in deg/s but K written as if rad/s (1 instead of 0.01745): 57.3 times too large.
-  expect_rejected(replace(kValidYaml, "K: [0.0174532925199433, 0.0174532925199433, 0.0174532925199433]",
-                          "K: [1, 1, 1]"),
-                  {"gyroscope.K: scale K[0]", "expected 0.8..1.25", "57.3 times", "probably in rad/s"});
+  expect_rejected(
+      replace(kValidYaml, "K: [0.0174532925199433, 0.0174532925199433, 0.0174532925199433]", "K: [1, 1, 1]"),
+      {"gyroscope.K: scale K[0]", "expected 0.8..1.25", "57.3 times", "probably in rad/s"});
   // Acc raw labelled m/s^2 with K 9.81: the data was in g.
   expect_rejected(replace(kValidYaml, "K: [1.01, 0.99, 1]", "K: [9.80665, 9.80665, 9.80665]"),
                   {"accelerometer.K: scale K[0]", "9.81 times", "probably in g"});
@@ -268,9 +268,9 @@ TEST(CalibFile, RejectsPhysicallyImplausibleValuesNamingTheLikelyMistake) {
   expect_rejected(replace(kValidYaml, "b: [0.5, 0.25, -1]", "b: [0.5, 3000, -1]"),
                   {"gyroscope.b: bias b[1] = 3000", "2000 deg/s"});
   // A misalignment of 1.5 (condition number 4; a real IMU's off-diagonals are ~0.01) is not a sensor's.
-  expect_rejected(replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]",
-                          "T: [[1, 1.5, 0], [0, 1, 0], [0, 0, 1]]"),
-                  {"accelerometer.T: near-singular misalignment", "expected <= 3"});
+  expect_rejected(
+      replace(kValidYaml, "T: [[1, 0.001, 0], [0, 1, 0], [0, 0, 1]]", "T: [[1, 1.5, 0], [0, 1, 0], [0, 0, 1]]"),
+      {"accelerometer.T: near-singular misalignment", "expected <= 3"});
   // The valid file itself loads (the limits leave a real sensor alone).
   const std::string p = tmp_path("ok.yaml");
   write_text(p, kValidYaml);

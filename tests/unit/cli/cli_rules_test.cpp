@@ -267,7 +267,8 @@ TEST_F(CliRules, Rule7AllanOfAMovingSensorIsRefusedOrFlagged) {
   r = run({"allan", still, "--result", path("still.yaml")});
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(has(read_text(path("still.yaml")), "motion: \"none")) << read_text(path("still.yaml"));
-  // The same recording turned at 0.05 rad/s (2.9 deg/s) for 2 s: refused; with --allow-motion analysed, and every file says it.
+  // The same recording turned at 0.05 rad/s (2.9 deg/s) for 2 s: refused; with --allow-motion analysed, and every file
+  // says it.
   ASSERT_EQ(run({"replay", still, "--csv", path("still.csv")}).exit_code, 0);
   {
     std::ofstream f(path("turned.csv"));
@@ -359,8 +360,7 @@ TEST_F(CliRules, Rule8RepeatedTimestampsAreAcceptedOnlyAStepBackIsRefused) {
       g << t << " 0 0 0\n";
     }
   }
-  r = run({"calib", "multi-pose", "--acc", path("back_acc.txt"), "--gyro", path("back_gyr.txt"), "--format",
-           "imu_tk"});
+  r = run({"calib", "multi-pose", "--acc", path("back_acc.txt"), "--gyro", path("back_gyr.txt"), "--format", "imu_tk"});
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_TRUE(has(r.output, "line 21: time goes backwards")) << r.output;
 }
@@ -370,18 +370,17 @@ TEST_F(CliRules, Rule8RepeatedTimestampsAreAcceptedOnlyAStepBackIsRefused) {
 TEST_F(CliRules, MultiPoseShowsProgressOnATerminalAndNoSolverLogUnlessVerbose) {
   const auto rows = multi_pose_rows();
   write_imu_tk(rows, path("acc.txt"), path("gyr.txt"), micro);
-  CliRun r = run_on_tty({"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format",
-                         "imu_tk"});
+  CliRun r =
+      run_on_tty({"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format", "imu_tk"});
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(has(r.output, "\rimurt calib multi-pose: accelerometer: threshold k = ")) << r.output;
   EXPECT_TRUE(has(r.output, "\rimurt calib multi-pose: gyroscope")) << r.output;
   // Not on a pipe, nor with --quiet.
-  EXPECT_FALSE(has(run({"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format",
-                        "imu_tk"})
-                       .output,
-                   "threshold k = 2 (2.."));
-  r = run_on_tty({"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format", "imu_tk",
-                  "--quiet"});
+  EXPECT_FALSE(has(
+      run({"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format", "imu_tk"}).output,
+      "threshold k = 2 (2.."));
+  r = run_on_tty(
+      {"calib", "multi-pose", "--acc", path("acc.txt"), "--gyro", path("gyr.txt"), "--format", "imu_tk", "--quiet"});
   EXPECT_FALSE(has(r.output, "\rimurt calib multi-pose:")) << r.output;
 
   // A gyro value that overflows the solver's arithmetic (counts of unknown scale cannot be range-checked): Ceres

@@ -45,11 +45,11 @@ struct AllanResult {
   /// Whether the sensor moved (an Allan curve of a moving sensor is not its noise): 1 s windows whose mean departs
   /// from the record's median by more than a still sensor's bias can drift (kMotion* below). SI inputs only.
   struct Motion {
-    bool checked = false;         ///< false: counts of unknown scale (imu_tk), not checked
-    std::uint64_t windows = 0;    ///< 1 s windows checked
-    std::uint64_t moving = 0;     ///< of them, moving
+    bool checked = false;            ///< false: counts of unknown scale (imu_tk), not checked
+    std::uint64_t windows = 0;       ///< 1 s windows checked
+    std::uint64_t moving = 0;        ///< of them, moving
     double first_s = 0, last_s = 0;  ///< first and last moving window, s from the start
-    std::string what;             ///< the largest departure, readable ("gyr_z 35.2 deg/s at 12 s")
+    std::string what;                ///< the largest departure, readable ("gyr_z 35.2 deg/s at 12 s")
   } motion;
   bool has_gyr = true, has_acc = true;
   std::string gyr_unit = "rad/s", acc_unit = "m/s^2";  ///< rate units of y

@@ -74,8 +74,8 @@ struct CalibrationFile {
 /// one it could never have measured. A MEMS scale factor is within a few percent of nominal: K (in SI per SI) outside
 /// 0.8..1.25 is a unit or range mistake (g for m/s^2: 9.81, deg for rad: 57.3, a range setting: 2, 4, 8). IMU axes
 /// are orthogonal to a degree or two: a misalignment T whose condition number exceeds 3 (two unit axes 37 degrees apart
-/// or closer; an off-diagonal above ~1.15) is a near-singular model, not a sensor. Gravity on the Earth's surface is 9.76..9.84 m/s^2
-/// (9.7639 on Huascaran, 9.8337 at the poles).
+/// or closer; an off-diagonal above ~1.15) is a near-singular model, not a sensor. Gravity on the Earth's surface
+/// is 9.76..9.84 m/s^2 (9.7639 on Huascaran, 9.8337 at the poles).
 inline constexpr double kAccFullScaleMps2 = 16.0 * kStandardGravity;
 inline constexpr double kGyrFullScaleRadS = 2000.0 * kDegToRad;
 inline constexpr double kScaleMin = 0.8, kScaleMax = 1.25;
@@ -91,8 +91,8 @@ std::string utc_now_iso8601();
 
 /// Checks one triad: finite values, T unit diagonal, K nonzero, T K well conditioned (cond < 1e8), units consistent
 /// with `is_gyro`, and the physics above: cond(T) <= 3; with SI raw units, K within 0.8..1.25 and |b| within the
-/// sensor's full scale (counts: T only, their scale is unknown), the error naming the likely unit mistake. The error names the key below `field` and what was expected ("accelerometer.K: scale K[1] is 0
-/// (expected nonzero)").
+/// sensor's full scale (counts: T only, their scale is unknown), the error naming the likely unit mistake. The error
+/// names the key below `field` and what was expected ("accelerometer.K: scale K[1] is 0 (expected nonzero)").
 Status validate_triad(const TriadCalibration& t, bool is_gyro, const std::string& field);
 
 /// Writes the YAML file (full precision, round-trips exactly). Validates first; the error names the file.

@@ -77,7 +77,7 @@ struct MultiPoseOptions {
 /// per-iteration lines go to stderr (`imurt calib multi-pose --verbose`). Process-wide (glog's flags are).
 void set_solver_log(bool verbose);
 
-inline constexpr double kAccResidualFloor = 5e-3;  // m/s^2 (0.5 mg)
+inline constexpr double kAccResidualFloor = 5e-3;   // m/s^2 (0.5 mg)
 inline constexpr double kGyroResidualFloor = 1e-3;  // unit gravity vector (~0.06 deg)
 
 /// Automatic acc bias drift model, from the measurements in docs/calibration.md ("Accuracy"; IG1 noise, random

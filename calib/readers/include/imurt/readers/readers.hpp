@@ -60,11 +60,11 @@ struct ReadStats {
 };
 
 /// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
-/// accepted, time must not go backwards (a repeated time is accepted and counted, ReadStats::time_repeats); imu_tk's two files must hold the same rows with identical timestamps
-/// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
-/// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
-/// Fails with a message naming the file, line or byte and what was expected, when the input is malformed.
-/// on_sample may return false to stop early (not an error).
+/// accepted, time must not go backwards (a repeated time is accepted and counted, ReadStats::time_repeats); imu_tk's
+/// two files must hold the same rows with identical timestamps (within 1 us). Captures: the format comes from the
+/// capture header, else from opt.data_format (raw dumps); sensor ticks are unwrapped to 64 bits (lpbus::TickUnwrapper,
+/// a reset advancing by the last step), t_ns = ticks * 2 ms. Fails with a message naming the file, line or byte and
+/// what was expected, when the input is malformed. on_sample may return false to stop early (not an error).
 [[nodiscard]] Status for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
                                      ReadStats* stats = nullptr);
 
