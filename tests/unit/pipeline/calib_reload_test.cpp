@@ -120,12 +120,20 @@ TEST(CalibReload, AnInvalidFileIsRejectedAndTheLastGoodCalibrationStays) {
 }
 
 TEST(CalibReload, TheFixedPointCorrectorAlsoChecksItsBounds) {
-  // K = 100 (m/s^2 per m/s^2) is a valid file, but T K q / LSB = 100 * 9.8e-3 / 1e-5 = 98066 output LSB per count
-  // exceeds the fixed-point coefficient bound (32767).
-  const std::string p = tmp_path("fixed.yaml"), big = calib_yaml("[100, 1, 1]", "[0, 0, 0]");
+  // A file a sensor can have (K within 0.8..1.25: docs/reliability.md, rule 5) on a wire whose acc count is 0.3 m/s^2:
+  // T K q / LSB = 1.01 * 0.3 / 1e-5 = 30300 output LSB per count fits the fixed-point coefficient bound (32767),
+  // K = 1.2 (36000) does not.
+  corrector::WireScales coarse;
+  coarse.acc_si_per_count = 0.3;
+  const std::string p = tmp_path("fixed.yaml"), big = calib_yaml("[1.2, 1, 1]", "[0, 0, 0]");
   write_text(p, calib_yaml("[1.01, 0.99, 1]", "[0.1, -0.1, 0.05]"));
-  CalibrationReloader fixed = start_with(p, corrector::CorrectorKind::kFixed);
-  CalibrationReloader flt = start_with(p, corrector::CorrectorKind::kFloat);
+  const auto start = [&](corrector::CorrectorKind kind) {
+    auto initial = load_calibration_for(p, kind, coarse);
+    EXPECT_TRUE(initial.has_value()) << initial.error().message;
+    return CalibrationReloader(initial ? *initial : LoadedCalibration{}, kind, coarse);
+  };
+  CalibrationReloader fixed = start(corrector::CorrectorKind::kFixed);
+  CalibrationReloader flt = start(corrector::CorrectorKind::kFloat);
   write_text(p, big);
   const ReloadResult rf = fixed.reload();
   EXPECT_EQ(rf.status, ReloadStatus::kRejected);
@@ -133,9 +141,9 @@ TEST(CalibReload, TheFixedPointCorrectorAlsoChecksItsBounds) {
   EXPECT_NE(rf.message.find("accelerometer"), std::string::npos) << rf.message;
   EXPECT_DOUBLE_EQ(fixed.current().cal.acc.K(0), 1.01);
   EXPECT_EQ(flt.reload().status, ReloadStatus::kReloaded);
-  EXPECT_DOUBLE_EQ(flt.current().cal.acc.K(0), 100.0);
+  EXPECT_DOUBLE_EQ(flt.current().cal.acc.K(0), 1.2);
   // The same check at start-up.
-  const auto refused = load_calibration_for(p, corrector::CorrectorKind::kFixed, kScales);
+  const auto refused = load_calibration_for(p, corrector::CorrectorKind::kFixed, coarse);
   ASSERT_FALSE(refused.has_value());
   const std::string& err = refused.error().message;
   EXPECT_NE(err.find(p + ": outside the fixed-point corrector's bounds"), std::string::npos) << err;

@@ -92,6 +92,31 @@ TEST(ImuTkReader, AccOnly) {
   EXPECT_TRUE(rec->gyr.empty());
 }
 
+// Rule 8: a time equal to the previous one (printed coarser than the period) is accepted and counted, with the line
+// of the first; only a step back is an error (ErrorsNameFileLineAndColumn).
+TEST(ImuTkReader, RepeatedTimesAreAcceptedAndCounted) {
+  const std::string a = tmp_path("rep_acc.txt"), g = tmp_path("rep_gyr.txt");
+  write_text(a, "# coarse clock\n0.00 1 2 3\n0.00 1 2 3\n0.02 1 2 3\n0.02 1 2 3\n0.04 1 2 3\n");
+  write_text(g, "0.00 1 2 3\n0.00 1 2 3\n0.02 1 2 3\n0.02 1 2 3\n0.04 1 2 3\n");
+  Status status;
+  ReadStats st;
+  const auto v = read_all(imu_tk(a, g), status, &st);
+  ASSERT_TRUE(status) << status.error().message;
+  EXPECT_EQ(v.size(), 5u);
+  EXPECT_EQ(st.time_repeats, 2u);
+  EXPECT_EQ(st.first_repeat_line, 3u);
+  const std::string e = tmp_path("rep.csv");
+  write_text(e, kEurocHeader + "\n0,0,0,0,0,0,9.8\n10000000,0,0,0,0,0,9.8\n10000000,0,0,0,0,0,9.8\n");
+  ReadOptions o;
+  o.format = InputFormat::kEuroc;
+  o.acc_path = e;
+  ReadStats se;
+  read_all(o, status, &se);
+  ASSERT_TRUE(status) << status.error().message;
+  EXPECT_EQ(se.time_repeats, 1u);
+  EXPECT_EQ(se.first_repeat_line, 4u);
+}
+
 TEST(ImuTkReader, ErrorsNameFileLineAndColumn) {
   const std::string a = tmp_path("a.txt"), g = tmp_path("g.txt");
   write_text(g, "0 1 2 3\n0.01 1 2 3\n0.02 1 2 3\n");
