@@ -1,7 +1,10 @@
 // Options and helpers shared by the subcommands (cli_options.hpp).
 #include "cli_options.hpp"
 
+#include <cstdlib>
+
 #include "flag_checks.hpp"
+#include "imurt/calib_file/calib_file.hpp"
 
 namespace imurt::cli {
 
@@ -26,6 +29,21 @@ void add_latency_timer_option(CLI::App& cmd, int& ms) {
 void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& rate, const std::string& rate_help) {
   cmd.add_option("--baud", baud, "Baud rate")->check(ig1_baud())->capture_default_str();
   cmd.add_option("--rate", rate, rate_help)->check(integer_in(1, 1000, "a stream rate in Hz"))->capture_default_str();
+}
+
+CLI::Validator site_gravity() {
+  const CLI::Validator range = number_in(kSiteGravity);
+  return CLI::Validator(
+      [range](std::string& s) -> std::string {
+        std::string text = s;
+        std::string refusal = range(text);
+        if (refusal.empty()) return {};
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (end != s.c_str() && *end == '\0') refusal += calib_file::site_gravity_hint(v);
+        return refusal;
+      },
+      range.get_description());
 }
 
 CLI::Validator ig1_baud() {

@@ -24,6 +24,9 @@ void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& ra
                            const std::string& rate_help = "Stream rate, Hz");
 /// The IG1's baud rates (transport::is_supported_baud), as a --baud check.
 [[nodiscard]] CLI::Validator ig1_baud();
+/// --g: number_in(kSiteGravity), the refusal followed by the likely unit ("--g '1': expected a site gravity in m/s^2
+/// in [9.76, 9.84]: that is 1 g; give m/s^2 (e.g. 9.81)").
+[[nodiscard]] CLI::Validator site_gravity();
 
 /// --csv: the CSV output file, - (the default) for stdout.
 void add_csv_option(CLI::App& cmd, std::string& csv);

@@ -230,7 +230,7 @@ void register_calib_capture(CLI::App& calib) {
       ->check(integer_in(1, 1000, "a pose count"))
       ->capture_default_str();
   c->add_option("--g", o->gravity, "Local gravity magnitude, m/s^2 (default: standard gravity)")
-      ->check(number_in(kSiteGravity))
+      ->check(site_gravity())
       ->capture_default_str();
   add_baud_rate_options(*c, o->baud, o->rate);
   c->add_option("--threshold-k", o->k, "Live static threshold, times the initial-rest variance norm")

@@ -325,6 +325,7 @@ void run_stream(const StreamOptions& o) {
   if (!mask) fail(mask.error().message);
   const auto gyro = parse_gyro(o.gyro);
   if (!gyro) fail(gyro.error().message);
+  if (const Status out = check_csv_outputs(*mask, *gyro); !out) fail("--mask " + o.mask + ": " + out.error().message);
   cfg.session.format.mask = *mask;
   cfg.session.format.precision32 = o.precision == 32;
   cfg.session.format.radians = true;

@@ -19,8 +19,9 @@ namespace imurt::cli {
 inline constexpr double kMaxDurationS = 1e8;    ///< --duration, s (about 3 years; 0: until Ctrl-C)
 inline constexpr double kMaxGyroScale16 = 1e5;  ///< --gyro-scale16 (the sources say 100 or 1000)
 inline constexpr long long kMaxCpu = 4095;      ///< --cpu, as the daemon's key: a CPU the machine lacks is explained
-/// --g: a site gravity (the surface of the Earth spans 9.76-9.84 m/s^2); not 1 (g units) nor 0.
-inline constexpr text::NumberRange kSiteGravity{9.7, 9.9, "a site gravity in m/s^2"};
+/// --g: a site gravity (the surface of the Earth spans 9.76-9.84 m/s^2, calib_file::kSiteGravityMin/Max); not 1
+/// (g units) nor 0. cli_options.hpp's site_gravity() adds the likely unit to the refusal.
+inline constexpr text::NumberRange kSiteGravity{9.76, 9.84, "a site gravity in m/s^2"};
 
 /// A finite number in [lo, hi]; what names the quantity and unit ("a rate in Hz", "seconds").
 [[nodiscard]] CLI::Validator number_in(double lo, double hi, const std::string& what);

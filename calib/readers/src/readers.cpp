@@ -221,6 +221,7 @@ Status read_imu_tk(const ReadOptions& opt, const std::function<bool(const TimedS
     if (a.t < prev_t)
       return fail(opt.acc_path + ": line " + std::to_string(ra.line_no()) + ": time goes backwards (" +
                   std::to_string(a.t) + " s after " + std::to_string(prev_t) + " s)");
+    if (a.t == prev_t && st.time_repeats++ == 0) st.first_repeat_line = ra.line_no();
     prev_t = a.t;
     s.t_ns = seconds_to_ns(a.t);
     s.acc = {a.x, a.y, a.z};
@@ -329,6 +330,7 @@ Status read_euroc(const ReadOptions& opt, const std::function<bool(const TimedSa
     if (ts < prev_t)
       return fail(opt.acc_path + ": line " + std::to_string(r.line_no()) + ": time goes backwards (" +
                   std::to_string(ts) + " ns after " + std::to_string(prev_t) + " ns)");
+    if (ts == prev_t && st.time_repeats++ == 0) st.first_repeat_line = r.line_no();
     prev_t = ts;
     s.t_ns = ts;
     const auto at = [&](Col k) { return v[static_cast<std::size_t>(idx[k])]; };
@@ -539,13 +541,15 @@ Expected<SampleRate> sample_rate(const ReadOptions& opt) {
   return SampleRate{r->rate_hz, false, r->gaps};
 }
 
-Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats) {
+Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats,
+                                   const std::function<void(std::uint64_t)>& progress) {
   Recording rec;
   bool any_acc = false, any_gyr = false;
   Status read = for_each_sample(
       opt,
       [&](const TimedSample& s) {
         rec.t_ns.push_back(s.t_ns);
+        if (progress && (rec.t_ns.size() & 0xFFFFu) == 0) progress(rec.t_ns.size());
         rec.acc.push_back(s.has_acc ? s.acc : Eigen::Vector3d::Zero());
         rec.gyr.push_back(s.has_gyr ? s.gyr : Eigen::Vector3d::Zero());
         any_acc |= s.has_acc;

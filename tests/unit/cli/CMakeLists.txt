@@ -11,3 +11,9 @@ imurt_add_test(NAME unit_cli_signals SOURCES signals_test.cpp LIBS imurt_cli_sig
 imurt_add_test(NAME unit_cli_catalogue SOURCES cli_catalogue_test.cpp LABELS unit)
 target_compile_definitions(unit_cli_catalogue PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>" IMURTD="$<TARGET_FILE:imurtd>")
 add_dependencies(unit_cli_catalogue imurt imurtd)
+
+# Rules 5-8 and progress/noise of docs/reliability.md through the executable (sim-made inputs, ~10 s; forkpty for the
+# terminal case).
+imurt_add_test(NAME unit_cli_rules SOURCES cli_rules_test.cpp LIBS util LABELS unit)
+target_compile_definitions(unit_cli_rules PRIVATE IMURT_CLI="$<TARGET_FILE:imurt>")
+add_dependencies(unit_cli_rules imurt)

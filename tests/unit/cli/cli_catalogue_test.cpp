@@ -327,7 +327,7 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
            {"missing field",
             edited(log, [](const std::string& s) { return replace(s, "can0 181#", "181#"); }),
             1,
-            {":1: expected an interface name after the timestamp"}},
+            {":1: expected an interface name (1-15 printable characters) after the timestamp"}},
        }});
   r.push_back({"EuRoC CSV",
                [](const std::string& in, const std::string& out) {
@@ -413,7 +413,7 @@ std::vector<Reader> readers(const std::function<std::string(const std::string&)>
                    {"huge",
                     edited(cal, [](const std::string& s) { return replace(s, "K: [1, 1, 1]", "K: [1, 1e300, 1]"); }),
                     1,
-                    {"accelerometer.T: T K is singular or ill-conditioned"}},
+                    {"accelerometer.K: scale K[1] = 1e+300", "expected 0.8..1.25"}},
                    {"wrong type",
                     edited(cal, [](const std::string& s) { return replace(s, "K: [1, 1, 1]", "K: [1, one, 1]"); }),
                     1,

@@ -57,14 +57,18 @@ struct ReadStats {
   std::uint64_t implausible = 0;         ///< capture: data frames dropped by the plausibility checks (as the session)
   std::uint64_t sensor_resets = 0;       ///< capture: sensor tick discontinuities (time advanced by the last step)
   std::uint64_t ticks_out_of_order = 0;  ///< capture: ticks a little behind the previous ones (time repeated)
+  /// Text formats: samples whose time equals the previous one (a logger printing times coarser than the sample
+  /// period); accepted as they are (docs/reliability.md, rule 8), only a step back is an error.
+  std::uint64_t time_repeats = 0;
+  std::uint64_t first_repeat_line = 0;  ///< text formats: the line of the first repeated time (0: none)
 };
 
 /// Streams every sample to on_sample in file order. Text formats: comment lines start with '#' or '%', CRLF is
-/// accepted, time must not go backwards; imu_tk's two files must hold the same rows with identical timestamps
-/// (within 1 us). Captures: the format comes from the capture header, else from opt.data_format (raw dumps); sensor
-/// ticks are unwrapped to 64 bits (lpbus::TickUnwrapper, a reset advancing by the last step), t_ns = ticks * 2 ms.
-/// Fails with a message naming the file, line or byte and what was expected, when the input is malformed.
-/// on_sample may return false to stop early (not an error).
+/// accepted, time must not go backwards (a repeated time is accepted and counted, ReadStats::time_repeats); imu_tk's
+/// two files must hold the same rows with identical timestamps (within 1 us). Captures: the format comes from the
+/// capture header, else from opt.data_format (raw dumps); sensor ticks are unwrapped to 64 bits (lpbus::TickUnwrapper,
+/// a reset advancing by the last step), t_ns = ticks * 2 ms. Fails with a message naming the file, line or byte and
+/// what was expected, when the input is malformed. on_sample may return false to stop early (not an error).
 [[nodiscard]] Status for_each_sample(const ReadOptions& opt, const std::function<bool(const TimedSample&)>& on_sample,
                                      ReadStats* stats = nullptr);
 
@@ -87,7 +91,9 @@ struct Recording {
   std::vector<Eigen::Vector3d> acc;
   std::vector<Eigen::Vector3d> gyr;
 };
-/// Fails as for_each_sample does.
-[[nodiscard]] Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats = nullptr);
+/// Fails as for_each_sample does. progress, when given, is called with the samples read so far every 65536 samples
+/// (a progress line on a terminal).
+[[nodiscard]] Expected<Recording> read_recording(const ReadOptions& opt, ReadStats* stats = nullptr,
+                                                 const std::function<void(std::uint64_t)>& progress = {});
 
 }  // namespace imurt::readers
