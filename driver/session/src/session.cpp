@@ -1,6 +1,7 @@
 // Device session: handshake, streaming loop, stalls, reconnects (session.hpp, docs/driver.md).
 #include "imurt/session/session.hpp"
 
+#include <sys/stat.h>
 #include <time.h>
 
 #include <algorithm>
@@ -292,19 +293,58 @@ Status Session::connect() {
   }
   parser_.reset();
   if (cfg_.configure) {
+    const DeviceIdentity before = device_;
     Status configured = handshake();
+    if (configured && cfg_.require_same_device && have_first_device_) {
+      // Another unit on the port (a swapped sensor, a different device answering): not streamed as this one.
+      auto differs = [](const std::string& a, const std::string& b) { return !a.empty() && !b.empty() && a != b; };
+      if (differs(device_.serial, first_device_.serial) || differs(device_.model, first_device_.model)) {
+        ++local_.foreign_devices;
+        configured = fail("device on " + std::string(transport_.name()) + " is " + device_.hardware_id() + ", not " +
+                          first_device_.hardware_id() + " (the device this session started with): not streaming it");
+        device_ = before;
+      }
+    }
     publish();
     if (!configured) {
       transport_.close();
       set_state(SessionState::kFailed);
       return configured;
     }
+    if (!have_first_device_) {
+      first_device_ = device_;
+      have_first_device_ = true;
+    }
   }
+  started_streaming();
+  return {};
+}
+
+void Session::started_streaming() {
+  samples_at_connect_ = local_.samples;
+  unfit_in_row_ = 0;
   last_data_mono_ = monotonic_now();
   in_stall_ = false;
   set_state(SessionState::kStreaming);
   if (on_streaming) on_streaming(device_, cfg_.format);
-  return {};
+}
+
+// The device restarted while streaming (poll()): the port is still open, so configure it again at once (the
+// frames it sends meanwhile are the handshake's to skip). A failure falls back to reconnecting.
+bool Session::reconfigure() {
+  restart_pending_ = false;
+  set_state(SessionState::kConfiguring);
+  parser_.reset();
+  const DeviceIdentity before = device_;
+  const Status configured = handshake();
+  device_ = before;  // the same port, never left open: the same device
+  publish();
+  if (!configured) {
+    transport_.close();
+    return false;
+  }
+  started_streaming();
+  return true;
 }
 
 // ---- streaming --------------------------------------------------------------------------------------------------
@@ -418,8 +458,22 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
   bool alive = true;
   if (r.ok()) {
     local_.bytes_read += r.bytes;
+    const std::uint64_t resets = local_.sensor_resets, samples = local_.samples, unfit = local_.decode_errors;
     process(std::span<const std::uint8_t>(rx_.data(), r.bytes), r.host_time_ns);
     if (on_chunk) on_chunk(r);
+    if (cfg_.configure) {
+      // A restart: the counter went back after this connect's first sample (a reconnect's own first sample is
+      // flagged too: not a restart), or the frames stopped fitting the format (the device lost its settings).
+      unfit_in_row_ = local_.samples > samples ? 0 : unfit_in_row_ + (local_.decode_errors - unfit);
+      const bool reset = local_.sensor_resets > resets && samples > samples_at_connect_;
+      const bool lost_format =
+          cfg_.restart_after_bad_frames > 0 && unfit_in_row_ >= static_cast<std::uint64_t>(cfg_.restart_after_bad_frames);
+      if (reset || lost_format) {
+        ++local_.restarts;
+        restart_pending_ = true;
+        alive = false;  // the port stays open: stream() configures the device again
+      }
+    }
   } else if (r.status == transport::IoStatus::kEof || r.status == transport::IoStatus::kError) {
     if (r.status == transport::IoStatus::kEof)
       ++local_.hangups;
@@ -449,7 +503,7 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
   const Nanoseconds started = monotonic_now();
   Nanoseconds backoff = cfg_.backoff_initial_ns;
   while (!stop_requested()) {
-    if (!wait_unless_stopped(*this, backoff)) break;
+    if (!wait_for_port(backoff)) break;
     if (end_time_ns > 0 && monotonic_now() >= end_time_ns) break;
     if (connect()) {
       ++local_.reconnects;
@@ -461,6 +515,28 @@ bool Session::reconnect_loop(Nanoseconds end_time_ns) {
     backoff = std::min(backoff * 2, cfg_.backoff_max_ns);
   }
   return false;
+}
+
+// The backoff wait before a reopen. When the port's path is absent (unplugged: the device node or the pty's
+// symlink is gone), one stat(2) every path_poll_ns ends the wait as soon as it is back, so a device that reappears
+// is reopened within path_poll_ns instead of up to backoff_max_ns later. False: stop requested.
+bool Session::wait_for_port(Nanoseconds ns) noexcept {
+  const std::string_view name = transport_.name();
+  char path[256];
+  const bool watch = cfg_.path_poll_ns > 0 && !name.empty() && name.front() == '/' && name.size() < sizeof path;
+  struct stat st {};
+  if (watch) {
+    std::memcpy(path, name.data(), name.size());
+    path[name.size()] = '\0';
+  }
+  if (!watch || ::stat(path, &st) == 0) return wait_unless_stopped(*this, ns);  // present: plain backoff
+  const Nanoseconds wake = monotonic_now() + ns;
+  for (;;) {
+    const Nanoseconds left = wake - monotonic_now();
+    if (left <= 0) return !stop_requested();
+    if (!wait_unless_stopped(*this, std::min(left, cfg_.path_poll_ns))) return false;
+    if (::stat(path, &st) == 0) return true;  // back: reopen now
+  }
 }
 
 Status Session::run(Nanoseconds end_time_ns) {
@@ -477,6 +553,7 @@ Status Session::stream(Nanoseconds end_time_ns) {
   for (;;) {
     if (stop_requested() || (end_time_ns > 0 && monotonic_now() >= end_time_ns)) break;
     if (poll(end_time_ns > 0 ? end_time_ns : monotonic_now() + cfg_.poll_interval_ns)) continue;
+    if (restart_pending_ && reconfigure()) continue;
     if (!cfg_.reconnect) break;
     if (!reconnect_loop(end_time_ns)) {
       if (!stop_requested() && !(end_time_ns > 0 && monotonic_now() >= end_time_ns)) {

@@ -160,8 +160,9 @@ Status apply_faults(const text::YamlReader& y, const YAML::Node& node, FaultConf
        y.boolean_field("drop_xonxoff", f.drop_xonxoff), y.number_field("garbage_every_s", f.garbage_every_s),
        y.unsigned_field("garbage_max_bytes", f.garbage_max_bytes, 4096), y.number_field("stall_s", f.stall_s),
        y.number_field("stall_every_s", f.stall_every_s), y.number_field("disconnect_after_s", f.disconnect_after_s),
-       y.number_field("reappear_after_s", f.reappear_after_s), y.number_field("clock_drift_ppm", f.clock_drift_ppm),
-       y.boolean_field("affect_replies", f.affect_replies)},
+       y.number_field("reappear_after_s", f.reappear_after_s), y.string_field("reappear_serial", f.reappear_serial),
+       y.number_field("reboot_every_s", f.reboot_every_s), y.boolean_field("baud_mismatch", f.baud_mismatch),
+       y.number_field("clock_drift_ppm", f.clock_drift_ppm), y.boolean_field("affect_replies", f.affect_replies)},
       "a mapping");
 }
 
@@ -260,8 +261,11 @@ std::optional<Problem> check(const SimConfig& c) {
   if (f.bit_error_rate < 0 || f.bit_error_rate > 1 || f.drop_rate < 0 || f.drop_rate > 1)
     return Problem{"faults", "bit_error_rate and drop_rate must be in [0, 1]"};
   if (f.garbage_every_s < 0 || f.stall_s < 0 || f.stall_every_s < 0 || f.disconnect_after_s < 0 ||
-      f.reappear_after_s < 0)
+      f.reappear_after_s < 0 || f.reboot_every_s < 0)
     return Problem{"faults", "times must be >= 0"};
+  if (f.reboot_every_s > 0 && f.reboot_every_s < 0.05)
+    return Problem{"faults.reboot_every_s", "must be 0 (off) or at least 0.05 s"};
+  if (f.reappear_serial.size() > 24) return Problem{"faults.reappear_serial", "at most 24 characters"};
   if (f.stall_s > 0 && f.stall_every_s <= f.stall_s)
     return Problem{"faults.stall_every_s", "must be > stall_s when stalls are on"};
   if (f.garbage_max_bytes < 1) return Problem{"faults.garbage_max_bytes", "must be >= 1"};
@@ -370,6 +374,9 @@ std::string to_yaml(const SimConfig& c) {
   e << YAML::Key << "stall_every_s" << YAML::Value << text::YamlNumber{f.stall_every_s};
   e << YAML::Key << "disconnect_after_s" << YAML::Value << text::YamlNumber{f.disconnect_after_s};
   e << YAML::Key << "reappear_after_s" << YAML::Value << text::YamlNumber{f.reappear_after_s};
+  e << YAML::Key << "reappear_serial" << YAML::Value << YAML::DoubleQuoted << f.reappear_serial;
+  e << YAML::Key << "reboot_every_s" << YAML::Value << text::YamlNumber{f.reboot_every_s};
+  e << YAML::Key << "baud_mismatch" << YAML::Value << f.baud_mismatch;
   e << YAML::Key << "clock_drift_ppm" << YAML::Value << text::YamlNumber{f.clock_drift_ppm};
   e << YAML::Key << "affect_replies" << YAML::Value << f.affect_replies;
   e << YAML::EndMap;

@@ -114,6 +114,16 @@ FrameFate FaultInjector::process(std::span<const std::uint8_t> frame, double t, 
   return FrameFate::kIntact;
 }
 
+void FaultInjector::garble(std::span<std::uint8_t> bytes) noexcept {
+  if (!cfg_.baud_mismatch) return;
+  for (std::uint8_t& b : bytes) {
+    auto g = static_cast<std::uint8_t>(rng_.bits() & 0xFF);
+    if (g == lpbus::kStartByte) g = 0xFF;  // a wrong-baud line mostly reads idle-high bits: 0xFF is common
+    b = g;
+  }
+  c_.bytes_garbled += bytes.size();
+}
+
 void FaultInjector::mark_unsent(FrameFate was) {
   if (was == FrameFate::kIntact)
     --c_.frames_intact;
@@ -144,6 +154,17 @@ std::string fault_log_yaml(const FaultCounters& c, const FaultConfig& f) {
     << "stalls: " << c.stalls << "\n"
     << "disconnects: " << c.disconnects << "\n"
     << "reappears: " << c.reappears << "\n"
+    << "reappears_foreign: " << c.reappears_foreign << "\n"
+    << "reboots: " << c.reboots << "\n"
+    << "bytes_garbled: " << c.bytes_garbled << "\n";
+  auto times = [&o](const char* key, const std::vector<std::int64_t>& v) {
+    o << key << ": [";
+    for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+    o << "]\n";
+  };
+  times("reappear_mono_ns", c.reappear_mono_ns);
+  times("reboot_mono_ns", c.reboot_mono_ns);
+  o
     << "config:\n"
     << "  bit_error_rate: " << f.bit_error_rate << "\n"
     << "  drop_rate: " << f.drop_rate << "\n"
@@ -154,6 +175,9 @@ std::string fault_log_yaml(const FaultCounters& c, const FaultConfig& f) {
     << "  stall_every_s: " << f.stall_every_s << "\n"
     << "  disconnect_after_s: " << f.disconnect_after_s << "\n"
     << "  reappear_after_s: " << f.reappear_after_s << "\n"
+    << "  reappear_serial: \"" << f.reappear_serial << "\"\n"
+    << "  reboot_every_s: " << f.reboot_every_s << "\n"
+    << "  baud_mismatch: " << (f.baud_mismatch ? "true" : "false") << "\n"
     << "  clock_drift_ppm: " << f.clock_drift_ppm << "\n"
     << "  affect_replies: " << (f.affect_replies ? "true" : "false") << "\n";
   return o.str();

@@ -309,6 +309,16 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
   WireTruth wt;
   bool connected = true;
   double next_disconnect = fc.disconnect_after_s, reappear_at = 0;
+  const bool reboots = fc.reboot_every_s > 0;
+  double next_reboot = fc.reboot_every_s;
+  // A reappearance: counted, and another unit answers from now on when the configuration says so.
+  auto reappeared = [&] {
+    ++inj.counters().reappears;
+    if (!fc.reappear_serial.empty()) {
+      dev.set_serial(fc.reappear_serial);
+      ++inj.counters().reappears_foreign;
+    }
+  };
 
   // Emits one sample (data frame if streaming) into out; returns the fate for the truth file.
   auto produce = [&](double real_t, std::vector<std::uint8_t>& sink, FrameFate& fate) -> bool {
@@ -344,13 +354,21 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
           connected = true;
           next_disconnect = real_t + fc.disconnect_after_s;
           dev.power_cycle(ts.t);
-          ++inj.counters().reappears;
+          reappeared();
         }
-        if (!connected) continue;
       }
+      if (reboots && real_t + 1e-9 >= next_reboot) {
+        if (connected) {
+          dev.power_cycle(ts.t);
+          ++inj.counters().reboots;
+        }
+        next_reboot += fc.reboot_every_s;  // a reboot due while unplugged is none
+      }
+      if (!connected) continue;
       FrameFate fate{};
       out.clear();
       if (produce(real_t, out, fate)) {
+        inj.garble(std::span<std::uint8_t>(out.data(), out.size()));
         if (outs.want_truth) outs.truth.write(wt, fate, dev.counters().power_cycles, inj.last_undetectable());
         if (!out.empty())
           if (Status s = f.write(std::span<const std::uint8_t>(out.data(), out.size())); !s)
@@ -405,6 +423,7 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
     for (;;) {
       const ssize_t r = ::read(link_fd(), inbuf.data(), inbuf.size());
       if (r <= 0) break;
+      if (fc.baud_mismatch) continue;  // framing errors at the wrong baud: the device understands nothing
       replies.clear();
       dev.receive(std::span<const std::uint8_t>(inbuf.data(), static_cast<std::size_t>(r)), replies);
       if (replies.empty()) continue;
@@ -462,8 +481,18 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
         next_disconnect = real_t + fc.disconnect_after_s;
         dev.power_cycle(gen.next_time());
         if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
-        ++inj.counters().reappears;
+        reappeared();
+        inj.counters().reappear_mono_ns.push_back(monotonic_now());
       }
+    }
+    if (reboots && real_t + 1e-9 >= next_reboot) {
+      if (connected) {
+        dev.power_cycle(gen.next_time());  // the link stays: only the sensor restarts (counter, unsaved settings)
+        if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
+        ++inj.counters().reboots;
+        inj.counters().reboot_mono_ns.push_back(monotonic_now());
+      }
+      next_reboot += fc.reboot_every_s;  // a reboot due while unplugged is none
     }
     if (!gen.next(ts, rs)) break;
     ++res.samples;
@@ -472,6 +501,7 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
     FrameFate fate{};
     out.clear();
     if (produce(real_t, out, fate)) {
+      inj.garble(std::span<std::uint8_t>(out.data(), out.size()));
       const std::size_t w = write_some(link_fd(), out.data(), out.size());
       res.bytes_written += w;
       if (w < out.size() && (fate == FrameFate::kIntact || fate == FrameFate::kCorrupted)) {

@@ -59,6 +59,15 @@ struct SessionConfig {
   /// (a reopen of an absent port is one failed open(2): cheap to retry four times a second).
   Nanoseconds backoff_max_ns = 250'000'000;
   Nanoseconds give_up_after_ns = 0;  ///< stop reconnecting after this long disconnected; 0: never
+  /// While waiting to reopen a port that is absent (its path does not exist), look for it this often (one stat(2))
+  /// and reopen as soon as it appears instead of at the end of the backoff. 0: backoff only. Never per sample.
+  Nanoseconds path_poll_ns = 10'000'000;
+  /// A reconnect must find the device of the first connect (same model and serial, when it reports them): another
+  /// unit on the port is not streamed as this one (counted in foreign_devices, retried with backoff).
+  bool require_same_device = true;
+  /// configure: a device that restarts while streaming (its counter resets, or this many data frames in a row do
+  /// not fit the format) has lost its unsaved settings: the session configures it again (counted in restarts).
+  int restart_after_bad_frames = 5;
   bool reconnect = true;             ///< false: a hang-up / end of data ends run()
   /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
   /// transport wait for each frame with a single blocking read() (transport.cpp).
@@ -108,6 +117,8 @@ struct SessionCounters {
   std::uint64_t aux_overflows = 0;
   std::uint64_t bytes_read = 0;
   std::uint64_t io_errors = 0;
+  std::uint64_t restarts = 0;
+  std::uint64_t foreign_devices = 0;
 };
 
 /// The session's counter set (imurt/core/counters.hpp), in the order the reports list it.
@@ -136,6 +147,10 @@ inline constexpr auto kSessionCounters = join(
         {&SessionCounters::retries, "retries", "requests", "requests sent again"},
         {&SessionCounters::nacks, "nacks", "frames", "NACK replies"},
         {&SessionCounters::io_errors, "io_errors", "events", "reads/writes failing with kError"},
+        {&SessionCounters::restarts, "restarts", "events",
+         "device restarts while streaming (counter reset or format lost): configured again", "device restarts"},
+        {&SessionCounters::foreign_devices, "foreign_devices", "events",
+         "reconnects refused: another device (model/serial) answered on the port", "foreign devices"},
         {&SessionCounters::ring_overflows, "ring_overflows", "samples", "samples the sink refused (raw ring full)",
          "raw ring overflows"},
         {&SessionCounters::aux_overflows, "aux_overflows", "samples",
@@ -210,6 +225,9 @@ class Session final : public SampleSource {
   void publish() noexcept;
   void set_state(SessionState s) noexcept;
   bool reconnect_loop(Nanoseconds end_time_ns);
+  bool wait_for_port(Nanoseconds ns) noexcept;
+  bool reconfigure();
+  void started_streaming();
 
   transport::Transport& transport_;
   SessionConfig cfg_;
@@ -224,6 +242,11 @@ class Session final : public SampleSource {
   bool first_sample_ = true;
   Nanoseconds last_data_mono_ = 0;
   bool in_stall_ = false;
+  std::uint64_t samples_at_connect_ = 0;  // local_.samples when the last handshake ended
+  std::uint64_t unfit_in_row_ = 0;        // data frames in a row that did not fit the format
+  bool restart_pending_ = false;          // poll() saw the device restart: stream() configures it again
+  DeviceIdentity first_device_;           // the first connect's device (require_same_device)
+  bool have_first_device_ = false;
   ReadSchedule schedule_;
   bool read_full_ = false;  // the last read filled rx_: more is waiting, read again before sleeping
   std::array<std::uint8_t, 4096> rx_{};

@@ -91,7 +91,11 @@ struct FaultConfig {
   double stall_s = 0.0;             ///< no output for S seconds ...
   double stall_every_s = 0.0;       ///< ... every P seconds (frames due then are not sent)
   double disconnect_after_s = 0.0;  ///< close the pty (device powered off) after S seconds (0: never)
-  double reappear_after_s = 0.0;    ///< ... and re-create it S seconds later (device powers up again)
+  double reappear_after_s = 0.0;    ///< ... and re-create it S seconds later (device powers up again); repeats
+  /// Non-empty: after a reappear, a different unit answers (GET_SERIAL_NUMBER reports this serial).
+  std::string reappear_serial;
+  double reboot_every_s = 0.0;  ///< the sensor reboots (power-up state, counter restarts) every S s, link kept open
+  bool baud_mismatch = false;   ///< the line runs at a wrong baud: every byte out is garbled, host bytes not understood
   double clock_drift_ppm = 0.0;     ///< sensor clock runs fast (+) or slow (-) against real time
   bool affect_replies = false;      ///< also corrupt command replies (default: data frames only)
 };

@@ -72,6 +72,8 @@ class Device {
   /// Power off and on at sensor time t: saved (WRITE_REGISTERS) settings, timestamp counter back to start_ticks
   /// (counting from t), mode per config.
   void power_cycle(double t);
+  /// Another unit of the same model from now on: GET_SERIAL_NUMBER answers serial (a fault: FaultConfig).
+  void set_serial(const std::string& serial) { cfg_.device.serial = serial; }
 
   [[nodiscard]] bool streaming() const noexcept { return streaming_; }
   [[nodiscard]] double stream_hz() const noexcept { return settings_.stream_hz; }

@@ -29,6 +29,12 @@ struct FaultCounters {
   std::uint64_t garbage_bursts = 0, garbage_bytes = 0;
   std::uint64_t stalls = 0;
   std::uint64_t disconnects = 0, reappears = 0;
+  std::uint64_t reappears_foreign = 0;  ///< reappears as another unit (FaultConfig::reappear_serial)
+  std::uint64_t reboots = 0;            ///< sensor reboots with the link kept open (reboot_every_s)
+  std::uint64_t bytes_garbled = 0;      ///< bytes sent garbled by the wrong baud (baud_mismatch)
+  /// Live runs: CLOCK_MONOTONIC (ns) of each reappearance (the new pty and symlink exist) and of each reboot, so a
+  /// test on the same host can measure the driver's recovery. File runs: empty.
+  std::vector<std::int64_t> reappear_mono_ns, reboot_mono_ns;
 };
 
 /// What happened to one frame.
@@ -52,6 +58,9 @@ class FaultInjector {
   [[nodiscard]] bool active() const noexcept { return active_; }
   /// The last frame process() returned kCorrupted for still parses as one valid frame (see frames_undetectable).
   [[nodiscard]] bool last_undetectable() const noexcept { return last_undetectable_; }
+  /// baud_mismatch: garbles bytes in place as a receiver at the wrong baud reads them (random bytes, never the
+  /// LPBUS start byte 0x3A: nothing intelligible); counted in bytes_garbled. No-op otherwise.
+  void garble(std::span<std::uint8_t> bytes) noexcept;
 
  private:
   std::uint64_t next_gap(double p) noexcept;  // bytes until the next event of per-byte probability p
