@@ -31,7 +31,9 @@ struct SimArgs {
   double can_drop_rate = 0, can_error_every = 0, can_jitter = 0;
   int can_foreign_node = 0;
   double bit_error_rate = -1, drop_rate = -1, garbage_every = -1, stall = -1, stall_every = -1, disconnect_after = -1,
-         reappear_after = -1, clock_drift_ppm = 0;
+         reappear_after = -1, clock_drift_ppm = 0, reboot_every = -1;
+  std::string reappear_serial;
+  bool baud_mismatch = false;
 };
 
 [[noreturn]] void fail(const std::string& what) {
@@ -124,6 +126,9 @@ void run(const SimArgs& a, const CLI::App& cmd) {
   if (given("--stall-every")) f.stall_every_s = a.stall_every;
   if (given("--disconnect-after")) f.disconnect_after_s = a.disconnect_after;
   if (given("--reappear-after")) f.reappear_after_s = a.reappear_after;
+  if (given("--reappear-serial")) f.reappear_serial = a.reappear_serial;
+  if (given("--reboot-every")) f.reboot_every_s = a.reboot_every;
+  if (given("--baud-mismatch")) f.baud_mismatch = true;
   if (given("--clock-drift-ppm")) f.clock_drift_ppm = a.clock_drift_ppm;
   if (const Status s = sim::validate(cfg); !s) fail("effective configuration: " + s.error().message);
 
@@ -217,6 +222,12 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--stall-every", a->stall_every, "... every P seconds");
   cmd->add_option("--disconnect-after", a->disconnect_after, "Close the pty (device off) after S seconds connected");
   cmd->add_option("--reappear-after", a->reappear_after, "Re-create it (device powers up) S seconds later");
+  cmd->add_option("--reappear-serial", a->reappear_serial,
+                  "After a reappearance another unit answers: GET_SERIAL_NUMBER reports this serial");
+  cmd->add_option("--reboot-every", a->reboot_every,
+                  "The sensor reboots (power-up settings, counter restarts) every S seconds, the link kept open");
+  cmd->add_flag("--baud-mismatch", a->baud_mismatch,
+                "The line runs at a wrong baud: every byte out garbled, the host's bytes not understood");
   cmd->add_option("--clock-drift-ppm", a->clock_drift_ppm, "Sensor clock runs fast (+) or slow (-) by P ppm");
   cmd->add_option("--fault-log", a->fault_log, "Write the fault counters (YAML) to FILE at exit");
   cmd->add_flag("--dump-config", a->dump_config, "Print the effective configuration (YAML) and exit");

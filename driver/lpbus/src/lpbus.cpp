@@ -415,12 +415,14 @@ TickUnwrapper::Result TickUnwrapper::update(std::uint32_t raw) noexcept {
   }
   // Signed modulo-2^32 difference: a wrap from 0xFFFFFFFF to 0 is a step of +1.
   const auto d = static_cast<std::int32_t>(raw - last_raw_);
+  const bool interrupted = interrupted_;
+  interrupted_ = false;
   if (d >= 0 && static_cast<std::uint32_t>(d) <= max_forward_) {
     ticks_ += d;
     r.step = d;
     if (d > 0) last_step_ = d;
     last_raw_ = raw;
-  } else if (d < 0 && static_cast<std::uint32_t>(-static_cast<std::int64_t>(d)) < reset_backward_) {
+  } else if (d < 0 && !interrupted && static_cast<std::uint32_t>(-static_cast<std::int64_t>(d)) < reset_backward_) {
     r.out_of_order = true;  // keep last_raw_: the stream continues from the newest value seen
   } else {
     r.step = reset_step_ == ResetStep::kLastStep ? last_step_ : 1;

@@ -321,6 +321,9 @@ Status Session::connect() {
 }
 
 void Session::started_streaming() {
+  // The device may have restarted while the stream was down: its counter is then behind the last one seen even
+  // when it ran for less than the unwrapper's 1 s of "out of order" (a reset, not 0.3 s of frames with one time).
+  unwrap_.interrupted();
   samples_at_connect_ = local_.samples;
   unfit_in_row_ = 0;
   last_data_mono_ = monotonic_now();

@@ -87,7 +87,7 @@ struct Sim {
   [[nodiscard]] std::vector<test::WireTruthRow> truth_rows() const { return test::read_wire_truth(truth); }
 };
 
-struct Run {
+struct PipelineRun {
   std::vector<ImuSample> samples;
   pipeline::ImuPipelineStats stats;
   int sim_status = -1;
@@ -95,6 +95,7 @@ struct Run {
   std::string start_error;
   bool driver_ended_early = false;  // the driver thread ended before stop(): a thread death
   std::string driver_error;
+  std::vector<std::int64_t> streaming_mono_ns;  // CLOCK_MONOTONIC of each start of streaming (connect, reconfigure)
 };
 
 /// Consumer hook, called between pops with the seconds since start: false = do not pop this round (a consumer that
@@ -112,11 +113,15 @@ inline pipeline::ImuPipelineConfig matrix_config(std::uint32_t rate_hz = 500) {
 }
 
 /// The pipeline on the simulator's link until the simulator exits (plus a 300 ms drain).
-inline Run run_pipeline(Sim& sim, const pipeline::ImuPipelineConfig& cfg, const ConsumerHook& hook = {},
+inline PipelineRun run_pipeline(Sim& sim, const pipeline::ImuPipelineConfig& cfg, const ConsumerHook& hook = {},
                         std::size_t reserve = 1 << 15) {
-  Run out;
+  PipelineRun out;
   auto transport = transport::make_serial_transport(sim.link, 921600);
   pipeline::ImuPipeline p(*transport, cfg);
+  out.streaming_mono_ns.reserve(4096);  // filled on the driver thread, read after stop() (joined)
+  p.session().on_streaming = [&out](const DeviceIdentity&, const lpbus::DataFormat&) {
+    if (out.streaming_mono_ns.size() < out.streaming_mono_ns.capacity()) out.streaming_mono_ns.push_back(monotonic_now());
+  };
   const Status r = p.start();
   out.started = static_cast<bool>(r);
   if (!r) {
@@ -154,7 +159,7 @@ inline Run run_pipeline(Sim& sim, const pipeline::ImuPipelineConfig& cfg, const 
 
 /// What every row asserts: no thread death, mapped time and sequence strictly increasing, the RT loop kept up
 /// (every sample the session produced was staged; the raw ring never overflowed).
-inline void expect_common(const Run& r) {
+inline void expect_common(const PipelineRun& r) {
   EXPECT_TRUE(r.started) << r.start_error;
   EXPECT_FALSE(r.driver_ended_early) << "driver thread ended: " << r.driver_error;
   EXPECT_EQ(r.sim_status, 0);
@@ -166,6 +171,16 @@ inline void expect_common(const Run& r) {
   EXPECT_EQ(backwards, 0u) << "mapped time went backwards or stood still";
   EXPECT_EQ(seq_bad, 0u);
   const auto& st = r.stats.session;
+  std::printf("[counters] samples %llu, gaps %llu, missing %llu, sensor_resets %llu, stalls %llu, reconnects %llu, "
+              "hangups %llu, io_errors %llu, open_failures %llu, restarts %llu, foreign_devices %llu, decode_errors "
+              "%llu, delivered %zu\n",
+              static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.gaps),
+              static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(st.sensor_resets),
+              static_cast<unsigned long long>(st.stalls), static_cast<unsigned long long>(st.reconnects),
+              static_cast<unsigned long long>(st.hangups), static_cast<unsigned long long>(st.io_errors),
+              static_cast<unsigned long long>(st.open_failures), static_cast<unsigned long long>(st.restarts),
+              static_cast<unsigned long long>(st.foreign_devices), static_cast<unsigned long long>(st.decode_errors),
+              r.samples.size());
   EXPECT_EQ(st.ring_overflows, 0u) << "the RT loop fell behind (raw ring full)";
   EXPECT_EQ(r.stats.rt.processed, st.samples) << "samples the RT loop did not stage";
 }
@@ -181,6 +196,24 @@ inline std::vector<double> recovery_ms(const std::vector<ImuSample>& samples, co
         break;
       }
     out.push_back(gap);
+  }
+  return out;
+}
+
+/// Per sensor reboot (monotonic ns): ms from it to the first sample received after the session streamed again
+/// (reconfigured: the first on_streaming after the reboot). -1 when it did not.
+inline std::vector<double> reconfigure_ms(const std::vector<ImuSample>& samples,
+                                          const std::vector<std::int64_t>& streaming, const std::vector<std::int64_t>& at) {
+  std::vector<double> out;
+  for (const std::int64_t t : at) {
+    const auto s = std::upper_bound(streaming.begin(), streaming.end(), t);
+    double ms = -1;
+    if (s != streaming.end()) {
+      const std::vector<std::int64_t> again{*s};
+      ms = recovery_ms(samples, again).front();
+      if (ms >= 0) ms += static_cast<double>(*s - t) * 1e-6;
+    }
+    out.push_back(ms);
   }
   return out;
 }

@@ -94,7 +94,7 @@ TEST(Soak, At500HzWithFaults) {
   while (p.output().try_pop(s)) std::fwrite(&s, sizeof s, 1, out);
   ASSERT_EQ(std::fclose(out), 0);
 
-  faults_test::Run r;
+  faults_test::PipelineRun r;
   r.started = true;
   r.sim_status = sim_status;
   r.driver_ended_early = ended_early;

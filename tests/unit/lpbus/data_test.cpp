@@ -353,6 +353,29 @@ TEST(LpbusTicks, ResetDetection) {
   EXPECT_TRUE(o.update(5).first);
 }
 
+// After an interruption (the session reconnected or reconfigured) a counter that restarted after running less
+// than 1 s is a reset, not 0.3 s of "out of order" frames stuck at one time (the fault matrix's unplug x100).
+TEST(LpbusTicks, AfterAnInterruptionAnyStepBackIsAReset) {
+  lp::TickUnwrapper u;
+  u.interrupted();  // before any value: nothing to compare, the first value is just the first
+  EXPECT_TRUE(u.update(0).first);
+  for (std::uint32_t t = 1; t <= 150; ++t) u.update(t);  // 0.3 s of counts
+  auto r = u.update(3);                                   // a small step back, no interruption: out of order
+  EXPECT_TRUE(r.out_of_order);
+  u.interrupted();
+  r = u.update(2);  // the same step back after an interruption: the device restarted
+  EXPECT_TRUE(r.reset);
+  EXPECT_EQ(r.ticks, 151);
+  EXPECT_EQ(u.resets(), 1u);
+  r = u.update(1);  // the flag held for one value only
+  EXPECT_TRUE(r.out_of_order);
+  EXPECT_FALSE(r.reset);
+  u.interrupted();
+  r = u.update(400);  // ahead after an interruption (the counter ran on): a normal step
+  EXPECT_FALSE(r.reset);
+  EXPECT_EQ(r.step, 398);
+}
+
 TEST(LpbusTicks, ResetCanAdvanceByTheLastStep) {
   lp::TickUnwrapper u(500, 1'800'000, lp::TickUnwrapper::ResetStep::kLastStep);
   auto r = u.update(2'000'000);

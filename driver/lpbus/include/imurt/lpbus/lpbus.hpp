@@ -368,6 +368,10 @@ class TickUnwrapper {
     started_ = false;
     last_step_ = 1;
   }
+  /// The stream was interrupted (a reconnect, a reconfigure): the device may have restarted meanwhile, so the next
+  /// value is a reset when it is behind the last one by any amount (a counter that restarted after running less than
+  /// reset_backward_ticks is not "out of order"). A value ahead is a normal step (the counter ran on).
+  void interrupted() noexcept { interrupted_ = started_; }
 
  private:
   std::uint32_t reset_backward_;
@@ -378,6 +382,7 @@ class TickUnwrapper {
   std::int64_t last_step_ = 1;  ///< last nonzero normal step (ResetStep::kLastStep)
   std::uint64_t resets_ = 0;
   bool started_ = false;
+  bool interrupted_ = false;
 };
 
 }  // namespace imurt::lpbus
