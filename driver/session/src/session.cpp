@@ -461,6 +461,11 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
   bool alive = true;
   if (r.ok()) {
     local_.bytes_read += r.bytes;
+    if (cfg_.configure && !in_stall_ && r.host_time_ns - last_data_mono_ > cfg_.stall_timeout_ns) {
+      // A data-idle period that ended between two of the checks below (they come every poll_interval): one stall.
+      in_stall_ = true;
+      ++local_.stalls;
+    }
     const std::uint64_t resets = local_.sensor_resets, samples = local_.samples, unfit = local_.decode_errors;
     process(std::span<const std::uint8_t>(rx_.data(), r.bytes), r.host_time_ns);
     if (on_chunk) on_chunk(r);

@@ -469,16 +469,18 @@ Expected<RunResult> run_simulation(const SimConfig& cfg, const RunOptions& opt) 
     if (stopped()) break;
     const double real_t = static_cast<double>(monotonic_now() - t_start) * 1e-9;
     if (disconnects) {
+      // Scheduled from the nominal times (not from when the loop got to them): a loaded host does not stretch the
+      // cycle, so N cycles take N (S + R) seconds.
       if (connected && real_t + 1e-9 >= next_disconnect) {
         take_down();
         connected = false;
-        reappear_at = real_t + fc.reappear_after_s;
+        reappear_at = next_disconnect + fc.reappear_after_s;
         ++inj.counters().disconnects;
       }
       if (!connected && real_t + 1e-9 >= reappear_at) {
         if (up = bring_up(); !up) break;
         connected = true;
-        next_disconnect = real_t + fc.disconnect_after_s;
+        next_disconnect = reappear_at + fc.disconnect_after_s;
         dev.power_cycle(gen.next_time());
         if (dev.stream_hz() != gen.rate()) gen.set_rate(dev.stream_hz());
         reappeared();

@@ -185,6 +185,19 @@ inline void expect_common(const PipelineRun& r) {
   EXPECT_EQ(r.stats.rt.processed, st.samples) << "samples the RT loop did not stage";
 }
 
+/// The holes in the sequence at the sensor resets (each power cycle): the samples the host clock says went by while
+/// the counter said nothing. The driver's samples_missing = the frames lost within power cycles + these.
+inline std::uint64_t reset_holes(const std::vector<ImuSample>& samples) {
+  std::uint64_t n = 0;
+  for (std::size_t i = 1; i < samples.size(); ++i)
+    if ((samples[i].flags & kFlagSensorReset) != 0) n += samples[i].sequence - samples[i - 1].sequence - 1;
+  return n;
+}
+
+/// Frames at the end of a power cycle the pty may drop when the simulator closes it (a hang-up flushes the input
+/// the driver had not read yet): 50 ms at 500 Hz, for a driver thread that a loaded host left waiting.
+inline constexpr std::size_t kHangupTailFrames = 25;
+
 /// Per reappearance (monotonic ns): ms from it to the first delivered sample received after it; -1 when none came.
 inline std::vector<double> recovery_ms(const std::vector<ImuSample>& samples, const std::vector<std::int64_t>& at) {
   std::vector<double> out;

@@ -42,10 +42,7 @@ void expect_intact_delivered(const PipelineRun& r, const Sim& sim, std::size_t t
   EXPECT_LE(m.undetectable, sim.log().u("frames_undetectable"));
   // The driver's missing samples: the frames lost within a power cycle, plus across each power cycle (a sensor reset:
   // the counter says nothing) the samples the host clock says went by, the hole left in the sequence.
-  std::uint64_t reset_holes = 0;
-  for (std::size_t i = 1; i < r.samples.size(); ++i)
-    if ((r.samples[i].flags & kFlagSensorReset) != 0) reset_holes += r.samples[i].sequence - r.samples[i - 1].sequence - 1;
-  EXPECT_EQ(r.stats.session.samples_missing, m.not_received + reset_holes);
+  EXPECT_EQ(r.stats.session.samples_missing, m.not_received + faults_test::reset_holes(r.samples));
 }
 
 }  // namespace
@@ -137,7 +134,7 @@ TEST(FaultMatrix, UnplugReplugHundredTimesRecoversWithinOneSecondEachTime) {
                         "--reappear-after", "0.15"});
   const PipelineRun r = run_pipeline(sim, faults_test::matrix_config(), {}, 1 << 16);
   expect_common(r);
-  expect_intact_delivered(r, sim, 5);
+  expect_intact_delivered(r, sim, faults_test::kHangupTailFrames);
   const auto log = sim.log();
   const auto& st = r.stats.session;
   // (each event falls on the first 2 ms sample deadline at or after its time: 100 of each, give or take the last)
@@ -164,7 +161,7 @@ TEST(FaultMatrix, TwoSecondOutageRecoversWithinOneSecond) {
                        "--reappear-after", "2.0"});
   const PipelineRun r = run_pipeline(sim, faults_test::matrix_config());
   expect_common(r);
-  expect_intact_delivered(r, sim, 5);
+  expect_intact_delivered(r, sim, faults_test::kHangupTailFrames);
   const auto log = sim.log();
   ASSERT_EQ(log.u("reappears"), 1u);
   EXPECT_EQ(r.stats.session.reconnects, 1u);

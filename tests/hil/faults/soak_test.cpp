@@ -77,7 +77,7 @@ TEST(Soak, At500HzWithFaults) {
     const double t = static_cast<double>(monotonic_now() - t0) * 1e-9;
     if (t >= next_rss) {
       rss.emplace_back(t, rss_bytes(0));
-      sim_rss.push_back(rss_bytes(sim.proc.pid()));
+      if (const std::int64_t b = rss_bytes(sim.proc.pid()); b > 0) sim_rss.push_back(b);  // none once it exited
       next_rss += 5;
     }
     if (p.finished()) ended_early = true;
@@ -121,13 +121,13 @@ TEST(Soak, At500HzWithFaults) {
   // Every intact frame delivered, every loss counted.
   const auto truth = sim.truth_rows();
   const auto log = sim.log();
-  const test::MatchReport m = test::match(truth, r.samples, 5);
+  const test::MatchReport m = test::match(truth, r.samples, faults_test::kHangupTailFrames);
   EXPECT_EQ(m.unknown, 0u);
   EXPECT_EQ(m.intact_missed, 0u);
   EXPECT_EQ(m.value_mismatch, 0u);
   EXPECT_LE(m.undetectable, log.u("frames_undetectable"));
   const auto& st = r.stats.session;
-  EXPECT_EQ(st.samples_missing, m.not_received);
+  EXPECT_EQ(st.samples_missing, m.not_received + faults_test::reset_holes(r.samples));
   // Counters against the fault log.
   const std::uint64_t reappears = log.u("reappears");
   EXPECT_EQ(reappears, static_cast<std::uint64_t>(kSeconds / (kConnected + kOutage)));
@@ -168,7 +168,8 @@ TEST(Soak, At500HzWithFaults) {
               kSeconds, static_cast<unsigned long long>(st.samples), static_cast<double>(rss[warm].second) / 1e6,
               rss[warm].first, static_cast<double>(peak) / 1e6,
               static_cast<long long>((peak - rss[warm].second) / 1024),
-              static_cast<double>(sim_rss[warm]) / 1e6, static_cast<double>(sim_rss.back()) / 1e6,
+              static_cast<double>(sim_rss.size() > warm ? sim_rss[warm] : 0) / 1e6,
+              static_cast<double>(sim_rss.empty() ? 0 : sim_rss.back()) / 1e6,
               static_cast<unsigned long long>(log.u("frames_total")),
               static_cast<unsigned long long>(log.u("frames_corrupted")),
               static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(st.stalls),
