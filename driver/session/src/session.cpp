@@ -474,8 +474,8 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
       // flagged too: not a restart), or the frames stopped fitting the format (the device lost its settings).
       unfit_in_row_ = local_.samples > samples ? 0 : unfit_in_row_ + (local_.decode_errors - unfit);
       const bool reset = local_.sensor_resets > resets && samples > samples_at_connect_;
-      const bool lost_format =
-          cfg_.restart_after_bad_frames > 0 && unfit_in_row_ >= static_cast<std::uint64_t>(cfg_.restart_after_bad_frames);
+      const bool lost_format = cfg_.restart_after_bad_frames > 0 &&
+                               unfit_in_row_ >= static_cast<std::uint64_t>(cfg_.restart_after_bad_frames);
       if (reset || lost_format) {
         ++local_.restarts;
         restart_pending_ = true;

@@ -164,8 +164,7 @@ std::string fault_log_yaml(const FaultCounters& c, const FaultConfig& f) {
   };
   times("reappear_mono_ns", c.reappear_mono_ns);
   times("reboot_mono_ns", c.reboot_mono_ns);
-  o
-    << "config:\n"
+  o << "config:\n"
     << "  bit_error_rate: " << f.bit_error_rate << "\n"
     << "  drop_rate: " << f.drop_rate << "\n"
     << "  drop_xonxoff: " << (f.drop_xonxoff ? "true" : "false") << "\n"

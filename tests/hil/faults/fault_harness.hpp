@@ -114,13 +114,14 @@ inline pipeline::ImuPipelineConfig matrix_config(std::uint32_t rate_hz = 500) {
 
 /// The pipeline on the simulator's link until the simulator exits (plus a 300 ms drain).
 inline PipelineRun run_pipeline(Sim& sim, const pipeline::ImuPipelineConfig& cfg, const ConsumerHook& hook = {},
-                        std::size_t reserve = 1 << 15) {
+                                std::size_t reserve = 1 << 15) {
   PipelineRun out;
   auto transport = transport::make_serial_transport(sim.link, 921600);
   pipeline::ImuPipeline p(*transport, cfg);
   out.streaming_mono_ns.reserve(4096);  // filled on the driver thread, read after stop() (joined)
   p.session().on_streaming = [&out](const DeviceIdentity&, const lpbus::DataFormat&) {
-    if (out.streaming_mono_ns.size() < out.streaming_mono_ns.capacity()) out.streaming_mono_ns.push_back(monotonic_now());
+    if (out.streaming_mono_ns.size() < out.streaming_mono_ns.capacity())
+      out.streaming_mono_ns.push_back(monotonic_now());
   };
   const Status r = p.start();
   out.started = static_cast<bool>(r);
@@ -171,16 +172,17 @@ inline void expect_common(const PipelineRun& r) {
   EXPECT_EQ(backwards, 0u) << "mapped time went backwards or stood still";
   EXPECT_EQ(seq_bad, 0u);
   const auto& st = r.stats.session;
-  std::printf("[counters] samples %llu, gaps %llu, missing %llu, sensor_resets %llu, stalls %llu, reconnects %llu, "
-              "hangups %llu, io_errors %llu, open_failures %llu, restarts %llu, foreign_devices %llu, decode_errors "
-              "%llu, delivered %zu\n",
-              static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.gaps),
-              static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(st.sensor_resets),
-              static_cast<unsigned long long>(st.stalls), static_cast<unsigned long long>(st.reconnects),
-              static_cast<unsigned long long>(st.hangups), static_cast<unsigned long long>(st.io_errors),
-              static_cast<unsigned long long>(st.open_failures), static_cast<unsigned long long>(st.restarts),
-              static_cast<unsigned long long>(st.foreign_devices), static_cast<unsigned long long>(st.decode_errors),
-              r.samples.size());
+  std::printf(
+      "[counters] samples %llu, gaps %llu, missing %llu, sensor_resets %llu, stalls %llu, reconnects %llu, "
+      "hangups %llu, io_errors %llu, open_failures %llu, restarts %llu, foreign_devices %llu, decode_errors "
+      "%llu, delivered %zu\n",
+      static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.gaps),
+      static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(st.sensor_resets),
+      static_cast<unsigned long long>(st.stalls), static_cast<unsigned long long>(st.reconnects),
+      static_cast<unsigned long long>(st.hangups), static_cast<unsigned long long>(st.io_errors),
+      static_cast<unsigned long long>(st.open_failures), static_cast<unsigned long long>(st.restarts),
+      static_cast<unsigned long long>(st.foreign_devices), static_cast<unsigned long long>(st.decode_errors),
+      r.samples.size());
   EXPECT_EQ(st.ring_overflows, 0u) << "the RT loop fell behind (raw ring full)";
   EXPECT_EQ(r.stats.rt.processed, st.samples) << "samples the RT loop did not stage";
 }
@@ -216,7 +218,8 @@ inline std::vector<double> recovery_ms(const std::vector<ImuSample>& samples, co
 /// Per sensor reboot (monotonic ns): ms from it to the first sample received after the session streamed again
 /// (reconfigured: the first on_streaming after the reboot). -1 when it did not.
 inline std::vector<double> reconfigure_ms(const std::vector<ImuSample>& samples,
-                                          const std::vector<std::int64_t>& streaming, const std::vector<std::int64_t>& at) {
+                                          const std::vector<std::int64_t>& streaming,
+                                          const std::vector<std::int64_t>& at) {
   std::vector<double> out;
   for (const std::int64_t t : at) {
     const auto s = std::upper_bound(streaming.begin(), streaming.end(), t);

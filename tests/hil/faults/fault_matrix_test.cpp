@@ -18,8 +18,8 @@
 
 using namespace imurt;
 using faults_test::expect_common;
-using faults_test::recovery_ms;
 using faults_test::PipelineRun;
+using faults_test::recovery_ms;
 using faults_test::Sim;
 using faults_test::summary_ms;
 using test::match;
@@ -77,18 +77,19 @@ TEST_P(BitErrors, EveryIntactFrameDeliveredAndEveryLossCounted) {
   EXPECT_EQ(st.reconnects, 0u);
   EXPECT_EQ(st.restarts, 0u);
   EXPECT_EQ(st.stalls, 0u);
-  std::printf("[figures] BER %s: frames %llu, corrupted %llu, undetectable %llu; driver: samples %llu, missing %llu, "
-              "bad candidates %llu, bytes skipped %llu\n",
-              ber, static_cast<unsigned long long>(log.u("frames_total")),
-              static_cast<unsigned long long>(log.u("frames_corrupted")),
-              static_cast<unsigned long long>(log.u("frames_undetectable")),
-              static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.samples_missing),
-              static_cast<unsigned long long>(bad), static_cast<unsigned long long>(st.parser.bytes_skipped));
+  std::printf(
+      "[figures] BER %s: frames %llu, corrupted %llu, undetectable %llu; driver: samples %llu, missing %llu, "
+      "bad candidates %llu, bytes skipped %llu\n",
+      ber, static_cast<unsigned long long>(log.u("frames_total")),
+      static_cast<unsigned long long>(log.u("frames_corrupted")),
+      static_cast<unsigned long long>(log.u("frames_undetectable")), static_cast<unsigned long long>(st.samples),
+      static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(bad),
+      static_cast<unsigned long long>(st.parser.bytes_skipped));
 }
 
 TEST(FaultMatrix, GarbageBurstsAndDroppedBytes) {
-  Sim sim("bursts", {"--rate", "500", "--duration", "5", "--seed", "22", "--garbage-every", "0.05", "--drop-rate",
-                     "0.0005"});
+  Sim sim("bursts",
+          {"--rate", "500", "--duration", "5", "--seed", "22", "--garbage-every", "0.05", "--drop-rate", "0.0005"});
   const PipelineRun r = run_pipeline(sim, faults_test::matrix_config());
   expect_common(r);
   expect_intact_delivered(r, sim);
@@ -120,10 +121,10 @@ TEST(FaultMatrix, StallsAreCountedAndStreamingResumes) {
   expect_intact_delivered(r, sim);
   const auto log = sim.log();
   const auto& st = r.stats.session;
-  EXPECT_EQ(log.u("stalls"), 3u);  // at 1.3, 2.6, 3.9 s
-  EXPECT_EQ(st.stalls, log.u("stalls"));   // 0.4 s of silence > the 250 ms stall timeout, each counted once
-  EXPECT_EQ(st.gaps, log.u("stalls"));     // one timestamp gap each
-  EXPECT_EQ(st.reconnects, 0u);            // 0.4 s < reconnect_after (2 s): no reconnect
+  EXPECT_EQ(log.u("stalls"), 3u);         // at 1.3, 2.6, 3.9 s
+  EXPECT_EQ(st.stalls, log.u("stalls"));  // 0.4 s of silence > the 250 ms stall timeout, each counted once
+  EXPECT_EQ(st.gaps, log.u("stalls"));    // one timestamp gap each
+  EXPECT_EQ(st.reconnects, 0u);           // 0.4 s < reconnect_after (2 s): no reconnect
 }
 
 // ---- the device goes away and comes back -----------------------------------------------------------------------
@@ -140,11 +141,11 @@ TEST(FaultMatrix, UnplugReplugHundredTimesRecoversWithinOneSecondEachTime) {
   // (each event falls on the first 2 ms sample deadline at or after its time: 100 of each, give or take the last)
   EXPECT_GE(log.u("reappears"), 100u);
   EXPECT_LE(log.u("disconnects"), log.u("reappears") + 1);
-  EXPECT_EQ(st.reconnects, log.u("reappears"));        // each reappearance: one re-handshake
+  EXPECT_EQ(st.reconnects, log.u("reappears"));  // each reappearance: one re-handshake
   EXPECT_GE(st.hangups + st.io_errors, log.u("disconnects"));
-  EXPECT_EQ(st.sensor_resets, log.u("reappears"));     // each power-up restarts the counter: flagged
-  EXPECT_EQ(st.gaps, log.u("reappears"));              // and leaves one gap
-  EXPECT_EQ(st.restarts, 0u);                          // a reconnect's own reset is no restart
+  EXPECT_EQ(st.sensor_resets, log.u("reappears"));  // each power-up restarts the counter: flagged
+  EXPECT_EQ(st.gaps, log.u("reappears"));           // and leaves one gap
+  EXPECT_EQ(st.restarts, 0u);                       // a reconnect's own reset is no restart
   const std::vector<double> rec = recovery_ms(r.samples, log.times("reappear_mono_ns"));
   ASSERT_EQ(rec.size(), log.u("reappears"));
   for (std::size_t i = 0; i < rec.size(); ++i) {
@@ -197,7 +198,7 @@ TEST_P(SensorReboot, DetectedReconfiguredAndMappedTimeGoesOn) {
   ASSERT_EQ(log.u("reboots"), 4u);
   EXPECT_EQ(st.restarts, log.u("reboots"));
   EXPECT_EQ(st.reconnects, 0u);  // the port stayed open
-  EXPECT_LE(st.hangups, 1u);      // the simulator's exit at the end
+  EXPECT_LE(st.hangups, 1u);     // the simulator's exit at the end
   if (same) {
     EXPECT_EQ(st.sensor_resets, log.u("reboots"));
   } else {
@@ -210,24 +211,27 @@ TEST_P(SensorReboot, DetectedReconfiguredAndMappedTimeGoesOn) {
   EXPECT_EQ(m.unknown, 0u);
   EXPECT_EQ(m.value_mismatch, 0u);
   EXPECT_LE(m.intact_missed, 25 * log.u("reboots"));
-  const std::vector<double> rec = faults_test::reconfigure_ms(r.samples, r.streaming_mono_ns, log.times("reboot_mono_ns"));
+  const std::vector<double> rec =
+      faults_test::reconfigure_ms(r.samples, r.streaming_mono_ns, log.times("reboot_mono_ns"));
   ASSERT_EQ(rec.size(), 4u);
   for (const double ms : rec) {
     EXPECT_GE(ms, 0);
     EXPECT_LE(ms, kRecoveryBoundMs);
   }
-  std::printf("[figures] reboot (%s power-up format): restarts %llu, intact frames skipped %zu, streaming again "
-              "after the reboot %s\n",
-              same ? "same" : "different", static_cast<unsigned long long>(st.restarts), m.intact_missed,
-              summary_ms(rec).c_str());
+  std::printf(
+      "[figures] reboot (%s power-up format): restarts %llu, intact frames skipped %zu, streaming again "
+      "after the reboot %s\n",
+      same ? "same" : "different", static_cast<unsigned long long>(st.restarts), m.intact_missed,
+      summary_ms(rec).c_str());
 }
 
 TEST(FaultMatrix, AnotherDeviceAnsweringAfterAReplugIsNotStreamed) {
   // Unplugged at 1 s; 0.3 s later another unit (serial SIM0000099) answers on the port until the end (2.2 s: the
   // next unplug would be at 2.3 s).
-  Sim sim("foreign", {"--rate", "500", "--duration", "2.2", "--seed", "28", "--disconnect-after", "1.0",
-                      "--reappear-after", "0.3"},
-          "faults:\n  reappear_serial: SIM0000099\n");
+  Sim sim(
+      "foreign",
+      {"--rate", "500", "--duration", "2.2", "--seed", "28", "--disconnect-after", "1.0", "--reappear-after", "0.3"},
+      "faults:\n  reappear_serial: SIM0000099\n");
   const PipelineRun r = run_pipeline(sim, faults_test::matrix_config());
   expect_common(r);
   const auto log = sim.log();

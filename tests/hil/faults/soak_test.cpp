@@ -14,8 +14,8 @@
 
 #include "fault_harness.hpp"
 
-#ifndef IMURT_SOAK_SECONDS
-#error "IMURT_SOAK_SECONDS: the soak's length"
+#if !defined(IMURT_SOAK_SECONDS) || !defined(IMURT_SOAK_SUITE)
+#error "IMURT_SOAK_SECONDS (the soak's length) and IMURT_SOAK_SUITE (its test suite's name: one per binary)"
 #endif
 
 using namespace imurt;
@@ -40,13 +40,14 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-TEST(Soak, At500HzWithFaults) {
+TEST(IMURT_SOAK_SUITE, At500HzWithFaults) {
   constexpr double kSeconds = IMURT_SOAK_SECONDS;
   constexpr double kConnected = 29.5, kOutage = 0.5, kStallEvery = 7.3, kStall = 0.3;
   char dur[32];
   std::snprintf(dur, sizeof dur, "%.1f", kSeconds);
-  const std::string yaml = "faults:\n  bit_error_rate: 0.0001\n  garbage_every_s: 2\n  stall_s: 0.3\n  stall_every_s: "
-                           "7.3\n  disconnect_after_s: 29.5\n  reappear_after_s: 0.5\n  clock_drift_ppm: 40\n";
+  const std::string yaml =
+      "faults:\n  bit_error_rate: 0.0001\n  garbage_every_s: 2\n  stall_s: 0.3\n  stall_every_s: "
+      "7.3\n  disconnect_after_s: 29.5\n  reappear_after_s: 0.5\n  clock_drift_ppm: 40\n";
   faults_test::Sim sim("soak", {"--rate", "500", "--duration", dur, "--seed", "41"}, yaml);
   auto cfg = faults_test::matrix_config();
   auto transport = transport::make_serial_transport(sim.link, 921600);
@@ -162,16 +163,16 @@ TEST(Soak, At500HzWithFaults) {
   const double early = window_median(0.1, 0.2), late = window_median(0.85, 0.95);
   EXPECT_LT(std::abs(late - early), 2.0) << "receipt - mapped: " << early << " ms early, " << late << " ms late";
 
-  std::printf("[figures] soak %.0f s at 500 Hz: samples %llu, RSS %.2f MB at %.0f s -> peak %.2f MB (+%lld KiB); "
-              "sim RSS %.2f -> %.2f MB; frames %llu, corrupted %llu, missing %llu, stalls %llu (sim %lld), "
-              "reconnects %llu; receipt - mapped median %.3f ms early, %.3f ms late\n",
-              kSeconds, static_cast<unsigned long long>(st.samples), static_cast<double>(rss[warm].second) / 1e6,
-              rss[warm].first, static_cast<double>(peak) / 1e6,
-              static_cast<long long>((peak - rss[warm].second) / 1024),
-              static_cast<double>(sim_rss.size() > warm ? sim_rss[warm] : 0) / 1e6,
-              static_cast<double>(sim_rss.empty() ? 0 : sim_rss.back()) / 1e6,
-              static_cast<unsigned long long>(log.u("frames_total")),
-              static_cast<unsigned long long>(log.u("frames_corrupted")),
-              static_cast<unsigned long long>(st.samples_missing), static_cast<unsigned long long>(st.stalls),
-              static_cast<long long>(stalls), static_cast<unsigned long long>(st.reconnects), early, late);
+  std::printf(
+      "[figures] soak %.0f s at 500 Hz: samples %llu, RSS %.2f MB at %.0f s -> peak %.2f MB (+%lld KiB); "
+      "sim RSS %.2f -> %.2f MB; frames %llu, corrupted %llu, missing %llu, stalls %llu (sim %lld), "
+      "reconnects %llu; receipt - mapped median %.3f ms early, %.3f ms late\n",
+      kSeconds, static_cast<unsigned long long>(st.samples), static_cast<double>(rss[warm].second) / 1e6,
+      rss[warm].first, static_cast<double>(peak) / 1e6, static_cast<long long>((peak - rss[warm].second) / 1024),
+      static_cast<double>(sim_rss.size() > warm ? sim_rss[warm] : 0) / 1e6,
+      static_cast<double>(sim_rss.empty() ? 0 : sim_rss.back()) / 1e6,
+      static_cast<unsigned long long>(log.u("frames_total")),
+      static_cast<unsigned long long>(log.u("frames_corrupted")), static_cast<unsigned long long>(st.samples_missing),
+      static_cast<unsigned long long>(st.stalls), static_cast<long long>(stalls),
+      static_cast<unsigned long long>(st.reconnects), early, late);
 }

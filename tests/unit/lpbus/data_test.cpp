@@ -360,7 +360,7 @@ TEST(LpbusTicks, AfterAnInterruptionAnyStepBackIsAReset) {
   u.interrupted();  // before any value: nothing to compare, the first value is just the first
   EXPECT_TRUE(u.update(0).first);
   for (std::uint32_t t = 1; t <= 150; ++t) u.update(t);  // 0.3 s of counts
-  auto r = u.update(3);                                   // a small step back, no interruption: out of order
+  auto r = u.update(3);                                  // a small step back, no interruption: out of order
   EXPECT_TRUE(r.out_of_order);
   u.interrupted();
   r = u.update(2);  // the same step back after an interruption: the device restarted

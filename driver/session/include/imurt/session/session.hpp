@@ -68,7 +68,7 @@ struct SessionConfig {
   /// configure: a device that restarts while streaming (its counter resets, or this many data frames in a row do
   /// not fit the format) has lost its unsaved settings: the session configures it again (counted in restarts).
   int restart_after_bad_frames = 5;
-  bool reconnect = true;             ///< false: a hang-up / end of data ends run()
+  bool reconnect = true;  ///< false: a hang-up / end of data ends run()
   /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
   /// transport wait for each frame with a single blocking read() (transport.cpp).
   Nanoseconds poll_interval_ns = 100'000'000;

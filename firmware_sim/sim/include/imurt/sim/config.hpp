@@ -96,8 +96,8 @@ struct FaultConfig {
   std::string reappear_serial;
   double reboot_every_s = 0.0;  ///< the sensor reboots (power-up state, counter restarts) every S s, link kept open
   bool baud_mismatch = false;   ///< the line runs at a wrong baud: every byte out is garbled, host bytes not understood
-  double clock_drift_ppm = 0.0;     ///< sensor clock runs fast (+) or slow (-) against real time
-  bool affect_replies = false;      ///< also corrupt command replies (default: data frames only)
+  double clock_drift_ppm = 0.0;  ///< sensor clock runs fast (+) or slow (-) against real time
+  bool affect_replies = false;   ///< also corrupt command replies (default: data frames only)
 };
 
 struct SimConfig {
