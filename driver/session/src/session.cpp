@@ -326,6 +326,7 @@ void Session::started_streaming() {
   unwrap_.interrupted();
   samples_at_connect_ = local_.samples;
   unfit_in_row_ = 0;
+  reset_candidate_ = false;
   last_data_mono_ = monotonic_now();
   in_stall_ = false;
   set_state(SessionState::kStreaming);
@@ -469,18 +470,10 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
     const std::uint64_t resets = local_.sensor_resets, samples = local_.samples, unfit = local_.decode_errors;
     process(std::span<const std::uint8_t>(rx_.data(), r.bytes), r.host_time_ns);
     if (on_chunk) on_chunk(r);
-    if (cfg_.configure) {
-      // A restart: the counter went back after this connect's first sample (a reconnect's own first sample is
-      // flagged too: not a restart), or the frames stopped fitting the format (the device lost its settings).
-      unfit_in_row_ = local_.samples > samples ? 0 : unfit_in_row_ + (local_.decode_errors - unfit);
-      const bool reset = local_.sensor_resets > resets && samples > samples_at_connect_;
-      const bool lost_format = cfg_.restart_after_bad_frames > 0 &&
-                               unfit_in_row_ >= static_cast<std::uint64_t>(cfg_.restart_after_bad_frames);
-      if (reset || lost_format) {
-        ++local_.restarts;
-        restart_pending_ = true;
-        alive = false;  // the port stays open: stream() configures the device again
-      }
+    if (cfg_.configure && device_restarted(resets, samples, unfit)) {
+      ++local_.restarts;
+      restart_pending_ = true;
+      alive = false;  // the port stays open: stream() configures the device again
     }
   } else if (r.status == transport::IoStatus::kEof || r.status == transport::IoStatus::kError) {
     if (r.status == transport::IoStatus::kEof)
@@ -503,6 +496,32 @@ bool Session::poll(Nanoseconds deadline_ns) noexcept {
   }
   publish();
   return alive;
+}
+
+// After a chunk (counters before it given): did the device restart while streaming? Either its counter went back
+// after this connect's first sample (a reconnect's own first sample is flagged too: not a restart) and the next
+// restart_confirm_frames samples followed on without another reset, or that many data frames in a row did not fit
+// the format (it streams its power-up settings). A frame whose timestamp the 16-bit checksum let through damaged is
+// two resets close together (away and back): not a restart.
+bool Session::device_restarted(std::uint64_t resets_before, std::uint64_t samples_before,
+                               std::uint64_t unfit_before) noexcept {
+  if (cfg_.restart_confirm_frames <= 0) return false;
+  const auto confirm = static_cast<std::uint64_t>(cfg_.restart_confirm_frames);
+  const std::uint64_t new_samples = local_.samples - samples_before;
+  unfit_in_row_ = new_samples > 0 ? 0 : unfit_in_row_ + (local_.decode_errors - unfit_before);
+  if (unfit_in_row_ >= confirm) return true;
+  const std::uint64_t new_resets = local_.sensor_resets - resets_before;
+  if (new_resets > 0 && samples_before > samples_at_connect_) {
+    // a second reset within the confirmation (or two in one chunk): a damaged timestamp, no candidate left
+    reset_candidate_ = new_resets == 1 && !reset_candidate_;
+    since_reset_ = 0;
+    return false;
+  }
+  if (!reset_candidate_) return false;
+  since_reset_ += new_samples;
+  if (since_reset_ < confirm) return false;
+  reset_candidate_ = false;
+  return true;
 }
 
 bool Session::reconnect_loop(Nanoseconds end_time_ns) {

@@ -65,9 +65,10 @@ struct SessionConfig {
   /// A reconnect must find the device of the first connect (same model and serial, when it reports them): another
   /// unit on the port is not streamed as this one (counted in foreign_devices, retried with backoff).
   bool require_same_device = true;
-  /// configure: a device that restarts while streaming (its counter resets, or this many data frames in a row do
-  /// not fit the format) has lost its unsaved settings: the session configures it again (counted in restarts).
-  int restart_after_bad_frames = 5;
+  /// configure: a device that restarts while streaming (its counter resets and the next this many samples follow on
+  /// from the new count, or this many data frames in a row do not fit the format) has lost its unsaved settings:
+  /// the session configures it again (counted in restarts). 0: never.
+  int restart_confirm_frames = 5;
   bool reconnect = true;  ///< false: a hang-up / end of data ends run()
   /// Longest single read wait: stop requests are seen this fast. 100 ms = one VTIME, which lets the termios
   /// transport wait for each frame with a single blocking read() (transport.cpp).
@@ -226,6 +227,8 @@ class Session final : public SampleSource {
   void set_state(SessionState s) noexcept;
   bool reconnect_loop(Nanoseconds end_time_ns);
   bool wait_for_port(Nanoseconds ns) noexcept;
+  bool device_restarted(std::uint64_t resets_before, std::uint64_t samples_before,
+                        std::uint64_t unfit_before) noexcept;
   bool reconfigure();
   void started_streaming();
 
@@ -245,6 +248,8 @@ class Session final : public SampleSource {
   std::uint64_t samples_at_connect_ = 0;  // local_.samples when the last handshake ended
   std::uint64_t unfit_in_row_ = 0;        // data frames in a row that did not fit the format
   bool restart_pending_ = false;          // poll() saw the device restart: stream() configures it again
+  bool reset_candidate_ = false;          // a counter reset waiting for restart_confirm_frames samples to confirm it
+  std::uint64_t since_reset_ = 0;         // samples since that reset
   DeviceIdentity first_device_;           // the first connect's device (require_same_device)
   bool have_first_device_ = false;
   ReadSchedule schedule_;
