@@ -44,13 +44,14 @@ void expect_intact_delivered(const PipelineRun& r, const Sim& sim, std::size_t t
   EXPECT_EQ(m.value_mismatch, 0u);
   // The driver's missing samples: the frames lost within a power cycle, plus across each power cycle (a sensor reset:
   // the counter says nothing) the samples the host clock says went by, the hole left in the sequence.
+  const std::uint64_t lost = m.not_received + faults_test::reset_holes(r.samples);
   if (undetectable == 0) {
-    EXPECT_EQ(r.stats.session.samples_missing, m.not_received + faults_test::reset_holes(r.samples));
+    EXPECT_EQ(r.stats.session.samples_missing, lost);
   } else {
     std::printf("[figures] %llu undetectable frames: driver missing %llu, frames not received + reset holes %llu\n",
                 static_cast<unsigned long long>(undetectable),
                 static_cast<unsigned long long>(r.stats.session.samples_missing),
-                static_cast<unsigned long long>(m.not_received + faults_test::reset_holes(r.samples)));
+                static_cast<unsigned long long>(lost));
   }
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fault_harness.hpp"
@@ -32,10 +33,11 @@ std::int64_t rss_bytes(pid_t pid) {
   return n == 2 ? resident * ::sysconf(_SC_PAGESIZE) : -1;
 }
 
-double median(std::vector<double> v) {
+double quantile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
 }
 
 }  // namespace
@@ -148,25 +150,59 @@ TEST(IMURT_SOAK_SUITE, At500HzWithFaults) {
   EXPECT_GT(log.u("frames_corrupted"), 0u);
   EXPECT_GT(log.u("garbage_bursts"), 0u);
 
-  // The mapped clock follows the sensor clock (40 ppm fast): the host receipt - mapped time, median over a window
-  // of 10 % of the run, is the same at the start (after 10 %) and at the end; a mapping that kept the nominal rate
-  // would drift by 40 us per s.
-  auto window_median = [&](double from, double to) {
-    std::vector<double> d;
+  // The mapped clock follows the sensor clock (40 ppm fast): over a window of 10 % of the run (after the first 10 %,
+  // and near the end), within one power cycle, the mapped time advances per sensor count by 2 ms / (1 + 40e-6): a
+  // rate of -40 ppm against the nominal 2 ms, fitted by least squares (a mapping that kept the nominal rate, or
+  // drifted, would be 40 ppm off). The receipt - mapped medians are printed (they move with the host's load).
+  struct Window {
+    double ppm = NAN, median_ms = NAN;
+    std::size_t n = 0;
+  };
+  auto window = [&](double from, double to) {
     const Nanoseconds a = t0 + static_cast<Nanoseconds>(from * kSeconds * 1e9);
     const Nanoseconds b = t0 + static_cast<Nanoseconds>(to * kSeconds * 1e9);
-    for (const ImuSample& x : r.samples)
-      if (x.host_time_ns >= a && x.host_time_ns < b)
-        d.push_back(static_cast<double>(x.host_time_ns - x.sensor_time_ns) * 1e-6);
-    return median(d);
+    std::size_t first = 0, last = 0;  // [first, last): the window's samples of its last power cycle
+    for (std::size_t i = 0; i < r.samples.size(); ++i) {
+      const ImuSample& x = r.samples[i];
+      if (x.host_time_ns < a) continue;
+      if (x.host_time_ns >= b) break;
+      if (last == 0 || (x.flags & kFlagSensorReset) != 0) first = i;
+      last = i + 1;
+    }
+    Window w;
+    w.n = last - first;
+    if (w.n < 100) return w;
+    double mx = 0, my = 0;
+    std::vector<double> d;
+    d.reserve(w.n);
+    for (std::size_t i = first; i < last; ++i) {
+      mx += static_cast<double>(r.samples[i].sensor_ticks - r.samples[first].sensor_ticks);
+      my += static_cast<double>(r.samples[i].sensor_time_ns - r.samples[first].sensor_time_ns);
+      d.push_back(static_cast<double>(r.samples[i].host_time_ns - r.samples[i].sensor_time_ns) * 1e-6);
+    }
+    mx /= static_cast<double>(w.n);
+    my /= static_cast<double>(w.n);
+    double sxy = 0, sxx = 0;
+    for (std::size_t i = first; i < last; ++i) {
+      const double x = static_cast<double>(r.samples[i].sensor_ticks - r.samples[first].sensor_ticks) - mx;
+      const double y = static_cast<double>(r.samples[i].sensor_time_ns - r.samples[first].sensor_time_ns) - my;
+      sxy += x * y;
+      sxx += x * x;
+    }
+    w.ppm = (sxy / sxx / 2e6 - 1.0) * 1e6;
+    w.median_ms = quantile(std::move(d), 0.5);
+    return w;
   };
-  const double early = window_median(0.1, 0.2), late = window_median(0.85, 0.95);
-  EXPECT_LT(std::abs(late - early), 2.0) << "receipt - mapped: " << early << " ms early, " << late << " ms late";
+  const Window early = window(0.1, 0.2), late = window(0.85, 0.95);
+  const double expected_ppm = (1.0 / (1.0 + 40e-6) - 1.0) * 1e6;
+  EXPECT_NEAR(early.ppm, expected_ppm, 10.0) << "mapped rate after 10 %, over " << early.n << " samples";
+  EXPECT_NEAR(late.ppm, expected_ppm, 10.0) << "mapped rate near the end, over " << late.n << " samples";
 
   std::printf(
       "[figures] soak %.0f s at 500 Hz: samples %llu, RSS %.2f MB at %.0f s -> peak %.2f MB (+%lld KiB); "
       "sim RSS %.2f -> %.2f MB; frames %llu, corrupted %llu, missing %llu, stalls %llu (sim %lld), "
-      "reconnects %llu; receipt - mapped median %.3f ms early, %.3f ms late\n",
+      "reconnects %llu; mapped rate %+.1f ppm early, %+.1f ppm late (sensor: %+.1f); receipt - mapped median %.3f ms "
+      "early, %.3f ms late\n",
       kSeconds, static_cast<unsigned long long>(st.samples), static_cast<double>(rss[warm].second) / 1e6,
       rss[warm].first, static_cast<double>(peak) / 1e6, static_cast<long long>((peak - rss[warm].second) / 1024),
       static_cast<double>(sim_rss.size() > warm ? sim_rss[warm] : 0) / 1e6,
@@ -174,5 +210,6 @@ TEST(IMURT_SOAK_SUITE, At500HzWithFaults) {
       static_cast<unsigned long long>(log.u("frames_total")),
       static_cast<unsigned long long>(log.u("frames_corrupted")), static_cast<unsigned long long>(st.samples_missing),
       static_cast<unsigned long long>(st.stalls), static_cast<long long>(stalls),
-      static_cast<unsigned long long>(st.reconnects), early, late);
+      static_cast<unsigned long long>(st.reconnects), early.ppm, late.ppm, expected_ppm, early.median_ms,
+      late.median_ms);
 }

@@ -227,8 +227,7 @@ class Session final : public SampleSource {
   void set_state(SessionState s) noexcept;
   bool reconnect_loop(Nanoseconds end_time_ns);
   bool wait_for_port(Nanoseconds ns) noexcept;
-  bool device_restarted(std::uint64_t resets_before, std::uint64_t samples_before,
-                        std::uint64_t unfit_before) noexcept;
+  bool device_restarted(std::uint64_t resets_before, std::uint64_t samples_before, std::uint64_t unfit_before) noexcept;
   bool reconfigure();
   void started_streaming();
 
