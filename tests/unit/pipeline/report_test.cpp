@@ -127,6 +127,8 @@ TEST(Report, LabelsAreTheOnesTheCliPrints) {
                                              "retries",
                                              "nacks",
                                              "io errors",
+                                             "device restarts",
+                                             "foreign devices",
                                              "raw ring overflows",
                                              "aux ring overflows",
                                              "output ring overflows",
