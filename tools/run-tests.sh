@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command: builds and runs the whole suite (unit, replay, hil, external tiers) in release and under
-# ASan+UBSan, the VM tier (usbserial, can) in release, a short libFuzzer run of each fuzz target, the threaded tests
+# ASan+UBSan, the VM tier (usbserial, can) and the 2-minute soak in release, a short libFuzzer run of each fuzz
+# target, the threaded tests
 # under TSan, and the style checks
 # (clang-format, clang-tidy: tools/checks/style.sh).
 # Exit status is non-zero when anything fails.
@@ -23,6 +24,9 @@ echo "=== [release] ctest -L 'usbserial|can' (VM)" >&2
 ctest --preset release -L 'usbserial|can' -j "$jobs"
 echo "=== style: clang-format + clang-tidy (.clang-tidy)" >&2
 ./tools/checks/style.sh build/release
+# The 2-minute soak (label soak: 500 Hz with faults, RSS, counters, clock rate; release only, never under ASan)
+echo "=== [release] ctest -L soak" >&2
+ctest --preset release -L soak
 # Accuracy (label accuracy: 50 seeded simulator runs per protocol, two threads each; release only, never under ASan)
 echo "=== [release] ctest -L accuracy" >&2
 ctest --preset release -L accuracy

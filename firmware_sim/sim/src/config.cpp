@@ -176,6 +176,9 @@ Status apply_faults(const text::YamlReader& y, const YAML::Node& node, FaultConf
        y.number_field("stall_every_s", f.stall_every_s, limits::kFaultTimeS),
        y.number_field("disconnect_after_s", f.disconnect_after_s, limits::kFaultTimeS),
        y.number_field("reappear_after_s", f.reappear_after_s, limits::kFaultTimeS),
+       y.string_field("reappear_serial", f.reappear_serial),
+       y.number_field("reboot_every_s", f.reboot_every_s, limits::kFaultTimeS),
+       y.boolean_field("baud_mismatch", f.baud_mismatch),
        y.number_field("clock_drift_ppm", f.clock_drift_ppm, limits::kClockDriftPpm),
        y.boolean_field("affect_replies", f.affect_replies)},
       "a mapping");
@@ -339,8 +342,12 @@ std::optional<Problem> check(const SimConfig& c) {
                                   {"stall_every_s", f.stall_every_s, kFaultTimeS},
                                   {"disconnect_after_s", f.disconnect_after_s, kFaultTimeS},
                                   {"reappear_after_s", f.reappear_after_s, kFaultTimeS},
+                                  {"reboot_every_s", f.reboot_every_s, kFaultTimeS},
                                   {"clock_drift_ppm", f.clock_drift_ppm, kClockDriftPpm}})
     if (auto e = outside(std::string("faults.") + key, v, r)) return e;
+  if (f.reboot_every_s > 0 && f.reboot_every_s < 0.05)
+    return Problem{"faults.reboot_every_s", "must be 0 (off) or at least 0.05 s"};
+  if (f.reappear_serial.size() > 24) return Problem{"faults.reappear_serial", "at most 24 characters"};
   if (f.stall_s > 0 && f.stall_every_s <= f.stall_s)
     return Problem{"faults.stall_every_s", "must be > stall_s when stalls are on"};
   return std::nullopt;
@@ -447,6 +454,9 @@ std::string to_yaml(const SimConfig& c) {
   e << YAML::Key << "stall_every_s" << YAML::Value << text::YamlNumber{f.stall_every_s};
   e << YAML::Key << "disconnect_after_s" << YAML::Value << text::YamlNumber{f.disconnect_after_s};
   e << YAML::Key << "reappear_after_s" << YAML::Value << text::YamlNumber{f.reappear_after_s};
+  e << YAML::Key << "reappear_serial" << YAML::Value << YAML::DoubleQuoted << f.reappear_serial;
+  e << YAML::Key << "reboot_every_s" << YAML::Value << text::YamlNumber{f.reboot_every_s};
+  e << YAML::Key << "baud_mismatch" << YAML::Value << f.baud_mismatch;
   e << YAML::Key << "clock_drift_ppm" << YAML::Value << text::YamlNumber{f.clock_drift_ppm};
   e << YAML::Key << "affect_replies" << YAML::Value << f.affect_replies;
   e << YAML::EndMap;
