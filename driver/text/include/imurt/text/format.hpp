@@ -22,7 +22,8 @@ struct NumberRange {
 };
 
 /// "[lo, hi]" as messages and --help show it: whole numbers below 1e7 in full, others as %g with a plain exponent
-/// ("[1, 1000]", "[0.001, 35]", "[0, 1e8]", "[1e-9, 1]"); a whole number %g would round is written in full ("4294967295").
+/// ("[1, 1000]", "[0.001, 35]", "[0, 1e8]", "[1e-9, 1]"); a whole number %g would round is written in full
+/// ("4294967295").
 std::string range_text(double lo, double hi);
 /// One number the same way ("1e6", "0.5", "255").
 std::string number_text(double v);
