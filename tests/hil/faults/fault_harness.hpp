@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
@@ -69,7 +70,8 @@ struct Sim {
   std::string link, truth, faults, config;
   test::SimProcess proc;
   Sim(const std::string& name, const std::vector<std::string>& args, const std::string& yaml = {}) {
-    const std::string base = ::testing::TempDir() + "imurt_faults_" + name;
+    // the process id in every path: two runs at once (the soak beside a test pass) must not share a link or a file
+    const std::string base = ::testing::TempDir() + "imurt_faults_" + name + "_" + std::to_string(::getpid());
     link = base + ".link";
     truth = base + "_truth.csv";
     faults = base + "_faults.yaml";

@@ -57,7 +57,8 @@ TEST(IMURT_SOAK_SUITE, At500HzWithFaults) {
   const Status started = p.start();
   ASSERT_TRUE(started) << started.error().message;
 
-  const std::string samples_path = ::testing::TempDir() + "imurt_faults_soak_samples.bin";
+  const std::string samples_path =
+      ::testing::TempDir() + "imurt_faults_soak_samples_" + std::to_string(::getpid()) + ".bin";
   std::FILE* out = std::fopen(samples_path.c_str(), "wb");
   ASSERT_NE(out, nullptr);
   std::vector<std::pair<double, std::int64_t>> rss;  // (s, bytes), one every 5 s: reserved, no growth
