@@ -1,8 +1,6 @@
 // Options and helpers shared by the subcommands (cli_options.hpp).
 #include "cli_options.hpp"
 
-#include <cstdlib>
-
 #include "flag_checks.hpp"
 #include "imurt/calib_file/calib_file.hpp"
 
@@ -32,18 +30,7 @@ void add_baud_rate_options(CLI::App& cmd, std::uint32_t& baud, std::uint32_t& ra
 }
 
 CLI::Validator site_gravity() {
-  const CLI::Validator range = number_in(kSiteGravity);
-  return CLI::Validator(
-      [range](std::string& s) -> std::string {
-        std::string text = s;
-        std::string refusal = range(text);
-        if (refusal.empty()) return {};
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (end != s.c_str() && *end == '\0') refusal += calib_file::site_gravity_hint(v);
-        return refusal;
-      },
-      range.get_description());
+  return number_in(kSiteGravity, [](double g) { return calib_file::site_gravity_hint(g); });
 }
 
 CLI::Validator ig1_baud() {

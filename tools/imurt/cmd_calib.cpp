@@ -94,21 +94,12 @@ readers::Recording read(const char* cmd, const readers::ReadOptions& ro, unsigne
 // Rule 5: a table rate the gyroscope cannot measure (beyond +-2000 deg/s) is a unit mistake, most likely deg/s: the
 // refusal of the range says what the value would be in rad/s.
 CLI::Validator table_rate() {
-  const CLI::Validator range =
-      number_in(1e-3, calib_file::kGyrFullScaleRadS, "a table rate magnitude in rad/s (2000 deg/s at most)");
-  return CLI::Validator(
-      [range](std::string& s) -> std::string {
-        std::string text = s;
-        std::string refusal = range(text);
-        if (refusal.empty()) return {};
-        char* end = nullptr;
-        const double r = std::strtod(s.c_str(), &end);
-        if (end != s.c_str() && *end == '\0' && std::isfinite(r) && std::abs(r) > calib_file::kGyrFullScaleRadS &&
-            std::abs(r) * kDegToRad <= calib_file::kGyrFullScaleRadS)
-          refusal += text::format(": if %g is deg/s, give --rates %.6g (rad/s)", r, r * kDegToRad);
-        return refusal;
-      },
-      range.get_description());
+  return number_in(
+      {1e-3, calib_file::kGyrFullScaleRadS, "a table rate magnitude in rad/s (2000 deg/s at most)"}, [](double r) {
+        const bool deg = std::isfinite(r) && std::abs(r) > calib_file::kGyrFullScaleRadS &&
+                         std::abs(r) * kDegToRad <= calib_file::kGyrFullScaleRadS;
+        return deg ? text::format(": if %g is deg/s, give --rates %.6g (rad/s)", r, r * kDegToRad) : std::string();
+      });
 }
 
 std::vector<double> seconds(const readers::Recording& r) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "imurt/text/format.hpp"
@@ -58,6 +59,19 @@ bool parse_integer(const std::string& s, bool hex, long long& out) {
 
 CLI::Validator number_in(const text::NumberRange& r) {
   return number_in(r.lo, r.hi, r.what);
+}
+
+CLI::Validator number_in(const text::NumberRange& r, std::function<std::string(double)> hint) {
+  const CLI::Validator range = number_in(r);
+  return CLI::Validator(
+      [range, hint = std::move(hint)](std::string& s) -> std::string {
+        std::string text = s;
+        std::string refusal = range(text);
+        double v = 0;
+        if (!refusal.empty() && parse_double(s, v)) refusal += hint(v);
+        return refusal;
+      },
+      range.get_description());
 }
 
 CLI::Validator number_in(double lo, double hi, const std::string& what) {

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <string>
 
@@ -27,6 +28,8 @@ inline constexpr text::NumberRange kSiteGravity{9.76, 9.84, "a site gravity in m
 [[nodiscard]] CLI::Validator number_in(double lo, double hi, const std::string& what);
 /// The same for a range a library states (sim::limits, the daemon's configuration).
 [[nodiscard]] CLI::Validator number_in(const text::NumberRange& r);
+/// number_in(r), its refusal of a number followed by hint(value) (what the value likely was: ": that is 1 g ...").
+[[nodiscard]] CLI::Validator number_in(const text::NumberRange& r, std::function<std::string(double)> hint);
 /// An integer in [lo, hi] (decimal, or 0x-hex when hex is true).
 [[nodiscard]] CLI::Validator integer_in(long long lo, long long hi, const std::string& what, bool hex = false);
 /// The same for a range a library states.
